@@ -1,0 +1,24 @@
+// CSV of sampled channels: a header row of channel names, an optional "time" column (seconds).
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/sampled.h"
+
+namespace keyfit {
+
+// A column named "time" (any case) gives the sample times; without one, frame_time_s (> 0) must
+// be given. Comma separators, quoted or bare names, CRLF or LF. Throws ParseError / IoError.
+SampledClip ReadCsv(const std::string& path, double frame_time_s = 0);
+SampledClip ParseCsv(std::string_view text, const std::string& path, double frame_time_s = 0);
+
+// A "time" column first, then one column per channel; numbers in shortest round-trip form.
+std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,
+                      const double* values);
+void WriteCsv(const std::string& path, const std::vector<std::string>& names,
+              const std::vector<double>& times_s, const double* values,
+              const std::vector<std::string>& inputs);
+
+}  // namespace keyfit

@@ -1,0 +1,31 @@
+// Errors from reading and writing files. Parse errors carry the path, line and column and read
+// "path:line:column: message" (or "path: message" where no line applies).
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+namespace keyfit {
+
+class ParseError : public std::runtime_error {
+ public:
+  ParseError(std::string path, std::size_t line, std::size_t column, const std::string& message);
+  const std::string& path() const noexcept { return path_; }
+  std::size_t line() const noexcept { return line_; }      // 1-based; 0 when none applies
+  std::size_t column() const noexcept { return column_; }  // 1-based; 0 when none applies
+  const std::string& message() const noexcept { return message_; }
+
+ private:
+  std::string path_;
+  std::size_t line_, column_;
+  std::string message_;
+};
+
+// A file that cannot be opened, read or written, or a write that would replace an input.
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace keyfit

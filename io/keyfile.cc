@@ -1,0 +1,287 @@
+#include "io/keyfile.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/text.h"
+
+namespace keyfit {
+namespace {
+
+using nlohmann::json;
+
+std::string_view FormatName(SampleFormat f) { return f == SampleFormat::kBvh ? "bvh" : "csv"; }
+
+json SkeletonToJson(const Skeleton& skeleton) {
+  json joints = json::array();
+  for (const Joint& j : skeleton.joints) {
+    json o;
+    o["name"] = j.name;
+    o["parent"] = j.parent;
+    o["offset"] = {j.offset[0], j.offset[1], j.offset[2]};
+    if (j.end_site) {
+      o["end_site"] = true;
+    } else {
+      json ch = json::array();
+      for (Dof d : j.channels) ch.push_back(std::string(ToString(d)));
+      o["channels"] = std::move(ch);
+    }
+    joints.push_back(std::move(o));
+  }
+  return json{{"joints", std::move(joints)}};
+}
+
+json KeyToJson(const Keyframe& k) {
+  json o;
+  o["t"] = k.time_s;
+  o["v"] = k.value;
+  if (k.has_jump) o["v_in"] = k.in_value;
+  o["in"] = k.in_slope_per_s;
+  o["out"] = k.out_slope_per_s;
+  o["in_rule"] = std::string(ToString(k.in_rule));
+  o["out_rule"] = std::string(ToString(k.out_rule));
+  return o;
+}
+
+// Validates members with a JSON path for the message.
+class Reader {
+ public:
+  explicit Reader(const std::string& path) : path_(path) {}
+
+  [[noreturn]] void Fail(const std::string& where, const std::string& message) const {
+    throw ParseError(path_, 0, 0, (where.empty() ? "" : where + ": ") + message);
+  }
+
+  const json& Member(const json& obj, const char* name, const std::string& where) const {
+    if (!obj.is_object()) Fail(where, "expected an object");
+    const auto it = obj.find(name);
+    if (it == obj.end()) Fail(where, std::string("missing member '") + name + "'");
+    return *it;
+  }
+
+  double Number(const json& obj, const char* name, const std::string& where) const {
+    const json& v = Member(obj, name, where);
+    if (!v.is_number()) Fail(Join(where, name), "expected a number");
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) Fail(Join(where, name), "expected a finite number");
+    return d;
+  }
+
+  std::string String(const json& obj, const char* name, const std::string& where) const {
+    const json& v = Member(obj, name, where);
+    if (!v.is_string()) Fail(Join(where, name), "expected a string");
+    return v.get<std::string>();
+  }
+
+  static std::string Join(const std::string& where, const std::string& name) {
+    return where.empty() ? name : where + "." + name;
+  }
+  static std::string Index(const std::string& where, std::size_t i) {
+    return where + "[" + std::to_string(i) + "]";
+  }
+
+ private:
+  const std::string& path_;
+};
+
+Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& where) {
+  Skeleton skel;
+  const json& joints = r.Member(s, "joints", where);
+  const std::string jw = Reader::Join(where, "joints");
+  if (!joints.is_array()) r.Fail(jw, "expected an array");
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    const std::string w = Reader::Index(jw, i);
+    const json& o = joints[i];
+    Joint j;
+    j.name = r.String(o, "name", w);
+    const double parent = r.Number(o, "parent", w);
+    if (parent != std::floor(parent) || parent < -1 || parent >= static_cast<double>(i))
+      r.Fail(Reader::Join(w, "parent"), "must be -1 or the index of an earlier joint");
+    j.parent = static_cast<int>(parent);
+    const json& off = r.Member(o, "offset", w);
+    if (!off.is_array() || off.size() != 3) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
+    for (int k = 0; k < 3; ++k) {
+      if (!off[k].is_number()) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
+      j.offset[k] = off[k].get<double>();
+    }
+    j.end_site = o.value("end_site", false);
+    if (!j.end_site) {
+      const json& ch = r.Member(o, "channels", w);
+      if (!ch.is_array()) r.Fail(Reader::Join(w, "channels"), "expected an array");
+      for (const json& c : ch) {
+        Dof d;
+        if (!c.is_string() || !ParseBvhDof(c.get<std::string>(), &d))
+          r.Fail(Reader::Join(w, "channels"), "unknown channel " + c.dump());
+        j.channels.push_back(d);
+      }
+    }
+    skel.joints.push_back(std::move(j));
+  }
+  return skel;
+}
+
+}  // namespace
+
+SourceInfo DescribeSource(const SampledClip& samples) {
+  SourceInfo s;
+  const std::size_t slash = samples.path.find_last_of('/');
+  s.file = slash == std::string::npos ? samples.path : samples.path.substr(slash + 1);
+  s.format = samples.format;
+  s.frame_time_s = samples.frame_time_s;
+  s.frame_count = samples.frames();
+  s.start_time_s = samples.times_s.empty() ? 0 : samples.times_s.front();
+  if (samples.frame_time_s == 0) s.times_s = samples.times_s;
+  s.skeleton = samples.skeleton;
+  return s;
+}
+
+std::string FormatKeyFile(const KeyFile& file) {
+  const SourceInfo& src = file.source;
+  json source;
+  source["file"] = src.file;
+  source["format"] = std::string(FormatName(src.format));
+  source["frame_time_s"] = src.frame_time_s;
+  source["frame_count"] = src.frame_count;
+  source["start_time_s"] = src.start_time_s;
+  if (!src.times_s.empty()) source["times_s"] = src.times_s;
+  if (!src.skeleton.empty()) source["skeleton"] = SkeletonToJson(src.skeleton);
+
+  // Written by hand around nlohmann's dump so that each key sits on one line; numbers are
+  // nlohmann's shortest round-trip form.
+  std::string out = "{\n  \"format\": \"keyfit\",\n  \"version\": " +
+                    std::to_string(kKeyFileVersion) + ",\n  \"source\": " + source.dump() +
+                    ",\n  \"channels\": [";
+  for (std::size_t c = 0; c < file.clip.size(); ++c) {
+    const ChannelInfo& info = file.clip.infos[c];
+    const Channel& ch = file.clip.channels[c];
+    json head;
+    head["name"] = info.name;
+    head["joint"] = info.joint;
+    head["dof"] = std::string(ToString(info.dof));
+    head["unit"] = info.unit;
+    head["pre"] = std::string(ToString(ch.pre()));
+    head["post"] = std::string(ToString(ch.post()));
+    std::string h = head.dump();
+    h.pop_back();  // reopen the object to append the keys
+    out += c ? ",\n    " : "\n    ";
+    out += h + ",\"keys\": [";
+    for (std::size_t k = 0; k < ch.size(); ++k) {
+      out += k ? ",\n      " : "\n      ";
+      out += KeyToJson(ch.keys()[k]).dump();
+    }
+    out += ch.size() ? "\n    ]}" : "]}";
+  }
+  out += file.clip.size() ? "\n  ]\n}\n" : "]\n}\n";
+  return out;
+}
+
+void WriteKeyFile(const std::string& path, const KeyFile& file,
+                  const std::vector<std::string>& inputs,
+                  const std::function<void(const std::string& temporary)>& check) {
+  WriteFileAtomically(path, FormatKeyFile(file), inputs, check);
+}
+
+KeyFile ReadKeyFile(const std::string& path) { return ParseKeyFile(detail::ReadFile(path), path); }
+
+KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
+  json doc;
+  try {
+    doc = json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    std::size_t line, column;
+    detail::LineColumn(text, e.byte == 0 ? 0 : e.byte - 1, &line, &column);
+    std::string what = e.what();
+    const std::size_t at = what.find("parse error");
+    const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
+    throw ParseError(path, line, column,
+                     "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
+  }
+  Reader r(path);
+  if (!doc.is_object()) r.Fail("", "expected a JSON object");
+  if (r.String(doc, "format", "") != "keyfit") r.Fail("format", "expected \"keyfit\"");
+  const json& version = r.Member(doc, "version", "");
+  if (!version.is_number_integer()) r.Fail("version", "expected a whole number");
+  if (version.get<long long>() > kKeyFileVersion || version.get<long long>() < 1)
+    r.Fail("version", "version " + version.dump() + " is not supported (this keyfit reads " +
+                          std::to_string(kKeyFileVersion) + ")");
+  KeyFile file;
+  const json& src = r.Member(doc, "source", "");
+  SourceInfo& s = file.source;
+  s.file = r.String(src, "file", "source");
+  const std::string format = r.String(src, "format", "source");
+  if (format != "bvh" && format != "csv") r.Fail("source.format", "expected \"bvh\" or \"csv\"");
+  s.format = format == "bvh" ? SampleFormat::kBvh : SampleFormat::kCsv;
+  s.frame_time_s = r.Number(src, "frame_time_s", "source");
+  if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");
+  const double count = r.Number(src, "frame_count", "source");
+  if (count < 0 || count != std::floor(count) || count > 1e12)
+    r.Fail("source.frame_count", "expected a non-negative whole number");
+  s.frame_count = static_cast<std::size_t>(count);
+  s.start_time_s = src.contains("start_time_s") ? r.Number(src, "start_time_s", "source") : 0.0;
+  if (src.contains("times_s")) {
+    const json& times = src["times_s"];
+    if (!times.is_array()) r.Fail("source.times_s", "expected an array of numbers");
+    for (const json& t : times) {
+      if (!t.is_number()) r.Fail("source.times_s", "expected an array of numbers");
+      s.times_s.push_back(t.get<double>());
+    }
+  }
+  if (src.contains("skeleton")) s.skeleton = SkeletonFromJson(r, src["skeleton"], "source.skeleton");
+
+  const json& channels = r.Member(doc, "channels", "");
+  if (!channels.is_array()) r.Fail("channels", "expected an array");
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const std::string w = Reader::Index("channels", c);
+    const json& o = channels[c];
+    ChannelInfo info = InfoFromName(r.String(o, "name", w));
+    if (o.contains("joint")) info.joint = r.String(o, "joint", w);
+    if (o.contains("dof")) {
+      const std::string dof = r.String(o, "dof", w);
+      if (!ParseBvhDof(dof, &info.dof) && dof != "other") r.Fail(w + ".dof", "unknown DOF '" + dof + "'");
+    }
+    if (o.contains("unit")) info.unit = r.String(o, "unit", w);
+    Extrapolation pre = Extrapolation::kConstant, post = Extrapolation::kConstant;
+    if (o.contains("pre") && !ParseExtrapolation(r.String(o, "pre", w), &pre))
+      r.Fail(w + ".pre", "unknown extrapolation " + o["pre"].dump());
+    if (o.contains("post") && !ParseExtrapolation(r.String(o, "post", w), &post))
+      r.Fail(w + ".post", "unknown extrapolation " + o["post"].dump());
+    const json& keys = r.Member(o, "keys", w);
+    if (!keys.is_array()) r.Fail(w + ".keys", "expected an array");
+    std::vector<Keyframe> out(keys.size());
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      const std::string kw = Reader::Index(w + ".keys", k);
+      const json& ko = keys[k];
+      Keyframe& key = out[k];
+      key.time_s = r.Number(ko, "t", kw);
+      key.value = r.Number(ko, "v", kw);
+      key.in_slope_per_s = r.Number(ko, "in", kw);
+      key.out_slope_per_s = r.Number(ko, "out", kw);
+      if (ko.contains("v_in")) {
+        key.has_jump = true;
+        key.in_value = r.Number(ko, "v_in", kw);
+      }
+      if (!ParseTangentRule(r.String(ko, "in_rule", kw), &key.in_rule))
+        r.Fail(kw + ".in_rule", "unknown tangent rule " + ko["in_rule"].dump());
+      if (!ParseTangentRule(r.String(ko, "out_rule", kw), &key.out_rule))
+        r.Fail(kw + ".out_rule", "unknown tangent rule " + ko["out_rule"].dump());
+    }
+    Channel channel;
+    try {
+      channel = Channel(std::move(out), pre, post);
+    } catch (const ChannelError& e) {
+      r.Fail(w + " '" + info.name + "'", e.what());
+    }
+    file.clip.infos.push_back(std::move(info));
+    file.clip.channels.push_back(std::move(channel));
+  }
+  return file;
+}
+
+bool IsKeyFilePath(const std::string& path) {
+  return path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+}
+
+}  // namespace keyfit

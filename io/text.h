@@ -1,0 +1,26 @@
+// Small text helpers shared by the readers and writers.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace keyfit::detail {
+
+// The whole file; throws IoError naming the path when it cannot be read.
+std::string ReadFile(const std::string& path);
+
+// 1-based line and column of byte offset `pos` in `text`.
+void LineColumn(std::string_view text, std::size_t pos, std::size_t* line, std::size_t* column);
+
+// Parses the whole of `token` as a finite double (fast_float: decimal, scientific notation, no
+// leading zero). False for anything else, including NaN, infinities and overflow.
+bool ParseDouble(std::string_view token, double* value) noexcept;
+
+// The shortest text that reads back as the identical double.
+std::string FormatShortest(double value);
+// Appends `value` rounded to 6 decimals without trailing zeros (|error| <= 5e-7).
+void AppendFixed6(std::string& out, double value);
+void AppendShortest(std::string& out, double value);
+
+}  // namespace keyfit::detail
