@@ -1,0 +1,531 @@
+#include "fit/detail/local_fit.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+
+#include "fit/detail/ceres_polish.h"
+#include "fit/hermite.h"
+
+namespace keyfit::detail {
+namespace {
+
+constexpr int kMaxWindowKeys = 6;
+constexpr int kMaxUnknowns = 3 * kMaxWindowKeys;
+using SmallMatrix =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxUnknowns, kMaxUnknowns>;
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxUnknowns, 1>;
+
+// A key inside a window: value and slopes (per second), and the data's value and slope at it.
+struct WindowKey {
+  double time, v, in, out;
+  double prior_v, prior_m;
+};
+
+// One sample's least-squares row: f(t_i) = a . (v_s, out_s, v_s+1, in_s+1) for its span s;
+// rhs is the sample less what fixed keys contribute.
+struct Row {
+  double a[4];
+  double rhs;
+};
+
+// The rows of one span share its unknowns: col[p] is the unknown of control p, -1 when fixed.
+struct SpanRows {
+  std::size_t begin, end;
+  int col[4];
+};
+
+// Least squares, then Lawson's iteratively reweighted least squares towards the minimax
+// solution, over a window of keys of which the first and/or last may be held fixed. Free keys
+// are lightly pulled towards the data's value and slope at them (weight `reg` per key, slopes
+// times `h` seconds): that decides what few samples cannot, such as the two equal slopes of a
+// span whose only sample is its middle, which otherwise drift without bound.
+class WindowSolver {
+ public:
+  bool Solve(const double* t, const double* y, std::size_t i0, std::size_t i1, WindowKey* keys,
+             int K, bool fixed_first, bool fixed_last, bool broken, double reg, double h,
+             double tol, int iterations) {
+    const int per_key = broken ? 3 : 2;
+    const int first_free = fixed_first ? 1 : 0;
+    const int last_free = fixed_last ? K - 2 : K - 1;
+    const int n = per_key * (last_free - first_free + 1);
+    // which: 0 value, 1 in slope, 2 out slope.
+    auto unknown = [&](int key, int which) {  // of a free key
+      return per_key * (key - first_free) + (broken ? which : std::min(which, 1));
+    };
+    auto col = [&](int key, int which) {
+      return key < first_free || key > last_free ? -1 : unknown(key, which);
+    };
+    rows_.clear();
+    spans_.clear();
+    int s = -1;
+    for (std::size_t i = i0; i <= i1 && i0 <= i1; ++i) {
+      int span = s < 0 ? 0 : s;
+      while (span + 2 < K && t[i] >= keys[span + 1].time) ++span;
+      if (span != s) {
+        if (!spans_.empty()) spans_.back().end = rows_.size();
+        spans_.push_back({rows_.size(), rows_.size(),
+                          {col(span, 0), col(span, 2), col(span + 1, 0), col(span + 1, 1)}});
+        s = span;
+      }
+      const double dt = keys[s + 1].time - keys[s].time;
+      const HermiteWeights hw = HermiteBasis((t[i] - keys[s].time) / dt);
+      Row r{{hw.h00, hw.h10 * dt, hw.h01, hw.h11 * dt}, y[i]};
+      const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
+      const int* c = spans_.back().col;
+      for (int p = 0; p < 4; ++p)
+        if (c[p] < 0) r.rhs -= r.a[p] * fixed[p];
+      rows_.push_back(r);
+    }
+    if (!spans_.empty()) spans_.back().end = rows_.size();
+    if (n <= 0) return MaxResidual(nullptr) <= tol;
+    SmallVector prior(n), penalty(n);
+    for (int k = first_free; k <= last_free; ++k) {
+      for (int which = 0; which < 3; ++which) {
+        prior[unknown(k, which)] = which == 0 ? keys[k].prior_v : keys[k].prior_m;
+        penalty[unknown(k, which)] = which == 0 ? reg : reg * h * h;
+      }
+    }
+    weight_.assign(rows_.size(), 1.0);
+    SmallMatrix normal(n, n);
+    SmallVector rhs(n), x(n);
+    for (int iter = 0; iter < iterations; ++iter) {
+      normal.setZero();
+      rhs.setZero();
+      for (const SpanRows& sp : spans_) {
+        // Sum w a a^T and w a rhs over the span's rows: a dense 4x4 in registers, then scattered.
+        double m00 = 0, m01 = 0, m02 = 0, m03 = 0, m11 = 0, m12 = 0, m13 = 0, m22 = 0, m23 = 0,
+               m33 = 0, g0 = 0, g1 = 0, g2 = 0, g3 = 0;
+        for (std::size_t i = sp.begin; i < sp.end; ++i) {
+          const Row& r = rows_[i];
+          const double w = weight_[i];
+          const double a0 = w * r.a[0], a1 = w * r.a[1], a2 = w * r.a[2], a3 = w * r.a[3];
+          m00 += a0 * r.a[0], m01 += a0 * r.a[1], m02 += a0 * r.a[2], m03 += a0 * r.a[3];
+          m11 += a1 * r.a[1], m12 += a1 * r.a[2], m13 += a1 * r.a[3];
+          m22 += a2 * r.a[2], m23 += a2 * r.a[3];
+          m33 += a3 * r.a[3];
+          g0 += a0 * r.rhs, g1 += a1 * r.rhs, g2 += a2 * r.rhs, g3 += a3 * r.rhs;
+        }
+        const double m[4][4] = {{m00, m01, m02, m03},
+                                {m01, m11, m12, m13},
+                                {m02, m12, m22, m23},
+                                {m03, m13, m23, m33}};
+        const double g[4] = {g0, g1, g2, g3};
+        for (int p = 0; p < 4; ++p) {
+          const int cp = sp.col[p];
+          if (cp < 0) continue;
+          rhs[cp] += g[p];
+          for (int q = 0; q < 4; ++q) {
+            const int cq = sp.col[q];
+            if (cq >= 0) normal(cp, cq) += m[p][q];
+          }
+        }
+      }
+      normal.diagonal() += penalty;
+      rhs += penalty.cwiseProduct(prior);
+      x = normal.ldlt().solve(rhs);
+      const double worst = MaxResidual(x.data());
+      if (worst <= tol) {
+        for (int k = first_free; k <= last_free; ++k) {
+          keys[k].v = x[unknown(k, 0)];
+          keys[k].in = x[unknown(k, 1)];
+          keys[k].out = x[unknown(k, 2)];
+        }
+        return true;
+      }
+      // A window still twice over after one reweighting does not come within tolerance in the
+      // rounds left (measured on the mocap clips: the same keys, 40% less time).
+      if (!std::isfinite(worst) || (iter >= 1 && worst > 2 * tol)) return false;
+      // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale).
+      double sum = 0;
+      for (std::size_t i = 0; i < rows_.size(); ++i) sum += (weight_[i] *= std::fabs(residual_[i]));
+      if (!(sum > 0)) return false;
+      const double scale = static_cast<double>(rows_.size()) / sum;
+      for (double& w : weight_) w = std::max(w * scale, 1e-30);
+    }
+    return false;
+  }
+
+ private:
+  // x: the unknowns (nullptr when there are none).
+  double MaxResidual(const double* x) {
+    residual_.resize(rows_.size());
+    double worst = 0;
+    for (const SpanRows& sp : spans_) {
+      double xs[4];
+      for (int p = 0; p < 4; ++p) xs[p] = sp.col[p] >= 0 ? x[sp.col[p]] : 0.0;
+      for (std::size_t i = sp.begin; i < sp.end; ++i) {
+        const Row& r = rows_[i];
+        const double e = r.a[0] * xs[0] + r.a[1] * xs[1] + r.a[2] * xs[2] + r.a[3] * xs[3] - r.rhs;
+        residual_[i] = e;
+        worst = std::max(worst, std::fabs(e));
+      }
+    }
+    return worst;
+  }
+
+  std::vector<Row> rows_;
+  std::vector<SpanRows> spans_;
+  std::vector<double> weight_, residual_;
+};
+
+double FiniteDifferenceSlope(const double* t, const double* y, std::size_t i, std::size_t first,
+                             std::size_t last) {
+  if (first == last) return 0;
+  const std::size_t a = i > first ? i - 1 : i;
+  const std::size_t b = i < last ? i + 1 : i;
+  return (y[b] - y[a]) / (t[b] - t[a]);
+}
+
+// The greedy fitter of one segment for a group of channels.
+class SegmentFitter {
+ public:
+  SegmentFitter(const GroupSamples& s, std::size_t first, std::size_t last, double t0, double t1,
+                const SegmentFitOptions& o)
+      : s_(s),
+        first_(first),
+        last_(last),
+        t0_(t0),
+        t1_(t1),
+        o_(o),
+        G_(s.channels()),
+        h_(last > first ? (s.t[last] - s.t[first]) / static_cast<double>(last - first) : 1.0),
+        lookback_(std::clamp(o.lookback, 1, kMaxWindowKeys - 2)) {
+    Reset();
+  }
+
+  SegmentKeys Run() {
+    AddKey(t0_, first_);
+    for (std::size_t c = 0; c < G_; ++c) SetKey(c, 0, s_.y[c][first_], Fd(c, first_));
+    PlaceForward();
+    if (o_.remove_keys) RemoveKeys();
+    if (o_.polish) Polish();
+    if (!WithinTolerance()) KeyOnEverySample();
+    return std::move(keys_);
+  }
+
+ private:
+  void Reset() {
+    keys_ = SegmentKeys();
+    keys_.value.resize(G_);
+    keys_.in_slope.resize(G_);
+    keys_.out_slope.resize(G_);
+    sample_.clear();
+  }
+
+  double Fd(std::size_t c, std::size_t i) const {
+    return FiniteDifferenceSlope(s_.t, s_.y[c], i, first_, last_);
+  }
+
+  void AddKey(double time, std::size_t sample) {
+    keys_.time.push_back(time);
+    sample_.push_back(sample);
+    for (std::size_t c = 0; c < G_; ++c) {
+      keys_.value[c].push_back(0);
+      keys_.in_slope[c].push_back(0);
+      keys_.out_slope[c].push_back(0);
+    }
+  }
+
+  void SetKey(std::size_t c, std::size_t k, double v, double slope) {
+    keys_.value[c][k] = v;
+    keys_.in_slope[c][k] = keys_.out_slope[c][k] = slope;
+  }
+
+  void EraseKey(std::size_t k) {
+    const auto at = [k](auto& v) { v.erase(v.begin() + static_cast<long>(k)); };
+    at(keys_.time);
+    at(sample_);
+    for (std::size_t c = 0; c < G_; ++c) {
+      at(keys_.value[c]);
+      at(keys_.in_slope[c]);
+      at(keys_.out_slope[c]);
+    }
+  }
+
+  // Key k of channel c as a window key.
+  WindowKey Window(std::size_t c, std::size_t k) const {
+    const std::size_t i = std::min(sample_[k], last_);
+    return {keys_.time[k],     keys_.value[c][k], keys_.in_slope[c][k], keys_.out_slope[c][k],
+            s_.y[c][i],        Fd(c, i)};
+  }
+
+  void Store(std::size_t c, std::size_t k, const WindowKey& w) {
+    keys_.value[c][k] = w.v;
+    keys_.in_slope[c][k] = w.in;
+    keys_.out_slope[c][k] = w.out;
+  }
+
+  bool SolveWindow(std::size_t c, std::size_t i0, std::size_t i1, WindowKey* w, int K,
+                   bool fixed_first, bool fixed_last) {
+    return solver_.Solve(s_.t, s_.y[c], i0, i1, w, K, fixed_first, fixed_last,
+                         o_.broken_tangents, o_.regularization, h_, s_.tol[c],
+                         o_.lawson_iterations);
+  }
+
+  double KeyTime(std::size_t sample) const { return sample == last_ ? t1_ : s_.t[sample]; }
+
+  // Step 3, as a forward sweep: from the last key, the furthest sample that the next key can be
+  // put on while every sample since the last fixed key stays within tolerance (galloping, then
+  // bisection). The `lookback` keys before the new one move with it; keys before them stay.
+  void PlaceForward() {
+    std::size_t guess = 8;
+    std::vector<WindowKey> best, trial;
+    while (keys_.time.back() < t1_) {
+      const std::size_t j = keys_.time.size() - 1;
+      const std::size_t cur = sample_[j];
+      if (cur >= last_) {  // only the end key at t1 > t[last] is left: no samples in its span
+        AddKey(t1_, last_ + 1);
+        for (std::size_t c = 0; c < G_; ++c) {
+          const double slope = keys_.out_slope[c][j];
+          SetKey(c, j + 1, keys_.value[c][j] + slope * (t1_ - keys_.time[j]), slope);
+        }
+        break;
+      }
+      const std::size_t back = std::min<std::size_t>(lookback_, j + 1);
+      const std::size_t stride = back + 1;
+      // The trivial step: a key on the next sample, through it; always within tolerance.
+      std::size_t lo = cur + 1;
+      best.resize(G_ * stride);
+      for (std::size_t c = 0; c < G_; ++c) {
+        for (std::size_t q = 0; q < back; ++q) best[c * stride + q] = Window(c, j + 1 - back + q);
+        const double slope = Fd(c, lo);
+        best[c * stride + back] = {s_.t[lo], s_.y[c][lo], slope, slope, s_.y[c][lo], slope};
+      }
+      bool on_sample = true;  // the trivial step puts its key on the sample, even the last one
+      if (TryExtend(j, back, lo, &trial)) best.swap(trial), on_sample = false;
+      std::size_t hi = last_ + 1;  // first candidate known to fail (last_ + 1: none yet)
+      std::size_t step = guess;
+      while (lo < last_) {
+        const std::size_t c = std::min(cur + step, last_);
+        step *= 2;
+        if (c <= lo) continue;
+        if (!TryExtend(j, back, c, &trial)) {
+          hi = c;
+          break;
+        }
+        lo = c;
+        best.swap(trial);
+        on_sample = false;
+      }
+      while (hi <= last_ && hi - lo > 1) {
+        const std::size_t mid = lo + (hi - lo) / 2;
+        if (TryExtend(j, back, mid, &trial)) {
+          lo = mid;
+          best.swap(trial);
+          on_sample = false;
+        } else {
+          hi = mid;
+        }
+      }
+      const double key_time = on_sample ? s_.t[lo] : KeyTime(lo);
+      AddKey(key_time, key_time > s_.t[lo] ? last_ + 1 : lo);
+      for (std::size_t c = 0; c < G_; ++c)
+        for (std::size_t q = 0; q <= back; ++q) Store(c, j + 1 - back + q, best[c * stride + q]);
+      guess = std::max<std::size_t>(2, lo - cur);
+    }
+  }
+
+  // Keys j - back + 1 .. j and a new key on sample c free, the key before them (if any) fixed.
+  bool TryExtend(std::size_t j, std::size_t back, std::size_t c, std::vector<WindowKey>* out) {
+    const std::size_t lo_key = j + 1 - back;
+    const bool has_prev = lo_key > 0;
+    const std::size_t from = has_prev ? lo_key - 1 : lo_key;
+    const std::size_t stride = back + 1;
+    out->resize(G_ * stride);
+    WindowKey w[kMaxWindowKeys];
+    for (std::size_t ch = 0; ch < G_; ++ch) {
+      int K = 0;
+      for (std::size_t q = from; q <= j; ++q) w[K++] = Window(ch, q);
+      const double slope = Fd(ch, c);
+      w[K++] = {KeyTime(c), s_.y[ch][c], slope, slope, s_.y[ch][c], slope};
+      if (!SolveWindow(ch, sample_[from], c, w, K, has_prev, false)) return false;
+      std::copy(w + (has_prev ? 1 : 0), w + K, out->begin() + static_cast<long>(ch * stride));
+    }
+    return true;
+  }
+
+  // Step 4: drop a key when its neighbours, re-optimized with the keys beyond them fixed, keep
+  // every sample of the window within tolerance.
+  void RemoveKeys() {
+    std::vector<WindowKey> sol(G_ * 2);
+    std::size_t j = 1;
+    while (j + 1 < keys_.time.size()) {
+      const bool has_left = j >= 2, has_right = j + 2 < keys_.time.size();
+      std::size_t ids[4];
+      int K = 0;
+      if (has_left) ids[K++] = j - 2;
+      ids[K++] = j - 1;
+      ids[K++] = j + 1;
+      if (has_right) ids[K++] = j + 2;
+      const std::size_t i0 = sample_[ids[0]];
+      const std::size_t i1 = std::min(sample_[ids[K - 1]], last_);
+      bool ok = true;
+      for (std::size_t ch = 0; ch < G_ && ok; ++ch) {
+        WindowKey w[4];
+        for (int k = 0; k < K; ++k) w[k] = Window(ch, ids[k]);
+        ok = SolveWindow(ch, i0, i1, w, K, has_left, has_right);
+        sol[2 * ch] = w[has_left ? 1 : 0];
+        sol[2 * ch + 1] = w[has_left ? 2 : 1];
+      }
+      if (!ok) {
+        ++j;
+        continue;
+      }
+      for (std::size_t ch = 0; ch < G_; ++ch) {
+        Store(ch, j - 1, sol[2 * ch]);
+        Store(ch, j + 1, sol[2 * ch + 1]);
+      }
+      EraseKey(j);
+    }
+  }
+
+  // Step 5: every key's value and slopes of each channel jointly, with Ceres: least squares
+  // (polish_power 1) or sum (error / tol)^(2 * power). The errors are linear in the parameters,
+  // so the largest error is convex along the line from the current keys (within tolerance) to
+  // Ceres' optimum: keep the furthest point of that line that is within tolerance.
+  void Polish() {
+    if (keys_.time.size() < 2) return;
+    GroupSamples single;
+    single.t = s_.t;
+    for (std::size_t c = 0; c < G_; ++c) {
+      CeresFitProblem p;
+      p.t = s_.t;
+      p.y = s_.y[c];
+      p.first = first_;
+      p.last = last_;
+      p.key_times = keys_.time;
+      p.tol = s_.tol[c];
+      p.power = o_.polish_power;
+      p.broken_tangents = o_.broken_tangents;
+      p.max_iterations = o_.polish_iterations;
+      SegmentKeys start, end, trial;
+      start.time = end.time = trial.time = keys_.time;
+      start.value = {keys_.value[c]};
+      start.in_slope = {keys_.in_slope[c]};
+      start.out_slope = {keys_.out_slope[c]};
+      end = start;
+      trial = start;
+      if (!OptimizeWithCeres(p, &end.value[0], &end.in_slope[0], &end.out_slope[0])) continue;
+      single.y = {s_.y[c]};
+      single.tol = {s_.tol[c]};
+      auto blend = [&](double alpha) {
+        for (std::size_t k = 0; k < keys_.time.size(); ++k) {
+          auto mix = [&](const std::vector<std::vector<double>>& a,
+                         const std::vector<std::vector<double>>& b) {
+            return a[0][k] + alpha * (b[0][k] - a[0][k]);
+          };
+          trial.value[0][k] = mix(start.value, end.value);
+          trial.in_slope[0][k] = mix(start.in_slope, end.in_slope);
+          trial.out_slope[0][k] = mix(start.out_slope, end.out_slope);
+        }
+        return SegmentMaxRatio(single, 0, first_, last_, trial) <= 1.0;
+      };
+      double alpha = 1.0;
+      if (!blend(1.0)) {
+        double lo = 0, hi = 1;  // feasible at lo, not at hi
+        for (int i = 0; i < 8; ++i) {
+          const double mid = 0.5 * (lo + hi);
+          (blend(mid) ? lo : hi) = mid;
+        }
+        alpha = lo;
+        if (alpha == 0 || !blend(alpha)) continue;
+      }
+      keys_.value[c] = trial.value[0];
+      keys_.in_slope[c] = trial.in_slope[0];
+      keys_.out_slope[c] = trial.out_slope[0];
+    }
+  }
+
+  bool WithinTolerance() const {
+    for (std::size_t c = 0; c < G_; ++c)
+      if (!(SegmentMaxRatio(s_, c, first_, last_, keys_) <= 1.0)) return false;
+    return true;
+  }
+
+  // The promise's last resort: a key on every sample reproduces the data exactly.
+  void KeyOnEverySample() {
+    Reset();
+    for (std::size_t i = first_; i <= last_; ++i) AddKey(s_.t[i], i);
+    if (t1_ > s_.t[last_]) AddKey(t1_, last_ + 1);
+    for (std::size_t c = 0; c < G_; ++c) {
+      for (std::size_t i = first_; i <= last_; ++i) SetKey(c, i - first_, s_.y[c][i], Fd(c, i));
+      if (t1_ > s_.t[last_]) SetKey(c, keys_.time.size() - 1, s_.y[c][last_], 0);
+    }
+  }
+
+  const GroupSamples& s_;
+  const std::size_t first_, last_;
+  const double t0_, t1_;
+  const SegmentFitOptions& o_;
+  const std::size_t G_;
+  const double h_;  // the mean sample interval, seconds
+  const std::size_t lookback_;
+  SegmentKeys keys_;
+  std::vector<std::size_t> sample_;  // per key: its sample, or last_ + 1 for a key after them
+  WindowSolver solver_;
+};
+
+}  // namespace
+
+SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
+                       double t0, double t1, const SegmentFitOptions& options) {
+  return SegmentFitter(samples, first, last, t0, t1, options).Run();
+}
+
+double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
+                       std::size_t last, const SegmentKeys& keys) {
+  const std::vector<double>& kt = keys.time;
+  const std::vector<double>& v = keys.value[c];
+  const std::vector<double>& in = keys.in_slope[c];
+  const std::vector<double>& out = keys.out_slope[c];
+  const double* t = samples.t;
+  const double* y = samples.y[c];
+  double worst = 0;
+  std::size_t s = 0;
+  for (std::size_t i = first; i <= last; ++i) {
+    double f;
+    if (kt.size() == 1) {
+      f = v[0];
+    } else {
+      while (s + 2 < kt.size() && t[i] >= kt[s + 1]) ++s;
+      const double dt = kt[s + 1] - kt[s];
+      const HermiteWeights h = HermiteBasis((t[i] - kt[s]) / dt);
+      f = h.h00 * v[s] + h.h10 * dt * out[s] + h.h01 * v[s + 1] + h.h11 * dt * in[s + 1];
+    }
+    const double r = std::fabs(f - y[i]) / samples.tol[c];
+    if (!(r <= worst)) worst = std::isnan(r) ? INFINITY : r;
+  }
+  return worst;
+}
+
+void SolveLeastSquaresClosedForm(const double* t, const double* y, std::size_t first,
+                                 std::size_t last, const std::vector<double>& kt,
+                                 std::vector<double>* value, std::vector<double>* slope) {
+  const std::size_t K = kt.size();
+  const Eigen::Index n = static_cast<Eigen::Index>(2 * K);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  std::size_t s = 0;
+  for (std::size_t i = first; i <= last; ++i) {
+    while (s + 2 < K && t[i] >= kt[s + 1]) ++s;
+    const double dt = kt[s + 1] - kt[s];
+    const HermiteWeights h = HermiteBasis((t[i] - kt[s]) / dt);
+    const double a[4] = {h.h00, h.h10 * dt, h.h01, h.h11 * dt};
+    const Eigen::Index base = static_cast<Eigen::Index>(2 * s);
+    for (int p = 0; p < 4; ++p) {
+      rhs[base + p] += a[p] * y[i];
+      for (int q = 0; q < 4; ++q) normal(base + p, base + q) += a[p] * a[q];
+    }
+  }
+  const Eigen::VectorXd x = normal.ldlt().solve(rhs);
+  value->resize(K);
+  slope->resize(K);
+  for (std::size_t k = 0; k < K; ++k) {
+    (*value)[k] = x[static_cast<Eigen::Index>(2 * k)];
+    (*slope)[k] = x[static_cast<Eigen::Index>(2 * k + 1)];
+  }
+}
+
+}  // namespace keyfit::detail

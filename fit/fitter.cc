@@ -1,0 +1,244 @@
+// The keyfit fitter.
+//
+// For each group of channels that share key times (one channel, or the channels of a joint) and
+// with a tolerance per channel, every sample must end within tolerance: |f(t_i) - y_i| <= tol.
+//
+//  1. Prepare. Rotation channels are unwrapped (360-degree jumps removed). Value discontinuities
+//     (a step between two samples larger than 10 tolerances and 5 times the steps on either side:
+//     a cut or a teleport) split the channel into segments joined by a jump key. A group whose
+//     every channel stays inside a band of +-tolerance becomes a single flat key.
+//  2. Start each segment with a key on its first sample, its value and slope from the data.
+//  3. Place keys greedily, forward: from the last key, find the furthest sample the next key can
+//     sit on (galloping, then bisection) such that least squares, pushed towards minimax by
+//     Lawson's iteratively reweighted least squares, brings every sample since the key before
+//     the last within tolerance. The previous key's value and slope move with the new key's; keys
+//     before it stay. A key on the very next sample always fits, so this always ends.
+//  4. Remove keys: drop each interior key whose two neighbours, re-optimized the same way with
+//     the keys beyond them fixed, keep every sample of their spans within tolerance.
+//  5. Optimize jointly: all values and slopes of each channel of the segment together, with
+//     Ceres (Levenberg-Marquardt), minimizing sum (error / tol)^8, a smooth stand-in for the
+//     maximum error. The result is kept only when every sample is within tolerance.
+//  6. Check: evaluate the finished Channel at every sample; a channel that is not within
+//     tolerance (which only rounding could cause) is refitted with a key on every sample.
+// Groups are independent and fitted in parallel; the result does not depend on the order.
+#include "fit/fitter.h"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "fit/detail/local_fit.h"
+#include "fit/measure.h"
+#include "io/sampled.h"
+
+namespace keyfit {
+namespace {
+
+// Internal bound: a hair under the promise, so rounding between the solver's basis form and the
+// channel's power form cannot cross it.
+double InternalTolerance(double tol) { return tol * (1 - 1e-9); }
+
+struct Group {
+  std::vector<std::size_t> channels;
+};
+
+std::vector<Group> MakeGroups(const SampledClip& samples, KeyMode mode) {
+  std::vector<Group> groups;
+  if (mode == KeyMode::kPerChannel) {
+    for (std::size_t c = 0; c < samples.channels(); ++c) groups.push_back({{c}});
+    return groups;
+  }
+  std::map<std::string, std::size_t> by_joint;
+  for (std::size_t c = 0; c < samples.channels(); ++c) {
+    const std::string& joint = samples.infos[c].joint;
+    if (joint.empty()) {
+      groups.push_back({{c}});
+      continue;
+    }
+    const auto [it, inserted] = by_joint.emplace(joint, groups.size());
+    if (inserted) groups.push_back({});
+    groups[it->second].channels.push_back(c);
+  }
+  return groups;
+}
+
+// Indices i where a jump lies between sample i - 1 and i.
+std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
+                                   const std::vector<double>& tol) {
+  std::vector<std::size_t> jumps;
+  const std::size_t n = y.empty() ? 0 : y[0].size();
+  for (std::size_t i = 1; i < n; ++i) {
+    for (std::size_t c = 0; c < y.size(); ++c) {
+      const double step = std::fabs(y[c][i] - y[c][i - 1]);
+      const double before = i >= 2 ? std::fabs(y[c][i - 1] - y[c][i - 2]) : 0.0;
+      const double after = i + 1 < n ? std::fabs(y[c][i + 1] - y[c][i]) : 0.0;
+      if (step > 10 * tol[c] && step > 5 * std::max(before, after)) {
+        jumps.push_back(i);
+        break;
+      }
+    }
+  }
+  return jumps;
+}
+
+// Fits one group; returns one Channel per member.
+std::vector<Channel> FitGroup(const SampledClip& samples, const Group& group,
+                              const FitOptions& options, bool force_dense) {
+  const std::size_t n = samples.frames();
+  const std::size_t G = group.channels.size();
+  std::vector<std::vector<double>> y(G);
+  std::vector<double> tol(G);
+  for (std::size_t g = 0; g < G; ++g) {
+    const std::size_t c = group.channels[g];
+    y[g] = samples.ChannelValues(c);
+    if (samples.infos[c].is_rotation() || samples.infos[c].unit == "deg")
+      y[g] = UnwrapDegrees(y[g]);
+    tol[g] = InternalTolerance(options.tolerance.For(samples.infos[c]));
+  }
+  const double* t = samples.times_s.data();
+
+  // A single flat key when every channel stays inside +-tol of the middle of its range.
+  bool flat = !force_dense;
+  for (std::size_t g = 0; g < G && flat; ++g) {
+    const auto [lo, hi] = std::minmax_element(y[g].begin(), y[g].end());
+    flat = *hi - *lo <= 2 * tol[g];
+  }
+  std::vector<Channel> out;
+  if (flat || n == 1) {
+    for (std::size_t g = 0; g < G; ++g) {
+      const auto [lo, hi] = std::minmax_element(y[g].begin(), y[g].end());
+      Keyframe key;
+      key.time_s = t[0];
+      key.value = 0.5 * (*lo + *hi);
+      key.in_rule = key.out_rule = TangentRule::kFixed;
+      out.emplace_back(std::vector<Keyframe>{key});
+    }
+    return out;
+  }
+
+  detail::GroupSamples gs;
+  gs.t = t;
+  gs.tol = tol;
+  for (const auto& v : y) gs.y.push_back(v.data());
+  detail::SegmentFitOptions so;
+  so.polish = options.polish;
+  so.remove_keys = options.remove_keys;
+  so.broken_tangents = options.tangents == TangentMode::kBroken;
+  if (!so.broken_tangents) {
+    // Tuned on the mocap clips: one slope per key needs more freedom to keep spans long.
+    so.lookback = 2;
+    so.regularization = 1.0;
+  }
+
+  std::vector<std::size_t> bounds = force_dense ? std::vector<std::size_t>{} : FindJumps(y, tol);
+  bounds.insert(bounds.begin(), 0);
+  bounds.push_back(n);
+  std::vector<std::vector<Keyframe>> keys(G);
+  for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
+    const std::size_t first = bounds[s], last = bounds[s + 1] - 1;
+    const bool jump_after = bounds[s + 1] < n;
+    const double t1 = jump_after ? t[last + 1] : t[last];
+    detail::SegmentKeys seg;
+    if (force_dense) {
+      so.polish = so.remove_keys = false;
+      so.lawson_iterations = 0;  // no window is ever accepted: a key on every sample
+    }
+    seg = detail::FitSegment(gs, first, last, t[first], t1, so);
+    for (std::size_t g = 0; g < G; ++g) {
+      for (std::size_t k = 0; k < seg.time.size(); ++k) {
+        Keyframe key;
+        key.time_s = seg.time[k];
+        key.value = seg.value[g][k];
+        key.in_slope_per_s = seg.in_slope[g][k];
+        key.out_slope_per_s = seg.out_slope[g][k];
+        key.in_rule = key.out_rule = TangentRule::kFixed;
+        if (k == 0 && !keys[g].empty()) {
+          // The segment's first key is the previous segment's last: a jump key.
+          Keyframe& jump = keys[g].back();
+          jump.has_jump = true;
+          jump.in_value = jump.value;
+          jump.value = key.value;
+          jump.out_slope_per_s = key.out_slope_per_s;
+          continue;
+        }
+        keys[g].push_back(key);
+      }
+    }
+  }
+  for (std::size_t g = 0; g < G; ++g) out.emplace_back(std::move(keys[g]));
+  return out;
+}
+
+bool WithinTolerance(const Channel& channel, const SampledClip& samples, std::size_t c,
+                     double tol) {
+  const bool rotation = samples.infos[c].is_rotation() || samples.infos[c].unit == "deg";
+  ChannelCursor cursor;
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    const double fitted = channel.Evaluate(samples.times_s[f], cursor);
+    const double e = rotation ? RotationDifferenceDeg(fitted, samples.at(f, c))
+                              : fitted - samples.at(f, c);
+    if (!(std::fabs(e) <= tol)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
+  std::vector<double> out(degrees.size());
+  double shift = 0;
+  for (std::size_t i = 0; i < degrees.size(); ++i) {
+    if (i > 0) {
+      const double step = degrees[i] - degrees[i - 1];
+      shift -= 360.0 * std::round(step / 360.0);
+    }
+    out[i] = degrees[i] + shift;
+  }
+  return out;
+}
+
+Clip FitClip(const SampledClip& samples, const FitOptions& options) {
+  options.tolerance.Validate();
+  if (samples.frames() == 0) throw std::invalid_argument(samples.path + ": no frames to fit");
+  if (samples.channels() == 0) throw std::invalid_argument(samples.path + ": no channels to fit");
+  if (options.threads < 0) throw std::invalid_argument("threads must be 0 (all cores) or more");
+
+  const std::vector<Group> groups = MakeGroups(samples, options.keys);
+  std::vector<std::vector<Channel>> fitted(groups.size());
+  std::atomic<std::size_t> done{0};
+  auto fit_one = [&](std::size_t gi) {
+    fitted[gi] = FitGroup(samples, groups[gi], options, false);
+    bool ok = true;
+    for (std::size_t k = 0; k < groups[gi].channels.size() && ok; ++k) {
+      const std::size_t c = groups[gi].channels[k];
+      ok = WithinTolerance(fitted[gi][k], samples, c, options.tolerance.For(samples.infos[c]));
+    }
+    if (!ok) fitted[gi] = FitGroup(samples, groups[gi], options, true);
+    if (options.progress) options.progress(++done, groups.size());
+  };
+  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  if (threads == 1) {
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) fit_one(gi);
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::parallel_for(std::size_t{0}, groups.size(), fit_one);
+    });
+  }
+
+  Clip clip;
+  clip.infos = samples.infos;
+  clip.channels.resize(samples.channels());
+  for (std::size_t gi = 0; gi < groups.size(); ++gi)
+    for (std::size_t k = 0; k < groups[gi].channels.size(); ++k)
+      clip.channels[groups[gi].channels[k]] = std::move(fitted[gi][k]);
+  return clip;
+}
+
+}  // namespace keyfit

@@ -1,0 +1,60 @@
+#include "fit/tolerance.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace keyfit {
+
+bool GlobMatch(std::string_view p, std::string_view s) noexcept {
+  // Iterative matcher with one backtrack point for the last '*': linear in practice.
+  std::size_t pi = 0, si = 0, star = std::string_view::npos, mark = 0;
+  while (si < s.size()) {
+    if (pi < p.size() && (p[pi] == '?' || p[pi] == s[si])) {
+      ++pi, ++si;
+    } else if (pi < p.size() && p[pi] == '*') {
+      star = pi++;
+      mark = si;
+    } else if (star != std::string_view::npos) {
+      pi = star + 1;
+      si = ++mark;
+    } else {
+      return false;
+    }
+  }
+  while (pi < p.size() && p[pi] == '*') ++pi;
+  return pi == p.size();
+}
+
+double ToleranceOptions::For(const ChannelInfo& info) const noexcept {
+  double tol = info.is_rotation() || info.unit == "deg" ? rotation_deg : position;
+  for (const ToleranceOverride& o : overrides)
+    if (GlobMatch(o.pattern, info.name)) tol = o.value;
+  return tol;
+}
+
+void ToleranceOptions::Validate() const {
+  auto check = [](double v, const std::string& what) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw std::invalid_argument(what + " must be a positive number, got " + std::to_string(v));
+  };
+  check(rotation_deg, "rotation tolerance");
+  check(position, "position tolerance");
+  for (const ToleranceOverride& o : overrides) check(o.value, "tolerance for '" + o.pattern + "'");
+}
+
+ToleranceOverride ParseToleranceOverride(const std::string& text) {
+  const std::size_t eq = text.rfind('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument("expected PATTERN=VALUE, got '" + text + "'");
+  ToleranceOverride o;
+  o.pattern = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  char* end = nullptr;
+  o.value = std::strtod(value.c_str(), &end);
+  if (value.empty() || *end != '\0' || !(o.value > 0) || !std::isfinite(o.value))
+    throw std::invalid_argument("tolerance in '" + text + "' must be a positive number");
+  return o;
+}
+
+}  // namespace keyfit
