@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.20)
+project(keyfit VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(KEYFIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(KEYFIT_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(KEYFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(KEYFIT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Ceres 2.1 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(FastFloat REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_library(keyfit
+  fit/channel.cc
+  fit/clip.cc
+  fit/fitter.cc
+  fit/measure.cc
+  fit/tolerance.cc
+  fit/detail/ceres_polish.cc
+  fit/detail/local_fit.cc
+  io/atomic_file.cc
+  io/bvh.cc
+  io/csv.cc
+  io/keyfile.cc
+  io/sampled.cc
+  io/text.cc)
+add_library(keyfit::keyfit ALIAS keyfit)
+target_include_directories(keyfit PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/keyfit>)
+target_compile_options(keyfit PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(keyfit
+  PRIVATE Ceres::ceres fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json TBB::tbb
+  PUBLIC Eigen3::Eigen)
+
+add_executable(keyfit_cli
+  cli/main.cc cli/common.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
+  cli/info_command.cc)
+set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
+target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+
+if(KEYFIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KEYFIT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS keyfit EXPORT keyfitTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS keyfit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY fit io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit
+  FILES_MATCHING PATTERN "*.h")
+install(EXPORT keyfitTargets NAMESPACE keyfit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)
+configure_package_config_file(cmake/keyfitConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/keyfitConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/keyfitConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/keyfitConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/keyfitConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)

@@ -1,0 +1,56 @@
+# keyfit: one command to set up, build and run.
+#   make demo           install what is missing, build Release, fit/bake/verify the example clip
+#   make test           install what is missing, build, run every test (ctest)
+#   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
+#   make bench          the benchmarks (Release)
+
+BUILD ?= build
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libeigen3-dev libcli11-dev libgtest-dev \
+  libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev
+SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+DEMO = out/demo
+
+.PHONY: deps configure build test test-sanitize demo bench clean
+
+deps:
+	@missing=""; for p in $(DEBIAN_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+configure: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-sanitize: deps
+	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKEYFIT_SANITIZE=ON \
+	  -DKEYFIT_BUILD_BENCH=OFF
+	cmake --build $(BUILD)-sanitize -j $(JOBS)
+	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS)
+
+demo: build
+	@mkdir -p $(DEMO)
+	$(BUILD)/keyfit info testdata/walk.bvh
+	$(BUILD)/keyfit fit testdata/walk.bvh -o $(DEMO)/walk.keys.json --report $(DEMO)/walk.report.json
+	$(BUILD)/keyfit bake $(DEMO)/walk.keys.json -o $(DEMO)/walk.baked.bvh
+	$(BUILD)/keyfit verify testdata/walk.bvh $(DEMO)/walk.keys.json
+	$(BUILD)/keyfit verify $(DEMO)/walk.baked.bvh $(DEMO)/walk.keys.json \
+	  --rotation-tolerance 1e-5 --position-tolerance 1e-5
+	@echo "demo: keyframes in $(DEMO)/walk.keys.json, baked BVH in $(DEMO)/walk.baked.bvh"
+
+bench: build
+	$(BUILD)/bench/keyfit_bench
+
+clean:
+	rm -rf $(BUILD) $(BUILD)-sanitize out

@@ -1,0 +1,152 @@
+#include <fmt/format.h>
+
+#include <cmath>
+#include <ostream>
+#include <unordered_map>
+
+#include "cli/commands.h"
+#include "fit/clip.h"
+#include "io/bvh.h"
+#include "io/csv.h"
+#include "io/error.h"
+#include "io/keyfile.h"
+
+namespace keyfit::cli {
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  if (s.size() < suffix.size()) return false;
+  std::string tail = s.substr(s.size() - suffix.size());
+  for (char& c : tail) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return tail == suffix;
+}
+
+}  // namespace
+
+CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
+  CLI::App* cmd = app.add_subcommand(
+      "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
+  cmd->add_option("KEYS", args->input, "The keyframe file (.json)")->required();
+  cmd->add_option("-o,--output", args->output, "OUT.bvh or OUT.csv")->required();
+  auto* ft = cmd->add_option("--frame-time", args->frame_time_s,
+                             "Seconds between frames (default: the source's)")
+                 ->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", args->fps, "Frames per second (default: the source's)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(ft);
+  cmd->add_option("--start", args->start_s, "Time of the first frame, s (default: the source's)");
+  cmd->add_option("--end", args->end_s,
+                  "Time of the last frame, s (default: the source's last sample)");
+  return cmd;
+}
+
+int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
+  const bool to_bvh = EndsWith(args.output, ".bvh");
+  if (!to_bvh && !EndsWith(args.output, ".csv")) {
+    err << "keyfit bake: -o " << args.output << ": the output must end in .bvh or .csv\n";
+    return kExitUsage;
+  }
+  KeyFile file;
+  try {
+    file = ReadKeyFile(args.input);
+  } catch (const std::exception& e) {
+    err << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const SourceInfo& src = file.source;
+  const bool resample = args.frame_time_s > 0 || args.fps > 0 || args.start_s || args.end_s;
+
+  // The sample times: the source's own, or a uniform grid from the options.
+  std::vector<double> times;
+  double frame_time = args.frame_time_s > 0 ? args.frame_time_s
+                      : args.fps > 0        ? 1.0 / args.fps
+                                            : src.frame_time_s;
+  if (!resample && src.frame_time_s == 0 && !src.times_s.empty()) {
+    if (to_bvh) {
+      err << "keyfit bake: " << args.input
+          << ": the source's sample times are not uniform; give --frame-time or --fps for BVH\n";
+      return kExitUsage;
+    }
+    times = src.times_s;
+  } else {
+    if (!(frame_time > 0)) {
+      err << "keyfit bake: " << args.input << ": no frame time in the file; give --frame-time\n";
+      return kExitUsage;
+    }
+    const double start = args.start_s ? *args.start_s : src.start_time_s;
+    const double source_end =
+        !src.times_s.empty() ? src.times_s.back()
+                             : src.start_time_s + static_cast<double>(src.frame_count ? src.frame_count - 1 : 0) *
+                                                      src.frame_time_s;
+    const double end = args.end_s ? *args.end_s : source_end;
+    if (!(end >= start) || !std::isfinite(start) || !std::isfinite(end)) {
+      err << "keyfit bake: --end " << end << " is before --start " << start << "\n";
+      return kExitUsage;
+    }
+    std::size_t frames;
+    if (!resample && src.frame_count > 0) {
+      frames = src.frame_count;
+    } else {
+      const double n = std::floor((end - start) / frame_time + 1e-9) + 1;
+      if (n > 1e8) {
+        err << "keyfit bake: " << n << " frames is more than keyfit bakes (100 million)\n";
+        return kExitUsage;
+      }
+      frames = static_cast<std::size_t>(n);
+    }
+    times.resize(frames);
+    for (std::size_t f = 0; f < frames; ++f)
+      times[f] = start + static_cast<double>(f) * frame_time;
+  }
+
+  // Channel order of the output: the skeleton's for BVH, the file's for CSV.
+  std::vector<std::size_t> order;
+  if (to_bvh) {
+    if (src.skeleton.empty()) {
+      err << "keyfit bake: " << args.input
+          << ": no skeleton in the keyframe file (its source was not a BVH); bake to .csv\n";
+      return kExitUsage;
+    }
+    std::unordered_map<std::string, std::size_t> by_name;
+    for (std::size_t c = 0; c < file.clip.size(); ++c) by_name.emplace(file.clip.infos[c].name, c);
+    for (const ChannelInfo& info : BvhChannelInfos(src.skeleton)) {
+      const auto it = by_name.find(info.name);
+      if (it == by_name.end()) {
+        err << args.input << ": the skeleton's channel '" << info.name
+            << "' has no keyframe channel\n";
+        return kExitBadInput;
+      }
+      order.push_back(it->second);
+    }
+  } else {
+    for (std::size_t c = 0; c < file.clip.size(); ++c) order.push_back(c);
+  }
+
+  // Evaluate frame by frame with one sampler, then lay the values out in the output's order.
+  ClipSampler sampler(file.clip);
+  Pose pose;
+  std::vector<double> values(times.size() * order.size());
+  for (std::size_t f = 0; f < times.size(); ++f) {
+    sampler.Evaluate(times[f], pose);
+    for (std::size_t c = 0; c < order.size(); ++c) values[f * order.size() + c] = pose.values[order[c]];
+  }
+  try {
+    if (to_bvh) {
+      WriteBvh(args.output, src.skeleton, frame_time, values.data(), times.size(), {args.input});
+    } else {
+      std::vector<std::string> names;
+      for (std::size_t c : order) names.push_back(file.clip.infos[c].name);
+      WriteCsv(args.output, names, times, values.data(), {args.input});
+    }
+  } catch (const IoError& e) {
+    err << e.what() << "\n";
+    return kExitWriteFailed;
+  }
+  out << fmt::format("{}: {} frames x {} channels", args.output, times.size(), order.size());
+  if (frame_time > 0 && (resample || src.frame_time_s > 0))
+    out << fmt::format(" at {:g} fps", 1.0 / frame_time);
+  out << "\n";
+  return kExitOk;
+}
+
+}  // namespace keyfit::cli

@@ -1,0 +1,60 @@
+// The keyfit subcommands. Each has a plain options struct, a function that registers it on the
+// app, and a function that runs it and returns the exit code (see cli/common.h).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli/common.h"
+#include "fit/fitter.h"
+
+namespace keyfit::cli {
+
+struct FitArgs {
+  std::vector<std::string> inputs;
+  std::string output;
+  double frame_time_s = 0;  // for a CSV without a time column
+  ToleranceArgs tolerance;
+  KeyMode keys = KeyMode::kPerChannel;
+  TangentMode tangents = TangentMode::kBroken;
+  int threads = 0;
+  std::string report;
+  bool quiet = false;
+  bool no_polish = false;
+};
+CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
+int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
+
+struct BakeArgs {
+  std::string input;
+  std::string output;
+  double frame_time_s = 0;
+  double fps = 0;
+  std::optional<double> start_s, end_s;
+};
+CLI::App* RegisterBake(CLI::App& app, BakeArgs* args);
+int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err);
+
+struct VerifyArgs {
+  std::string input;
+  std::string keys;
+  double frame_time_s = 0;
+  ToleranceArgs tolerance;
+  std::string report;
+  bool quiet = false;
+};
+CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args);
+int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err);
+
+struct InfoArgs {
+  std::string input;
+  double frame_time_s = 0;
+};
+CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
+int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);
+
+}  // namespace keyfit::cli

@@ -1,0 +1,73 @@
+// What the keyfit subcommands share: exit codes, tolerance options, reports, progress.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstddef>
+#include <iosfwd>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "fit/measure.h"
+#include "fit/tolerance.h"
+
+namespace keyfit::cli {
+
+// Documented in README.md ("Exit codes").
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitOutsideTolerance = 1,  // verify (or a fit check) found a sample outside tolerance
+  kExitUsage = 2,             // bad command line
+  kExitBadInput = 3,          // an input that cannot be read or is malformed
+  kExitWriteFailed = 4,       // an output that cannot be written
+};
+
+// A usage error found after parsing (an inconsistent combination of options).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ToleranceArgs {
+  double rotation_deg = 0.5;
+  double position = 0.1;
+  std::vector<std::string> overrides;  // PATTERN=VALUE
+
+  ToleranceOptions ToOptions() const;  // throws UsageError
+};
+void AddToleranceOptions(CLI::App* app, ToleranceArgs* args);
+
+// One line per file: channels, frames, keys, worst error against tolerance, time (if >= 0).
+void PrintSummary(std::ostream& out, const std::string& name, const FitReport& report,
+                  double seconds);
+// The `count` worst channels, worst first (by error / tolerance).
+void PrintWorstChannels(std::ostream& out, const FitReport& report, std::size_t count);
+
+struct FileReport {
+  std::string input, output;
+  FitReport report;
+};
+// The --report JSON (format in README.md, "The report file").
+std::string FormatReportJson(const std::vector<FileReport>& files, const std::string& command);
+
+// A progress bar on stderr, drawn only when stderr is a terminal; safe from worker threads.
+class Progress {
+ public:
+  Progress(std::ostream& err, bool enabled);
+  ~Progress();
+  void Update(const std::string& label, std::size_t done, std::size_t total);
+  void Clear();
+
+ private:
+  std::ostream& err_;
+  bool enabled_;
+  bool drawn_ = false;
+  std::mutex mutex_;
+};
+bool StderrIsTerminal();
+
+// A human name for a file: its path as given.
+std::string DisplayName(const std::string& path);
+
+}  // namespace keyfit::cli

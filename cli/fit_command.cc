@@ -1,0 +1,183 @@
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <ostream>
+
+#include "cli/commands.h"
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/keyfile.h"
+#include "io/sampled.h"
+
+namespace keyfit::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct OutsideTolerance : std::runtime_error {
+  explicit OutsideTolerance(FitReport r)
+      : std::runtime_error("outside tolerance"), report(std::move(r)) {}
+  FitReport report;
+};
+
+std::string KeyFileName(const std::string& input) {
+  return fs::path(input).stem().string() + ".keys.json";
+}
+
+}  // namespace
+
+CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "Fit keyframe channels to sampled data (BVH or CSV) within tolerance");
+  cmd->add_option("INPUT", args->inputs, "BVH or CSV files to fit")->required();
+  cmd->add_option("-o,--output", args->output,
+                  "The keyframe file (one input), or a directory for NAME.keys.json (several)")
+      ->required();
+  cmd->add_option("--frame-time", args->frame_time_s,
+                  "Seconds between rows, for a CSV without a time column")
+      ->check(CLI::PositiveNumber);
+  AddToleranceOptions(cmd, &args->tolerance);
+  cmd->add_option("--keys", args->keys,
+                  "per-channel: each channel its own key times; per-joint: the channels of a "
+                  "joint share key times")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, KeyMode>{{"per-channel", KeyMode::kPerChannel},
+                                         {"per-joint", KeyMode::kPerJoint}},
+          CLI::ignore_case))
+      ->default_str("per-channel");
+  cmd->add_option("--tangents", args->tangents,
+                  "broken: in and out slopes fitted apart (continuous value); smooth: one slope "
+                  "per key (continuous slope too, more keys)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, TangentMode>{{"broken", TangentMode::kBroken},
+                                             {"smooth", TangentMode::kSmooth}},
+          CLI::ignore_case))
+      ->default_str("broken");
+  cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
+  cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");
+  cmd->add_flag("--no-polish", args->no_polish,
+                "Skip the joint least-squares pass (step 5): a little faster, same keys");
+  return cmd;
+}
+
+int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
+  FitOptions options;
+  std::vector<std::string> outputs;
+  try {
+    options.tolerance = args.tolerance.ToOptions();
+    if (args.inputs.size() == 1 && !fs::is_directory(args.output)) {
+      outputs.push_back(args.output);
+    } else {
+      std::error_code ec;
+      if (fs::exists(args.output, ec) && !fs::is_directory(args.output, ec))
+        throw UsageError("-o " + args.output + ": with several inputs, the output must be a directory");
+      std::map<std::string, std::string> seen;
+      for (const std::string& in : args.inputs) {
+        const std::string name = KeyFileName(in);
+        const auto [it, fresh] = seen.emplace(name, in);
+        if (!fresh)
+          throw UsageError(in + " and " + it->second + " would both be written to " + name);
+        outputs.push_back((fs::path(args.output) / name).string());
+      }
+    }
+  } catch (const UsageError& e) {
+    err << "keyfit fit: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  options.keys = args.keys;
+  options.tangents = args.tangents;
+  options.threads = args.threads;
+  options.polish = !args.no_polish;
+
+  if (outputs.size() > 1 || fs::is_directory(args.output)) {
+    std::error_code ec;
+    fs::create_directories(args.output, ec);
+    if (ec) {
+      err << "keyfit fit: " << args.output << ": cannot create the directory: " << ec.message()
+          << "\n";
+      return kExitWriteFailed;
+    }
+  }
+
+  Progress progress(err, StderrIsTerminal() && !args.quiet);
+  std::vector<FileReport> reports;
+  int code = kExitOk;
+  for (std::size_t i = 0; i < args.inputs.size(); ++i) {
+    const std::string& input = args.inputs[i];
+    const std::string label = args.inputs.size() > 1
+                                  ? fmt::format("[{}/{}] {}", i + 1, args.inputs.size(), input)
+                                  : input;
+    const auto start = std::chrono::steady_clock::now();
+    SampledClip samples;
+    Clip clip;
+    try {
+      samples = ReadSampled(input, args.frame_time_s);
+      options.progress = [&](std::size_t done, std::size_t total) {
+        progress.Update(label, done, total);
+      };
+      clip = FitClip(samples, options);
+    } catch (const ParseError& e) {
+      progress.Clear();
+      err << e.what() << "\n";
+      code = std::max<int>(code, kExitBadInput);
+      continue;
+    } catch (const IoError& e) {
+      progress.Clear();
+      err << e.what() << "\n";
+      code = std::max<int>(code, kExitBadInput);
+      continue;
+    } catch (const std::invalid_argument& e) {
+      progress.Clear();
+      err << "keyfit fit: " << e.what() << "\n";
+      code = std::max<int>(code, kExitBadInput);
+      continue;
+    }
+    progress.Clear();
+    KeyFile file{DescribeSource(samples), std::move(clip)};
+    FileReport fr{input, outputs[i], {}};
+    try {
+      // The promise is checked on the file as written, read back, before it replaces OUT.
+      WriteKeyFile(outputs[i], file, args.inputs, [&](const std::string& temporary) {
+        const KeyFile back = ReadKeyFile(temporary);
+        fr.report = MeasureFit(back.clip, samples, options.tolerance);
+        if (!fr.report.within()) throw OutsideTolerance(fr.report);
+      });
+    } catch (const OutsideTolerance& e) {
+      err << outputs[i] << ": not written: the fit is outside tolerance\n";
+      PrintWorstChannels(err, e.report, 5);
+      code = std::max<int>(code, kExitOutsideTolerance);
+      continue;
+    } catch (const IoError& e) {
+      err << e.what() << "\n";
+      code = std::max<int>(code, kExitWriteFailed);
+      continue;
+    } catch (const ParseError& e) {
+      err << e.what() << "\n";
+      code = std::max<int>(code, kExitWriteFailed);
+      continue;
+    }
+    fr.report.fit_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!args.quiet) {
+      PrintSummary(out, input, fr.report, fr.report.fit_seconds);
+      PrintWorstChannels(out, fr.report, 5);
+    }
+    reports.push_back(std::move(fr));
+  }
+  if (!args.report.empty()) {
+    try {
+      WriteFileAtomically(args.report, FormatReportJson(reports, "fit"), args.inputs);
+    } catch (const IoError& e) {
+      err << e.what() << "\n";
+      code = std::max<int>(code, kExitWriteFailed);
+    }
+  }
+  return code;
+}
+
+}  // namespace keyfit::cli

@@ -1,0 +1,104 @@
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <ostream>
+
+#include "cli/commands.h"
+#include "io/error.h"
+#include "io/keyfile.h"
+#include "io/sampled.h"
+
+namespace keyfit::cli {
+namespace {
+
+std::string Rate(double frame_time) {
+  return frame_time > 0 ? fmt::format("{:g} s ({:.6g} fps)", frame_time, 1.0 / frame_time)
+                        : std::string("not uniform");
+}
+
+void PrintSkeleton(std::ostream& out, const Skeleton& skeleton) {
+  std::size_t joints = 0, end_sites = 0, roots = 0;
+  std::map<std::string, std::size_t> orders;
+  for (const Joint& j : skeleton.joints) {
+    if (j.end_site) {
+      ++end_sites;
+      continue;
+    }
+    ++joints;
+    if (j.parent < 0) ++roots;
+    const std::string order = Skeleton::RotationOrder(j);
+    if (!order.empty()) ++orders[order];
+  }
+  out << fmt::format("joints: {} ({} root{}, {} end site{})\n", joints, roots,
+                     roots == 1 ? "" : "s", end_sites, end_sites == 1 ? "" : "s");
+  std::string text;
+  for (const auto& [order, count] : orders)
+    text += fmt::format("{}{} ({} joint{})", text.empty() ? "" : ", ", order, count,
+                        count == 1 ? "" : "s");
+  out << "rotation orders: " << (text.empty() ? "none" : text) << "\n";
+}
+
+void PrintSampled(std::ostream& out, const SampledClip& s) {
+  std::size_t rotations = 0;
+  for (const ChannelInfo& i : s.infos) rotations += i.is_rotation() || i.unit == "deg";
+  out << "format: " << (s.format == SampleFormat::kBvh ? "BVH" : "CSV") << "\n";
+  if (!s.skeleton.empty()) PrintSkeleton(out, s.skeleton);
+  out << fmt::format("channels: {} ({} rotation, {} other)\n", s.channels(), rotations,
+                     s.channels() - rotations);
+  out << fmt::format("frames: {}\n", s.frames());
+  out << "frame time: " << Rate(s.frame_time_s) << "\n";
+  if (s.frames() > 0)
+    out << fmt::format("time: {:g} to {:g} s ({:g} s)\n", s.times_s.front(), s.times_s.back(),
+                       s.times_s.back() - s.times_s.front());
+}
+
+void PrintKeyFile(std::ostream& out, const KeyFile& f) {
+  const SourceInfo& src = f.source;
+  out << fmt::format("format: keyfit keyframe file, version {}\n", kKeyFileVersion);
+  out << fmt::format("source: {} ({}), {} frames, frame time {}\n", src.file,
+                     src.format == SampleFormat::kBvh ? "BVH" : "CSV", src.frame_count,
+                     Rate(src.frame_time_s));
+  if (!src.skeleton.empty()) PrintSkeleton(out, src.skeleton);
+  std::size_t min_keys = f.clip.size() ? SIZE_MAX : 0, max_keys = 0;
+  for (const Channel& c : f.clip.channels) {
+    min_keys = std::min(min_keys, c.size());
+    max_keys = std::max(max_keys, c.size());
+  }
+  out << fmt::format("channels: {}, keys: {} ({} to {} per channel)\n", f.clip.size(),
+                     f.clip.KeyCount(), min_keys, max_keys);
+  out << fmt::format("  {:<36} {:>6} {:>8}  {}\n", "channel", "keys", "unit", "extrapolation");
+  for (std::size_t c = 0; c < f.clip.size(); ++c) {
+    const Channel& ch = f.clip.channels[c];
+    out << fmt::format("  {:<36} {:>6} {:>8}  {}/{}\n", f.clip.infos[c].name, ch.size(),
+                       f.clip.infos[c].unit, ToString(ch.pre()), ToString(ch.post()));
+  }
+}
+
+}  // namespace
+
+CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
+  CLI::App* cmd = app.add_subcommand(
+      "info", "Describe a BVH, CSV or keyframe file: joints, channels, frames, rates, keys");
+  cmd->add_option("FILE", args->input, "A .bvh, .csv or .json (keyframe) file")->required();
+  cmd->add_option("--frame-time", args->frame_time_s,
+                  "Seconds between rows, for a CSV without a time column")
+      ->check(CLI::PositiveNumber);
+  return cmd;
+}
+
+int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err) {
+  try {
+    if (IsKeyFilePath(args.input)) {
+      PrintKeyFile(out, ReadKeyFile(args.input));
+    } else {
+      PrintSampled(out, ReadSampled(args.input, args.frame_time_s));
+    }
+  } catch (const std::exception& e) {
+    err << e.what() << "\n";
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace keyfit::cli

@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(keyfit_tests
+  fit/channel_test.cc
+  fit/clip_test.cc
+  fit/fitter_test.cc
+  fit/tolerance_test.cc
+  io/bvh_test.cc
+  io/csv_test.cc
+  io/keyfile_test.cc
+  io/mocap_test.cc
+  test_util.cc)
+target_include_directories(keyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(keyfit_tests PRIVATE -Wall -Wextra)
+target_link_libraries(keyfit_tests PRIVATE keyfit GTest::gtest GTest::gtest_main)
+target_compile_definitions(keyfit_tests PRIVATE
+  KEYFIT_TESTDATA="${PROJECT_SOURCE_DIR}/testdata"
+  KEYFIT_MOCAP="${PROJECT_SOURCE_DIR}/../shared/mocap")
+gtest_discover_tests(keyfit_tests DISCOVERY_TIMEOUT 60)
+
+# The command, run as users run it: exit codes and the exact text of the main messages.
+add_test(NAME cli COMMAND ${CMAKE_COMMAND}
+  -DKEYFIT=$<TARGET_FILE:keyfit_cli>
+  -DTESTDATA=${PROJECT_SOURCE_DIR}/testdata
+  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_work
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.cmake)
