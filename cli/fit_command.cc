@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <map>
+#include <string>
 #include <ostream>
 
 #include "cli/commands.h"
@@ -42,19 +43,13 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   cmd->add_option("--keys", args->keys,
                   "per-channel: each channel its own key times; per-joint: the channels of a "
                   "joint share key times")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, KeyMode>{{"per-channel", KeyMode::kPerChannel},
-                                         {"per-joint", KeyMode::kPerJoint}},
-          CLI::ignore_case))
-      ->default_str("per-channel");
+      ->check(CLI::IsMember({"per-channel", "per-joint"}))
+      ->capture_default_str();
   cmd->add_option("--tangents", args->tangents,
                   "broken: in and out slopes fitted apart (continuous value); smooth: one slope "
                   "per key (continuous slope too, more keys)")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, TangentMode>{{"broken", TangentMode::kBroken},
-                                             {"smooth", TangentMode::kSmooth}},
-          CLI::ignore_case))
-      ->default_str("broken");
+      ->check(CLI::IsMember({"broken", "smooth"}))
+      ->capture_default_str();
   cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
@@ -89,8 +84,8 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
     err << "keyfit fit: " << e.what() << "\n";
     return kExitUsage;
   }
-  options.keys = args.keys;
-  options.tangents = args.tangents;
+  options.keys = args.keys == "per-joint" ? KeyMode::kPerJoint : KeyMode::kPerChannel;
+  options.tangents = args.tangents == "smooth" ? TangentMode::kSmooth : TangentMode::kBroken;
   options.threads = args.threads;
   options.polish = !args.no_polish;
 

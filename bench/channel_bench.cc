@@ -1,0 +1,106 @@
+// Channel and clip playback. Items are channel-samples.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "fit/clip.h"
+
+namespace keyfit {
+namespace {
+
+Channel MakeChannel(std::mt19937_64& rng, int keys, double span_s) {
+  std::uniform_real_distribution<double> v(-90, 90), jitter(0.5, 1.5);
+  std::vector<Keyframe> k(keys);
+  double t = 0;
+  for (Keyframe& key : k) {
+    key.time_s = t;
+    t += span_s * jitter(rng);
+    key.value = v(rng);
+    key.in_rule = key.out_rule = TangentRule::kSmooth;
+  }
+  return Channel(k);
+}
+
+void BM_ChannelEvaluateRandom(benchmark::State& state) {
+  std::mt19937_64 rng(1);
+  const Channel c = MakeChannel(rng, 1000, 0.1);
+  std::uniform_real_distribution<double> u(c.start_time_s(), c.end_time_s());
+  std::vector<double> times(1 << 14);
+  for (double& t : times) t = u(rng);
+  std::size_t i = 0;
+  double sum = 0;
+  for (auto _ : state) {
+    sum += c.Evaluate(times[i]);
+    i = (i + 1) & (times.size() - 1);
+  }
+  benchmark::DoNotOptimize(sum);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ChannelEvaluateRandom);
+
+void BM_ChannelEvaluateSequential(benchmark::State& state) {
+  std::mt19937_64 rng(1);
+  const Channel c = MakeChannel(rng, 1000, 0.1);
+  // Playback at 120 fps: about 12 samples a span.
+  std::vector<double> times;
+  for (double t = c.start_time_s(); t < c.end_time_s(); t += 1.0 / 120) times.push_back(t);
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    ChannelCursor cursor;
+    double sum = 0;
+    for (double t : times) sum += c.Evaluate(t, cursor);
+    benchmark::DoNotOptimize(sum);
+    samples += times.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_ChannelEvaluateSequential);
+
+struct PlaybackFixture {
+  Clip clip;
+  std::size_t frames = 0;
+  double frame_time = 1.0 / 120;
+  PlaybackFixture() {
+    std::mt19937_64 rng(2);
+    for (int c = 0; c < 100; ++c) {
+      clip.channels.push_back(MakeChannel(rng, 100, 0.1));
+      clip.infos.push_back(InfoFromName("c" + std::to_string(c)));
+    }
+    frames = static_cast<std::size_t>(9.0 / frame_time);
+  }
+};
+
+void BM_ClipBakeSequential(benchmark::State& state) {
+  const PlaybackFixture fx;
+  PoseArray poses(fx.frames, fx.clip.size(), fx.frame_time);
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    ClipSampler sampler(fx.clip);
+    for (std::size_t f = 0; f < fx.frames; ++f) sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
+    benchmark::DoNotOptimize(poses.values().data());
+    samples += fx.frames * fx.clip.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_ClipBakeSequential);
+
+void BM_DensePosePlayback(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PoseArray poses = Bake(fx.clip, fx.frame_time, fx.frames);
+  Pose pose;
+  pose.values.resize(poses.channels());
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    for (std::size_t f = 0; f < poses.frames(); ++f) {
+      poses.CopyFrame(f, pose);
+      benchmark::DoNotOptimize(pose.values.data());
+      benchmark::ClobberMemory();
+    }
+    samples += poses.frames() * poses.channels();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_DensePosePlayback);
+
+}  // namespace
+}  // namespace keyfit

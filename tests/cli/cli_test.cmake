@@ -1,0 +1,149 @@
+# Runs the built keyfit as a user would and checks exit codes and the exact text of the main
+# messages. Invoked by ctest: cmake -DKEYFIT=... -DTESTDATA=... -DWORK=... -P cli_test.cmake
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+set(failures 0)
+
+# run(NAME EXIT CODE [STDOUT regex] [STDERR regex] ARGS ...): run keyfit in testdata/.
+function(run name expected_code)
+  cmake_parse_arguments(R "" "STDOUT;STDERR;STDERR_EXACT" "ARGS" ${ARGN})
+  execute_process(COMMAND "${KEYFIT}" ${R_ARGS} WORKING_DIRECTORY "${TESTDATA}"
+                  RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  set(ok TRUE)
+  if(NOT code EQUAL expected_code)
+    message("FAIL ${name}: exit ${code}, expected ${expected_code}")
+    set(ok FALSE)
+  endif()
+  if(DEFINED R_STDOUT AND NOT out MATCHES "${R_STDOUT}")
+    message("FAIL ${name}: stdout does not match '${R_STDOUT}'")
+    set(ok FALSE)
+  endif()
+  if(DEFINED R_STDERR AND NOT err MATCHES "${R_STDERR}")
+    message("FAIL ${name}: stderr does not match '${R_STDERR}'")
+    set(ok FALSE)
+  endif()
+  if(DEFINED R_STDERR_EXACT AND NOT err STREQUAL "${R_STDERR_EXACT}\n")
+    message("FAIL ${name}: stderr is not exactly '${R_STDERR_EXACT}'")
+    set(ok FALSE)
+  endif()
+  if(NOT ok)
+    message("  stdout: ${out}\n  stderr: ${err}")
+    math(EXPR n "${failures} + 1")
+    set(failures ${n} PARENT_SCOPE)
+  else()
+    message("ok   ${name}")
+  endif()
+endfunction()
+
+function(expect_missing name path)
+  if(EXISTS "${path}")
+    message("FAIL ${name}: ${path} exists")
+    math(EXPR n "${failures} + 1")
+    set(failures ${n} PARENT_SCOPE)
+  else()
+    message("ok   ${name}")
+  endif()
+endfunction()
+
+# --- usage ------------------------------------------------------------------------------------
+run(help 0 STDOUT "fit.*bake.*verify.*info" ARGS --help)
+run(fit_help 0 STDOUT "--rotation-tolerance FLOAT:POSITIVE=0.5.*--keys TEXT:\\{per-channel,per-joint\\}=per-channel" ARGS fit --help)
+run(no_subcommand 2 STDERR "A subcommand is required" ARGS)
+run(fit_needs_output 2 STDERR "--output is required" ARGS fit walk.bvh)
+run(bad_keys_mode 2 STDERR "--keys" ARGS fit walk.bvh -o ${WORK}/x.json --keys per-bone)
+run(bad_tolerance 2 STDERR_EXACT "keyfit fit: --tolerance: expected PATTERN=VALUE, got 'Hips'"
+    ARGS fit walk.bvh -o ${WORK}/x.json --tolerance Hips)
+run(negative_tolerance 2 STDERR "--rotation-tolerance" ARGS fit walk.bvh -o ${WORK}/x.json
+    --rotation-tolerance -1)
+run(bake_bad_extension 2 STDERR_EXACT
+    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh or .csv"
+    ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
+
+# --- bad input: exit 3, the file and line named, nothing written ------------------------------
+run(fit_bad_row 3 STDERR_EXACT "bad/row_too_short.bvh:20:1: expected 9 values, got 7"
+    ARGS fit bad/row_too_short.bvh -o ${WORK}/bad.keys.json)
+expect_missing(fit_bad_row_writes_nothing "${WORK}/bad.keys.json")
+run(fit_missing_file 3 STDERR_EXACT "nope.bvh: cannot open: No such file or directory"
+    ARGS fit nope.bvh -o ${WORK}/nope.keys.json)
+run(fit_csv_needs_frame_time 3 STDERR_EXACT
+    "csv/no_time.csv:1:1: no 'time' column: give the frame time (--frame-time SECONDS)"
+    ARGS fit csv/no_time.csv -o ${WORK}/no_time.keys.json)
+run(info_bad_json 3 STDERR "^bad/invalid_json.keys.json:4:16: invalid JSON: "
+    ARGS info bad/invalid_json.keys.json)
+run(verify_future_version 3 STDERR_EXACT
+    "bad/future_version.keys.json: version: version 2 is not supported (this keyfit reads 1)"
+    ARGS verify csv/nonuniform.csv bad/future_version.keys.json)
+run(fit_refuses_input_as_output 4 STDERR "refusing to write over the input file"
+    ARGS fit csv/nonuniform.csv -o csv/nonuniform.csv)
+
+# --- fit, verify, bake, info on the example walk ---------------------------------------------
+run(fit_walk 0
+    STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.5 deg \\([A-Za-z.]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
+    ARGS fit walk.bvh -o ${WORK}/walk.keys.json --report ${WORK}/walk.report.json)
+run(fit_walk_quiet 0 STDOUT "^$" ARGS fit walk.bvh -o ${WORK}/walk2.keys.json -q --threads 1)
+file(READ "${WORK}/walk.keys.json" a)
+file(READ "${WORK}/walk2.keys.json" b)
+if(NOT a STREQUAL b)
+  message("FAIL fit_same_output_any_threads")
+  math(EXPR failures "${failures} + 1")
+else()
+  message("ok   fit_same_output_any_threads")
+endif()
+file(READ "${WORK}/walk.report.json" report)
+string(JSON within GET "${report}" within)
+string(JSON nchan LENGTH "${report}" files 0 channels)
+if(NOT within STREQUAL "ON" AND NOT within STREQUAL "true" OR NOT nchan EQUAL 48)
+  message("FAIL report_json: within=${within} channels=${nchan}")
+  math(EXPR failures "${failures} + 1")
+else()
+  message("ok   report_json")
+endif()
+run(verify_walk 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/walk.keys.json)
+run(verify_walk_tighter 1 STDERR "OUTSIDE tolerance"
+    ARGS verify walk.bvh ${WORK}/walk.keys.json --rotation-tolerance 0.05)
+run(bake_walk 0 STDOUT "walk.baked.bvh: 480 frames x 48 channels at 120[0-9.]* fps"
+    ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk.baked.bvh)
+run(verify_baked_against_keys 0 STDOUT "within tolerance"
+    ARGS verify ${WORK}/walk.baked.bvh ${WORK}/walk.keys.json --rotation-tolerance 1e-5
+    --position-tolerance 1e-5)
+run(info_baked 0 STDOUT "joints: 15 \\(1 root, 5 end sites\\)\nrotation orders: ZXY \\(15 joints\\)\nchannels: 48 \\(45 rotation, 3 other\\)\nframes: 480\n"
+    ARGS info ${WORK}/walk.baked.bvh)
+run(bake_csv_resampled 0 STDOUT "walk.csv: 121 frames x 48 channels at 30 fps"
+    ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk.csv --fps 30 --start 0 --end 4)
+run(info_keys 0 STDOUT "source: walk.bvh \\(BVH\\), 480 frames.*channels: 48, keys: [0-9]+"
+    ARGS info ${WORK}/walk.keys.json)
+run(fit_per_joint 0 STDOUT "within tolerance"
+    ARGS fit walk.bvh -o ${WORK}/walk.joint.keys.json --keys per-joint --tangents smooth)
+
+# --- several inputs into a directory, CSV with and without time ------------------------------
+run(fit_many 0 STDOUT "csv/quoted_crlf.csv: 3 channels.*csv/nonuniform.csv: 2 channels"
+    ARGS fit csv/quoted_crlf.csv csv/nonuniform.csv -o ${WORK}/many)
+if(NOT EXISTS "${WORK}/many/quoted_crlf.keys.json" OR NOT EXISTS "${WORK}/many/nonuniform.keys.json")
+  message("FAIL fit_many_outputs")
+  math(EXPR failures "${failures} + 1")
+else()
+  message("ok   fit_many_outputs")
+endif()
+run(fit_many_same_name 2 STDERR "would both be written to walk.keys.json"
+    ARGS fit walk.bvh ./walk.bvh -o ${WORK}/dup)
+run(fit_csv_frame_time 0 STDOUT "within tolerance"
+    ARGS fit csv/no_time.csv --frame-time 0.5 -o ${WORK}/no_time.keys.json)
+run(bake_nonuniform_csv 0 STDOUT "5 frames x 2 channels"
+    ARGS bake ${WORK}/many/nonuniform.keys.json -o ${WORK}/nonuniform.csv)
+run(bake_nonuniform_needs_rate_for_bvh 2 STDERR "no skeleton|not uniform"
+    ARGS bake ${WORK}/many/nonuniform.keys.json -o ${WORK}/nonuniform.bvh)
+run(verify_csv 0 STDOUT "within tolerance" ARGS verify csv/nonuniform.csv ${WORK}/many/nonuniform.keys.json)
+
+# An existing output is replaced only by a complete new one: a failed fit leaves it alone.
+file(WRITE "${WORK}/keep.keys.json" "previous")
+run(fit_failure_keeps_output 3 STDERR "bad/ragged.csv:3:1"
+    ARGS fit bad/ragged.csv -o ${WORK}/keep.keys.json)
+file(READ "${WORK}/keep.keys.json" kept)
+if(NOT kept STREQUAL "previous")
+  message("FAIL fit_failure_keeps_output_content")
+  math(EXPR failures "${failures} + 1")
+endif()
+
+if(failures GREATER 0)
+  message(FATAL_ERROR "${failures} CLI checks failed")
+endif()

@@ -1,0 +1,314 @@
+#include "fit/fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "fit/detail/ceres_polish.h"
+#include "fit/detail/local_fit.h"
+#include "io/keyfile.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+using testing::MakeClip;
+using testing::SmoothSignal;
+using testing::UniformTimes;
+using testing::WorstRatio;
+
+FitOptions Options(double rot = 0.5, double pos = 0.1) {
+  FitOptions o;
+  o.tolerance.rotation_deg = rot;
+  o.tolerance.position = pos;
+  o.threads = 1;
+  return o;
+}
+
+// --- errors first ---------------------------------------------------------------------------
+
+TEST(FitterTest, RejectsEmptyInputAndBadTolerances) {
+  SampledClip empty = MakeClip({"a"}, {{}}, {}, 0.1);
+  EXPECT_THROW(FitClip(empty, Options()), std::invalid_argument);
+  SampledClip one = MakeClip({"a"}, {{1.0}}, {0.0}, 0.1);
+  EXPECT_THROW(FitClip(one, Options(0.5, 0)), std::invalid_argument);
+  EXPECT_THROW(FitClip(one, Options(-1, 0.1)), std::invalid_argument);
+}
+
+// --- the simplest cases ---------------------------------------------------------------------
+
+TEST(FitterTest, ConstantAndBandLimitedChannelsBecomeOneKey) {
+  const auto t = UniformTimes(200, 1.0 / 60);
+  std::vector<double> constant(200, 4.25), band(200);
+  for (std::size_t i = 0; i < band.size(); ++i) band[i] = 3 + 0.09 * std::sin(i * 0.7);
+  const SampledClip s = MakeClip({"c", "band"}, {constant, band}, t, 1.0 / 60);
+  const Clip clip = FitClip(s, Options());
+  EXPECT_EQ(clip.channels[0].size(), 1u);
+  EXPECT_EQ(clip.channels[1].size(), 1u);
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+}
+
+TEST(FitterTest, RampIsTwoKeysAndOneOrTwoSamplesFit) {
+  const auto t = UniformTimes(300, 0.01);
+  std::vector<double> ramp(300);
+  for (std::size_t i = 0; i < ramp.size(); ++i) ramp[i] = 5 * t[i] - 2;
+  const SampledClip s = MakeClip({"ramp"}, {ramp}, t, 0.01);
+  const Clip clip = FitClip(s, Options());
+  EXPECT_EQ(clip.channels[0].size(), 2u);
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+
+  const SampledClip one = MakeClip({"x"}, {{3.0}}, {0.5}, 0.1);
+  const Clip c1 = FitClip(one, Options());
+  ASSERT_EQ(c1.channels[0].size(), 1u);
+  EXPECT_EQ(c1.channels[0].Evaluate(0.5), 3.0);
+
+  const SampledClip two = MakeClip({"x"}, {{0.0, 10.0}}, {0.0, 0.1}, 0.1);
+  const Clip c2 = FitClip(two, Options());
+  EXPECT_LE(WorstRatio(c2, two, 0.5, 0.1), 1.0);
+  EXPECT_LE(c2.channels[0].size(), 2u);
+}
+
+// --- property tests over fixed seeds ----------------------------------------------------------
+
+struct Case {
+  const char* kind;
+  std::size_t frames;
+};
+
+SampledClip MakeSignal(const Case& c, std::uint64_t seed, bool nonuniform) {
+  std::mt19937_64 rng(seed);
+  std::vector<double> t;
+  if (nonuniform) {
+    std::uniform_real_distribution<double> dt(0.002, 0.03);
+    double x = 0;
+    for (std::size_t i = 0; i < c.frames; ++i) t.push_back(x += dt(rng));
+  } else {
+    t = UniformTimes(c.frames, 1.0 / 120);
+  }
+  std::normal_distribution<double> noise(0, 0.05);
+  std::vector<double> rot(c.frames), pos(c.frames);
+  const std::string kind = c.kind;
+  if (kind == "smooth") {
+    rot = SmoothSignal(t, rng, 60, 2);
+    pos = SmoothSignal(t, rng, 10, 1);
+  } else if (kind == "sine") {
+    for (std::size_t i = 0; i < c.frames; ++i) rot[i] = 90 * std::sin(3 * t[i]), pos[i] = std::cos(t[i]);
+  } else if (kind == "steps") {
+    for (std::size_t i = 0; i < c.frames; ++i)
+      rot[i] = 30.0 * static_cast<double>(i * 5 / c.frames), pos[i] = i < c.frames / 2 ? 0 : 50;
+  } else if (kind == "ramp") {
+    for (std::size_t i = 0; i < c.frames; ++i) rot[i] = 100 * t[i], pos[i] = -3 * t[i];
+  } else if (kind == "wrapping") {  // a spin written wrapped into [-180, 180)
+    for (std::size_t i = 0; i < c.frames; ++i)
+      rot[i] = std::remainder(400 * t[i] + 20 * std::sin(5 * t[i]), 360.0), pos[i] = 0;
+  }
+  for (std::size_t i = 0; i < c.frames; ++i) rot[i] += 3 * noise(rng), pos[i] += noise(rng);
+  return MakeClip({"j.Zrotation", "j.Xposition"}, {rot, pos}, t, nonuniform ? 0 : 1.0 / 120);
+}
+
+TEST(FitterPropertyTest, EverySampleWithinToleranceOnManySignals) {
+  const Case cases[] = {{"smooth", 600}, {"sine", 400},    {"steps", 500}, {"ramp", 300},
+                        {"wrapping", 700}, {"smooth", 5000}, {"smooth", 3}, {"sine", 5}};
+  for (const Case& c : cases) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      for (bool nonuniform : {false, true}) {
+        const SampledClip s = MakeSignal(c, seed, nonuniform);
+        for (TangentMode mode : {TangentMode::kBroken, TangentMode::kSmooth}) {
+          FitOptions o = Options(0.5, 0.1);
+          o.tangents = mode;
+          const Clip clip = FitClip(s, o);
+          EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0)
+              << c.kind << " " << c.frames << " seed " << seed << " nonuniform " << nonuniform;
+          // Far fewer keys than samples, except for the tiny channels.
+          if (c.frames >= 300 && std::string(c.kind) != "steps") {
+            EXPECT_LT(clip.KeyCount(), 2 * c.frames / 4) << c.kind;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(FitterPropertyTest, TighterToleranceNeverNeedsFewerKeys) {
+  const SampledClip s = MakeSignal({"smooth", 1200}, 7, false);
+  std::size_t previous = 0;
+  for (double tol : {2.0, 1.0, 0.5, 0.25, 0.1}) {
+    const Clip clip = FitClip(s, Options(tol, tol / 5));
+    EXPECT_LE(WorstRatio(clip, s, tol, tol / 5), 1.0);
+    EXPECT_GE(clip.KeyCount() + 2, previous) << tol;  // allow greedy noise of a key or two
+    previous = clip.KeyCount();
+  }
+}
+
+// A curve made of K Hermite keys, sampled, comes back with at most K keys.
+TEST(FitterPropertyTest, RefitsACurveOfKKeysWithAtMostKKeys) {
+  for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u}) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> v(-40, 40), m(-80, 80), gap(0.3, 0.8);
+    for (TangentMode mode : {TangentMode::kBroken, TangentMode::kSmooth}) {
+      std::vector<Keyframe> keys;
+      double t = 0;
+      const std::size_t K = 4 + seed % 5;
+      for (std::size_t k = 0; k < K; ++k) {
+        Keyframe key;
+        key.time_s = std::round(t * 120) / 120;  // on the sample grid
+        key.value = v(rng);
+        key.in_slope_per_s = m(rng);
+        key.out_slope_per_s = mode == TangentMode::kBroken ? m(rng) : key.in_slope_per_s;
+        key.in_rule = key.out_rule = TangentRule::kFixed;
+        keys.push_back(key);
+        t += gap(rng);
+      }
+      const Channel truth(keys);
+      const std::size_t n = static_cast<std::size_t>(std::round(keys.back().time_s * 120)) + 1;
+      const auto times = UniformTimes(n, 1.0 / 120);
+      std::vector<double> y(n);
+      for (std::size_t i = 0; i < n; ++i) y[i] = truth.Evaluate(times[i]);
+      const SampledClip s = MakeClip({"x"}, {y}, times, 1.0 / 120);
+      FitOptions o = Options(0.5, 0.01);
+      o.tangents = mode;
+      const Clip clip = FitClip(s, o);
+      EXPECT_LE(WorstRatio(clip, s, 0.5, 0.01), 1.0);
+      // Broken tangents (the default) find the curve's own keys or fewer. One slope per key is
+      // harder for the forward placement: it is held to twice K.
+      const std::size_t bound = mode == TangentMode::kBroken ? K : 2 * K;
+      EXPECT_LE(clip.channels[0].size(), bound)
+          << "seed " << seed << (mode == TangentMode::kBroken ? " broken" : " smooth");
+    }
+  }
+}
+
+// --- the optimizer --------------------------------------------------------------------------
+
+TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    std::mt19937_64 rng(seed);
+    const auto t = UniformTimes(400, 1.0 / 100);
+    std::vector<double> y = SmoothSignal(t, rng, 20, 3);
+    std::normal_distribution<double> noise(0, 0.3);
+    for (double& x : y) x += noise(rng);
+    const std::vector<double> key_times = {0, 0.7, 1.3, 2.0, 2.9, t.back()};
+    std::vector<double> v_eigen, m_eigen;
+    detail::SolveLeastSquaresClosedForm(t.data(), y.data(), 0, t.size() - 1, key_times, &v_eigen,
+                                        &m_eigen);
+    detail::CeresFitProblem p;
+    p.t = t.data();
+    p.y = y.data();
+    p.first = 0;
+    p.last = t.size() - 1;
+    p.key_times = key_times;
+    p.power = 1;
+    p.tol = 0.5;
+    std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
+    ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
+    for (std::size_t k = 0; k < key_times.size(); ++k) {
+      EXPECT_NEAR(v[k], v_eigen[k], 1e-6 * (1 + std::fabs(v_eigen[k]))) << "key " << k;
+      EXPECT_NEAR(in[k], m_eigen[k], 1e-6 * (1 + std::fabs(m_eigen[k]))) << "key " << k;
+      EXPECT_EQ(in[k], out[k]);
+    }
+  }
+}
+
+// --- features -------------------------------------------------------------------------------
+
+TEST(FitterTest, ATeleportBecomesOneJumpKey) {
+  const auto t = UniformTimes(400, 1.0 / 100);
+  std::vector<double> y(400);
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::sin(t[i]) + (i >= 250 ? 80.0 : 0.0);
+  const SampledClip s = MakeClip({"root.Xposition"}, {y}, t, 0.01);
+  const Clip clip = FitClip(s, Options());
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+  int jumps = 0;
+  for (const Keyframe& k : clip.channels[0].keys()) {
+    if (!k.has_jump) continue;
+    ++jumps;
+    EXPECT_DOUBLE_EQ(k.time_s, t[250]);
+    EXPECT_NEAR(k.value - k.in_value, 80, 1.0);
+  }
+  EXPECT_EQ(jumps, 1);
+  EXPECT_LE(clip.channels[0].size(), 6u);
+}
+
+TEST(FitterTest, RotationsAreUnwrappedAndMatchModulo360) {
+  const auto t = UniformTimes(600, 1.0 / 120);
+  std::vector<double> wrapped(600);
+  for (std::size_t i = 0; i < wrapped.size(); ++i)
+    wrapped[i] = std::remainder(170 + 60 * t[i], 360.0);  // crosses +180 at t = 1/6 s
+  const SampledClip s = MakeClip({"j.Yrotation"}, {wrapped}, t, 1.0 / 120);
+  const Clip clip = FitClip(s, Options());
+  EXPECT_EQ(clip.channels[0].size(), 2u);  // a ramp, not a jump
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+  EXPECT_NEAR(clip.channels[0].Evaluate(t.back()), 170 + 60 * t.back(), 0.5);
+  const std::vector<double> back = UnwrapDegrees({170, -170, -150, 179, -179});
+  EXPECT_EQ(back, (std::vector<double>{170, 190, 210, 179, 181}));
+}
+
+TEST(FitterTest, PerJointModeSharesKeyTimes) {
+  const auto t = UniformTimes(500, 1.0 / 120);
+  std::mt19937_64 rng(3);
+  const std::vector<std::vector<double>> v = {SmoothSignal(t, rng, 40, 2),
+                                              SmoothSignal(t, rng, 20, 1),
+                                              SmoothSignal(t, rng, 5, 3),
+                                              SmoothSignal(t, rng, 30, 2)};
+  const SampledClip s = MakeClip({"A.Xrotation", "A.Yrotation", "A.Zrotation", "B.Xrotation"},
+                                 v, t, 1.0 / 120);
+  FitOptions o = Options();
+  o.keys = KeyMode::kPerJoint;
+  const Clip clip = FitClip(s, o);
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+  for (int c = 1; c < 3; ++c) {
+    ASSERT_EQ(clip.channels[c].size(), clip.channels[0].size());
+    for (std::size_t k = 0; k < clip.channels[0].size(); ++k)
+      EXPECT_EQ(clip.channels[c].keys()[k].time_s, clip.channels[0].keys()[k].time_s);
+  }
+  const Clip alone = FitClip(s, Options());
+  EXPECT_GE(clip.channels[0].size(), alone.channels[0].size());
+}
+
+TEST(FitterTest, SmoothModeHasOneSlopePerKey) {
+  const SampledClip s = MakeSignal({"smooth", 800}, 4, false);
+  FitOptions o = Options();
+  o.tangents = TangentMode::kSmooth;
+  const Clip clip = FitClip(s, o);
+  EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+  for (const Channel& c : clip.channels)
+    for (const Keyframe& k : c.keys()) EXPECT_EQ(k.in_slope_per_s, k.out_slope_per_s);
+}
+
+TEST(FitterTest, SameOutputWithOneAndTwoThreads) {
+  const auto t = UniformTimes(700, 1.0 / 120);
+  std::mt19937_64 rng(17);
+  std::vector<std::vector<double>> v;
+  std::vector<std::string> names;
+  for (int c = 0; c < 24; ++c) {
+    v.push_back(SmoothSignal(t, rng, 45, 2.5));
+    names.push_back("j" + std::to_string(c / 3) + (c % 3 == 0 ? ".Xposition" : ".Zrotation"));
+  }
+  SampledClip s = MakeClip(names, v, t, 1.0 / 120);
+  s.infos = s.infos;  // metadata from the names
+  std::set<std::string> outputs;
+  for (int threads : {1, 2, 2, 1}) {
+    FitOptions o = Options();
+    o.threads = threads;
+    KeyFile f{DescribeSource(s), FitClip(s, o)};
+    outputs.insert(FormatKeyFile(f));
+  }
+  EXPECT_EQ(outputs.size(), 1u);
+}
+
+TEST(FitterTest, OptionalPassesKeepThePromise) {
+  const SampledClip s = MakeSignal({"smooth", 900}, 9, false);
+  for (bool polish : {false, true}) {
+    for (bool remove : {false, true}) {
+      FitOptions o = Options();
+      o.polish = polish;
+      o.remove_keys = remove;
+      EXPECT_LE(WorstRatio(FitClip(s, o), s, 0.5, 0.1), 1.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace keyfit

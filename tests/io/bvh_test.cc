@@ -1,0 +1,222 @@
+#include "io/bvh.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "io/error.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+using testing::TestData;
+
+struct BadCase {
+  const char* file;
+  std::size_t line, column;
+  const char* message;
+};
+
+// One malformed file per error (testdata/bad, written by testdata/make_testdata.py).
+const BadCase kBadBvh[] = {
+    {"empty.bvh", 1, 1, "empty file: expected HIERARCHY"},
+    {"no_hierarchy.bvh", 1, 1, "expected HIERARCHY, got 'ROOT'"},
+    {"no_root.bvh", 2, 1, "no ROOT in HIERARCHY"},
+    {"no_motion.bvh", 16, 1, "missing MOTION section"},
+    {"unclosed_joint.bvh", 15, 1, "unexpected MOTION: joint 'Hips' is not closed (missing '}')"},
+    {"extra_brace.bvh", 16, 1, "'}' without a matching '{'"},
+    {"unknown_keyword.bvh", 8, 3, "unknown keyword 'OFFSETS'"},
+    {"unknown_channel.bvh", 9, 14,
+     "unknown channel 'Zrot' (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or "
+     "Zrotation)"},
+    {"channels_too_few_names.bvh", 9, 12, "CHANNELS 3 lists 2 channel names"},
+    {"channels_too_many_names.bvh", 9, 12, "CHANNELS 2 lists more than 2 channel names"},
+    {"duplicate_joint.bvh", 6, 8, "duplicate joint name 'Hips'"},
+    {"offset_two_numbers.bvh", 8, 3, "OFFSET needs three numbers, got 2"},
+    {"frames_negative.bvh", 17, 9, "Frames: must be a non-negative whole number, got '-2'"},
+    {"frames_not_a_number.bvh", 17, 9, "Frames: must be a non-negative whole number, got 'two'"},
+    {"frame_time_missing.bvh", 18, 1, "missing 'Frame Time:' after 'Frames:'"},
+    {"frame_time_zero.bvh", 18, 13, "Frame Time: must be a positive finite number of seconds, got '0'"},
+    {"frame_time_negative.bvh", 18, 13,
+     "Frame Time: must be a positive finite number of seconds, got '-0.1'"},
+    {"frame_time_nan.bvh", 18, 13, "Frame Time: must be a positive finite number of seconds, got 'nan'"},
+    {"row_too_short.bvh", 20, 1, "expected 9 values, got 7"},
+    {"row_too_long.bvh", 19, 19, "expected 9 values, got 10"},
+    {"value_not_a_number.bvh", 20, 7, "value 'x4' is not a number"},
+    {"value_nan.bvh", 20, 7, "value 'nan' is not a finite number"},
+    {"value_overflow.bvh", 20, 7, "value '1e400' is not a finite number"},
+    {"fewer_rows.bvh", 21, 1, "expected 3 frames ('Frames:'), got 2 rows"},
+    {"lying_frames.bvh", 21, 1, "expected 999999999999 frames ('Frames:'), got 2 rows"},
+    {"more_rows.bvh", 20, 1, "more rows than 'Frames: 1'"},
+};
+
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.file; }
+
+class BadBvhTest : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadBvhTest, ExactMessageAndPlace) {
+  const BadCase& c = GetParam();
+  const std::string path = TestData(std::string("bad/") + c.file);
+  try {
+    ReadBvh(path);
+    FAIL() << c.file << " parsed";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), c.message) << c.file;
+    EXPECT_EQ(e.line(), c.line) << c.file;
+    EXPECT_EQ(e.column(), c.column) << c.file;
+    EXPECT_EQ(e.path(), path);
+    EXPECT_EQ(std::string(e.what()), path + ":" + std::to_string(c.line) + ":" +
+                                         std::to_string(c.column) + ": " + c.message);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryError, BadBvhTest, ::testing::ValuesIn(kBadBvh),
+                         [](const auto& info) {
+                           std::string n = info.param.file;
+                           for (char& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });
+
+TEST(BvhTest, UnreadableFileIsAnIoErrorNamingIt) {
+  try {
+    ReadBvh("/nonexistent/dir/x.bvh");
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/x.bvh: cannot open: No such file or directory");
+  }
+}
+
+TEST(BvhTest, DeepNestingIsAnErrorNotACrash) {
+  std::string text = "HIERARCHY\n";
+  for (int i = 0; i < 5000; ++i) text += (i ? "JOINT j" : "ROOT j") + std::to_string(i) + " {\n";
+  try {
+    ParseBvh(text, "deep.bvh");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), "joints nested more than 512 deep");
+    EXPECT_EQ(e.line(), 514u);
+  }
+}
+
+TEST(BvhTest, CrlfTabsScientificNoLeadingZeroNoFinalNewline) {
+  const SampledClip s = ReadBvh(TestData("bvh/crlf_tabs.bvh"));
+  EXPECT_EQ(s.frame_time_s, 0.0083333);
+  ASSERT_EQ(s.frames(), 5u);
+  ASSERT_EQ(s.channels(), 9u);
+  EXPECT_EQ(s.infos[0].name, "Hips.Xposition");
+  EXPECT_EQ(s.infos[8].name, "Spine.Xrotation");
+  EXPECT_EQ(s.skeleton.joints.size(), 3u);  // Hips, Spine, End Site
+  EXPECT_TRUE(s.skeleton.joints[2].end_site);
+  EXPECT_EQ(s.skeleton.joints[1].offset[1], 5.5);
+  // Values are 10 sin(0.1 frame + channel) plus noise of 0.01, some in scientific notation.
+  EXPECT_NEAR(s.at(0, 0), 10 * std::sin(0.0), 0.02);
+  EXPECT_NEAR(s.at(4, 3), 10 * std::sin(0.4 + 3), 0.02);
+  EXPECT_DOUBLE_EQ(s.times_s[4], 4 * 0.0083333);
+}
+
+TEST(BvhTest, SeveralRootsOrdersColonsSixChannelsAndOddFrameTime) {
+  const SampledClip s = ReadBvh(TestData("bvh/multiroot_orders.bvh"));
+  EXPECT_EQ(s.frame_time_s, 0.00833347222);  // exactly as written
+  EXPECT_EQ(s.channels(), 24u);
+  int roots = 0;
+  std::vector<std::string> orders;
+  for (const Joint& j : s.skeleton.joints) {
+    roots += j.parent < 0;
+    if (!j.end_site) orders.push_back(Skeleton::RotationOrder(j));
+  }
+  EXPECT_EQ(roots, 2);
+  EXPECT_EQ(orders, (std::vector<std::string>{"XYZ", "ZXY", "YZX", "ZYX"}));
+  EXPECT_EQ(s.infos[6].name, "mixamorig:Spine.Xposition");
+  EXPECT_EQ(s.infos[6].joint, "mixamorig:Spine");
+  EXPECT_EQ(s.skeleton.joints[3].offset, (std::array<double, 3>{0, 0, 0}));  // zero End Site
+}
+
+TEST(BvhTest, OneJointOneFrame) {
+  const SampledClip s = ReadBvh(TestData("bvh/one_joint.bvh"));
+  ASSERT_EQ(s.frames(), 1u);
+  EXPECT_EQ(s.at(0, 1), -2.25);
+}
+
+// Write then read: the identical hierarchy, values within 1e-6.
+void ExpectRoundTrip(const SampledClip& s) {
+  const std::string text = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
+  const SampledClip back = ParseBvh(text, "roundtrip.bvh");
+  ASSERT_EQ(back.skeleton.joints.size(), s.skeleton.joints.size());
+  for (std::size_t j = 0; j < s.skeleton.joints.size(); ++j) {
+    const Joint& a = s.skeleton.joints[j];
+    const Joint& b = back.skeleton.joints[j];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.parent, b.parent);
+    EXPECT_EQ(a.offset, b.offset);
+    EXPECT_EQ(a.channels, b.channels);
+    EXPECT_EQ(a.end_site, b.end_site);
+  }
+  EXPECT_EQ(back.frame_time_s, s.frame_time_s);
+  ASSERT_EQ(back.values.size(), s.values.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < s.values.size(); ++i)
+    worst = std::max(worst, std::fabs(back.values[i] - s.values[i]));
+  EXPECT_LE(worst, 1e-6);
+}
+
+TEST(BvhTest, RoundTripsTheProjectsFiles) {
+  for (const char* f : {"walk.bvh", "bvh/crlf_tabs.bvh", "bvh/multiroot_orders.bvh",
+                        "bvh/one_joint.bvh"})
+    ExpectRoundTrip(ReadBvh(TestData(f)));
+}
+
+TEST(BvhTest, LargeSkeletonAndManyFrames) {
+  // 170 joints in a chain of chains, 20000 frames.
+  std::string text = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
+                     "Zposition Zrotation Xrotation Yrotation\n";
+  int open = 1;
+  for (int j = 1; j < 170; ++j) {
+    text += "JOINT j" + std::to_string(j) + "\n{\nOFFSET 1 2 3\nCHANNELS 3 Zrotation Xrotation "
+            "Yrotation\n";
+    ++open;
+    if (j % 10 == 0) {
+      text += "End Site\n{\nOFFSET 0 0 1\n}\n";
+      for (int k = 0; k < 9; ++k, --open) text += "}\n";
+    }
+  }
+  for (; open > 0; --open) text += "}\n";
+  const std::size_t channels = 6 + 169 * 3;
+  text += "MOTION\nFrames: 20000\nFrame Time: 0.008333\n";
+  std::string row;
+  for (std::size_t c = 0; c < channels; ++c) row += (c ? " " : "") + std::to_string(c % 17) + ".25";
+  for (int f = 0; f < 20000; ++f) text += row + "\n";
+  const SampledClip s = ParseBvh(text, "big.bvh");
+  EXPECT_EQ(s.frames(), 20000u);
+  EXPECT_EQ(s.channels(), channels);
+  EXPECT_EQ(s.at(19999, channels - 1), static_cast<double>((channels - 1) % 17) + 0.25);
+}
+
+TEST(BvhTest, WritesAreAtomicAndNeverReplaceAnInput) {
+  testing::TempDir dir;
+  const SampledClip s = ReadBvh(TestData("bvh/one_joint.bvh"));
+  // Into a folder that does not exist: an error, and nothing is left behind.
+  EXPECT_THROW(WriteBvh(dir.Path("missing/out.bvh"), s.skeleton, 0.04, s.values.data(), 1, {}),
+               IoError);
+  // Over an input: refused, the input untouched.
+  const std::string input = dir.Path("in.bvh");
+  testing::WriteText(input, "original");
+  try {
+    WriteBvh(input, s.skeleton, 0.04, s.values.data(), 1, {input});
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()), input + ": refusing to write over the input file " + input);
+  }
+  EXPECT_EQ(testing::ReadText(input), "original");
+  // A normal write leaves exactly the file.
+  WriteBvh(dir.Path("out.bvh"), s.skeleton, 0.04, s.values.data(), 1, {input});
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file();
+  EXPECT_EQ(files, 2u);
+  EXPECT_EQ(ReadBvh(dir.Path("out.bvh")).at(0, 2), 3.0);
+}
+
+}  // namespace
+}  // namespace keyfit

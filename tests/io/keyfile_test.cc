@@ -1,0 +1,130 @@
+#include "io/keyfile.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "io/bvh.h"
+#include "io/error.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+using testing::TestData;
+
+KeyFile RandomKeyFile(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1), gap(1e-3, 0.5);
+  std::uniform_int_distribution<int> rule(0, 5), mode(0, 4), count(0, 30);
+  KeyFile f;
+  f.source.file = "clip.bvh";
+  f.source.frame_time_s = 1.0 / 120;
+  f.source.frame_count = 99;
+  f.source.start_time_s = 0.25;
+  f.source.skeleton = ReadBvh(TestData("bvh/multiroot_orders.bvh")).skeleton;
+  for (int c = 0; c < 12; ++c) {
+    std::vector<Keyframe> keys(static_cast<std::size_t>(count(rng)));
+    double t = u(rng) * 10;
+    for (Keyframe& k : keys) {
+      k.time_s = t += gap(rng);
+      k.value = u(rng) * std::pow(10.0, 6 * u(rng));  // many magnitudes
+      k.in_slope_per_s = u(rng) * 1e3;
+      k.out_slope_per_s = u(rng) * 1e-3;
+      k.in_rule = TangentRule::kFixed;  // keeps the stored slopes...
+      k.out_rule = static_cast<TangentRule>(rule(rng));  // ...or not: either must round-trip
+      if (u(rng) > 0.7) {
+        k.has_jump = true;
+        k.in_value = u(rng) * 100;
+      }
+    }
+    f.clip.infos.push_back(InfoFromName("joint" + std::to_string(c) + ".Zrotation"));
+    f.clip.channels.emplace_back(keys, static_cast<Extrapolation>(mode(rng)),
+                                 static_cast<Extrapolation>(mode(rng)));
+  }
+  return f;
+}
+
+TEST(KeyFileTest, WriteThenReadIsTheIdentity) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+    const KeyFile f = RandomKeyFile(seed);
+    const std::string text = FormatKeyFile(f);
+    const KeyFile back = ParseKeyFile(text, "k.json");
+    EXPECT_EQ(FormatKeyFile(back), text);
+    ASSERT_EQ(back.clip.size(), f.clip.size());
+    for (std::size_t c = 0; c < f.clip.size(); ++c) {
+      const auto& a = f.clip.channels[c];
+      const auto& b = back.clip.channels[c];
+      EXPECT_EQ(back.clip.infos[c].name, f.clip.infos[c].name);
+      EXPECT_EQ(b.pre(), a.pre());
+      EXPECT_EQ(b.post(), a.post());
+      ASSERT_EQ(b.size(), a.size());
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        const Keyframe& x = a.keys()[k];
+        const Keyframe& y = b.keys()[k];
+        EXPECT_EQ(x.time_s, y.time_s);  // identical doubles
+        EXPECT_EQ(x.value, y.value);
+        EXPECT_EQ(x.in_slope_per_s, y.in_slope_per_s);
+        EXPECT_EQ(x.out_slope_per_s, y.out_slope_per_s);
+        EXPECT_EQ(x.in_rule, y.in_rule);
+        EXPECT_EQ(x.out_rule, y.out_rule);
+        EXPECT_EQ(x.has_jump, y.has_jump);
+        if (x.has_jump) {
+          EXPECT_EQ(x.in_value, y.in_value);
+        }
+      }
+      for (double t = -12; t < 30; t += 0.173) EXPECT_EQ(a.Evaluate(t), b.Evaluate(t));
+    }
+    EXPECT_EQ(back.source.frame_time_s, f.source.frame_time_s);
+    EXPECT_EQ(back.source.frame_count, 99u);
+    EXPECT_EQ(back.source.skeleton.joints.size(), f.source.skeleton.joints.size());
+    EXPECT_EQ(back.source.skeleton.joints[1].name, "mixamorig:Spine");
+  }
+}
+
+TEST(KeyFileTest, UnknownMembersAreIgnored) {
+  const std::string text =
+      R"({"format":"keyfit","version":1,"generator":{"name":"other"},
+          "source":{"file":"a.csv","format":"csv","frame_time_s":0.1,"frame_count":2,"x":1},
+          "channels":[{"name":"a","color":"red","keys":[{"t":0,"v":1,"in":0,"out":0,
+          "in_rule":"flat","out_rule":"flat","note":"hi"}]}]})";
+  const KeyFile f = ParseKeyFile(text, "x.json");
+  ASSERT_EQ(f.clip.size(), 1u);
+  EXPECT_EQ(f.clip.channels[0].Evaluate(3), 1);
+}
+
+TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
+  struct Case {
+    const char* file;
+    std::size_t line, column;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"invalid_json.keys.json", 4, 16,
+       "invalid JSON: syntax error while parsing value - unexpected ','; expected '[', '{', or a "
+       "literal"},
+      {"missing_member.keys.json", 0, 0, "channels[0].keys[1]: missing member 'v'"},
+      {"unsorted_keys.keys.json", 0, 0,
+       "channels[0] 'a': key 1: time 0.5 s is not after key 0's time 1 s (key times must "
+       "increase strictly)"},
+      {"future_version.keys.json", 0, 0, "version: version 2 is not supported (this keyfit reads 1)"},
+      {"not_keyfit.keys.json", 0, 0, "format: expected \"keyfit\""},
+  };
+  for (const Case& c : cases) {
+    const std::string path = TestData(std::string("bad/") + c.file);
+    try {
+      ReadKeyFile(path);
+      ADD_FAILURE() << c.file;
+    } catch (const ParseError& e) {
+      EXPECT_EQ(e.message(), c.message) << c.file;
+      EXPECT_EQ(e.line(), c.line) << c.file;
+      EXPECT_EQ(e.column(), c.column) << c.file;
+      if (c.line == 0) {
+        EXPECT_EQ(std::string(e.what()), path + ": " + c.message);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace keyfit

@@ -1,0 +1,58 @@
+// Real clips from public datasets, read from ../shared/mocap (never copied into the repo).
+// Skipped when that folder is absent.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "fit/fitter.h"
+#include "fit/measure.h"
+#include "io/bvh.h"
+#include "io/keyfile.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+TEST(MocapTest, EveryClipParsesAndRoundTrips) {
+  if (!testing::HaveMocap()) GTEST_SKIP() << testing::MocapDir() << " is absent";
+  const auto clips = testing::MocapClips();
+  ASSERT_FALSE(clips.empty());
+  for (const std::string& path : clips) {
+    const SampledClip s = ReadBvh(path);
+    ASSERT_GT(s.frames(), 0u) << path;
+    const std::string text = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
+    const SampledClip back = ParseBvh(text, path + " (written)");
+    ASSERT_EQ(back.skeleton.joints.size(), s.skeleton.joints.size()) << path;
+    for (std::size_t j = 0; j < s.skeleton.joints.size(); ++j) {
+      EXPECT_EQ(back.skeleton.joints[j].name, s.skeleton.joints[j].name);
+      EXPECT_EQ(back.skeleton.joints[j].offset, s.skeleton.joints[j].offset);
+      EXPECT_EQ(back.skeleton.joints[j].channels, s.skeleton.joints[j].channels);
+      EXPECT_EQ(back.skeleton.joints[j].parent, s.skeleton.joints[j].parent);
+    }
+    EXPECT_EQ(back.frame_time_s, s.frame_time_s) << path;
+    ASSERT_EQ(back.values.size(), s.values.size()) << path;
+    double worst = 0;
+    for (std::size_t i = 0; i < s.values.size(); ++i)
+      worst = std::max(worst, std::fabs(back.values[i] - s.values[i]));
+    EXPECT_LE(worst, 1e-6) << path;
+  }
+}
+
+TEST(MocapTest, EveryClipFitsWithinToleranceAsWrittenAndReadBack) {
+  if (!testing::HaveMocap()) GTEST_SKIP() << testing::MocapDir() << " is absent";
+  for (const std::string& path : testing::MocapClips()) {
+    const SampledClip s = ReadBvh(path);
+    FitOptions o;
+    o.threads = 2;
+    const KeyFile written{DescribeSource(s), FitClip(s, o)};
+    const KeyFile back = ParseKeyFile(FormatKeyFile(written), "fit.json");
+    EXPECT_LE(testing::WorstRatio(back.clip, s, 0.5, 0.1), 1.0) << path;
+    const FitReport r = MeasureFit(back.clip, s, o.tolerance);
+    EXPECT_TRUE(r.within()) << path;
+    // Compression that is worth having: under 10% of the samples as keys.
+    EXPECT_LT(r.TotalKeys() * 10, r.TotalSamples()) << path;
+  }
+}
+
+}  // namespace
+}  // namespace keyfit

@@ -1,0 +1,111 @@
+#include "test_util.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace keyfit::testing {
+
+namespace fs = std::filesystem;
+
+std::string TestData(const std::string& relative) {
+  return std::string(KEYFIT_TESTDATA) + "/" + relative;
+}
+
+std::string MocapDir() { return KEYFIT_MOCAP; }
+
+bool HaveMocap() { return fs::is_directory(MocapDir()); }
+
+std::vector<std::string> MocapClips() {
+  std::vector<std::string> clips;
+  if (!HaveMocap()) return clips;
+  for (const auto& e : fs::directory_iterator(MocapDir()))
+    if (e.path().extension() == ".bvh") clips.push_back(e.path().string());
+  std::sort(clips.begin(), clips.end());
+  return clips;
+}
+
+TempDir::TempDir() {
+  std::string tmpl = (fs::temp_directory_path() / "keyfit_test_XXXXXX").string();
+  if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+  path_ = tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+std::string TempDir::Path(const std::string& name) const { return path_ + "/" + name; }
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::vector<double> SmoothSignal(const std::vector<double>& times, std::mt19937_64& rng,
+                                 double amplitude, double max_hz) {
+  std::uniform_real_distribution<double> u(0, 1);
+  struct Wave {
+    double a, f, p;
+  };
+  std::vector<Wave> waves;
+  for (int i = 0; i < 4; ++i)
+    waves.push_back({amplitude * u(rng), max_hz * (0.1 + 0.9 * u(rng)), 6.28318 * u(rng)});
+  std::vector<double> y(times.size());
+  for (std::size_t i = 0; i < times.size(); ++i)
+    for (const Wave& w : waves) y[i] += w.a * std::sin(6.283185307179586 * w.f * times[i] + w.p);
+  return y;
+}
+
+std::vector<double> UniformTimes(std::size_t n, double frame_time_s, double start_s) {
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) t[i] = start_s + static_cast<double>(i) * frame_time_s;
+  return t;
+}
+
+SampledClip MakeClip(const std::vector<std::string>& names,
+                     const std::vector<std::vector<double>>& values,
+                     const std::vector<double>& times, double frame_time_s) {
+  SampledClip s;
+  s.path = "memory";
+  s.format = SampleFormat::kCsv;
+  for (const std::string& n : names) s.infos.push_back(InfoFromName(n));
+  s.times_s = times;
+  s.frame_time_s = frame_time_s;
+  s.values.resize(times.size() * names.size());
+  for (std::size_t f = 0; f < times.size(); ++f)
+    for (std::size_t c = 0; c < names.size(); ++c) s.values[f * names.size() + c] = values[c][f];
+  return s;
+}
+
+double WorstRatio(const Clip& clip, const SampledClip& samples, double rotation_tol,
+                  double position_tol) {
+  double worst = 0;
+  for (std::size_t c = 0; c < samples.channels(); ++c) {
+    const bool rotation = samples.infos[c].unit == "deg";
+    const double tol = rotation ? rotation_tol : position_tol;
+    for (std::size_t f = 0; f < samples.frames(); ++f) {
+      double e = clip.channels[c].Evaluate(samples.times_s[f]) - samples.at(f, c);
+      if (rotation) e = e - 360.0 * std::round(e / 360.0);
+      const double r = std::fabs(e) / tol;
+      if (!(r <= worst)) worst = std::isnan(r) ? INFINITY : r;
+    }
+  }
+  return worst;
+}
+
+}  // namespace keyfit::testing

@@ -1,0 +1,49 @@
+// Helpers shared by the tests: fixed-seed signals, sampled clips built in memory, temp folders.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "io/sampled.h"
+
+namespace keyfit::testing {
+
+std::string TestData(const std::string& relative);  // a path under testdata/
+std::string MocapDir();                              // ../shared/mocap (may not exist)
+bool HaveMocap();
+std::vector<std::string> MocapClips();               // *.bvh there, sorted
+
+// A fresh, empty folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  std::string Path(const std::string& name) const;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+std::string ReadText(const std::string& path);
+void WriteText(const std::string& path, const std::string& text);
+
+// A smooth random signal: a sum of a few sines of random frequency, amplitude and phase.
+std::vector<double> SmoothSignal(const std::vector<double>& times, std::mt19937_64& rng,
+                                 double amplitude, double max_hz);
+std::vector<double> UniformTimes(std::size_t n, double frame_time_s, double start_s = 0);
+
+// A sampled clip of one frame time, channels named as given (rotation when the name ends in
+// "rotation"), values[channel][frame].
+SampledClip MakeClip(const std::vector<std::string>& names,
+                     const std::vector<std::vector<double>>& values,
+                     const std::vector<double>& times, double frame_time_s);
+
+// The largest |error| / tolerance over every sample, computed here by plain evaluation: an
+// independent check of the fitter's promise. Rotations compare modulo 360.
+double WorstRatio(const Clip& clip, const SampledClip& samples, double rotation_tol,
+                  double position_tol);
+
+}  // namespace keyfit::testing
