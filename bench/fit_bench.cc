@@ -2,6 +2,7 @@
 //   BM_FitClip/<clip>: the whole process on a real clip: parse, fit, write the keyframe file,
 //     read it back and measure every sample (what `keyfit fit --threads 1` does). The clips are
 //     read from ../shared/mocap; the walk from testdata/ is always there.
+//   BM_FitClipNoPolish/<clip>: the same with `--no-polish` (step 5 skipped).
 //   BM_FitSynthetic/N: fitting alone on 8 smooth noisy channels of N frames (the scale test).
 #include <benchmark/benchmark.h>
 
@@ -19,10 +20,11 @@
 namespace keyfit {
 namespace {
 
-void FitWholeProcess(benchmark::State& state, const std::string& path) {
+void FitWholeProcess(benchmark::State& state, const std::string& path, bool polish) {
   const std::string text = detail::ReadFile(path);
   FitOptions options;
   options.threads = 1;
+  options.polish = polish;
   std::size_t samples = 0, keys = 0, spans = 0;
   for (auto _ : state) {
     const SampledClip s = ParseBvh(text, path);
@@ -86,10 +88,13 @@ const bool kRegistered = [] {
   std::sort(mocap.begin(), mocap.end());
   clips.insert(clips.end(), mocap.begin(), mocap.end());
   for (const std::string& path : clips) {
-    const std::string name = "BM_FitClip/" + std::filesystem::path(path).stem().string();
-    benchmark::RegisterBenchmark(name.c_str(), [path](benchmark::State& st) {
-      FitWholeProcess(st, path);
+    const std::string stem = std::filesystem::path(path).stem().string();
+    benchmark::RegisterBenchmark(("BM_FitClip/" + stem).c_str(), [path](benchmark::State& st) {
+      FitWholeProcess(st, path, true);
     })->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_FitClipNoPolish/" + stem).c_str(),
+                                 [path](benchmark::State& st) { FitWholeProcess(st, path, false); })
+        ->Unit(benchmark::kMillisecond);
   }
   return true;
 }();

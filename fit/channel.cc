@@ -141,29 +141,47 @@ void Channel::Precompute() {
   }
 
   const std::size_t spans = n >= 2 ? n - 1 : 0;
-  coeffs_.resize(spans);
-  inv_dt_.resize(spans);
+  spans_.resize(spans);
   for (std::size_t k = 0; k < spans; ++k) {
     const Keyframe& k0 = keys_[k];
     const Keyframe& k1 = keys_[k + 1];
     const double dt = times_[k + 1] - times_[k];
-    inv_dt_[k] = 1.0 / dt;
+    Span& s = spans_[k];
+    s.t0 = times_[k];
+    s.t1 = times_[k + 1];
+    s.inv_dt = 1.0 / dt;
     if (k0.out_rule == TangentRule::kStep || k1.in_rule == TangentRule::kStep) {
-      coeffs_[k] = {0, 0, 0, k0.value};
+      s.q = {0, 0, 0, k0.value};
     } else {
-      coeffs_[k] = HermiteToCubic(k0.value, k0.out_slope_per_s * dt, k1.ArrivingValue(),
-                                  k1.in_slope_per_s * dt);
+      s.q = HermiteToCubic(k0.value, k0.out_slope_per_s * dt, k1.ArrivingValue(),
+                           k1.in_slope_per_s * dt);
     }
   }
 }
 
 std::size_t Channel::FindSpanBinary(double t) const noexcept {
-  // The last time <= t; upper_bound gives the first time > t.
-  const auto it = std::upper_bound(times_.begin(), times_.end(), t);
-  std::size_t k = static_cast<std::size_t>(it - times_.begin());
-  k = k == 0 ? 0 : k - 1;
-  const std::size_t last_span = coeffs_.size() - 1;
+  // The last key time <= t, without branches to mispredict: halve the range with a conditional
+  // move. Clamped to the first and last span.
+  const double* base = times_.data();
+  std::size_t n = times_.size();
+  while (n > 1) {
+    const std::size_t half = n / 2;
+    base = base[half] <= t ? base + half : base;
+    n -= half;
+  }
+  const std::size_t k = static_cast<std::size_t>(base - times_.data());
+  const std::size_t last_span = spans_.size() - 1;
   return k > last_span ? last_span : k;
+}
+
+double Channel::EvaluateSlow(double t, ChannelCursor& cursor) const noexcept {
+  const std::size_t n = times_.size();
+  if (n >= 2 && t >= times_[0] && t < times_[n - 1]) return EvaluateInside(t, cursor);
+  if (n == 0) return 0;
+  if (t == times_[n - 1]) return keys_[n - 1].value;
+  double mapped, offset, sign, value;
+  if (!MapOutside(t, false, &mapped, &offset, &sign, &value)) return value;
+  return EvaluateInside(mapped, cursor) + offset;
 }
 
 bool Channel::MapOutside(double t, bool derivative, double* mapped, double* offset, double* sign,
@@ -211,8 +229,8 @@ bool Channel::MapOutside(double t, bool derivative, double* mapped, double* offs
 }
 
 double Channel::EvaluateDerivativeInside(double t, ChannelCursor& cursor) const noexcept {
-  const std::size_t k = FindSpan(t, cursor);
-  return EvaluateCubicDerivative(coeffs_[k], (t - times_[k]) * inv_dt_[k]) * inv_dt_[k];
+  const Span& s = spans_[FindSpan(t, cursor)];
+  return EvaluateCubicDerivative(s.q, (t - s.t0) * s.inv_dt) * s.inv_dt;
 }
 
 double Channel::EvaluateDerivative(double t, ChannelCursor& cursor) const noexcept {

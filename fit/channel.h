@@ -102,11 +102,18 @@ class Channel {
   // Binary search alone (no cursor).
   std::size_t FindSpanBinary(double t) const noexcept;
 
-  const CubicCoefficients& span_coefficients(std::size_t k) const noexcept { return coeffs_[k]; }
-  double span_inverse_length(std::size_t k) const noexcept { return inv_dt_[k]; }
+  // One span, everything evaluation reads in one cache line: valid for t0 <= t < t1, value
+  // EvaluateCubic(q, (t - t0) * inv_dt).
+  struct alignas(64) Span {
+    double t0, t1, inv_dt;
+    CubicCoefficients q;
+  };
+  const Span& span(std::size_t k) const noexcept { return spans_[k]; }
+  std::size_t span_count() const noexcept { return spans_.size(); }
   const std::vector<double>& times() const noexcept { return times_; }
 
  private:
+  double EvaluateSlow(double t, ChannelCursor& cursor) const noexcept;
   void Precompute();
   // Maps t outside [start, end] into it; returns the mapped time, and sets the value offset
   // and derivative sign that the extrapolation mode implies. Returns false when t is handled
@@ -119,40 +126,39 @@ class Channel {
   std::vector<Keyframe> keys_;
   Extrapolation pre_ = Extrapolation::kConstant;
   Extrapolation post_ = Extrapolation::kConstant;
-  // Precomputed, structure of arrays: key times (for the binary search), and per span the
-  // cubic in normalized time u = (t - times[k]) * inv_dt[k].
+  // Precomputed: key times, contiguous for the binary search, and per span its times, 1 / length
+  // and the cubic in normalized time u = (t - t0) * inv_dt.
   std::vector<double> times_;
-  std::vector<CubicCoefficients> coeffs_;
-  std::vector<double> inv_dt_;
+  std::vector<Span> spans_;
 };
 
 // --- inline hot path -------------------------------------------------------------------------
 
 inline std::size_t Channel::FindSpan(double t, ChannelCursor& cursor) const noexcept {
-  const std::size_t spans = coeffs_.size();
+  const std::size_t spans = spans_.size();
   std::size_t k = cursor.span;
   if (k < spans) {
-    if (t >= times_[k]) {
-      if (t < times_[k + 1]) return k;
-      if (k + 1 < spans && t < times_[k + 2]) return cursor.span = k + 1;
+    if (t >= spans_[k].t0) {
+      if (t < spans_[k].t1) return k;
+      if (k + 1 < spans && t < spans_[k + 1].t1) return cursor.span = k + 1;
     }
   }
   return cursor.span = FindSpanBinary(t);
 }
 
 inline double Channel::EvaluateInside(double t, ChannelCursor& cursor) const noexcept {
-  const std::size_t k = FindSpan(t, cursor);
-  return EvaluateCubic(coeffs_[k], (t - times_[k]) * inv_dt_[k]);
+  const Span& s = spans_[FindSpan(t, cursor)];
+  return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
 }
 
+// The hot path: the cursor's span, then everything else out of line.
 inline double Channel::Evaluate(double t, ChannelCursor& cursor) const noexcept {
-  const std::size_t n = times_.size();
-  if (n >= 2 && t >= times_[0] && t < times_[n - 1]) return EvaluateInside(t, cursor);
-  if (n == 0) return 0;
-  if (t == times_[n - 1]) return keys_[n - 1].value;
-  double mapped, offset, sign, value;
-  if (!MapOutside(t, false, &mapped, &offset, &sign, &value)) return value;
-  return EvaluateInside(mapped, cursor) + offset;
+  const std::size_t k = cursor.span;
+  if (k < spans_.size()) {
+    const Span& s = spans_[k];
+    if (t >= s.t0 && t < s.t1) return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
+  }
+  return EvaluateSlow(t, cursor);
 }
 
 inline double Channel::Evaluate(double t) const noexcept {

@@ -88,55 +88,46 @@ std::size_t Clip::KeyCount() const noexcept {
 }
 
 ClipSampler::ClipSampler(const Clip& clip)
-    : clip_(&clip),
-      cursors_(clip.size()),
-      lo_(clip.size(), kInf),
-      hi_(clip.size(), -kInf),
-      origin_(clip.size()),
-      inv_dt_(clip.size()),
-      a_(clip.size()),
-      b_(clip.size()),
-      c_(clip.size()),
-      d_(clip.size()),
-      scalar_(clip.size(), 0) {}
+    : clip_(&clip), cursors_(clip.size()), active_(clip.size(), Active{kInf, -kInf, 0, 1, {}}) {}
 
-void ClipSampler::Refresh(std::size_t i, double t) noexcept {
+double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   const Channel& ch = clip_->channels[i];
-  const std::size_t n = ch.size();
-  scalar_[i] = 0;
-  a_[i] = b_[i] = c_[i] = 0;
-  origin_[i] = 0;
-  inv_dt_[i] = 1;
-  if (n == 0) {
-    d_[i] = 0;
-    lo_[i] = -kInf, hi_[i] = kInf;
-    return;
+  ChannelCursor& cursor = cursors_[i];
+  Active& a = active_[i];
+  // Playback forwards: the next span, most of the time.
+  const std::size_t next = cursor.span + 1;
+  if (next < ch.span_count()) {
+    const Channel::Span& s = ch.span(next);
+    if (t >= s.t0 && t < s.t1) {
+      cursor.span = next;
+      a = {s.t0, s.t1, s.t0, s.inv_dt, s.q};
+      return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
+    }
   }
+  const double value = ch.Evaluate(t, cursor);
+  const std::size_t n = ch.size();
   const auto& times = ch.times();
   if (n >= 2 && t >= times.front() && t < times.back()) {
-    const std::size_t k = ch.FindSpan(t, cursors_[i]);
-    const CubicCoefficients& q = ch.span_coefficients(k);
-    a_[i] = q.a, b_[i] = q.b, c_[i] = q.c, d_[i] = q.d;
-    origin_[i] = times[k];
-    inv_dt_[i] = ch.span_inverse_length(k);
-    lo_[i] = times[k], hi_[i] = times[k + 1];
-    return;
+    const Channel::Span& s = ch.span(cursor.span);
+    a = {s.t0, s.t1, s.t0, s.inv_dt, s.q};
+    return value;
   }
-  // Outside the keys (or exactly on the last one): constant holds are cached as a constant
-  // cubic; everything else is left to Channel::Evaluate, sample by sample.
-  const bool before = t < times.front();
+  // Outside the keys, a held end value is cached as a constant; cyclic and linear
+  // extrapolation, and the instant of the last key, are left to Channel::Evaluate each time.
+  const bool before = n > 0 && t < times.front();
   const Extrapolation mode = before ? ch.pre() : ch.post();
-  if (t == times.back()) {  // exactly on the last key (or the only one)
-    scalar_[i] = 1;
-    lo_[i] = t, hi_[i] = std::nextafter(t, kInf);
-  } else if (mode == Extrapolation::kConstant || (n == 1 && mode != Extrapolation::kLinear)) {
-    d_[i] = ch.Evaluate(t, cursors_[i]);
-    if (before) lo_[i] = -kInf, hi_[i] = times.front();
-    else lo_[i] = std::nextafter(times.back(), kInf), hi_[i] = kInf;
+  const bool constant = n == 0 || mode == Extrapolation::kConstant ||
+                        (n == 1 && mode != Extrapolation::kLinear);
+  if (n == 0) {
+    a = {-kInf, kInf, 0, 1, {0, 0, 0, 0}};
+  } else if (constant && before) {
+    a = {-kInf, times.front(), 0, 1, {0, 0, 0, value}};
+  } else if (constant && t > times.back()) {
+    a = {std::nextafter(times.back(), kInf), kInf, 0, 1, {0, 0, 0, value}};
   } else {
-    scalar_[i] = 1;
-    lo_[i] = kInf, hi_[i] = -kInf;  // look again next time
+    a = {kInf, -kInf, 0, 1, {}};
   }
+  return value;
 }
 
 void ClipSampler::Evaluate(double t, Pose& pose) noexcept {
@@ -145,25 +136,14 @@ void ClipSampler::Evaluate(double t, Pose& pose) noexcept {
 }
 
 void ClipSampler::Evaluate(double t, double* out) noexcept {
-  const std::size_t n = clip_->size();
-  bool any_scalar = false;
+  const std::size_t n = active_.size();
+  const Active* a = active_.data();
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(t >= lo_[i] && t < hi_[i])) Refresh(i, t);
-    any_scalar |= scalar_[i] != 0;
-  }
-  const double* a = a_.data();
-  const double* b = b_.data();
-  const double* c = c_.data();
-  const double* d = d_.data();
-  const double* origin = origin_.data();
-  const double* inv_dt = inv_dt_.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double u = (t - origin[i]) * inv_dt[i];
-    out[i] = ((a[i] * u + b[i]) * u + c[i]) * u + d[i];
-  }
-  if (any_scalar) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (scalar_[i]) out[i] = clip_->channels[i].Evaluate(t, cursors_[i]);
+    if (__builtin_expect(t >= a[i].lo && t < a[i].hi, 1)) {
+      out[i] = EvaluateCubic(a[i].q, (t - a[i].t0) * a[i].inv_dt);
+    } else {
+      out[i] = Refresh(i, t);
+    }
   }
 }
 

@@ -90,9 +90,9 @@ struct Clip {
   std::size_t KeyCount() const noexcept;
 };
 
-// Caller-owned playback state for one clip: a cursor per channel and, structure of arrays, the
-// cubic of the span each channel is in, so that a frame costs one range check and one cubic per
-// channel in a loop the compiler vectorizes. Reusing it between frames allocates nothing.
+// Caller-owned playback state for one clip: per channel a cursor and a copy of the span it is in
+// (one cache line), so that a frame costs one range check and one cubic per channel while time
+// stays in the spans. Reusing it between frames allocates nothing.
 class ClipSampler {
  public:
   explicit ClipSampler(const Clip& clip);
@@ -102,14 +102,16 @@ class ClipSampler {
   void Evaluate(double t, double* values) noexcept;
 
  private:
-  void Refresh(std::size_t channel, double t) noexcept;
+  // The cubic that gives channel i for lo <= t < hi (a constant for a held end value).
+  struct alignas(64) Active {
+    double lo, hi, t0, inv_dt;
+    CubicCoefficients q;
+  };
+  double Refresh(std::size_t channel, double t) noexcept;  // updates active_[channel]
 
   const Clip* clip_;
   std::vector<ChannelCursor> cursors_;
-  // The cached cubic of channel i holds for lo_[i] <= t < hi_[i]; outside it (and where
-  // scalar_[i] is set: cyclic extrapolation), Refresh or Channel::Evaluate takes over.
-  std::vector<double> lo_, hi_, origin_, inv_dt_, a_, b_, c_, d_;
-  std::vector<unsigned char> scalar_;
+  std::vector<Active> active_;
 };
 
 // Evaluates the clip at frame_count frames start_time_s + i * frame_time_s.

@@ -87,7 +87,9 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
     if (B == 3) x[B * k + 2] = (*out_slope)[k];
   }
 
-  ceres::Problem problem;
+  ceres::Problem::Options problem_options;
+  problem_options.disable_all_safety_checks = true;  // the blocks are built right here
+  ceres::Problem problem(problem_options);
   std::size_t i = p.first;
   for (std::size_t s = 0; s + 1 < K; ++s) {
     const bool last_span = s + 2 == K;
@@ -102,6 +104,14 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   }
   // A key whose spans hold no samples is in no residual block, so Ceres leaves it as it is.
   if (problem.NumResidualBlocks() == 0) return false;
+  // With broken tangents no sample sees the first key's in slope or the last key's out slope:
+  // hold them, so that the normal equations are definite.
+  if (B == 3) {
+    if (problem.HasParameterBlock(&x[0]))
+      problem.SetManifold(&x[0], new ceres::SubsetManifold(3, {1}));
+    if (problem.HasParameterBlock(&x[B * (K - 1)]))
+      problem.SetManifold(&x[B * (K - 1)], new ceres::SubsetManifold(3, {2}));
+  }
 
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
@@ -110,10 +120,9 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
-  // Least squares is linear: with a trust region this large the first step is nearly
-  // Gauss-Newton's, which solves it; Levenberg-Marquardt's diagonal still holds the parameters
-  // that no sample constrains (a first key's in slope).
-  if (p.power == 1) options.initial_trust_region_radius = 1e6;
+  // Least squares is linear: with a trust region this large the first step is Gauss-Newton's,
+  // which solves it.
+  if (p.power == 1) options.initial_trust_region_radius = 1e14;
   options.function_tolerance = 1e-12;
   options.parameter_tolerance = 1e-12;
   options.gradient_tolerance = 1e-14;

@@ -124,7 +124,15 @@ class WindowSolver {
       }
       normal.diagonal() += penalty;
       rhs += penalty.cwiseProduct(prior);
-      x = normal.ldlt().solve(rhs);
+      // The penalty makes the matrix positive definite: Cholesky, unrolled for the usual 6x6
+      // (two free keys with broken tangents, three with one slope each).
+      if (n == 6) {
+        const Eigen::Matrix<double, 6, 6> fixed = normal;
+        const Eigen::Matrix<double, 6, 1> b = rhs;
+        x = fixed.llt().solve(b);
+      } else {
+        x = normal.llt().solve(rhs);
+      }
       const double worst = MaxResidual(x.data());
       if (worst <= tol) {
         for (int k = first_free; k <= last_free; ++k) {

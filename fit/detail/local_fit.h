@@ -29,7 +29,7 @@ struct SegmentFitOptions {
   bool remove_keys = true;       // step 4
   bool polish = true;            // step 5: the joint Ceres pass over the whole segment
   int polish_power = 1;          // the joint pass minimizes the sum of (error / tol)^(2 * power)
-  int polish_iterations = 3;     // least squares converges in 2
+  int polish_iterations = 1;     // least squares: one Gauss-Newton step solves it
 };
 
 // Fits samples [first, last] with keys at t0 (= t[first]) and t1 (>= t[last]); see fitter.cc for

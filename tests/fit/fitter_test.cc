@@ -201,6 +201,7 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
     p.key_times = key_times;
     p.power = 1;
     p.tol = 0.5;
+    p.max_iterations = detail::SegmentFitOptions().polish_iterations;  // as the fitter runs it
     std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
     ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
     for (std::size_t k = 0; k < key_times.size(); ++k) {
