@@ -5,6 +5,7 @@ add_executable(keyfit_tests
   fit/channel_test.cc
   fit/clip_test.cc
   fit/fitter_test.cc
+  fit/readme_example_test.cc
   fit/tolerance_test.cc
   io/bvh_test.cc
   io/csv_test.cc

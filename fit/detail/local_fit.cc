@@ -142,9 +142,10 @@ class WindowSolver {
         }
         return true;
       }
-      // A window still twice over after one reweighting does not come within tolerance in the
-      // rounds left (measured on the mocap clips: the same keys, 40% less time).
-      if (!std::isfinite(worst) || (iter >= 1 && worst > 2 * tol)) return false;
+      // A window still 1.5 times over after one reweighting does not come within tolerance in
+      // the rounds left (measured on the mocap clips: 0.1% more keys than never giving up, half
+      // the time).
+      if (!std::isfinite(worst) || (iter >= 1 && worst > 1.5 * tol)) return false;
       // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale).
       double sum = 0;
       for (std::size_t i = 0; i < rows_.size(); ++i) sum += (weight_[i] *= std::fabs(residual_[i]));

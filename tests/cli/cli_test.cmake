@@ -81,6 +81,20 @@ run(fit_walk 0
     STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.5 deg \\([A-Za-z.]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
     ARGS fit walk.bvh -o ${WORK}/walk.keys.json --report ${WORK}/walk.report.json)
 run(fit_walk_quiet 0 STDOUT "^$" ARGS fit walk.bvh -o ${WORK}/walk2.keys.json -q --threads 1)
+# No progress bar when stderr is not a terminal (pipes, CI) ...
+run(fit_no_progress_in_pipes 0 STDERR "^$" ARGS fit walk.bvh -o ${WORK}/walk3.keys.json)
+# ... and one when it is (script(1) gives keyfit a pseudo-terminal).
+find_program(SCRIPT script)
+if(SCRIPT)
+  execute_process(COMMAND "${SCRIPT}" -qec "'${KEYFIT}' fit walk.bvh -o '${WORK}/walk4.keys.json'" /dev/null
+                  WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code OUTPUT_VARIABLE tty)
+  if(NOT code EQUAL 0 OR NOT tty MATCHES "walk.bvh \\[#+ *\\] [0-9]+/48")
+    message("FAIL fit_progress_on_a_terminal: exit ${code}: ${tty}")
+    math(EXPR failures "${failures} + 1")
+  else()
+    message("ok   fit_progress_on_a_terminal")
+  endif()
+endif()
 file(READ "${WORK}/walk.keys.json" a)
 file(READ "${WORK}/walk2.keys.json" b)
 if(NOT a STREQUAL b)

@@ -82,6 +82,28 @@ TEST(KeyFileTest, WriteThenReadIsTheIdentity) {
   }
 }
 
+// The complete example in README.md ("The keyframe file") is a file keyfit reads as described.
+TEST(KeyFileTest, TheReadmeExampleReads) {
+  const std::string readme = testing::ReadText(std::string(KEYFIT_TESTDATA) + "/../README.md");
+  const std::size_t section = readme.find("### The keyframe file");
+  ASSERT_NE(section, std::string::npos);
+  const std::size_t begin = readme.find("```json\n", section);
+  ASSERT_NE(begin, std::string::npos);
+  const std::size_t end = readme.find("```", begin + 8);
+  const KeyFile f = ParseKeyFile(readme.substr(begin + 8, end - begin - 8), "README.md");
+  ASSERT_EQ(f.clip.size(), 2u);
+  EXPECT_EQ(f.source.frame_count, 4u);
+  EXPECT_EQ(f.clip.infos[0].unit, "deg");
+  const Channel& root = f.clip.channels[1];
+  EXPECT_EQ(root.pre(), Extrapolation::kLinear);
+  EXPECT_EQ(root.post(), Extrapolation::kCycle);
+  // Flat out of (0, 1); into the arriving 2.5 the smooth rule falls back to linear (a last key
+  // with a jump): slope 3. Half way: (1 + 2.5) / 2 + (0 - 3 * 0.5) / 8.
+  EXPECT_DOUBLE_EQ(root.Evaluate(0.25), 1.5625);
+  EXPECT_EQ(root.Evaluate(0.5), 4.0);  // the value leaving the jump key
+  EXPECT_NEAR(f.clip.channels[0].Evaluate(0.75), 15.0, 1e-12);  // linear: slopes 20 both ends
+}
+
 TEST(KeyFileTest, UnknownMembersAreIgnored) {
   const std::string text =
       R"({"format":"keyfit","version":1,"generator":{"name":"other"},
