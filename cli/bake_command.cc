@@ -10,19 +10,9 @@
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/keyfile.h"
+#include "io/sampled.h"
 
 namespace keyfit::cli {
-namespace {
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  if (s.size() < suffix.size()) return false;
-  std::string tail = s.substr(s.size() - suffix.size());
-  for (char& c : tail) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return tail == suffix;
-}
-
-}  // namespace
-
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
@@ -41,8 +31,8 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
 }
 
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
-  const bool to_bvh = EndsWith(args.output, ".bvh");
-  if (!to_bvh && !EndsWith(args.output, ".csv")) {
+  const bool to_bvh = HasExtension(args.output, ".bvh");
+  if (!to_bvh && !HasExtension(args.output, ".csv")) {
     err << "keyfit bake: -o " << args.output << ": the output must end in .bvh or .csv\n";
     return kExitUsage;
   }

@@ -36,6 +36,12 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
       ->type_name("PATTERN=VALUE");
 }
 
+void AddFrameTimeOption(CLI::App* app, double* frame_time_s) {
+  app->add_option("--frame-time", *frame_time_s,
+                  "Seconds between rows, for a CSV without a time column")
+      ->check(CLI::PositiveNumber);
+}
+
 namespace {
 
 std::string Unit(const ChannelReport& c) { return c.rotation ? "deg" : "units"; }

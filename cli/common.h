@@ -37,6 +37,8 @@ struct ToleranceArgs {
   ToleranceOptions ToOptions() const;  // throws UsageError
 };
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args);
+// --frame-time SECONDS, for a CSV without a time column.
+void AddFrameTimeOption(CLI::App* app, double* frame_time_s);
 
 // One line per file: channels, frames, keys, worst error against tolerance, time (if >= 0).
 void PrintSummary(std::ostream& out, const std::string& name, const FitReport& report,

@@ -36,9 +36,7 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   cmd->add_option("-o,--output", args->output,
                   "The keyframe file (one input), or a directory for NAME.keys.json (several)")
       ->required();
-  cmd->add_option("--frame-time", args->frame_time_s,
-                  "Seconds between rows, for a CSV without a time column")
-      ->check(CLI::PositiveNumber);
+  AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_option("--keys", args->keys,
                   "per-channel: each channel its own key times; per-joint: the channels of a "

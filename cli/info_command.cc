@@ -81,9 +81,7 @@ CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "info", "Describe a BVH, CSV or keyframe file: joints, channels, frames, rates, keys");
   cmd->add_option("FILE", args->input, "A .bvh, .csv or .json (keyframe) file")->required();
-  cmd->add_option("--frame-time", args->frame_time_s,
-                  "Seconds between rows, for a CSV without a time column")
-      ->check(CLI::PositiveNumber);
+  AddFrameTimeOption(cmd, &args->frame_time_s);
   return cmd;
 }
 

@@ -15,9 +15,7 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
       "every sample within tolerance; 1: some outside; 2: usage; 3: unreadable or malformed input");
   cmd->add_option("INPUT", args->input, "The sampled source (BVH or CSV)")->required();
   cmd->add_option("KEYS", args->keys, "The keyframe file (.json)")->required();
-  cmd->add_option("--frame-time", args->frame_time_s,
-                  "Seconds between rows, for a CSV without a time column")
-      ->check(CLI::PositiveNumber);
+  AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors and channels outside tolerance");

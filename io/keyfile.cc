@@ -280,8 +280,6 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
   return file;
 }
 
-bool IsKeyFilePath(const std::string& path) {
-  return path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
-}
+bool IsKeyFilePath(const std::string& path) { return HasExtension(path, ".json"); }
 
 }  // namespace keyfit

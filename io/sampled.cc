@@ -25,13 +25,15 @@ std::vector<double> SampledClip::ChannelValues(std::size_t channel) const {
   return out;
 }
 
-bool IsBvhPath(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string ext = path.substr(path.size() - 4);
-  std::transform(ext.begin(), ext.end(), ext.begin(),
+bool HasExtension(const std::string& path, const std::string& extension) {
+  if (path.size() < extension.size()) return false;
+  std::string tail = path.substr(path.size() - extension.size());
+  std::transform(tail.begin(), tail.end(), tail.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".bvh";
+  return tail == extension;
 }
+
+bool IsBvhPath(const std::string& path) { return HasExtension(path, ".bvh"); }
 
 SampledClip ReadSampled(const std::string& path, double frame_time_s) {
   if (IsBvhPath(path)) return ReadBvh(path);

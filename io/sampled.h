@@ -50,5 +50,7 @@ struct SampledClip {
 // with no time column (0: none given).
 SampledClip ReadSampled(const std::string& path, double frame_time_s = 0);
 bool IsBvhPath(const std::string& path);
+// Whether `path` ends in `extension` (".bvh"), ignoring case.
+bool HasExtension(const std::string& path, const std::string& extension);
 
 }  // namespace keyfit

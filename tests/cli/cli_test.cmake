@@ -4,6 +4,16 @@ file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
 set(failures 0)
 
+# check(NAME CONDITION...): counts a failure unless the condition holds.
+macro(check name)
+  if(${ARGN})
+    message("ok   ${name}")
+  else()
+    message("FAIL ${name}")
+    math(EXPR failures "${failures} + 1")
+  endif()
+endmacro()
+
 # run(NAME EXIT CODE [STDOUT regex] [STDERR regex] ARGS ...): run keyfit in testdata/.
 function(run name expected_code)
   cmake_parse_arguments(R "" "STDOUT;STDERR;STDERR_EXACT" "ARGS" ${ARGN})
@@ -35,15 +45,6 @@ function(run name expected_code)
   endif()
 endfunction()
 
-function(expect_missing name path)
-  if(EXISTS "${path}")
-    message("FAIL ${name}: ${path} exists")
-    math(EXPR n "${failures} + 1")
-    set(failures ${n} PARENT_SCOPE)
-  else()
-    message("ok   ${name}")
-  endif()
-endfunction()
 
 # --- usage ------------------------------------------------------------------------------------
 run(help 0 STDOUT "fit.*bake.*verify.*info" ARGS --help)
@@ -62,7 +63,7 @@ run(bake_bad_extension 2 STDERR_EXACT
 # --- bad input: exit 3, the file and line named, nothing written ------------------------------
 run(fit_bad_row 3 STDERR_EXACT "bad/row_too_short.bvh:20:1: expected 9 values, got 7"
     ARGS fit bad/row_too_short.bvh -o ${WORK}/bad.keys.json)
-expect_missing(fit_bad_row_writes_nothing "${WORK}/bad.keys.json")
+check(fit_bad_row_writes_nothing NOT EXISTS "${WORK}/bad.keys.json")
 run(fit_missing_file 3 STDERR_EXACT "nope.bvh: cannot open: No such file or directory"
     ARGS fit nope.bvh -o ${WORK}/nope.keys.json)
 run(fit_csv_needs_frame_time 3 STDERR_EXACT
@@ -88,30 +89,15 @@ find_program(SCRIPT script)
 if(SCRIPT)
   execute_process(COMMAND "${SCRIPT}" -qec "'${KEYFIT}' fit walk.bvh -o '${WORK}/walk4.keys.json'" /dev/null
                   WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code OUTPUT_VARIABLE tty)
-  if(NOT code EQUAL 0 OR NOT tty MATCHES "walk.bvh \\[#+ *\\] [0-9]+/48")
-    message("FAIL fit_progress_on_a_terminal: exit ${code}: ${tty}")
-    math(EXPR failures "${failures} + 1")
-  else()
-    message("ok   fit_progress_on_a_terminal")
-  endif()
+  check(fit_progress_on_a_terminal code EQUAL 0 AND tty MATCHES "walk.bvh [[]#+ *[]] [0-9]+/48")
 endif()
 file(READ "${WORK}/walk.keys.json" a)
 file(READ "${WORK}/walk2.keys.json" b)
-if(NOT a STREQUAL b)
-  message("FAIL fit_same_output_any_threads")
-  math(EXPR failures "${failures} + 1")
-else()
-  message("ok   fit_same_output_any_threads")
-endif()
+check(fit_same_output_any_threads a STREQUAL b)
 file(READ "${WORK}/walk.report.json" report)
 string(JSON within GET "${report}" within)
 string(JSON nchan LENGTH "${report}" files 0 channels)
-if(NOT within STREQUAL "ON" AND NOT within STREQUAL "true" OR NOT nchan EQUAL 48)
-  message("FAIL report_json: within=${within} channels=${nchan}")
-  math(EXPR failures "${failures} + 1")
-else()
-  message("ok   report_json")
-endif()
+check(report_json within AND nchan EQUAL 48)
 run(verify_walk 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/walk.keys.json)
 run(verify_walk_tighter 1 STDERR "OUTSIDE tolerance"
     ARGS verify walk.bvh ${WORK}/walk.keys.json --rotation-tolerance 0.05)
@@ -132,12 +118,8 @@ run(fit_per_joint 0 STDOUT "within tolerance"
 # --- several inputs into a directory, CSV with and without time ------------------------------
 run(fit_many 0 STDOUT "csv/quoted_crlf.csv: 3 channels.*csv/nonuniform.csv: 2 channels"
     ARGS fit csv/quoted_crlf.csv csv/nonuniform.csv -o ${WORK}/many)
-if(NOT EXISTS "${WORK}/many/quoted_crlf.keys.json" OR NOT EXISTS "${WORK}/many/nonuniform.keys.json")
-  message("FAIL fit_many_outputs")
-  math(EXPR failures "${failures} + 1")
-else()
-  message("ok   fit_many_outputs")
-endif()
+check(fit_many_outputs EXISTS "${WORK}/many/quoted_crlf.keys.json" AND
+      EXISTS "${WORK}/many/nonuniform.keys.json")
 run(fit_many_same_name 2 STDERR "would both be written to walk.keys.json"
     ARGS fit walk.bvh ./walk.bvh -o ${WORK}/dup)
 run(fit_csv_frame_time 0 STDOUT "within tolerance"
@@ -153,10 +135,7 @@ file(WRITE "${WORK}/keep.keys.json" "previous")
 run(fit_failure_keeps_output 3 STDERR "bad/ragged.csv:3:1"
     ARGS fit bad/ragged.csv -o ${WORK}/keep.keys.json)
 file(READ "${WORK}/keep.keys.json" kept)
-if(NOT kept STREQUAL "previous")
-  message("FAIL fit_failure_keeps_output_content")
-  math(EXPR failures "${failures} + 1")
-endif()
+check(fit_failure_keeps_output_content kept STREQUAL "previous")
 
 if(failures GREATER 0)
   message(FATAL_ERROR "${failures} CLI checks failed")
