@@ -67,6 +67,11 @@ void PoseArray::CopyFrame(std::size_t frame, Pose& pose) const noexcept {
   std::memcpy(pose.values.data(), Frame(frame), channels_ * sizeof(double));
 }
 
+void Clip::Evaluate(double t, Pose& pose) const {
+  pose.values.resize(channels.size());
+  for (std::size_t c = 0; c < channels.size(); ++c) pose.values[c] = channels[c].Evaluate(t);
+}
+
 double Clip::start_time_s() const noexcept {
   double t = kInf;
   for (const Channel& c : channels)

@@ -85,6 +85,9 @@ struct Clip {
   std::vector<Channel> channels;
 
   std::size_t size() const noexcept { return channels.size(); }
+  // One value per channel at time t into pose.values (resized to size()). Each channel finds its
+  // span by binary search; for playback frame after frame, ClipSampler is faster.
+  void Evaluate(double t, Pose& pose) const;
   double start_time_s() const noexcept;
   double end_time_s() const noexcept;
   std::size_t KeyCount() const noexcept;

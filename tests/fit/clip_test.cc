@@ -63,6 +63,16 @@ TEST(ClipSamplerTest, EqualsChannelEvaluateValueForValue) {
   }
 }
 
+TEST(ClipTest, EvaluateFillsOneValuePerChannel) {
+  const Clip clip = RandomClip(4, 12);
+  Pose pose;
+  for (double t : {-2.0, 0.0, 0.37, 1.5, 9.0}) {
+    clip.Evaluate(t, pose);
+    ASSERT_EQ(pose.values.size(), clip.size());
+    for (std::size_t c = 0; c < clip.size(); ++c) EXPECT_EQ(pose.values[c], clip.channels[c].Evaluate(t));
+  }
+}
+
 TEST(ClipTest, BakeGivesFramesAtTheFrameTimes) {
   const Clip clip = RandomClip(3, 10);
   const PoseArray poses = Bake(clip, 1.0 / 30, 50, -0.5);
