@@ -79,7 +79,7 @@ run(fit_refuses_input_as_output 4 STDERR "refusing to write over the input file"
 
 # --- fit, verify, bake, info on the example walk ---------------------------------------------
 run(fit_walk 0
-    STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.5 deg \\([A-Za-z.]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
+    STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.[15] (deg|units) \\([A-Za-z.]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
     ARGS fit walk.bvh -o ${WORK}/walk.keys.json --report ${WORK}/walk.report.json)
 run(fit_walk_quiet 0 STDOUT "^$" ARGS fit walk.bvh -o ${WORK}/walk2.keys.json -q --threads 1)
 # No progress bar when stderr is not a terminal (pipes, CI) ...
