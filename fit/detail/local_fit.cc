@@ -419,28 +419,29 @@ class SegmentFitter {
       if (!OptimizeWithCeres(p, &end.value[0], &end.in_slope[0], &end.out_slope[0])) continue;
       single.y = {s_.y[c]};
       single.tol = {s_.tol[c]};
-      auto blend = [&](double alpha) {
-        for (std::size_t k = 0; k < keys_.time.size(); ++k) {
-          auto mix = [&](const std::vector<std::vector<double>>& a,
-                         const std::vector<std::vector<double>>& b) {
-            return a[0][k] + alpha * (b[0][k] - a[0][k]);
-          };
-          trial.value[0][k] = mix(start.value, end.value);
-          trial.in_slope[0][k] = mix(start.in_slope, end.in_slope);
-          trial.out_slope[0][k] = mix(start.out_slope, end.out_slope);
-        }
-        return SegmentMaxRatio(single, 0, first_, last_, trial) <= 1.0;
-      };
+      // Each error is linear along the line: e_i(alpha) = e0_i + alpha (e1_i - e0_i), so the
+      // furthest alpha in [0, 1] with every |e_i| <= tol is a minimum over the samples.
+      SegmentErrors(single, 0, first_, last_, start, &e0_);
+      SegmentErrors(single, 0, first_, last_, end, &e1_);
+      const double tol = s_.tol[c];
       double alpha = 1.0;
-      if (!blend(1.0)) {
-        double lo = 0, hi = 1;  // feasible at lo, not at hi
-        for (int i = 0; i < 8; ++i) {
-          const double mid = 0.5 * (lo + hi);
-          (blend(mid) ? lo : hi) = mid;
-        }
-        alpha = lo;
-        if (alpha == 0 || !blend(alpha)) continue;
+      for (std::size_t i = 0; i < e0_.size(); ++i) {
+        const double d = e1_[i] - e0_[i];
+        if (d > 0) alpha = std::min(alpha, (tol - e0_[i]) / d);
+        if (d < 0) alpha = std::min(alpha, (-tol - e0_[i]) / d);
       }
+      alpha = std::max(0.0, alpha * (1 - 1e-9));  // a hair inside, against rounding
+      if (!(alpha > 0)) continue;
+      for (std::size_t k = 0; k < keys_.time.size(); ++k) {
+        auto mix = [&](const std::vector<std::vector<double>>& a,
+                       const std::vector<std::vector<double>>& b) {
+          return a[0][k] + alpha * (b[0][k] - a[0][k]);
+        };
+        trial.value[0][k] = mix(start.value, end.value);
+        trial.in_slope[0][k] = mix(start.in_slope, end.in_slope);
+        trial.out_slope[0][k] = mix(start.out_slope, end.out_slope);
+      }
+      if (!(SegmentMaxRatio(single, 0, first_, last_, trial) <= 1.0)) continue;
       keys_.value[c] = trial.value[0];
       keys_.in_slope[c] = trial.in_slope[0];
       keys_.out_slope[c] = trial.out_slope[0];
@@ -473,6 +474,7 @@ class SegmentFitter {
   const std::size_t lookback_;
   SegmentKeys keys_;
   std::vector<std::size_t> sample_;  // per key: its sample, or last_ + 1 for a key after them
+  std::vector<double> e0_, e1_;      // per-sample errors, for the line search of step 5
   WindowSolver solver_;
 };
 
@@ -483,15 +485,15 @@ SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size
   return SegmentFitter(samples, first, last, t0, t1, options).Run();
 }
 
-double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
-                       std::size_t last, const SegmentKeys& keys) {
+void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first,
+                   std::size_t last, const SegmentKeys& keys, std::vector<double>* errors) {
   const std::vector<double>& kt = keys.time;
   const std::vector<double>& v = keys.value[c];
   const std::vector<double>& in = keys.in_slope[c];
   const std::vector<double>& out = keys.out_slope[c];
   const double* t = samples.t;
   const double* y = samples.y[c];
-  double worst = 0;
+  errors->resize(last + 1 - first);
   std::size_t s = 0;
   for (std::size_t i = first; i <= last; ++i) {
     double f;
@@ -503,7 +505,17 @@ double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t f
       const HermiteWeights h = HermiteBasis((t[i] - kt[s]) / dt);
       f = h.h00 * v[s] + h.h10 * dt * out[s] + h.h01 * v[s + 1] + h.h11 * dt * in[s + 1];
     }
-    const double r = std::fabs(f - y[i]) / samples.tol[c];
+    (*errors)[i - first] = f - y[i];
+  }
+}
+
+double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
+                       std::size_t last, const SegmentKeys& keys) {
+  std::vector<double> errors;
+  SegmentErrors(samples, c, first, last, keys, &errors);
+  double worst = 0;
+  for (double e : errors) {
+    const double r = std::fabs(e) / samples.tol[c];
     if (!(r <= worst)) worst = std::isnan(r) ? INFINITY : r;
   }
   return worst;

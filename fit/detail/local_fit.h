@@ -37,6 +37,9 @@ struct SegmentFitOptions {
 SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
                        double t0, double t1, const SegmentFitOptions& options);
 
+// f(t_i) - y_i over samples [first, last] of channel c, as the Hermite basis gives it.
+void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first,
+                   std::size_t last, const SegmentKeys& keys, std::vector<double>* errors);
 // The largest |error| / tol over samples [first, last] of channel c, as the Hermite basis gives it.
 double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
                        std::size_t last, const SegmentKeys& keys);
