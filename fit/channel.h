@@ -161,9 +161,15 @@ inline double Channel::Evaluate(double t, ChannelCursor& cursor) const noexcept 
   return EvaluateSlow(t, cursor);
 }
 
+// Random access: straight to the binary search.
 inline double Channel::Evaluate(double t) const noexcept {
+  const std::size_t n = times_.size();
+  if (n >= 2 && t >= times_[0] && t < times_[n - 1]) {
+    const Span& s = spans_[FindSpanBinary(t)];
+    return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
+  }
   ChannelCursor cursor;
-  return Evaluate(t, cursor);
+  return EvaluateSlow(t, cursor);
 }
 
 inline double Channel::EvaluateDerivative(double t) const noexcept {
