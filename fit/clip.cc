@@ -93,19 +93,32 @@ std::size_t Clip::KeyCount() const noexcept {
 }
 
 ClipSampler::ClipSampler(const Clip& clip)
-    : clip_(&clip), cursors_(clip.size()), active_(clip.size(), Active{kInf, -kInf, 0, 1, {}}) {}
+    : clip_(&clip),
+      cursors_(clip.size()),
+      lo_(clip.size(), kInf),
+      hi_(clip.size(), -kInf),
+      t0_(clip.size(), 0.0),
+      inv_dt_(clip.size(), 1.0),
+      a_(clip.size(), 0.0),
+      b_(clip.size(), 0.0),
+      c_(clip.size(), 0.0),
+      d_(clip.size(), 0.0),
+      stale_(clip.size(), 0) {}
 
 double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   const Channel& ch = clip_->channels[i];
   ChannelCursor& cursor = cursors_[i];
-  Active& a = active_[i];
+  auto cache = [&](double lo, double hi, double t0, double inv_dt, const CubicCoefficients& q) {
+    lo_[i] = lo, hi_[i] = hi, t0_[i] = t0, inv_dt_[i] = inv_dt;
+    a_[i] = q.a, b_[i] = q.b, c_[i] = q.c, d_[i] = q.d;
+  };
   // Playback forwards: the next span, most of the time.
   const std::size_t next = cursor.span + 1;
   if (next < ch.span_count()) {
     const Channel::Span& s = ch.span(next);
     if (t >= s.t0 && t < s.t1) {
       cursor.span = next;
-      a = {s.t0, s.t1, s.t0, s.inv_dt, s.q};
+      cache(s.t0, s.t1, s.t0, s.inv_dt, s.q);
       return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
     }
   }
@@ -114,7 +127,7 @@ double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   const auto& times = ch.times();
   if (n >= 2 && t >= times.front() && t < times.back()) {
     const Channel::Span& s = ch.span(cursor.span);
-    a = {s.t0, s.t1, s.t0, s.inv_dt, s.q};
+    cache(s.t0, s.t1, s.t0, s.inv_dt, s.q);
     return value;
   }
   // Outside the keys, a held end value is cached as a constant; cyclic and linear
@@ -124,13 +137,13 @@ double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   const bool constant = n == 0 || mode == Extrapolation::kConstant ||
                         (n == 1 && mode != Extrapolation::kLinear);
   if (n == 0) {
-    a = {-kInf, kInf, 0, 1, {0, 0, 0, 0}};
+    cache(-kInf, kInf, 0, 1, {0, 0, 0, 0});
   } else if (constant && before) {
-    a = {-kInf, times.front(), 0, 1, {0, 0, 0, value}};
+    cache(-kInf, times.front(), 0, 1, {0, 0, 0, value});
   } else if (constant && t > times.back()) {
-    a = {std::nextafter(times.back(), kInf), kInf, 0, 1, {0, 0, 0, value}};
+    cache(std::nextafter(times.back(), kInf), kInf, 0, 1, {0, 0, 0, value});
   } else {
-    a = {kInf, -kInf, 0, 1, {}};
+    cache(kInf, -kInf, 0, 1, {0, 0, 0, 0});
   }
   return value;
 }
@@ -140,16 +153,37 @@ void ClipSampler::Evaluate(double t, Pose& pose) noexcept {
   Evaluate(t, pose.values.data());
 }
 
-void ClipSampler::Evaluate(double t, double* out) noexcept {
-  const std::size_t n = active_.size();
-  const Active* a = active_.data();
+namespace {
+
+// Pass 1: every channel's cached cubic, and whether t has left its range. No branches, so it
+// vectorizes; built for AVX2 as well as the baseline, chosen at run time (no FMA: the results
+// stay bit for bit those of Channel::Evaluate).
+__attribute__((target_clones("avx2", "default"))) std::uint64_t EvaluateCached(
+    double t, std::size_t n, const double* __restrict lo, const double* __restrict hi,
+    const double* __restrict t0, const double* __restrict inv_dt, const double* __restrict a,
+    const double* __restrict b, const double* __restrict c, const double* __restrict d,
+    double* __restrict out, std::uint64_t* __restrict stale) {
+  std::uint64_t any = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (__builtin_expect(t >= a[i].lo && t < a[i].hi, 1)) {
-      out[i] = EvaluateCubic(a[i].q, (t - a[i].t0) * a[i].inv_dt);
-    } else {
-      out[i] = Refresh(i, t);
-    }
+    const double u = (t - t0[i]) * inv_dt[i];
+    out[i] = ((a[i] * u + b[i]) * u + c[i]) * u + d[i];
+    const std::uint64_t s = (t < lo[i]) | (t >= hi[i]) | (t != t);
+    stale[i] = s;
+    any |= s;
   }
+  return any;
+}
+
+}  // namespace
+
+void ClipSampler::Evaluate(double t, double* out) noexcept {
+  const std::size_t n = lo_.size();
+  if (!EvaluateCached(t, n, lo_.data(), hi_.data(), t0_.data(), inv_dt_.data(), a_.data(),
+                      b_.data(), c_.data(), d_.data(), out, stale_.data()))
+    return;
+  // Pass 2: the channels whose span ended.
+  for (std::size_t i = 0; i < n; ++i)
+    if (stale_[i]) out[i] = Refresh(i, t);
 }
 
 PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,

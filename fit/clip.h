@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -93,9 +94,10 @@ struct Clip {
   std::size_t KeyCount() const noexcept;
 };
 
-// Caller-owned playback state for one clip: per channel a cursor and a copy of the span it is in
-// (one cache line), so that a frame costs one range check and one cubic per channel while time
-// stays in the spans. Reusing it between frames allocates nothing.
+// Caller-owned playback state for one clip: per channel a cursor and, structure of arrays, the
+// cubic of the span it is in. A frame is two passes: every channel's cubic and a "stale" mark in
+// one loop the compiler vectorizes, then a refresh of the few channels whose span ended.
+// Reusing it between frames allocates nothing.
 class ClipSampler {
  public:
   explicit ClipSampler(const Clip& clip);
@@ -105,16 +107,14 @@ class ClipSampler {
   void Evaluate(double t, double* values) noexcept;
 
  private:
-  // The cubic that gives channel i for lo <= t < hi (a constant for a held end value).
-  struct alignas(64) Active {
-    double lo, hi, t0, inv_dt;
-    CubicCoefficients q;
-  };
-  double Refresh(std::size_t channel, double t) noexcept;  // updates active_[channel]
+  double Refresh(std::size_t channel, double t) noexcept;  // updates the cached cubic
 
   const Clip* clip_;
   std::vector<ChannelCursor> cursors_;
-  std::vector<Active> active_;
+  // The cached cubic of channel i gives it for lo_[i] <= t < hi_[i] (a constant for a held end
+  // value); outside, Refresh decides.
+  std::vector<double> lo_, hi_, t0_, inv_dt_, a_, b_, c_, d_;
+  std::vector<std::uint64_t> stale_;
 };
 
 // Evaluates the clip at frame_count frames start_time_s + i * frame_time_s.
