@@ -126,14 +126,16 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   options.function_tolerance = 1e-12;
   options.parameter_tolerance = 1e-12;
   options.gradient_tolerance = 1e-14;
-  if (B * K <= 60) {  // measured: dense is faster up to about this size
+  // Dense normal equations cost samples x parameters^2 to form; the block-sparse ones only
+  // 6^2 per sample. Measured in instructions (callgrind): sparse from 13 parameters up, with
+  // Eigen's sparse Cholesky, is the cheapest on the mocap clips.
+  const bool eigen = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE);
+  const bool suite = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
+  if (B * K <= 12 || (!eigen && !suite)) {
     options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   } else {
     options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    options.sparse_linear_algebra_library_type =
-        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
-            ? ceres::SUITE_SPARSE
-            : ceres::EIGEN_SPARSE;
+    options.sparse_linear_algebra_library_type = eigen ? ceres::EIGEN_SPARSE : ceres::SUITE_SPARSE;
   }
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
