@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "fit/detail/ceres_polish.h"
 #include "fit/hermite.h"
@@ -23,12 +24,14 @@ struct WindowKey {
   double prior_v, prior_m;
 };
 
-// One sample's least-squares row: f(t_i) = a . (v_s, out_s, v_s+1, in_s+1) for its span s;
-// rhs is the sample less what fixed keys contribute.
-struct Row {
-  double a[4];
-  double rhs;
-};
+// Two doubles, for accumulating two rows at once (GCC and Clang vector extensions; SSE2 on
+// any x86-64).
+typedef double Pair __attribute__((vector_size(16)));
+inline Pair LoadPair(const double* p) {
+  Pair v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 
 // The rows of one span share its unknowns: col[p] is the unknown of control p, -1 when fixed.
 struct SpanRows {
@@ -57,28 +60,35 @@ class WindowSolver {
     auto col = [&](int key, int which) {
       return key < first_free || key > last_free ? -1 : unknown(key, which);
     };
-    rows_.clear();
+    for (auto& column : coef_) column.clear();
+    rhs_.clear();
     spans_.clear();
     int s = -1;
     for (std::size_t i = i0; i <= i1 && i0 <= i1; ++i) {
       int span = s < 0 ? 0 : s;
       while (span + 2 < K && t[i] >= keys[span + 1].time) ++span;
       if (span != s) {
-        if (!spans_.empty()) spans_.back().end = rows_.size();
-        spans_.push_back({rows_.size(), rows_.size(),
+        if (!spans_.empty()) spans_.back().end = rhs_.size();
+        spans_.push_back({rhs_.size(), rhs_.size(),
                           {col(span, 0), col(span, 2), col(span + 1, 0), col(span + 1, 1)}});
         s = span;
       }
       const double dt = keys[s + 1].time - keys[s].time;
       const HermiteWeights hw = HermiteBasis((t[i] - keys[s].time) / dt);
-      Row r{{hw.h00, hw.h10 * dt, hw.h01, hw.h11 * dt}, y[i]};
+      // This sample's row: f(t_i) = a . (v_s, out_s, v_s+1, in_s+1); the right-hand side is the
+      // sample less what fixed keys contribute. Stored column by column.
+      const double a[4] = {hw.h00, hw.h10 * dt, hw.h01, hw.h11 * dt};
       const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
       const int* c = spans_.back().col;
-      for (int p = 0; p < 4; ++p)
-        if (c[p] < 0) r.rhs -= r.a[p] * fixed[p];
-      rows_.push_back(r);
+      double rhs = y[i];
+      for (int p = 0; p < 4; ++p) {
+        coef_[p].push_back(a[p]);
+        if (c[p] < 0) rhs -= a[p] * fixed[p];
+      }
+      rhs_.push_back(rhs);
     }
-    if (!spans_.empty()) spans_.back().end = rows_.size();
+    if (!spans_.empty()) spans_.back().end = rhs_.size();
+    const std::size_t rows = rhs_.size();
     if (n <= 0) return MaxResidual(nullptr) <= tol;
     SmallVector prior(n), penalty(n);
     for (int k = first_free; k <= last_free; ++k) {
@@ -87,25 +97,48 @@ class WindowSolver {
         penalty[unknown(k, which)] = which == 0 ? reg : reg * h * h;
       }
     }
-    weight_.assign(rows_.size(), 1.0);
+    weight_.assign(rows, 1.0);
     SmallMatrix normal(n, n);
     SmallVector rhs(n), x(n);
     for (int iter = 0; iter < iterations; ++iter) {
       normal.setZero();
       rhs.setZero();
       for (const SpanRows& sp : spans_) {
-        // Sum w a a^T and w a rhs over the span's rows: a dense 4x4 in registers, then scattered.
-        double m00 = 0, m01 = 0, m02 = 0, m03 = 0, m11 = 0, m12 = 0, m13 = 0, m22 = 0, m23 = 0,
-               m33 = 0, g0 = 0, g1 = 0, g2 = 0, g3 = 0;
-        for (std::size_t i = sp.begin; i < sp.end; ++i) {
-          const Row& r = rows_[i];
-          const double w = weight_[i];
-          const double a0 = w * r.a[0], a1 = w * r.a[1], a2 = w * r.a[2], a3 = w * r.a[3];
-          m00 += a0 * r.a[0], m01 += a0 * r.a[1], m02 += a0 * r.a[2], m03 += a0 * r.a[3];
-          m11 += a1 * r.a[1], m12 += a1 * r.a[2], m13 += a1 * r.a[3];
-          m22 += a2 * r.a[2], m23 += a2 * r.a[3];
-          m33 += a3 * r.a[3];
-          g0 += a0 * r.rhs, g1 += a1 * r.rhs, g2 += a2 * r.rhs, g3 += a3 * r.rhs;
+        // Sum w a a^T and w a rhs over the span's rows, two rows at a time: a dense 4x4 in
+        // registers, then scattered.
+        const double* c0 = coef_[0].data();
+        const double* c1 = coef_[1].data();
+        const double* c2 = coef_[2].data();
+        const double* c3 = coef_[3].data();
+        const double* r = rhs_.data();
+        const double* wt = weight_.data();
+        Pair M00{}, M01{}, M02{}, M03{}, M11{}, M12{}, M13{}, M22{}, M23{}, M33{};
+        Pair G0{}, G1{}, G2{}, G3{};
+        std::size_t i = sp.begin;
+        for (; i + 1 < sp.end; i += 2) {
+          const Pair w = LoadPair(wt + i), b = LoadPair(r + i);
+          const Pair x0 = LoadPair(c0 + i), x1 = LoadPair(c1 + i), x2 = LoadPair(c2 + i),
+                     x3 = LoadPair(c3 + i);
+          const Pair w0 = w * x0, w1 = w * x1, w2 = w * x2, w3 = w * x3;
+          M00 += w0 * x0, M01 += w0 * x1, M02 += w0 * x2, M03 += w0 * x3;
+          M11 += w1 * x1, M12 += w1 * x2, M13 += w1 * x3;
+          M22 += w2 * x2, M23 += w2 * x3;
+          M33 += w3 * x3;
+          G0 += w0 * b, G1 += w1 * b, G2 += w2 * b, G3 += w3 * b;
+        }
+        double m00 = M00[0] + M00[1], m01 = M01[0] + M01[1], m02 = M02[0] + M02[1],
+               m03 = M03[0] + M03[1], m11 = M11[0] + M11[1], m12 = M12[0] + M12[1],
+               m13 = M13[0] + M13[1], m22 = M22[0] + M22[1], m23 = M23[0] + M23[1],
+               m33 = M33[0] + M33[1], g0 = G0[0] + G0[1], g1 = G1[0] + G1[1],
+               g2 = G2[0] + G2[1], g3 = G3[0] + G3[1];
+        if (i < sp.end) {  // an odd row out
+          const double w = wt[i];
+          const double a0 = w * c0[i], a1 = w * c1[i], a2 = w * c2[i], a3 = w * c3[i];
+          m00 += a0 * c0[i], m01 += a0 * c1[i], m02 += a0 * c2[i], m03 += a0 * c3[i];
+          m11 += a1 * c1[i], m12 += a1 * c2[i], m13 += a1 * c3[i];
+          m22 += a2 * c2[i], m23 += a2 * c3[i];
+          m33 += a3 * c3[i];
+          g0 += a0 * r[i], g1 += a1 * r[i], g2 += a2 * r[i], g3 += a3 * r[i];
         }
         const double m[4][4] = {{m00, m01, m02, m03},
                                 {m01, m11, m12, m13},
@@ -148,9 +181,9 @@ class WindowSolver {
       if (!std::isfinite(worst) || (iter >= 1 && worst > 1.5 * tol)) return false;
       // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale).
       double sum = 0;
-      for (std::size_t i = 0; i < rows_.size(); ++i) sum += (weight_[i] *= std::fabs(residual_[i]));
+      for (std::size_t i = 0; i < rows; ++i) sum += (weight_[i] *= std::fabs(residual_[i]));
       if (!(sum > 0)) return false;
-      const double scale = static_cast<double>(rows_.size()) / sum;
+      const double scale = static_cast<double>(rows) / sum;
       for (double& w : weight_) w = std::max(w * scale, 1e-30);
     }
     return false;
@@ -159,14 +192,17 @@ class WindowSolver {
  private:
   // x: the unknowns (nullptr when there are none).
   double MaxResidual(const double* x) {
-    residual_.resize(rows_.size());
+    residual_.resize(rhs_.size());
     double worst = 0;
+    const double* c0 = coef_[0].data();
+    const double* c1 = coef_[1].data();
+    const double* c2 = coef_[2].data();
+    const double* c3 = coef_[3].data();
     for (const SpanRows& sp : spans_) {
       double xs[4];
       for (int p = 0; p < 4; ++p) xs[p] = sp.col[p] >= 0 ? x[sp.col[p]] : 0.0;
       for (std::size_t i = sp.begin; i < sp.end; ++i) {
-        const Row& r = rows_[i];
-        const double e = r.a[0] * xs[0] + r.a[1] * xs[1] + r.a[2] * xs[2] + r.a[3] * xs[3] - r.rhs;
+        const double e = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - rhs_[i];
         residual_[i] = e;
         worst = std::max(worst, std::fabs(e));
       }
@@ -174,7 +210,7 @@ class WindowSolver {
     return worst;
   }
 
-  std::vector<Row> rows_;
+  std::vector<double> coef_[4], rhs_;  // the rows, column by column
   std::vector<SpanRows> spans_;
   std::vector<double> weight_, residual_;
 };
