@@ -18,6 +18,35 @@ using SmallMatrix =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxUnknowns, kMaxUnknowns>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxUnknowns, 1>;
 
+// Solves A x = b for a symmetric positive definite N x N matrix by Cholesky, in place, with
+// loops the compiler unrolls; false when A is not positive definite.
+template <int N>
+bool CholeskySolve(double (&A)[N][N], double (&b)[N]) {
+  for (int j = 0; j < N; ++j) {
+    double d = A[j][j];
+    for (int k = 0; k < j; ++k) d -= A[j][k] * A[j][k];
+    if (!(d > 0)) return false;
+    const double l = std::sqrt(d), inv = 1.0 / l;
+    A[j][j] = l;
+    for (int i = j + 1; i < N; ++i) {
+      double s = A[i][j];
+      for (int k = 0; k < j; ++k) s -= A[i][k] * A[j][k];
+      A[i][j] = s * inv;
+    }
+  }
+  for (int i = 0; i < N; ++i) {  // L y = b
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= A[i][k] * b[k];
+    b[i] = s / A[i][i];
+  }
+  for (int i = N - 1; i >= 0; --i) {  // L^T x = y
+    double s = b[i];
+    for (int k = i + 1; k < N; ++k) s -= A[k][i] * b[k];
+    b[i] = s / A[i][i];
+  }
+  return true;
+}
+
 // A key inside a window: value and slopes (per second), and the data's value and slope at it.
 struct WindowKey {
   double time, v, in, out;
@@ -159,13 +188,18 @@ class WindowSolver {
       rhs += penalty.cwiseProduct(prior);
       // The penalty makes the matrix positive definite: Cholesky, unrolled for the usual 6x6
       // (two free keys with broken tangents, three with one slope each).
+      bool solved = false;
       if (n == 6) {
-        const Eigen::Matrix<double, 6, 6> fixed = normal;
-        const Eigen::Matrix<double, 6, 1> b = rhs;
-        x = fixed.llt().solve(b);
-      } else {
-        x = normal.llt().solve(rhs);
+        double A[6][6], b[6];
+        for (int i = 0; i < 6; ++i) {
+          b[i] = rhs[i];
+          for (int j = 0; j < 6; ++j) A[i][j] = normal(i, j);
+        }
+        solved = CholeskySolve(A, b);
+        if (solved)
+          for (int i = 0; i < 6; ++i) x[i] = b[i];
       }
+      if (!solved) x = normal.llt().solve(rhs);
       const double worst = MaxResidual(x.data());
       if (worst <= tol) {
         for (int k = first_free; k <= last_free; ++k) {
