@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include <gtest/gtest.h>
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +21,19 @@ std::string TestData(const std::string& relative) {
 }
 
 std::string MocapDir() { return KEYFIT_MOCAP; }
+
+void ExpectSameSkeleton(const Skeleton& expected, const Skeleton& actual) {
+  ASSERT_EQ(actual.joints.size(), expected.joints.size());
+  for (std::size_t j = 0; j < expected.joints.size(); ++j) {
+    const Joint& a = expected.joints[j];
+    const Joint& b = actual.joints[j];
+    EXPECT_EQ(a.name, b.name) << "joint " << j;
+    EXPECT_EQ(a.parent, b.parent) << "joint " << j;
+    EXPECT_EQ(a.offset, b.offset) << "joint " << j;
+    EXPECT_EQ(a.channels, b.channels) << "joint " << j;
+    EXPECT_EQ(a.end_site, b.end_site) << "joint " << j;
+  }
+}
 
 bool HaveMocap() { return fs::is_directory(MocapDir()); }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -11,6 +12,18 @@
 namespace keyfit::testing {
 
 std::string TestData(const std::string& relative);  // a path under testdata/
+
+// A malformed file in testdata/bad/ and the error it must give.
+struct BadFileCase {
+  const char* file;
+  std::size_t line, column;
+  const char* message;
+};
+
+inline void PrintTo(const BadFileCase& c, std::ostream* os) { *os << c.file; }  // for gtest
+
+// Expects the same joints: names, parents, offsets, channels, end sites (gtest failures).
+void ExpectSameSkeleton(const Skeleton& expected, const Skeleton& actual);
 std::string MocapDir();                              // ../shared/mocap (may not exist)
 bool HaveMocap();
 std::vector<std::string> MocapClips();               // *.bvh there, sorted

@@ -13,11 +13,7 @@ namespace {
 
 using testing::TestData;
 
-struct BadCase {
-  const char* file;
-  std::size_t line, column;
-  const char* message;
-};
+using BadCase = testing::BadFileCase;
 
 // One malformed file per error (testdata/bad, written by testdata/make_testdata.py).
 const BadCase kBadBvh[] = {
@@ -51,8 +47,6 @@ const BadCase kBadBvh[] = {
     {"lying_frames.bvh", 21, 1, "expected 999999999999 frames ('Frames:'), got 2 rows"},
     {"more_rows.bvh", 20, 1, "more rows than 'Frames: 1'"},
 };
-
-void PrintTo(const BadCase& c, std::ostream* os) { *os << c.file; }
 
 class BadBvhTest : public ::testing::TestWithParam<BadCase> {};
 
@@ -144,16 +138,7 @@ TEST(BvhTest, OneJointOneFrame) {
 void ExpectRoundTrip(const SampledClip& s) {
   const std::string text = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
   const SampledClip back = ParseBvh(text, "roundtrip.bvh");
-  ASSERT_EQ(back.skeleton.joints.size(), s.skeleton.joints.size());
-  for (std::size_t j = 0; j < s.skeleton.joints.size(); ++j) {
-    const Joint& a = s.skeleton.joints[j];
-    const Joint& b = back.skeleton.joints[j];
-    EXPECT_EQ(a.name, b.name);
-    EXPECT_EQ(a.parent, b.parent);
-    EXPECT_EQ(a.offset, b.offset);
-    EXPECT_EQ(a.channels, b.channels);
-    EXPECT_EQ(a.end_site, b.end_site);
-  }
+  testing::ExpectSameSkeleton(s.skeleton, back.skeleton);
   EXPECT_EQ(back.frame_time_s, s.frame_time_s);
   ASSERT_EQ(back.values.size(), s.values.size());
   double worst = 0;

@@ -10,11 +10,7 @@ namespace {
 
 using testing::TestData;
 
-struct BadCase {
-  const char* file;
-  std::size_t line, column;
-  const char* message;
-};
+using BadCase = testing::BadFileCase;
 
 TEST(CsvTest, EveryErrorHasItsExactMessage) {
   const BadCase cases[] = {

@@ -77,8 +77,7 @@ TEST(KeyFileTest, WriteThenReadIsTheIdentity) {
     }
     EXPECT_EQ(back.source.frame_time_s, f.source.frame_time_s);
     EXPECT_EQ(back.source.frame_count, 99u);
-    EXPECT_EQ(back.source.skeleton.joints.size(), f.source.skeleton.joints.size());
-    EXPECT_EQ(back.source.skeleton.joints[1].name, "mixamorig:Spine");
+    testing::ExpectSameSkeleton(f.source.skeleton, back.source.skeleton);
   }
 }
 

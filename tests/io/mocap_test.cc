@@ -22,13 +22,8 @@ TEST(MocapTest, EveryClipParsesAndRoundTrips) {
     ASSERT_GT(s.frames(), 0u) << path;
     const std::string text = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
     const SampledClip back = ParseBvh(text, path + " (written)");
-    ASSERT_EQ(back.skeleton.joints.size(), s.skeleton.joints.size()) << path;
-    for (std::size_t j = 0; j < s.skeleton.joints.size(); ++j) {
-      EXPECT_EQ(back.skeleton.joints[j].name, s.skeleton.joints[j].name);
-      EXPECT_EQ(back.skeleton.joints[j].offset, s.skeleton.joints[j].offset);
-      EXPECT_EQ(back.skeleton.joints[j].channels, s.skeleton.joints[j].channels);
-      EXPECT_EQ(back.skeleton.joints[j].parent, s.skeleton.joints[j].parent);
-    }
+    SCOPED_TRACE(path);
+    testing::ExpectSameSkeleton(s.skeleton, back.skeleton);
     EXPECT_EQ(back.frame_time_s, s.frame_time_s) << path;
     ASSERT_EQ(back.values.size(), s.values.size()) << path;
     double worst = 0;
