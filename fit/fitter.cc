@@ -144,12 +144,8 @@ std::vector<Channel> FitGroup(const SampledClip& samples, const Group& group,
     const std::size_t first = bounds[s], last = bounds[s + 1] - 1;
     const bool jump_after = bounds[s + 1] < n;
     const double t1 = jump_after ? t[last + 1] : t[last];
-    detail::SegmentKeys seg;
-    if (force_dense) {
-      so.polish = so.remove_keys = false;
-      so.lawson_iterations = 0;  // no window is ever accepted: a key on every sample
-    }
-    seg = detail::FitSegment(gs, first, last, t[first], t1, so);
+    so.dense = force_dense;
+    const detail::SegmentKeys seg = detail::FitSegment(gs, first, last, t[first], t1, so);
     for (std::size_t g = 0; g < G; ++g) {
       for (std::size_t k = 0; k < seg.time.size(); ++k) {
         Keyframe key;

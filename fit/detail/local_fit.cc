@@ -275,6 +275,10 @@ class SegmentFitter {
   }
 
   SegmentKeys Run() {
+    if (o_.dense) {
+      KeyOnEverySample();
+      return std::move(keys_);
+    }
     AddKey(t0_, first_);
     for (std::size_t c = 0; c < G_; ++c) SetKey(c, 0, s_.y[c][first_], Fd(c, first_));
     PlaceForward();

@@ -180,6 +180,24 @@ TEST(FitterPropertyTest, RefitsACurveOfKKeysWithAtMostKKeys) {
   }
 }
 
+// The last resort of the check (step 6): a key on every sample reproduces the data exactly.
+TEST(FitterTest, TheLastResortReproducesEverySample) {
+  std::mt19937_64 rng(31);
+  const auto t = UniformTimes(250, 1.0 / 60);
+  std::vector<double> y = SmoothSignal(t, rng, 30, 4);
+  std::normal_distribution<double> noise(0, 2.0);
+  for (double& x : y) x += noise(rng);
+  detail::GroupSamples g;
+  g.t = t.data();
+  g.y = {y.data()};
+  g.tol = {1e-12};
+  detail::SegmentFitOptions o;
+  o.dense = true;
+  const detail::SegmentKeys keys = detail::FitSegment(g, 0, t.size() - 1, t[0], t.back(), o);
+  EXPECT_EQ(keys.time.size(), t.size());
+  EXPECT_EQ(detail::SegmentMaxRatio(g, 0, 0, t.size() - 1, keys), 0.0);
+}
+
 // --- the optimizer --------------------------------------------------------------------------
 
 TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
