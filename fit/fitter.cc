@@ -204,6 +204,22 @@ Clip FitClip(const SampledClip& samples, const FitOptions& options) {
   if (samples.frames() == 0) throw std::invalid_argument(samples.path + ": no frames to fit");
   if (samples.channels() == 0) throw std::invalid_argument(samples.path + ": no channels to fit");
   if (options.threads < 0) throw std::invalid_argument("threads must be 0 (all cores) or more");
+  if (samples.values.size() != samples.frames() * samples.channels())
+    throw std::invalid_argument(samples.path + ": " + std::to_string(samples.values.size()) +
+                                " values for " + std::to_string(samples.frames()) + " frames of " +
+                                std::to_string(samples.channels()) + " channels");
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    if (!std::isfinite(samples.times_s[f]) || (f > 0 && !(samples.times_s[f] > samples.times_s[f - 1])))
+      throw std::invalid_argument(samples.path + ": frame " + std::to_string(f) +
+                                  ": sample times must be finite and increase strictly");
+  }
+  for (std::size_t i = 0; i < samples.values.size(); ++i) {
+    if (!std::isfinite(samples.values[i]))
+      throw std::invalid_argument(samples.path + ": frame " +
+                                  std::to_string(i / samples.channels()) + ", channel '" +
+                                  samples.infos[i % samples.channels()].name +
+                                  "': the sample is not a finite number");
+  }
 
   const std::vector<Group> groups = MakeGroups(samples, options.keys);
   std::vector<std::vector<Channel>> fitted(groups.size());

@@ -35,8 +35,9 @@ struct FitOptions {
 // Fits every channel of `samples`. The result's channels are in the samples' order, with the
 // same metadata; rotation channels are unwrapped, so they equal the samples modulo 360 degrees.
 // Every sample is within tolerance as Channel::Evaluate computes it (checked before returning).
-// The result does not depend on `threads`. Throws std::invalid_argument for unusable input
-// (no frames, invalid tolerances).
+// The result does not depend on `threads`. Throws std::invalid_argument, naming the frame and
+// channel, for unusable input: no frames, invalid tolerances, sample times that do not increase,
+// samples that are not finite, or values that do not match frames x channels.
 Clip FitClip(const SampledClip& samples, const FitOptions& options);
 
 // Removes 360-degree jumps between consecutive samples (|step| > 180 degrees).

@@ -37,6 +37,27 @@ TEST(FitterTest, RejectsEmptyInputAndBadTolerances) {
   EXPECT_THROW(FitClip(one, Options(-1, 0.1)), std::invalid_argument);
 }
 
+TEST(FitterTest, RejectsSamplesItCannotFit) {
+  SampledClip s = MakeClip({"a", "b"}, {{0, 1, 2}, {0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
+  s.values[3] = NAN;  // frame 1, channel b
+  try {
+    FitClip(s, Options());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "memory: frame 1, channel 'b': the sample is not a finite number");
+  }
+  SampledClip back = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.2, 0.1}, 0);
+  try {
+    FitClip(back, Options());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "memory: frame 2: sample times must be finite and increase strictly");
+  }
+  SampledClip ragged = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
+  ragged.values.pop_back();
+  EXPECT_THROW(FitClip(ragged, Options()), std::invalid_argument);
+}
+
 // --- the simplest cases ---------------------------------------------------------------------
 
 TEST(FitterTest, ConstantAndBandLimitedChannelsBecomeOneKey) {
