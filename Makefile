@@ -3,6 +3,7 @@
 #   make test           install what is missing, build, run every test (ctest)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
 #   make bench          the benchmarks (Release)
+#   make format         apply .clang-format to every C++ file; make format-check only checks
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -11,7 +12,7 @@ DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libeigen3-dev libcli11-
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test test-sanitize demo bench clean
+.PHONY: deps configure build test test-sanitize demo bench format format-check clean
 
 deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \
@@ -51,6 +52,14 @@ demo: build
 
 bench: build
 	$(BUILD)/bench/keyfit_bench
+
+format:
+	@command -v clang-format >/dev/null || $(MAKE) deps DEBIAN_PACKAGES=clang-format
+	git ls-files '*.cc' '*.h' | xargs clang-format -i
+
+format-check:
+	@command -v clang-format >/dev/null || $(MAKE) deps DEBIAN_PACKAGES=clang-format
+	git ls-files '*.cc' '*.h' | xargs clang-format --dry-run -Werror
 
 clean:
 	rm -rf $(BUILD) $(BUILD)-sanitize out

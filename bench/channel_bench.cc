@@ -76,7 +76,8 @@ void BM_ClipBakeSequential(benchmark::State& state) {
   std::size_t samples = 0;
   for (auto _ : state) {
     ClipSampler sampler(fx.clip);
-    for (std::size_t f = 0; f < fx.frames; ++f) sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
+    for (std::size_t f = 0; f < fx.frames; ++f)
+      sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
     benchmark::DoNotOptimize(poses.values().data());
     samples += fx.frames * fx.clip.size();
   }

@@ -52,7 +52,8 @@ void BM_FitSynthetic(benchmark::State& state) {
   s.path = "synthetic";
   s.frame_time_s = 1.0 / 120;
   const int channels = 8;
-  for (int c = 0; c < channels; ++c) s.infos.push_back(InfoFromName("j.c" + std::to_string(c) + "rotation"));
+  for (int c = 0; c < channels; ++c)
+    s.infos.push_back(InfoFromName("j.c" + std::to_string(c) + "rotation"));
   s.times_s.resize(n);
   for (std::size_t i = 0; i < n; ++i) s.times_s[i] = static_cast<double>(i) / 120;
   s.values.resize(n * channels);
@@ -92,9 +93,10 @@ const bool kRegistered = [] {
     benchmark::RegisterBenchmark(("BM_FitClip/" + stem).c_str(), [path](benchmark::State& st) {
       FitWholeProcess(st, path, true);
     })->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("BM_FitClipNoPolish/" + stem).c_str(),
-                                 [path](benchmark::State& st) { FitWholeProcess(st, path, false); })
-        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_FitClipNoPolish/" + stem).c_str(), [path](
+                                                                             benchmark::State& st) {
+      FitWholeProcess(st, path, false);
+    })->Unit(benchmark::kMillisecond);
   }
   return true;
 }();

@@ -12,8 +12,9 @@ namespace {
 
 // 1 root with 6 channels and 31 joints with 3: 99 channels, 10000 frames of mocap-like numbers.
 std::string SyntheticBvh() {
-  std::string text = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition "
-                     "Zposition Zrotation Xrotation Yrotation\n";
+  std::string text =
+      "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition "
+      "Zposition Zrotation Xrotation Yrotation\n";
   for (int j = 0; j < 31; ++j)
     text += "\tJOINT j" + std::to_string(j) +
             "\n\t{\n\t\tOFFSET 1.5 -2.25 3\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"

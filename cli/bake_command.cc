@@ -65,9 +65,10 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
     }
     const double start = args.start_s ? *args.start_s : src.start_time_s;
     const double source_end =
-        !src.times_s.empty() ? src.times_s.back()
-                             : src.start_time_s + static_cast<double>(src.frame_count ? src.frame_count - 1 : 0) *
-                                                      src.frame_time_s;
+        !src.times_s.empty()
+            ? src.times_s.back()
+            : src.start_time_s +
+                  static_cast<double>(src.frame_count ? src.frame_count - 1 : 0) * src.frame_time_s;
     const double end = args.end_s ? *args.end_s : source_end;
     if (!(end >= start) || !std::isfinite(start) || !std::isfinite(end)) {
       err << "keyfit bake: --end " << end << " is before --start " << start << "\n";
@@ -85,8 +86,7 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
       frames = static_cast<std::size_t>(n);
     }
     times.resize(frames);
-    for (std::size_t f = 0; f < frames; ++f)
-      times[f] = start + static_cast<double>(f) * frame_time;
+    for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
   }
 
   // Channel order of the output: the skeleton's for BVH, the file's for CSV.
@@ -118,7 +118,8 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   std::vector<double> values(times.size() * order.size());
   for (std::size_t f = 0; f < times.size(); ++f) {
     sampler.Evaluate(times[f], pose);
-    for (std::size_t c = 0; c < order.size(); ++c) values[f * order.size() + c] = pose.values[order[c]];
+    for (std::size_t c = 0; c < order.size(); ++c)
+      values[f * order.size() + c] = pose.values[order[c]];
   }
   try {
     if (to_bvh) {

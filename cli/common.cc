@@ -48,8 +48,7 @@ std::string Unit(const ChannelReport& c) { return c.rotation ? "deg" : "units"; 
 
 }  // namespace
 
-void PrintSummary(std::ostream& out, const std::string& name, const FitReport& r,
-                  double seconds) {
+void PrintSummary(std::ostream& out, const std::string& name, const FitReport& r, double seconds) {
   const std::size_t samples = r.TotalSamples();
   const std::size_t keys = r.TotalKeys();
   const std::vector<std::size_t> worst = r.WorstFirst();
@@ -59,13 +58,13 @@ void PrintSummary(std::ostream& out, const std::string& name, const FitReport& r
     worst_text = fmt::format("worst {:.4g}/{:g} {} ({} at {:.4g} s)", w.max_error, w.tolerance,
                              Unit(w), w.name, w.max_error_time_s);
   }
-  out << fmt::format("{}: {} channels, {} frames, {} keys ({:.1f}% of samples), {}, {}{}\n",
-                     name, r.channels.size(), r.frames, keys,
-                     samples ? 100.0 * static_cast<double>(keys) / static_cast<double>(samples) : 0.0,
-                     worst_text,
-                     r.within() ? "within tolerance"
-                                : fmt::format("{} channels OUTSIDE tolerance", r.ChannelsOutside()),
-                     seconds >= 0 ? fmt::format(", {:.3f} s", seconds) : std::string());
+  out << fmt::format(
+      "{}: {} channels, {} frames, {} keys ({:.1f}% of samples), {}, {}{}\n", name,
+      r.channels.size(), r.frames, keys,
+      samples ? 100.0 * static_cast<double>(keys) / static_cast<double>(samples) : 0.0, worst_text,
+      r.within() ? "within tolerance"
+                 : fmt::format("{} channels OUTSIDE tolerance", r.ChannelsOutside()),
+      seconds >= 0 ? fmt::format(", {:.3f} s", seconds) : std::string());
 }
 
 void PrintWorstChannels(std::ostream& out, const FitReport& r, std::size_t count) {

@@ -3,8 +3,8 @@
 #include <chrono>
 #include <filesystem>
 #include <map>
-#include <string>
 #include <ostream>
+#include <string>
 
 #include "cli/commands.h"
 #include "io/atomic_file.h"
@@ -68,7 +68,8 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
     } else {
       std::error_code ec;
       if (fs::exists(args.output, ec) && !fs::is_directory(args.output, ec))
-        throw UsageError("-o " + args.output + ": with several inputs, the output must be a directory");
+        throw UsageError("-o " + args.output +
+                         ": with several inputs, the output must be a directory");
       std::map<std::string, std::string> seen;
       for (const std::string& in : args.inputs) {
         const std::string name = KeyFileName(in);

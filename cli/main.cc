@@ -1,6 +1,5 @@
 // keyfit: fit sampled motion to keyframe curves within a tolerance, bake them back, verify.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "cli/commands.h"

@@ -9,8 +9,8 @@ namespace keyfit {
 namespace {
 
 constexpr std::pair<TangentRule, std::string_view> kRuleNames[] = {
-    {TangentRule::kFlat, "flat"},     {TangentRule::kLinear, "linear"},
-    {TangentRule::kSmooth, "smooth"}, {TangentRule::kFixed, "fixed"},
+    {TangentRule::kFlat, "flat"},       {TangentRule::kLinear, "linear"},
+    {TangentRule::kSmooth, "smooth"},   {TangentRule::kFixed, "fixed"},
     {TangentRule::kClamped, "clamped"}, {TangentRule::kStep, "step"},
 };
 constexpr std::pair<Extrapolation, std::string_view> kExtrapolationNames[] = {
@@ -61,8 +61,7 @@ Channel::Channel(std::vector<Keyframe> keys, Extrapolation pre, Extrapolation po
 void Channel::SetKeys(std::vector<Keyframe> keys) {
   for (std::size_t k = 0; k < keys.size(); ++k) {
     const Keyframe& key = keys[k];
-    if (!std::isfinite(key.time_s))
-      throw ChannelError(KeyName(k) + ": time is not finite");
+    if (!std::isfinite(key.time_s)) throw ChannelError(KeyName(k) + ": time is not finite");
     if (!std::isfinite(key.value) || (key.has_jump && !std::isfinite(key.in_value)))
       throw ChannelError(KeyName(k) + ": value is not finite");
     if (!std::isfinite(key.in_slope_per_s) || !std::isfinite(key.out_slope_per_s))
@@ -110,10 +109,9 @@ void Channel::Precompute() {
     const double d_out = has_next ? secant_out(k) : d_in;
     // Catmull-Rom needs both neighbours and a continuous value; otherwise it is linear.
     const bool interior = has_prev && has_next && !key.has_jump;
-    const double catmull =
-        interior ? (keys_[k + 1].ArrivingValue() - keys_[k - 1].value) /
-                       (times_[k + 1] - times_[k - 1])
-                 : 0.0;
+    const double catmull = interior ? (keys_[k + 1].ArrivingValue() - keys_[k - 1].value) /
+                                          (times_[k + 1] - times_[k - 1])
+                                    : 0.0;
     auto slope = [&](TangentRule rule, double linear, double stored) {
       switch (rule) {
         case TangentRule::kFlat:

@@ -11,9 +11,8 @@ namespace keyfit {
 namespace {
 
 constexpr std::pair<Dof, std::string_view> kDofNames[] = {
-    {Dof::kXPosition, "Xposition"}, {Dof::kYPosition, "Yposition"},
-    {Dof::kZPosition, "Zposition"}, {Dof::kXRotation, "Xrotation"},
-    {Dof::kYRotation, "Yrotation"}, {Dof::kZRotation, "Zrotation"},
+    {Dof::kXPosition, "Xposition"}, {Dof::kYPosition, "Yposition"}, {Dof::kZPosition, "Zposition"},
+    {Dof::kXRotation, "Xrotation"}, {Dof::kYRotation, "Yrotation"}, {Dof::kZRotation, "Zrotation"},
 };
 
 bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
@@ -134,8 +133,8 @@ double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   // extrapolation, and the instant of the last key, are left to Channel::Evaluate each time.
   const bool before = n > 0 && t < times.front();
   const Extrapolation mode = before ? ch.pre() : ch.post();
-  const bool constant = n == 0 || mode == Extrapolation::kConstant ||
-                        (n == 1 && mode != Extrapolation::kLinear);
+  const bool constant =
+      n == 0 || mode == Extrapolation::kConstant || (n == 1 && mode != Extrapolation::kLinear);
   if (n == 0) {
     cache(-kInf, kInf, 0, 1, {0, 0, 0, 0});
   } else if (constant && before) {
@@ -190,7 +189,8 @@ PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,
                double start_time_s) {
   PoseArray poses(frame_count, clip.size(), frame_time_s, start_time_s);
   ClipSampler sampler(clip);
-  for (std::size_t f = 0; f < frame_count; ++f) sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
+  for (std::size_t f = 0; f < frame_count; ++f)
+    sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
   return poses;
 }
 

@@ -27,7 +27,7 @@ struct ChannelInfo {
   std::string name;   // "JOINT.CHANNEL" for BVH channels, e.g. "Hips.Zrotation"
   std::string joint;  // the joint it belongs to ("" when unknown)
   Dof dof = Dof::kOther;
-  std::string unit;   // "deg" for rotations, "units" (the file's) otherwise
+  std::string unit;  // "deg" for rotations, "units" (the file's) otherwise
 
   bool is_rotation() const noexcept { return IsRotation(dof); }
 };
@@ -47,8 +47,7 @@ struct Pose {
 class PoseArray {
  public:
   PoseArray() = default;
-  PoseArray(std::size_t frames, std::size_t channels, double frame_time_s,
-            double start_time_s = 0);
+  PoseArray(std::size_t frames, std::size_t channels, double frame_time_s, double start_time_s = 0);
 
   std::size_t frames() const noexcept { return frames_; }
   std::size_t channels() const noexcept { return channels_; }

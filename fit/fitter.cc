@@ -177,8 +177,8 @@ bool WithinTolerance(const Channel& channel, const SampledClip& samples, std::si
   ChannelCursor cursor;
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     const double fitted = channel.Evaluate(samples.times_s[f], cursor);
-    const double e = rotation ? RotationDifferenceDeg(fitted, samples.at(f, c))
-                              : fitted - samples.at(f, c);
+    const double e =
+        rotation ? RotationDifferenceDeg(fitted, samples.at(f, c)) : fitted - samples.at(f, c);
     if (!(std::fabs(e) <= tol)) return false;
   }
   return true;
@@ -209,16 +209,16 @@ Clip FitClip(const SampledClip& samples, const FitOptions& options) {
                                 " values for " + std::to_string(samples.frames()) + " frames of " +
                                 std::to_string(samples.channels()) + " channels");
   for (std::size_t f = 0; f < samples.frames(); ++f) {
-    if (!std::isfinite(samples.times_s[f]) || (f > 0 && !(samples.times_s[f] > samples.times_s[f - 1])))
+    if (!std::isfinite(samples.times_s[f]) ||
+        (f > 0 && !(samples.times_s[f] > samples.times_s[f - 1])))
       throw std::invalid_argument(samples.path + ": frame " + std::to_string(f) +
                                   ": sample times must be finite and increase strictly");
   }
   for (std::size_t i = 0; i < samples.values.size(); ++i) {
     if (!std::isfinite(samples.values[i]))
-      throw std::invalid_argument(samples.path + ": frame " +
-                                  std::to_string(i / samples.channels()) + ", channel '" +
-                                  samples.infos[i % samples.channels()].name +
-                                  "': the sample is not a finite number");
+      throw std::invalid_argument(
+          samples.path + ": frame " + std::to_string(i / samples.channels()) + ", channel '" +
+          samples.infos[i % samples.channels()].name + "': the sample is not a finite number");
   }
 
   const std::vector<Group> groups = MakeGroups(samples, options.keys);
@@ -234,14 +234,13 @@ Clip FitClip(const SampledClip& samples, const FitOptions& options) {
     if (!ok) fitted[gi] = FitGroup(samples, groups[gi], options, true);
     if (options.progress) options.progress(++done, groups.size());
   };
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  const int threads =
+      options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   if (threads == 1) {
     for (std::size_t gi = 0; gi < groups.size(); ++gi) fit_one(gi);
   } else {
     tbb::task_arena arena(threads);
-    arena.execute([&] {
-      tbb::parallel_for(std::size_t{0}, groups.size(), fit_one);
-    });
+    arena.execute([&] { tbb::parallel_for(std::size_t{0}, groups.size(), fit_one); });
   }
 
   Clip clip;

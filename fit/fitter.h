@@ -22,12 +22,12 @@ enum class TangentMode {
 };
 
 struct FitOptions {
-  ToleranceOptions tolerance;          // degrees for rotations, file units for positions
+  ToleranceOptions tolerance;  // degrees for rotations, file units for positions
   KeyMode keys = KeyMode::kPerChannel;
   TangentMode tangents = TangentMode::kBroken;
-  int threads = 0;                     // channel groups fitted in parallel; 0: all cores
-  bool polish = true;                  // step 5, the joint Ceres pass (off: a little faster)
-  bool remove_keys = true;             // step 4
+  int threads = 0;          // channel groups fitted in parallel; 0: all cores
+  bool polish = true;       // step 5, the joint Ceres pass (off: a little faster)
+  bool remove_keys = true;  // step 4
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
 };

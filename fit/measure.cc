@@ -52,8 +52,7 @@ FitReport MeasureFit(const Clip& clip, const SampledClip& samples,
   for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
   FitReport report;
   report.frames = samples.frames();
-  report.duration_s =
-      samples.frames() > 1 ? samples.times_s.back() - samples.times_s.front() : 0.0;
+  report.duration_s = samples.frames() > 1 ? samples.times_s.back() - samples.times_s.front() : 0.0;
   report.channels.resize(samples.channels());
   for (std::size_t s = 0; s < samples.channels(); ++s) {
     const ChannelInfo& info = samples.infos[s];

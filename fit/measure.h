@@ -34,7 +34,7 @@ struct FitReport {
   std::size_t TotalSamples() const noexcept;
   std::size_t TotalKeys() const noexcept;
   std::size_t SampleBytes() const noexcept { return TotalSamples() * 4; }  // float32 samples
-  std::size_t KeyBytes() const noexcept { return TotalKeys() * 16; }  // float32 t, v, in, out
+  std::size_t KeyBytes() const noexcept { return TotalKeys() * 16; }       // float32 t, v, in, out
   double KeysPerSecond() const noexcept;
   bool within() const noexcept;
   std::size_t ChannelsOutside() const noexcept;

@@ -15,8 +15,8 @@ struct ToleranceOverride {
 };
 
 struct ToleranceOptions {
-  double rotation_deg = 0.5;  // rotation channels, degrees (> 0)
-  double position = 0.1;      // every other channel, file units (> 0)
+  double rotation_deg = 0.5;                 // rotation channels, degrees (> 0)
+  double position = 0.1;                     // every other channel, file units (> 0)
   std::vector<ToleranceOverride> overrides;  // the last pattern that matches wins
 
   double For(const ChannelInfo& info) const noexcept;

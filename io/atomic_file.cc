@@ -26,8 +26,7 @@ void WriteFileAtomically(const std::string& path, std::string_view contents,
                          const std::function<void(const std::string& temporary)>& check) {
   CheckNotAnInput(path, inputs);
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw IoError(path + ": is a directory");
+  if (std::filesystem::is_directory(path, ec)) throw IoError(path + ": is a directory");
   std::string tmp = path + ".tmp.XXXXXX";
   const int fd = ::mkstemp(tmp.data());
   if (fd < 0) throw IoError(path + ": cannot create a temporary file: " + std::strerror(errno));

@@ -56,8 +56,8 @@ class Lexer {
     } else {
       while (end < text_.size()) {
         const char c = text_[end];
-        if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v' ||
-            c == '{' || c == '}')
+        if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v' || c == '{' ||
+            c == '}')
           break;
         ++end;
       }
@@ -89,8 +89,8 @@ class Lexer {
 };
 
 bool IsStructureWord(std::string_view s) {
-  return s == "JOINT" || s == "End" || s == "OFFSET" || s == "CHANNELS" || s == "}" ||
-         s == "{" || s == "MOTION" || s == "ROOT" || s.empty();
+  return s == "JOINT" || s == "End" || s == "OFFSET" || s == "CHANNELS" || s == "}" || s == "{" ||
+         s == "MOTION" || s == "ROOT" || s.empty();
 }
 
 class HierarchyParser {
@@ -127,8 +127,9 @@ class HierarchyParser {
       } else {
         Dof dof;
         if (ParseBvhDof(t.text, &dof))
-          lex_.Fail(t, "channel name " + Quote(t.text) + " outside CHANNELS (more names than "
-                       "the CHANNELS count?)");
+          lex_.Fail(t, "channel name " + Quote(t.text) +
+                           " outside CHANNELS (more names than "
+                           "the CHANNELS count?)");
         lex_.Fail(t, "unknown keyword " + Quote(t.text));
       }
     }
@@ -137,7 +138,8 @@ class HierarchyParser {
  private:
   void OpenJoint(int parent, std::vector<int>& stack) {
     const Token name = lex_.Next();
-    if (IsStructureWord(name.text)) lex_.Fail(name, "expected a joint name, got " + Quote(name.text));
+    if (IsStructureWord(name.text))
+      lex_.Fail(name, "expected a joint name, got " + Quote(name.text));
     if (!names_.insert(std::string(name.text)).second)
       lex_.Fail(name, "duplicate joint name " + Quote(name.text));
     if (stack.size() >= limits_.max_depth)
@@ -169,11 +171,12 @@ class HierarchyParser {
   }
 
   void ParseChannels(const Token& keyword, Joint& joint) {
-    if (!joint.channels.empty()) lex_.Fail(keyword, "second CHANNELS for joint '" + joint.name + "'");
+    if (!joint.channels.empty())
+      lex_.Fail(keyword, "second CHANNELS for joint '" + joint.name + "'");
     const Token count = lex_.Next();
     if (count.text.size() != 1 || count.text[0] < '0' || count.text[0] > '6')
-      lex_.Fail(count, "CHANNELS count must be a whole number from 0 to 6, got " +
-                           Quote(count.text));
+      lex_.Fail(count,
+                "CHANNELS count must be a whole number from 0 to 6, got " + Quote(count.text));
     const int n = count.text[0] - '0';
     for (int i = 0; i < n; ++i) {
       const Token t = lex_.Peek();
@@ -194,13 +197,14 @@ class HierarchyParser {
     Dof extra;
     const Token next = lex_.Peek();
     if (ParseBvhDof(next.text, &extra))
-      lex_.Fail(count, "CHANNELS " + std::to_string(n) + " lists more than " +
-                           std::to_string(n) + " channel names");
+      lex_.Fail(count, "CHANNELS " + std::to_string(n) + " lists more than " + std::to_string(n) +
+                           " channel names");
   }
 
   void ParseEndSite(const Token& end, int parent) {
     const Token site = lex_.Next();
-    if (site.text != "Site") lex_.Fail(site, "expected 'Site' after 'End', got " + Quote(site.text));
+    if (site.text != "Site")
+      lex_.Fail(site, "expected 'Site' after 'End', got " + Quote(site.text));
     Expect("{", "after End Site");
     Joint joint;
     joint.name = "End Site";
@@ -291,8 +295,8 @@ SampledClip ParseBvh(std::string_view text, const std::string& path, BvhLimits l
                                    frames_tok.text.data() + frames_tok.text.size(), frames);
     if (frames_tok.text.empty() || r.ec != std::errc() ||
         r.ptr != frames_tok.text.data() + frames_tok.text.size() || frames_tok.text[0] == '-')
-      lex.Fail(frames_tok, "Frames: must be a non-negative whole number, got " +
-                               Quote(frames_tok.text));
+      lex.Fail(frames_tok,
+               "Frames: must be a non-negative whole number, got " + Quote(frames_tok.text));
   }
   // Frame Time: T
   const Token ft1 = lex.Next();
@@ -399,8 +403,10 @@ std::string FormatBvh(const Skeleton& skeleton, double frame_time_s, const doubl
     const Joint& j = skeleton.joints[i];
     close_to(j.parent);
     indent(open.size());
-    if (j.end_site) out += "End Site\n";
-    else out += (j.parent < 0 ? "ROOT " : "JOINT ") + j.name + "\n";
+    if (j.end_site)
+      out += "End Site\n";
+    else
+      out += (j.parent < 0 ? "ROOT " : "JOINT ") + j.name + "\n";
     indent(open.size());
     out += "{\n";
     open.push_back(static_cast<int>(i));

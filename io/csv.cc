@@ -128,8 +128,7 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
       clip.infos.push_back(InfoFromName(f.text));
     }
   }
-  if (clip.infos.empty())
-    throw ParseError(path, line_no, 1, "no channel columns in the header");
+  if (clip.infos.empty()) throw ParseError(path, line_no, 1, "no channel columns in the header");
   if (time_col < 0 && !(frame_time_s > 0 && std::isfinite(frame_time_s)))
     throw ParseError(path, line_no, 1,
                      "no 'time' column: give the frame time (--frame-time SECONDS)");
@@ -149,8 +148,10 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
       if (!detail::ParseDouble(row[c].text, &v))
         throw ParseError(path, line_no, row[c].column,
                          "'" + row[c].text.substr(0, 64) + "' is not a finite number");
-      if (static_cast<int>(c) == time_col) t = v;
-      else clip.values.push_back(v);
+      if (static_cast<int>(c) == time_col)
+        t = v;
+      else
+        clip.values.push_back(v);
     }
     if (frame > 0 && !(t > clip.times_s.back()))
       throw ParseError(path, line_no, row[time_col].column,
@@ -158,8 +159,7 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
                            detail::FormatShortest(clip.times_s.back()));
     clip.times_s.push_back(t);
   }
-  if (clip.times_s.empty())
-    throw ParseError(path, header_line, 1, "no data rows after the header");
+  if (clip.times_s.empty()) throw ParseError(path, header_line, 1, "no data rows after the header");
   (void)channels;
 
   if (time_col < 0) {

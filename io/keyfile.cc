@@ -1,8 +1,7 @@
 #include "io/keyfile.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -151,9 +150,9 @@ std::string FormatKeyFile(const KeyFile& file) {
 
   // Written by hand around nlohmann's dump so that each key sits on one line; numbers are
   // nlohmann's shortest round-trip form.
-  std::string out = "{\n  \"format\": \"keyfit\",\n  \"version\": " +
-                    std::to_string(kKeyFileVersion) + ",\n  \"source\": " + source.dump() +
-                    ",\n  \"channels\": [";
+  std::string out =
+      "{\n  \"format\": \"keyfit\",\n  \"version\": " + std::to_string(kKeyFileVersion) +
+      ",\n  \"source\": " + source.dump() + ",\n  \"channels\": [";
   for (std::size_t c = 0; c < file.clip.size(); ++c) {
     const ChannelInfo& info = file.clip.infos[c];
     const Channel& ch = file.clip.channels[c];
@@ -196,8 +195,9 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
     std::string what = e.what();
     const std::size_t at = what.find("parse error");
     const std::size_t colon = what.find(": ", at == std::string::npos ? 0 : at);
-    throw ParseError(path, line, column,
-                     "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
+    throw ParseError(
+        path, line, column,
+        "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
   }
   Reader r(path);
   if (!doc.is_object()) r.Fail("", "expected a JSON object");
@@ -229,7 +229,8 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
       s.times_s.push_back(t.get<double>());
     }
   }
-  if (src.contains("skeleton")) s.skeleton = SkeletonFromJson(r, src["skeleton"], "source.skeleton");
+  if (src.contains("skeleton"))
+    s.skeleton = SkeletonFromJson(r, src["skeleton"], "source.skeleton");
 
   const json& channels = r.Member(doc, "channels", "");
   if (!channels.is_array()) r.Fail("channels", "expected an array");
@@ -240,7 +241,8 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
     if (o.contains("joint")) info.joint = r.String(o, "joint", w);
     if (o.contains("dof")) {
       const std::string dof = r.String(o, "dof", w);
-      if (!ParseBvhDof(dof, &info.dof) && dof != "other") r.Fail(w + ".dof", "unknown DOF '" + dof + "'");
+      if (!ParseBvhDof(dof, &info.dof) && dof != "other")
+        r.Fail(w + ".dof", "unknown DOF '" + dof + "'");
     }
     if (o.contains("unit")) info.unit = r.String(o, "unit", w);
     Extrapolation pre = Extrapolation::kConstant, post = Extrapolation::kConstant;

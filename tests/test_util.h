@@ -24,9 +24,9 @@ inline void PrintTo(const BadFileCase& c, std::ostream* os) { *os << c.file; }  
 
 // Expects the same joints: names, parents, offsets, channels, end sites (gtest failures).
 void ExpectSameSkeleton(const Skeleton& expected, const Skeleton& actual);
-std::string MocapDir();                              // ../shared/mocap (may not exist)
+std::string MocapDir();  // ../shared/mocap (may not exist)
 bool HaveMocap();
-std::vector<std::string> MocapClips();               // *.bvh there, sorted
+std::vector<std::string> MocapClips();  // *.bvh there, sorted
 
 // A fresh, empty folder under the system temp dir, removed when the object dies.
 class TempDir {

@@ -19,10 +19,7 @@ class SpanCost : public ceres::CostFunction {
  public:
   SpanCost(const double* t, const double* y, std::size_t begin, std::size_t end, double t0,
            double t1, double tol, int power, int block_size)
-      : power_(power),
-        inv_tol_(1.0 / tol),
-        block_size_(block_size),
-        out_(block_size == 3 ? 2 : 1) {
+      : power_(power), inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
     const double dt = t1 - t0;
     rows_.reserve(end - begin);
     for (std::size_t i = begin; i < end; ++i) {
@@ -76,8 +73,7 @@ class SpanCost : public ceres::CostFunction {
 bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
                        std::vector<double>* in_slope, std::vector<double>* out_slope) {
   const std::size_t K = p.key_times.size();
-  if (K < 2 || value->size() != K || in_slope->size() != K || out_slope->size() != K)
-    return false;
+  if (K < 2 || value->size() != K || in_slope->size() != K || out_slope->size() != K) return false;
   // Parameters live in one contiguous array that outlives the Problem, a block per key.
   const std::size_t B = p.broken_tangents ? 3 : 2;
   std::vector<double> x(B * K);

@@ -1,7 +1,6 @@
 #include "fit/detail/local_fit.h"
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -98,7 +97,8 @@ class WindowSolver {
       while (span + 2 < K && t[i] >= keys[span + 1].time) ++span;
       if (span != s) {
         if (!spans_.empty()) spans_.back().end = rhs_.size();
-        spans_.push_back({rhs_.size(), rhs_.size(),
+        spans_.push_back({rhs_.size(),
+                          rhs_.size(),
                           {col(span, 0), col(span, 2), col(span + 1, 0), col(span + 1, 1)}});
         s = span;
       }
@@ -158,8 +158,8 @@ class WindowSolver {
         double m00 = M00[0] + M00[1], m01 = M01[0] + M01[1], m02 = M02[0] + M02[1],
                m03 = M03[0] + M03[1], m11 = M11[0] + M11[1], m12 = M12[0] + M12[1],
                m13 = M13[0] + M13[1], m22 = M22[0] + M22[1], m23 = M23[0] + M23[1],
-               m33 = M33[0] + M33[1], g0 = G0[0] + G0[1], g1 = G1[0] + G1[1],
-               g2 = G2[0] + G2[1], g3 = G3[0] + G3[1];
+               m33 = M33[0] + M33[1], g0 = G0[0] + G0[1], g1 = G1[0] + G1[1], g2 = G2[0] + G2[1],
+               g3 = G3[0] + G3[1];
         if (i < sp.end) {  // an odd row out
           const double w = wt[i];
           const double a0 = w * c0[i], a1 = w * c1[i], a2 = w * c2[i], a3 = w * c3[i];
@@ -169,10 +169,8 @@ class WindowSolver {
           m33 += a3 * c3[i];
           g0 += a0 * r[i], g1 += a1 * r[i], g2 += a2 * r[i], g3 += a3 * r[i];
         }
-        const double m[4][4] = {{m00, m01, m02, m03},
-                                {m01, m11, m12, m13},
-                                {m02, m12, m22, m23},
-                                {m03, m13, m23, m33}};
+        const double m[4][4] = {
+            {m00, m01, m02, m03}, {m01, m11, m12, m13}, {m02, m12, m22, m23}, {m03, m13, m23, m33}};
         const double g[4] = {g0, g1, g2, g3};
         for (int p = 0; p < 4; ++p) {
           const int cp = sp.col[p];
@@ -330,8 +328,8 @@ class SegmentFitter {
   // Key k of channel c as a window key.
   WindowKey Window(std::size_t c, std::size_t k) const {
     const std::size_t i = std::min(sample_[k], last_);
-    return {keys_.time[k],     keys_.value[c][k], keys_.in_slope[c][k], keys_.out_slope[c][k],
-            s_.y[c][i],        Fd(c, i)};
+    return {keys_.time[k],         keys_.value[c][k], keys_.in_slope[c][k],
+            keys_.out_slope[c][k], s_.y[c][i],        Fd(c, i)};
   }
 
   void Store(std::size_t c, std::size_t k, const WindowKey& w) {
@@ -342,9 +340,8 @@ class SegmentFitter {
 
   bool SolveWindow(std::size_t c, std::size_t i0, std::size_t i1, WindowKey* w, int K,
                    bool fixed_first, bool fixed_last) {
-    return solver_.Solve(s_.t, s_.y[c], i0, i1, w, K, fixed_first, fixed_last,
-                         o_.broken_tangents, o_.regularization, h_, s_.tol[c],
-                         o_.lawson_iterations);
+    return solver_.Solve(s_.t, s_.y[c], i0, i1, w, K, fixed_first, fixed_last, o_.broken_tangents,
+                         o_.regularization, h_, s_.tol[c], o_.lawson_iterations);
   }
 
   double KeyTime(std::size_t sample) const { return sample == last_ ? t1_ : s_.t[sample]; }
@@ -554,13 +551,13 @@ class SegmentFitter {
 
 }  // namespace
 
-SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
-                       double t0, double t1, const SegmentFitOptions& options) {
+SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last, double t0,
+                       double t1, const SegmentFitOptions& options) {
   return SegmentFitter(samples, first, last, t0, t1, options).Run();
 }
 
-void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first,
-                   std::size_t last, const SegmentKeys& keys, std::vector<double>* errors) {
+void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first, std::size_t last,
+                   const SegmentKeys& keys, std::vector<double>* errors) {
   const std::vector<double>& kt = keys.time;
   const std::vector<double>& v = keys.value[c];
   const std::vector<double>& in = keys.in_slope[c];

@@ -25,7 +25,7 @@ struct SegmentFitOptions {
   bool broken_tangents = true;   // in and out slopes free apart (C0); false: one slope (C1)
   int lawson_iterations = 8;     // reweighting rounds towards minimax before a window is refused
   int lookback = 1;              // keys behind the new one that move with it while placing (1-4)
-  double regularization = 0.01;   // pull of a free key towards the data's value and slope there
+  double regularization = 0.01;  // pull of a free key towards the data's value and slope there
   bool remove_keys = true;       // step 4
   bool polish = true;            // step 5: the joint Ceres pass over the whole segment
   bool dense = false;            // the last resort: a key on every sample, nothing else
@@ -35,12 +35,12 @@ struct SegmentFitOptions {
 
 // Fits samples [first, last] with keys at t0 (= t[first]) and t1 (>= t[last]); see fitter.cc for
 // the steps. Every sample is within tol of the returned keys (as HermiteBasis evaluates them).
-SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
-                       double t0, double t1, const SegmentFitOptions& options);
+SegmentKeys FitSegment(const GroupSamples& samples, std::size_t first, std::size_t last, double t0,
+                       double t1, const SegmentFitOptions& options);
 
 // f(t_i) - y_i over samples [first, last] of channel c, as the Hermite basis gives it.
-void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first,
-                   std::size_t last, const SegmentKeys& keys, std::vector<double>* errors);
+void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first, std::size_t last,
+                   const SegmentKeys& keys, std::vector<double>* errors);
 // The largest |error| / tol over samples [first, last] of channel c, as the Hermite basis gives it.
 double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
                        std::size_t last, const SegmentKeys& keys);

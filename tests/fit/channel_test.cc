@@ -53,8 +53,8 @@ TEST(HermiteTest, ReproducesEndValuesAndSlopes) {
     const HermiteWeights h = HermiteBasis(u);
     EXPECT_NEAR(h.h00 * p0 + h.h10 * m0 + h.h01 * p1 + h.h11 * m1, EvaluateCubic(c, u), 1e-14);
     const HermiteWeights d = HermiteBasisDerivative(u);
-    EXPECT_NEAR(d.h00 * p0 + d.h10 * m0 + d.h01 * p1 + d.h11 * m1,
-                EvaluateCubicDerivative(c, u), 1e-13);
+    EXPECT_NEAR(d.h00 * p0 + d.h10 * m0 + d.h01 * p1 + d.h11 * m1, EvaluateCubicDerivative(c, u),
+                1e-13);
   }
   // The basis is a partition of unity on the values.
   const HermiteWeights h = HermiteBasis(0.3);

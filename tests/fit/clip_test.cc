@@ -69,7 +69,8 @@ TEST(ClipTest, EvaluateFillsOneValuePerChannel) {
   for (double t : {-2.0, 0.0, 0.37, 1.5, 9.0}) {
     clip.Evaluate(t, pose);
     ASSERT_EQ(pose.values.size(), clip.size());
-    for (std::size_t c = 0; c < clip.size(); ++c) EXPECT_EQ(pose.values[c], clip.channels[c].Evaluate(t));
+    for (std::size_t c = 0; c < clip.size(); ++c)
+      EXPECT_EQ(pose.values[c], clip.channels[c].Evaluate(t));
   }
 }
 
@@ -89,8 +90,7 @@ TEST(ClipTest, DensePosesToKeyframesAndBackIsExactOnFrames) {
   std::mt19937_64 rng(8);
   std::uniform_real_distribution<double> v(-1, 1);
   for (double& x : poses.values()) x = v(rng);
-  const std::vector<ChannelInfo> infos = {InfoFromName("a"), InfoFromName("b"),
-                                          InfoFromName("c")};
+  const std::vector<ChannelInfo> infos = {InfoFromName("a"), InfoFromName("b"), InfoFromName("c")};
   const Clip clip = ToKeyframes(poses, infos);
   EXPECT_EQ(clip.KeyCount(), 60u);
   const PoseArray back = Bake(clip, 0.1, 20, 1.0);

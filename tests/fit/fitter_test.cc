@@ -115,7 +115,8 @@ SampledClip MakeSignal(const Case& c, std::uint64_t seed, bool nonuniform) {
     rot = SmoothSignal(t, rng, 60, 2);
     pos = SmoothSignal(t, rng, 10, 1);
   } else if (kind == "sine") {
-    for (std::size_t i = 0; i < c.frames; ++i) rot[i] = 90 * std::sin(3 * t[i]), pos[i] = std::cos(t[i]);
+    for (std::size_t i = 0; i < c.frames; ++i)
+      rot[i] = 90 * std::sin(3 * t[i]), pos[i] = std::cos(t[i]);
   } else if (kind == "steps") {
     for (std::size_t i = 0; i < c.frames; ++i)
       rot[i] = 30.0 * static_cast<double>(i * 5 / c.frames), pos[i] = i < c.frames / 2 ? 0 : 50;
@@ -130,8 +131,8 @@ SampledClip MakeSignal(const Case& c, std::uint64_t seed, bool nonuniform) {
 }
 
 TEST(FitterPropertyTest, EverySampleWithinToleranceOnManySignals) {
-  const Case cases[] = {{"smooth", 600}, {"sine", 400},    {"steps", 500}, {"ramp", 300},
-                        {"wrapping", 700}, {"smooth", 5000}, {"smooth", 3}, {"sine", 5}};
+  const Case cases[] = {{"smooth", 600},   {"sine", 400},    {"steps", 500}, {"ramp", 300},
+                        {"wrapping", 700}, {"smooth", 5000}, {"smooth", 3},  {"sine", 5}};
   for (const Case& c : cases) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
       for (bool nonuniform : {false, true}) {
@@ -288,12 +289,11 @@ TEST(FitterTest, RotationsAreUnwrappedAndMatchModulo360) {
 TEST(FitterTest, PerJointModeSharesKeyTimes) {
   const auto t = UniformTimes(500, 1.0 / 120);
   std::mt19937_64 rng(3);
-  const std::vector<std::vector<double>> v = {SmoothSignal(t, rng, 40, 2),
-                                              SmoothSignal(t, rng, 20, 1),
-                                              SmoothSignal(t, rng, 5, 3),
-                                              SmoothSignal(t, rng, 30, 2)};
-  const SampledClip s = MakeClip({"A.Xrotation", "A.Yrotation", "A.Zrotation", "B.Xrotation"},
-                                 v, t, 1.0 / 120);
+  const std::vector<std::vector<double>> v = {
+      SmoothSignal(t, rng, 40, 2), SmoothSignal(t, rng, 20, 1), SmoothSignal(t, rng, 5, 3),
+      SmoothSignal(t, rng, 30, 2)};
+  const SampledClip s =
+      MakeClip({"A.Xrotation", "A.Yrotation", "A.Zrotation", "B.Xrotation"}, v, t, 1.0 / 120);
   FitOptions o = Options();
   o.keys = KeyMode::kPerJoint;
   const Clip clip = FitClip(s, o);

@@ -2,6 +2,10 @@
 // so the README stays true to the code. Keep the two in step.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+#include <string>
+
 #include "fit/channel.h"
 
 namespace {
@@ -12,16 +16,16 @@ TEST(ReadmeExampleTest, BuildAndEvaluateAChannel) {
   Keyframe a{0.0, 0.0};  // time_s, value; both rules default to kSmooth
   Keyframe b{1.0, 10.0};
   Keyframe c{2.0, 5.0};
-  c.in_rule = TangentRule::kFlat;          // broken tangents: flat into the key...
-  c.out_rule = TangentRule::kLinear;       // ...linear out of it
+  c.in_rule = TangentRule::kFlat;     // broken tangents: flat into the key...
+  c.out_rule = TangentRule::kLinear;  // ...linear out of it
   Keyframe d{3.0, 8.0};
-  d.has_jump = true;                       // a cut: arrives at 6, leaves at 8
+  d.has_jump = true;  // a cut: arrives at 6, leaves at 8
   d.in_value = 6.0;
   Channel channel({a, b, c, d}, Extrapolation::kConstant, Extrapolation::kCycleOffset);
 
-  ChannelCursor cursor;                    // one per channel and playback stream
+  ChannelCursor cursor;  // one per channel and playback stream
   for (double t = 0; t < 6; t += 1.0 / 30) {
-    const double value = channel.Evaluate(t, cursor);         // O(1) when t moves forwards
+    const double value = channel.Evaluate(t, cursor);            // O(1) when t moves forwards
     const double slope = channel.EvaluateDerivative(t, cursor);  // value per second
     (void)value, (void)slope;
   }
@@ -32,6 +36,28 @@ TEST(ReadmeExampleTest, BuildAndEvaluateAChannel) {
   EXPECT_DOUBLE_EQ(channel.keys()[1].in_slope_per_s, 2.5);  // Catmull-Rom: (5 - 0) / 2
   // After the last key, cycle with offset: one period later, 8 higher.
   EXPECT_NEAR(channel.Evaluate(4.5), channel.Evaluate(1.5) + 8.0, 1e-12);
+}
+
+// The README shows exactly the code above (between the markers, one indent less).
+TEST(ReadmeExampleTest, TheReadmeShowsThisCode) {
+  auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  const std::string source = read(__FILE__);
+  const std::string readme = read(std::string(KEYFIT_TESTDATA) + "/../README.md");
+  const std::string from = "// --- from README.md ---\n", to = "  // --- end ---";
+  const std::size_t begin = source.find(from), end = source.find(to);
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::stringstream body(source.substr(begin + from.size(), end - begin - from.size()));
+  std::string snippet, line;
+  while (std::getline(body, line))
+    snippet += (line.rfind("  ", 0) == 0 ? line.substr(2) : line) + "\n";
+  ASSERT_FALSE(readme.empty());
+  EXPECT_NE(readme.find(snippet), std::string::npos) << "README.md does not show:\n" << snippet;
 }
 
 }  // namespace

@@ -34,10 +34,12 @@ const BadCase kBadBvh[] = {
     {"frames_negative.bvh", 17, 9, "Frames: must be a non-negative whole number, got '-2'"},
     {"frames_not_a_number.bvh", 17, 9, "Frames: must be a non-negative whole number, got 'two'"},
     {"frame_time_missing.bvh", 18, 1, "missing 'Frame Time:' after 'Frames:'"},
-    {"frame_time_zero.bvh", 18, 13, "Frame Time: must be a positive finite number of seconds, got '0'"},
+    {"frame_time_zero.bvh", 18, 13,
+     "Frame Time: must be a positive finite number of seconds, got '0'"},
     {"frame_time_negative.bvh", 18, 13,
      "Frame Time: must be a positive finite number of seconds, got '-0.1'"},
-    {"frame_time_nan.bvh", 18, 13, "Frame Time: must be a positive finite number of seconds, got 'nan'"},
+    {"frame_time_nan.bvh", 18, 13,
+     "Frame Time: must be a positive finite number of seconds, got 'nan'"},
     {"row_too_short.bvh", 20, 1, "expected 9 values, got 7"},
     {"row_too_long.bvh", 19, 19, "expected 9 values, got 10"},
     {"value_not_a_number.bvh", 20, 7, "value 'x4' is not a number"},
@@ -79,7 +81,8 @@ TEST(BvhTest, UnreadableFileIsAnIoErrorNamingIt) {
     ReadBvh("/nonexistent/dir/x.bvh");
     FAIL();
   } catch (const IoError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/x.bvh: cannot open: No such file or directory");
+    EXPECT_EQ(std::string(e.what()),
+              "/nonexistent/dir/x.bvh: cannot open: No such file or directory");
   }
 }
 
@@ -148,18 +151,20 @@ void ExpectRoundTrip(const SampledClip& s) {
 }
 
 TEST(BvhTest, RoundTripsTheProjectsFiles) {
-  for (const char* f : {"walk.bvh", "bvh/crlf_tabs.bvh", "bvh/multiroot_orders.bvh",
-                        "bvh/one_joint.bvh"})
+  for (const char* f :
+       {"walk.bvh", "bvh/crlf_tabs.bvh", "bvh/multiroot_orders.bvh", "bvh/one_joint.bvh"})
     ExpectRoundTrip(ReadBvh(TestData(f)));
 }
 
 TEST(BvhTest, LargeSkeletonAndManyFrames) {
   // 170 joints in a chain of chains, 20000 frames.
-  std::string text = "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
-                     "Zposition Zrotation Xrotation Yrotation\n";
+  std::string text =
+      "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
+      "Zposition Zrotation Xrotation Yrotation\n";
   int open = 1;
   for (int j = 1; j < 170; ++j) {
-    text += "JOINT j" + std::to_string(j) + "\n{\nOFFSET 1 2 3\nCHANNELS 3 Zrotation Xrotation "
+    text += "JOINT j" + std::to_string(j) +
+            "\n{\nOFFSET 1 2 3\nCHANNELS 3 Zrotation Xrotation "
             "Yrotation\n";
     ++open;
     if (j % 10 == 0) {
@@ -198,7 +203,8 @@ TEST(BvhTest, WritesAreAtomicAndNeverReplaceAnInput) {
   // A normal write leaves exactly the file.
   WriteBvh(dir.Path("out.bvh"), s.skeleton, 0.04, s.values.data(), 1, {input});
   std::size_t files = 0;
-  for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file();
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    files += e.is_regular_file();
   EXPECT_EQ(files, 2u);
   EXPECT_EQ(ReadBvh(dir.Path("out.bvh")).at(0, 2), 3.0);
 }

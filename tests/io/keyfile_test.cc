@@ -31,7 +31,7 @@ KeyFile RandomKeyFile(std::uint64_t seed) {
       k.value = u(rng) * std::pow(10.0, 6 * u(rng));  // many magnitudes
       k.in_slope_per_s = u(rng) * 1e3;
       k.out_slope_per_s = u(rng) * 1e-3;
-      k.in_rule = TangentRule::kFixed;  // keeps the stored slopes...
+      k.in_rule = TangentRule::kFixed;                   // keeps the stored slopes...
       k.out_rule = static_cast<TangentRule>(rule(rng));  // ...or not: either must round-trip
       if (u(rng) > 0.7) {
         k.has_jump = true;
@@ -99,7 +99,7 @@ TEST(KeyFileTest, TheReadmeExampleReads) {
   // Flat out of (0, 1); into the arriving 2.5 the smooth rule falls back to linear (a last key
   // with a jump): slope 3. Half way: (1 + 2.5) / 2 + (0 - 3 * 0.5) / 8.
   EXPECT_DOUBLE_EQ(root.Evaluate(0.25), 1.5625);
-  EXPECT_EQ(root.Evaluate(0.5), 4.0);  // the value leaving the jump key
+  EXPECT_EQ(root.Evaluate(0.5), 4.0);                           // the value leaving the jump key
   EXPECT_NEAR(f.clip.channels[0].Evaluate(0.75), 15.0, 1e-12);  // linear: slopes 20 both ends
 }
 
@@ -128,7 +128,8 @@ TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
       {"unsorted_keys.keys.json", 0, 0,
        "channels[0] 'a': key 1: time 0.5 s is not after key 0's time 1 s (key times must "
        "increase strictly)"},
-      {"future_version.keys.json", 0, 0, "version: version 2 is not supported (this keyfit reads 1)"},
+      {"future_version.keys.json", 0, 0,
+       "version: version 2 is not supported (this keyfit reads 1)"},
       {"not_keyfit.keys.json", 0, 0, "format: expected \"keyfit\""},
   };
   for (const Case& c : cases) {
