@@ -147,6 +147,4 @@ void Progress::Clear() {
   drawn_ = false;
 }
 
-std::string DisplayName(const std::string& path) { return path; }
-
 }  // namespace keyfit::cli

@@ -68,7 +68,4 @@ class Progress {
 };
 bool StderrIsTerminal();
 
-// A human name for a file: its path as given.
-std::string DisplayName(const std::string& path);
-
 }  // namespace keyfit::cli

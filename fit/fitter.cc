@@ -23,7 +23,6 @@
 // Groups are independent and fitted in parallel; the result does not depend on the order.
 #include "fit/fitter.h"
 
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 

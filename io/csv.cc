@@ -134,7 +134,6 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
                      "no 'time' column: give the frame time (--frame-time SECONDS)");
   if (time_col >= 0) frame_time_s = 0;
 
-  const std::size_t channels = clip.infos.size();
   while (next_line(&line)) {
     const std::vector<Field> row = SplitLine(line, path, line_no);
     if (row.size() != header.size())
@@ -160,7 +159,6 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
     clip.times_s.push_back(t);
   }
   if (clip.times_s.empty()) throw ParseError(path, header_line, 1, "no data rows after the header");
-  (void)channels;
 
   if (time_col < 0) {
     clip.frame_time_s = frame_time_s;

@@ -10,16 +10,15 @@
 namespace keyfit::detail {
 namespace {
 
-// The residuals of the samples of one span: r_i = s_i |s_i|^(power - 1) with
-// s_i = (f(t_i) - y_i) / tol, so that the cost sum r_i^2 is sum |s_i|^(2 power). The span reads
-// two parameter blocks, one per key: (value, slope), or (value, in slope, out slope) with broken
+// The residuals of the samples of one span: r_i = (f(t_i) - y_i) / tol. The span reads two
+// parameter blocks, one per key: (value, slope), or (value, in slope, out slope) with broken
 // tangents, of which it uses the left key's out slope and the right key's in slope. Linear in
-// them for power 1; the Jacobian is analytic.
+// them; the Jacobian is analytic.
 class SpanCost : public ceres::CostFunction {
  public:
   SpanCost(const double* t, const double* y, std::size_t begin, std::size_t end, double t0,
-           double t1, double tol, int power, int block_size)
-      : power_(power), inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
+           double t1, double tol, int block_size)
+      : inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
     const double dt = t1 - t0;
     rows_.reserve(end - begin);
     for (std::size_t i = begin; i < end; ++i) {
@@ -37,13 +36,10 @@ class SpanCost : public ceres::CostFunction {
     const int where[4][2] = {{0, 0}, {0, out_}, {1, 0}, {1, 1}};
     for (std::size_t i = 0; i < rows_.size(); ++i) {
       const Row& r = rows_[i];
-      const double s =
+      residuals[i] =
           (r.a[0] * x[0] + r.a[1] * x[1] + r.a[2] * x[2] + r.a[3] * x[3] - r.y) * inv_tol_;
-      double mag = 1.0;  // |s|^(power - 1)
-      for (int p = 1; p < power_; ++p) mag *= std::fabs(s);
-      residuals[i] = s * mag;
       if (jacobians) {
-        const double d = power_ * mag * inv_tol_;  // d r / d f
+        const double d = inv_tol_;  // d r / d f
         for (int b = 0; b < 2; ++b)
           if (jacobians[b])
             for (int k = 0; k < block_size_; ++k) jacobians[b][block_size_ * i + k] = 0;
@@ -62,7 +58,6 @@ class SpanCost : public ceres::CostFunction {
     double y;
   };
   std::vector<Row> rows_;
-  int power_;
   double inv_tol_;
   int block_size_;
   int out_;  // index of the out slope in a block
@@ -93,7 +88,7 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
     while (end <= p.last && (last_span || p.t[end] < p.key_times[s + 1])) ++end;
     if (end > i) {
       problem.AddResidualBlock(new SpanCost(p.t, p.y, i, end, p.key_times[s], p.key_times[s + 1],
-                                            p.tol, p.power, static_cast<int>(B)),
+                                            p.tol, static_cast<int>(B)),
                                nullptr, &x[B * s], &x[B * (s + 1)]);
     }
     i = end;
@@ -118,7 +113,7 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   options.minimizer_progress_to_stdout = false;
   // Least squares is linear: with a trust region this large the first step is Gauss-Newton's,
   // which solves it.
-  if (p.power == 1) options.initial_trust_region_radius = 1e14;
+  options.initial_trust_region_radius = 1e14;
   options.function_tolerance = 1e-12;
   options.parameter_tolerance = 1e-12;
   options.gradient_tolerance = 1e-14;

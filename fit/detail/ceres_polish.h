@@ -12,7 +12,6 @@ struct CeresFitProblem {
   std::size_t first = 0, last = 0;  // the samples used, inclusive
   std::vector<double> key_times;    // fixed; key 0 at or before t[first], the last at or after
   double tol = 1;                   // residuals are error / tol
-  int power = 1;                    // minimizes sum (error / tol)^(2 * power); 1 is least squares
   bool broken_tangents = false;     // in and out slopes apart (else one slope per key)
   int max_iterations = 50;
 };

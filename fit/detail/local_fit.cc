@@ -461,8 +461,8 @@ class SegmentFitter {
     }
   }
 
-  // Step 5: every key's value and slopes of each channel jointly, with Ceres: least squares
-  // (polish_power 1) or sum (error / tol)^(2 * power). The errors are linear in the parameters,
+  // Step 5: every key's value and slopes of each channel jointly, with Ceres, by least squares.
+  // The errors are linear in the parameters,
   // so the largest error is convex along the line from the current keys (within tolerance) to
   // Ceres' optimum: keep the furthest point of that line that is within tolerance.
   void Polish() {
@@ -477,7 +477,6 @@ class SegmentFitter {
       p.last = last_;
       p.key_times = keys_.time;
       p.tol = s_.tol[c];
-      p.power = o_.polish_power;
       p.broken_tangents = o_.broken_tangents;
       p.max_iterations = o_.polish_iterations;
       SegmentKeys start, end, trial;

@@ -29,7 +29,6 @@ struct SegmentFitOptions {
   bool remove_keys = true;       // step 4
   bool polish = true;            // step 5: the joint Ceres pass over the whole segment
   bool dense = false;            // the last resort: a key on every sample, nothing else
-  int polish_power = 1;          // the joint pass minimizes the sum of (error / tol)^(2 * power)
   int polish_iterations = 1;     // least squares: one Gauss-Newton step solves it
 };
 

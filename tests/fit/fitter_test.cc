@@ -239,7 +239,6 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
     p.first = 0;
     p.last = t.size() - 1;
     p.key_times = key_times;
-    p.power = 1;
     p.tol = 0.5;
     p.max_iterations = detail::SegmentFitOptions().polish_iterations;  // as the fitter runs it
     std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
@@ -327,7 +326,6 @@ TEST(FitterTest, SameOutputWithOneAndTwoThreads) {
     names.push_back("j" + std::to_string(c / 3) + (c % 3 == 0 ? ".Xposition" : ".Zrotation"));
   }
   SampledClip s = MakeClip(names, v, t, 1.0 / 120);
-  s.infos = s.infos;  // metadata from the names
   std::set<std::string> outputs;
   for (int threads : {1, 2, 2, 1}) {
     FitOptions o = Options();
