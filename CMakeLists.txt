@@ -25,28 +25,48 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 
-add_library(keyfit
+# Two libraries, one way: keyfit_fit (the model, evaluation and the fitter) knows nothing of files;
+# keyfit_io (the formats) builds on it. keyfit::keyfit is both, for users. The layering check
+# fails the build when a file in fit/ includes io/ or cli/, or one in io/ includes cli/.
+add_custom_target(keyfit_layering
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_layering.cmake
+  COMMENT "Checking that fit/ and io/ depend one way")
+
+add_library(keyfit_fit STATIC
   fit/channel.cc
   fit/clip.cc
   fit/fitter.cc
   fit/measure.cc
+  fit/samples.cc
+  fit/skeleton.cc
   fit/tolerance.cc
   fit/detail/ceres_polish.cc
-  fit/detail/local_fit.cc
+  fit/detail/segment.cc
+  fit/detail/segment_fitter.cc
+  fit/detail/window_solver.cc)
+add_dependencies(keyfit_fit keyfit_layering)
+target_include_directories(keyfit_fit PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/keyfit>)
+target_compile_options(keyfit_fit PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(keyfit_fit PRIVATE Ceres::ceres TBB::tbb PUBLIC Eigen3::Eigen)
+
+add_library(keyfit_io STATIC
   io/atomic_file.cc
   io/bvh.cc
   io/csv.cc
   io/keyfile.cc
   io/sampled.cc
   io/text.cc)
+target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(keyfit_io
+  PUBLIC keyfit_fit
+  PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json)
+
+add_library(keyfit INTERFACE)
+target_link_libraries(keyfit INTERFACE keyfit_fit keyfit_io)
 add_library(keyfit::keyfit ALIAS keyfit)
-target_include_directories(keyfit PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:include/keyfit>)
-target_compile_options(keyfit PRIVATE -Wall -Wextra -Wpedantic)
-target_link_libraries(keyfit
-  PRIVATE Ceres::ceres fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json TBB::tbb
-  PUBLIC Eigen3::Eigen)
 
 add_executable(keyfit_cli
   cli/main.cc cli/common.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
@@ -65,7 +85,7 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS keyfit EXPORT keyfitTargets
+install(TARGETS keyfit keyfit_fit keyfit_io EXPORT keyfitTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS keyfit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

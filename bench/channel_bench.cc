@@ -64,7 +64,7 @@ struct PlaybackFixture {
     std::mt19937_64 rng(2);
     for (int c = 0; c < 100; ++c) {
       clip.channels.push_back(MakeChannel(rng, 100, 0.1));
-      clip.infos.push_back(InfoFromName("c" + std::to_string(c)));
+      clip.infos.push_back({"c" + std::to_string(c), "", Dof::kOther, "units"});
     }
     frames = static_cast<std::size_t>(9.0 / frame_time);
   }
@@ -77,7 +77,7 @@ void BM_ClipBakeSequential(benchmark::State& state) {
   for (auto _ : state) {
     ClipSampler sampler(fx.clip);
     for (std::size_t f = 0; f < fx.frames; ++f)
-      sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
+      sampler.Evaluate(poses.FrameTime(f), poses.Frame(f), poses.channels());
     benchmark::DoNotOptimize(poses.values().data());
     samples += fx.frames * fx.clip.size();
   }
@@ -93,7 +93,7 @@ void BM_DensePosePlayback(benchmark::State& state) {
   std::size_t samples = 0;
   for (auto _ : state) {
     for (std::size_t f = 0; f < poses.frames(); ++f) {
-      poses.CopyFrame(f, pose);
+      poses.CopyFrame(f, pose.values.data(), pose.values.size());
       benchmark::DoNotOptimize(pose.values.data());
       benchmark::ClobberMemory();
     }

@@ -27,11 +27,11 @@ void FitWholeProcess(benchmark::State& state, const std::string& path, bool poli
   options.polish = polish;
   std::size_t samples = 0, keys = 0, spans = 0;
   for (auto _ : state) {
-    const SampledClip s = ParseBvh(text, path);
-    const KeyFile file{DescribeSource(s), FitClip(s, options)};
+    const SampledFile s = ParseBvh(text, path);
+    const KeyFile file{DescribeSource(s), FitClip(s.samples, options)};
     const std::string json = FormatKeyFile(file);
     const KeyFile back = ParseKeyFile(json, "back.json");
-    const FitReport report = MeasureFit(back.clip, s, options.tolerance);
+    const FitReport report = MeasureFit(back.clip, s.samples, options.tolerance);
     if (!report.within()) state.SkipWithError("outside tolerance");
     samples += report.TotalSamples();
     keys = report.TotalKeys();
@@ -48,12 +48,11 @@ void BM_FitSynthetic(benchmark::State& state) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   std::normal_distribution<double> noise(0, 0.05);
-  SampledClip s;
-  s.path = "synthetic";
+  Samples s;
   s.frame_time_s = 1.0 / 120;
   const int channels = 8;
   for (int c = 0; c < channels; ++c)
-    s.infos.push_back(InfoFromName("j.c" + std::to_string(c) + "rotation"));
+    s.infos.push_back({"j.c" + std::to_string(c) + "rotation", "j", Dof::kOther, "deg"});
   s.times_s.resize(n);
   for (std::size_t i = 0; i < n; ++i) s.times_s[i] = static_cast<double>(i) / 120;
   s.values.resize(n * channels);

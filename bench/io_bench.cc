@@ -35,18 +35,19 @@ std::string SyntheticBvh() {
 void BM_BvhParse(benchmark::State& state) {
   const std::string text = SyntheticBvh();
   for (auto _ : state) {
-    SampledClip s = ParseBvh(text, "synthetic.bvh");
-    benchmark::DoNotOptimize(s.values.data());
+    SampledFile s = ParseBvh(text, "synthetic.bvh");
+    benchmark::DoNotOptimize(s.samples.values.data());
   }
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * text.size()));
 }
 BENCHMARK(BM_BvhParse)->Unit(benchmark::kMillisecond);
 
 void BM_BvhWrite(benchmark::State& state) {
-  const SampledClip s = ParseBvh(SyntheticBvh(), "synthetic.bvh");
+  const SampledFile file = ParseBvh(SyntheticBvh(), "synthetic.bvh");
+  const Samples& s = file.samples;
   std::size_t bytes = 0;
   for (auto _ : state) {
-    const std::string out = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
+    const std::string out = FormatBvh(file.skeleton, s.frame_time_s, s.values.data(), s.frames());
     bytes += out.size();
     benchmark::DoNotOptimize(out.data());
   }

@@ -6,6 +6,7 @@
 
 #include "cli/commands.h"
 #include "fit/clip.h"
+#include "fit/error.h"
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
@@ -20,9 +21,9 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   cmd->add_option("-o,--output", args->output, "OUT.bvh or OUT.csv")->required();
   auto* ft = cmd->add_option("--frame-time", args->frame_time_s,
                              "Seconds between frames (default: the source's)")
-                 ->check(CLI::PositiveNumber);
+                 ->check(kGreaterThanZero);
   cmd->add_option("--fps", args->fps, "Frames per second (default: the source's)")
-      ->check(CLI::PositiveNumber)
+      ->check(kGreaterThanZero)
       ->excludes(ft);
   cmd->add_option("--start", args->start_s, "Time of the first frame, s (default: the source's)");
   cmd->add_option("--end", args->end_s,
@@ -39,7 +40,7 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   KeyFile file;
   try {
     file = ReadKeyFile(args.input);
-  } catch (const std::exception& e) {
+  } catch (const Error& e) {  // ParseError, IoError: they name the file
     err << e.what() << "\n";
     return kExitBadInput;
   }
@@ -112,15 +113,12 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
     for (std::size_t c = 0; c < file.clip.size(); ++c) order.push_back(c);
   }
 
-  // Evaluate frame by frame with one sampler, then lay the values out in the output's order.
-  ClipSampler sampler(file.clip);
-  Pose pose;
+  // Bake at the times, then lay the values out in the output's channel order.
+  const PoseArray poses = Bake(file.clip, times);
   std::vector<double> values(times.size() * order.size());
-  for (std::size_t f = 0; f < times.size(); ++f) {
-    sampler.Evaluate(times[f], pose);
+  for (std::size_t f = 0; f < times.size(); ++f)
     for (std::size_t c = 0; c < order.size(); ++c)
-      values[f * order.size() + c] = pose.values[order[c]];
-  }
+      values[f * order.size() + c] = poses.at(f, order[c]);
   try {
     if (to_bvh) {
       WriteBvh(args.output, src.skeleton, frame_time, values.data(), times.size(), {args.input});

@@ -18,8 +18,8 @@ struct FitArgs {
   std::string output;
   double frame_time_s = 0;  // for a CSV without a time column
   ToleranceArgs tolerance;
-  std::string keys = "per-channel";  // or "per-joint"
-  std::string tangents = "broken";   // or "smooth"
+  KeyMode keys = KeyMode::kPerChannel;
+  TangentMode tangents = TangentMode::kBroken;
   int threads = 0;
   std::string report;
   bool quiet = false;

@@ -3,32 +3,42 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <ostream>
 
+#include "fit/error.h"
+
 namespace keyfit::cli {
 
+const CLI::Validator kGreaterThanZero(
+    [](std::string& text) -> std::string {
+      double value = 0;
+      if (!CLI::detail::lexical_cast(text, value)) return "'" + text + "' is not a number";
+      if (!(value > 0) || !std::isfinite(value)) return "must be greater than 0, got " + text;
+      return "";
+    },
+    "> 0");
+
 ToleranceOptions ToleranceArgs::ToOptions() const {
-  ToleranceOptions t;
-  t.rotation_deg = rotation_deg;
-  t.position = position;
+  ToleranceOptions t = options;
   try {
     for (const std::string& o : overrides) t.overrides.push_back(ParseToleranceOverride(o));
     t.Validate();
-  } catch (const std::invalid_argument& e) {
+  } catch (const InvalidArgument& e) {
     throw UsageError(std::string("--tolerance: ") + e.what());
   }
   return t;
 }
 
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
-  app->add_option("--rotation-tolerance", args->rotation_deg,
+  app->add_option("--rotation-tolerance", args->options.rotation_deg,
                   "Largest error allowed on rotation channels, degrees")
-      ->check(CLI::PositiveNumber)
+      ->check(kGreaterThanZero)
       ->capture_default_str();
-  app->add_option("--position-tolerance", args->position,
+  app->add_option("--position-tolerance", args->options.position,
                   "Largest error allowed on other (position) channels, file units")
-      ->check(CLI::PositiveNumber)
+      ->check(kGreaterThanZero)
       ->capture_default_str();
   app->add_option("--tolerance", args->overrides,
                   "PATTERN=VALUE: tolerance for channels whose name matches the glob (* and ?), "
@@ -39,7 +49,7 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
 void AddFrameTimeOption(CLI::App* app, double* frame_time_s) {
   app->add_option("--frame-time", *frame_time_s,
                   "Seconds between rows, for a CSV without a time column")
-      ->check(CLI::PositiveNumber);
+      ->check(kGreaterThanZero);
 }
 
 namespace {

@@ -28,10 +28,12 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A CLI11 check for a number that must be greater than 0 (and finite), saying so.
+extern const CLI::Validator kGreaterThanZero;
+
 struct ToleranceArgs {
-  double rotation_deg = 0.5;
-  double position = 0.1;
-  std::vector<std::string> overrides;  // PATTERN=VALUE
+  ToleranceOptions options;            // the library's defaults, set by the options
+  std::vector<std::string> overrides;  // PATTERN=VALUE, parsed by ToOptions
 
   ToleranceOptions ToOptions() const;  // throws UsageError
 };

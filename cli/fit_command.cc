@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "fit/error.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/keyfile.h"
@@ -38,16 +39,20 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
+  const std::map<std::string, KeyMode> key_modes = {{"per-channel", KeyMode::kPerChannel},
+                                                    {"per-joint", KeyMode::kPerJoint}};
   cmd->add_option("--keys", args->keys,
                   "per-channel: each channel its own key times; per-joint: the channels of a "
                   "joint share key times")
-      ->check(CLI::IsMember({"per-channel", "per-joint"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(key_modes))
+      ->default_str("per-channel");
+  const std::map<std::string, TangentMode> tangent_modes = {{"broken", TangentMode::kBroken},
+                                                            {"smooth", TangentMode::kSmooth}};
   cmd->add_option("--tangents", args->tangents,
                   "broken: in and out slopes fitted apart (continuous value); smooth: one slope "
                   "per key (continuous slope too, more keys)")
-      ->check(CLI::IsMember({"broken", "smooth"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(tangent_modes))
+      ->default_str("broken");
   cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
@@ -83,8 +88,8 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
     err << "keyfit fit: " << e.what() << "\n";
     return kExitUsage;
   }
-  options.keys = args.keys == "per-joint" ? KeyMode::kPerJoint : KeyMode::kPerChannel;
-  options.tangents = args.tangents == "smooth" ? TangentMode::kSmooth : TangentMode::kBroken;
+  options.keys = args.keys;
+  options.tangents = args.tangents;
   options.threads = args.threads;
   options.polish = !args.no_polish;
 
@@ -107,27 +112,22 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
                                   ? fmt::format("[{}/{}] {}", i + 1, args.inputs.size(), input)
                                   : input;
     const auto start = std::chrono::steady_clock::now();
-    SampledClip samples;
+    SampledFile samples;
     Clip clip;
     try {
       samples = ReadSampled(input, args.frame_time_s);
       options.progress = [&](std::size_t done, std::size_t total) {
         progress.Update(label, done, total);
       };
-      clip = FitClip(samples, options);
-    } catch (const ParseError& e) {
+      clip = FitClip(samples.samples, options);
+    } catch (const InvalidArgument& e) {  // the library names the frame and channel
       progress.Clear();
-      err << e.what() << "\n";
+      err << input << ": " << e.what() << "\n";
       code = std::max<int>(code, kExitBadInput);
       continue;
-    } catch (const IoError& e) {
+    } catch (const Error& e) {  // ParseError, IoError: they name the file
       progress.Clear();
       err << e.what() << "\n";
-      code = std::max<int>(code, kExitBadInput);
-      continue;
-    } catch (const std::invalid_argument& e) {
-      progress.Clear();
-      err << "keyfit fit: " << e.what() << "\n";
       code = std::max<int>(code, kExitBadInput);
       continue;
     }
@@ -138,7 +138,7 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
       // The promise is checked on the file as written, read back, before it replaces OUT.
       WriteKeyFile(outputs[i], file, args.inputs, [&](const std::string& temporary) {
         const KeyFile back = ReadKeyFile(temporary);
-        fr.report = MeasureFit(back.clip, samples, options.tolerance);
+        fr.report = MeasureFit(back.clip, samples.samples, options.tolerance);
         if (!fr.report.within()) throw OutsideTolerance(fr.report);
       });
     } catch (const OutsideTolerance& e) {

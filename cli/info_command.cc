@@ -39,11 +39,12 @@ void PrintSkeleton(std::ostream& out, const Skeleton& skeleton) {
   out << "rotation orders: " << (text.empty() ? "none" : text) << "\n";
 }
 
-void PrintSampled(std::ostream& out, const SampledClip& s) {
+void PrintSampled(std::ostream& out, const SampledFile& file) {
+  const Samples& s = file.samples;
   std::size_t rotations = 0;
-  for (const ChannelInfo& i : s.infos) rotations += i.is_rotation() || i.unit == "deg";
-  out << "format: " << (s.format == SampleFormat::kBvh ? "BVH" : "CSV") << "\n";
-  if (!s.skeleton.empty()) PrintSkeleton(out, s.skeleton);
+  for (const ChannelInfo& i : s.infos) rotations += i.is_angle();
+  out << "format: " << (file.format == SampleFormat::kBvh ? "BVH" : "CSV") << "\n";
+  if (!file.skeleton.empty()) PrintSkeleton(out, file.skeleton);
   out << fmt::format("channels: {} ({} rotation, {} other)\n", s.channels(), rotations,
                      s.channels() - rotations);
   out << fmt::format("frames: {}\n", s.frames());
@@ -92,7 +93,7 @@ int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err) {
     } else {
       PrintSampled(out, ReadSampled(args.input, args.frame_time_s));
     }
-  } catch (const std::exception& e) {
+  } catch (const Error& e) {  // ParseError, IoError: they name the file
     err << e.what() << "\n";
     return kExitBadInput;
   }

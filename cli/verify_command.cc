@@ -1,6 +1,7 @@
 #include <ostream>
 
 #include "cli/commands.h"
+#include "fit/error.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/keyfile.h"
@@ -32,13 +33,13 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   }
   FileReport fr{args.input, "", {}};
   try {
-    const SampledClip samples = ReadSampled(args.input, args.frame_time_s);
+    const SampledFile samples = ReadSampled(args.input, args.frame_time_s);
     const KeyFile keys = ReadKeyFile(args.keys);
-    fr.report = MeasureFit(keys.clip, samples, tolerance);
-  } catch (const std::invalid_argument& e) {
+    fr.report = MeasureFit(keys.clip, samples.samples, tolerance);
+  } catch (const InvalidArgument& e) {  // a channel the keyframes lack
     err << args.keys << ": " << e.what() << "\n";
     return kExitBadInput;
-  } catch (const std::exception& e) {  // ParseError, IoError
+  } catch (const Error& e) {  // ParseError, IoError: they name the file
     err << e.what() << "\n";
     return kExitBadInput;
   }

@@ -1,6 +1,7 @@
 #include "fit/channel.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -73,11 +74,25 @@ void Channel::SetKeys(std::vector<Keyframe> keys) {
   }
   keys_ = std::move(keys);
   Precompute();
+  Touch();
 }
 
 void Channel::SetExtrapolation(Extrapolation pre, Extrapolation post) noexcept {
   pre_ = pre;
   post_ = post;
+  Touch();
+}
+
+namespace {
+std::atomic<std::uint64_t> next_revision{1};
+}  // namespace
+
+void Channel::Touch() noexcept {
+  revision_ = next_revision.fetch_add(1, std::memory_order_relaxed);
+}
+
+std::uint64_t Channel::LatestRevision() noexcept {
+  return next_revision.load(std::memory_order_relaxed);
 }
 
 // Precompute runs two passes, in this order:

@@ -3,11 +3,12 @@
 #pragma once
 
 #include <cstddef>
-#include <stdexcept>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "fit/error.h"
 #include "fit/hermite.h"
 
 namespace keyfit {
@@ -64,9 +65,9 @@ struct ChannelCursor {
 };
 
 // Raised by Channel when its keys are invalid; the message names the key.
-class ChannelError : public std::invalid_argument {
+class ChannelError : public InvalidArgument {
  public:
-  using std::invalid_argument::invalid_argument;
+  using InvalidArgument::InvalidArgument;
 };
 
 // A sequence of keys in strictly increasing time order plus extrapolation on either side.
@@ -111,8 +112,15 @@ class Channel {
   const Span& span(std::size_t k) const noexcept { return spans_[k]; }
   std::size_t span_count() const noexcept { return spans_.size(); }
   const std::vector<double>& times() const noexcept { return times_; }
+  // A stamp that is new (unique in the process) after every SetKeys and SetExtrapolation, and
+  // equal in copies: what a sampling context compares to know that its cache is still good.
+  std::uint64_t revision() const noexcept { return revision_; }
+  // The newest revision any channel in the process has been given: unchanged means no channel
+  // anywhere was edited, which lets a context check once per frame instead of once per channel.
+  static std::uint64_t LatestRevision() noexcept;
 
  private:
+  void Touch() noexcept;
   double EvaluateSlow(double t, ChannelCursor& cursor) const noexcept;
   void Precompute();
   // Maps t outside [start, end] into it; returns the mapped time, and sets the value offset
@@ -130,6 +138,7 @@ class Channel {
   // and the cubic in normalized time u = (t - t0) * inv_dt.
   std::vector<double> times_;
   std::vector<Span> spans_;
+  std::uint64_t revision_ = 0;
 };
 
 // --- inline hot path -------------------------------------------------------------------------

@@ -1,7 +1,6 @@
 #include "fit/clip.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -10,60 +9,31 @@
 namespace keyfit {
 namespace {
 
-constexpr std::pair<Dof, std::string_view> kDofNames[] = {
-    {Dof::kXPosition, "Xposition"}, {Dof::kYPosition, "Yposition"}, {Dof::kZPosition, "Zposition"},
-    {Dof::kXRotation, "Xrotation"}, {Dof::kYRotation, "Yrotation"}, {Dof::kZRotation, "Zrotation"},
-};
-
-bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
-  if (s.size() < suffix.size()) return false;
-  for (std::size_t i = 0; i < suffix.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i])
-      return false;
-  return true;
-}
-
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::vector<double> UniformTimes(std::size_t frames, double frame_time_s, double start_time_s) {
+  std::vector<double> times(frames);
+  for (std::size_t f = 0; f < frames; ++f)
+    times[f] = start_time_s + static_cast<double>(f) * frame_time_s;
+  return times;
+}
 
 }  // namespace
 
-std::string_view ToString(Dof dof) noexcept {
-  for (const auto& [d, name] : kDofNames)
-    if (d == dof) return name;
-  return "other";
-}
-
-bool ParseBvhDof(std::string_view keyword, Dof* dof) noexcept {
-  for (const auto& [d, name] : kDofNames)
-    if (name == keyword) return *dof = d, true;
-  return false;
-}
-
-ChannelInfo InfoFromName(std::string name) {
-  ChannelInfo info;
-  const std::size_t dot = name.rfind('.');
-  std::string_view suffix = name;
-  if (dot != std::string::npos) {
-    info.joint = name.substr(0, dot);
-    suffix = std::string_view(name).substr(dot + 1);
-  }
-  if (!ParseBvhDof(suffix, &info.dof)) info.dof = Dof::kOther;
-  const bool rotation = info.is_rotation() || EndsWithNoCase(name, "rotation");
-  info.unit = rotation ? "deg" : "units";
-  info.name = std::move(name);
-  return info;
-}
-
 PoseArray::PoseArray(std::size_t frames, std::size_t channels, double frame_time_s,
                      double start_time_s)
-    : frames_(frames),
-      channels_(channels),
+    : channels_(channels),
       frame_time_s_(frame_time_s),
-      start_time_s_(start_time_s),
+      times_s_(UniformTimes(frames, frame_time_s, start_time_s)),
       values_(frames * channels) {}
 
-void PoseArray::CopyFrame(std::size_t frame, Pose& pose) const noexcept {
-  std::memcpy(pose.values.data(), Frame(frame), channels_ * sizeof(double));
+PoseArray::PoseArray(std::vector<double> times_s, std::size_t channels)
+    : channels_(channels), times_s_(std::move(times_s)), values_(times_s_.size() * channels) {}
+
+bool PoseArray::CopyFrame(std::size_t frame, double* out, std::size_t size) const noexcept {
+  if (frame >= frames() || size != channels_) return false;
+  if (size) std::memcpy(out, Frame(frame), size * sizeof(double));
+  return true;
 }
 
 void Clip::Evaluate(double t, Pose& pose) const {
@@ -91,18 +61,35 @@ std::size_t Clip::KeyCount() const noexcept {
   return n;
 }
 
-ClipSampler::ClipSampler(const Clip& clip)
-    : clip_(&clip),
-      cursors_(clip.size()),
-      lo_(clip.size(), kInf),
-      hi_(clip.size(), -kInf),
-      t0_(clip.size(), 0.0),
-      inv_dt_(clip.size(), 1.0),
-      a_(clip.size(), 0.0),
-      b_(clip.size(), 0.0),
-      c_(clip.size(), 0.0),
-      d_(clip.size(), 0.0),
-      stale_(clip.size(), 0) {}
+void ClipSampler::Bind(const Clip& clip) {
+  const std::size_t n = clip.size();
+  clip_ = &clip;
+  cursors_.assign(n, {});
+  revision_.resize(n);
+  for (auto* v : {&lo_, &hi_, &t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->assign(n, 0.0);
+  stale_.assign(n, 0);
+  checked_ = 0;
+  Invalidate();
+}
+
+void ClipSampler::Unbind() noexcept {
+  clip_ = nullptr;
+  for (auto* v : {&lo_, &hi_, &t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->clear();
+  cursors_.clear();
+  revision_.clear();
+  stale_.clear();
+}
+
+void ClipSampler::Invalidate() noexcept {
+  for (std::size_t i = 0; i < lo_.size(); ++i) Forget(i);
+}
+
+// An empty range: the next Evaluate finds the channel stale and re-reads it.
+void ClipSampler::Forget(std::size_t i) noexcept {
+  lo_[i] = kInf, hi_[i] = -kInf;
+  cursors_[i] = {};
+  revision_[i] = clip_->channels[i].revision();
+}
 
 double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   const Channel& ch = clip_->channels[i];
@@ -147,11 +134,6 @@ double ClipSampler::Refresh(std::size_t i, double t) noexcept {
   return value;
 }
 
-void ClipSampler::Evaluate(double t, Pose& pose) noexcept {
-  if (pose.values.size() != clip_->size()) pose.values.resize(clip_->size());
-  Evaluate(t, pose.values.data());
-}
-
 namespace {
 
 // Pass 1: every channel's cached cubic, and whether t has left its range. No branches, so it
@@ -175,14 +157,24 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t EvaluateCached(
 
 }  // namespace
 
-void ClipSampler::Evaluate(double t, double* out) noexcept {
+bool ClipSampler::Evaluate(double t, double* out, std::size_t size) noexcept {
   const std::size_t n = lo_.size();
+  if (!clip_ || size != n || clip_->channels.size() != n) return false;
+  // A channel edited since its cache was filled is re-read. Only when some channel somewhere
+  // was edited since the last look is each one compared.
+  const std::uint64_t latest = Channel::LatestRevision();
+  if (latest != checked_) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (clip_->channels[i].revision() != revision_[i]) Forget(i);
+    checked_ = latest;
+  }
   if (!EvaluateCached(t, n, lo_.data(), hi_.data(), t0_.data(), inv_dt_.data(), a_.data(),
                       b_.data(), c_.data(), d_.data(), out, stale_.data()))
-    return;
+    return true;
   // Pass 2: the channels whose span ended.
   for (std::size_t i = 0; i < n; ++i)
     if (stale_[i]) out[i] = Refresh(i, t);
+  return true;
 }
 
 PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,
@@ -190,7 +182,15 @@ PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,
   PoseArray poses(frame_count, clip.size(), frame_time_s, start_time_s);
   ClipSampler sampler(clip);
   for (std::size_t f = 0; f < frame_count; ++f)
-    sampler.Evaluate(poses.FrameTime(f), poses.Frame(f));
+    sampler.Evaluate(poses.FrameTime(f), poses.Frame(f), clip.size());
+  return poses;
+}
+
+PoseArray Bake(const Clip& clip, std::vector<double> times_s) {
+  PoseArray poses(std::move(times_s), clip.size());
+  ClipSampler sampler(clip);
+  for (std::size_t f = 0; f < poses.frames(); ++f)
+    sampler.Evaluate(poses.FrameTime(f), poses.Frame(f), clip.size());
   return poses;
 }
 

@@ -5,20 +5,15 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "fit/channel.h"
 
 namespace keyfit {
 
-// Which degree of freedom a channel drives.
+// Which degree of freedom a channel drives. (The words formats use for them live in io/.)
 enum class Dof { kXPosition, kYPosition, kZPosition, kXRotation, kYRotation, kZRotation, kOther };
 
-// The BVH channel keyword of a DOF ("Xposition" ... "Zrotation"; "other" for kOther).
-std::string_view ToString(Dof dof) noexcept;
-// Parses a BVH channel keyword, case-sensitively as BVH writes them; false when unknown.
-bool ParseBvhDof(std::string_view keyword, Dof* dof) noexcept;
 inline bool IsRotation(Dof dof) noexcept {
   return dof == Dof::kXRotation || dof == Dof::kYRotation || dof == Dof::kZRotation;
 }
@@ -27,35 +22,34 @@ struct ChannelInfo {
   std::string name;   // "JOINT.CHANNEL" for BVH channels, e.g. "Hips.Zrotation"
   std::string joint;  // the joint it belongs to ("" when unknown)
   Dof dof = Dof::kOther;
-  std::string unit;  // "deg" for rotations, "units" (the file's) otherwise
+  std::string unit;  // "deg" for angles, "units" (the file's length unit) otherwise
 
   bool is_rotation() const noexcept { return IsRotation(dof); }
+  // An angle in degrees: compared modulo 360 and held to the rotation tolerance. A rotation DOF,
+  // or any channel whose unit says degrees (a CSV column named "...rotation").
+  bool is_angle() const noexcept { return is_rotation() || unit == "deg"; }
 };
-
-// Metadata for a channel name alone (as CSV columns have): the joint is the part before the last
-// '.', a name ending in "rotation" (any case) is a rotation in degrees, and a BVH channel keyword
-// after the '.' gives the DOF.
-ChannelInfo InfoFromName(std::string name);
 
 // One value per channel, in the clip's channel order.
 struct Pose {
   std::vector<double> values;
 };
 
-// Dense samples: frames x channels, frame-major (one pose after another), at uniform times
-// start_time_s + i * frame_time_s. Copying a frame out is the fastest playback there is.
+// Dense samples: frames x channels, frame-major (one pose after another), each frame with its
+// time. Copying a frame out is the fastest playback there is.
 class PoseArray {
  public:
   PoseArray() = default;
+  // Uniform times start_time_s + i * frame_time_s.
   PoseArray(std::size_t frames, std::size_t channels, double frame_time_s, double start_time_s = 0);
+  // Any increasing times; frame_time_s() is then 0.
+  PoseArray(std::vector<double> times_s, std::size_t channels);
 
-  std::size_t frames() const noexcept { return frames_; }
+  std::size_t frames() const noexcept { return times_s_.size(); }
   std::size_t channels() const noexcept { return channels_; }
-  double frame_time_s() const noexcept { return frame_time_s_; }
-  double start_time_s() const noexcept { return start_time_s_; }
-  double FrameTime(std::size_t frame) const noexcept {
-    return start_time_s_ + static_cast<double>(frame) * frame_time_s_;
-  }
+  double frame_time_s() const noexcept { return frame_time_s_; }  // 0 when not uniform
+  double FrameTime(std::size_t frame) const noexcept { return times_s_[frame]; }
+  const std::vector<double>& times_s() const noexcept { return times_s_; }
 
   double* Frame(std::size_t frame) noexcept { return values_.data() + frame * channels_; }
   const double* Frame(std::size_t frame) const noexcept {
@@ -67,15 +61,17 @@ class PoseArray {
   double at(std::size_t frame, std::size_t channel) const noexcept {
     return values_[frame * channels_ + channel];
   }
-  // Copies frame `frame` into pose (resized by the caller to channels()); no allocation.
-  void CopyFrame(std::size_t frame, Pose& pose) const noexcept;
+  // Copies frame `frame` into out[0, size). False, writing nothing, when the frame does not exist
+  // or size is not channels(). No allocation.
+  bool CopyFrame(std::size_t frame, double* out, std::size_t size) const noexcept;
 
   std::vector<double>& values() noexcept { return values_; }
   const std::vector<double>& values() const noexcept { return values_; }
 
  private:
-  std::size_t frames_ = 0, channels_ = 0;
-  double frame_time_s_ = 0, start_time_s_ = 0;
+  std::size_t channels_ = 0;
+  double frame_time_s_ = 0;
+  std::vector<double> times_s_;
   std::vector<double> values_;
 };
 
@@ -93,23 +89,45 @@ struct Clip {
   std::size_t KeyCount() const noexcept;
 };
 
-// Caller-owned playback state for one clip: per channel a cursor and, structure of arrays, the
-// cubic of the span it is in. A frame is two passes: every channel's cubic and a "stale" mark in
-// one loop the compiler vectorizes, then a refresh of the few channels whose span ended.
-// Reusing it between frames allocates nothing.
+// A sampling context for one clip, in the manner of ozz-animation's and ACL's: the caller owns it,
+// binds it to a clip that outlives it, and reuses it from frame to frame. It keeps, per channel, a
+// cursor and (structure of arrays) the cubic of the span it is in; a frame is two passes: every
+// channel's cubic and a "stale" mark in one loop the compiler vectorizes, then a refresh of the
+// few channels whose span ended.
+//
+// It cannot go stale: each channel's revision (Channel::revision, new on every SetKeys and
+// SetExtrapolation) is compared whenever any channel in the process was edited since the last
+// Evaluate (one load a frame otherwise), and a channel that changed is re-read. A change
+// in the number of channels needs Bind again; until then Evaluate refuses. Binding allocates;
+// Evaluate never allocates or throws.
 class ClipSampler {
  public:
-  explicit ClipSampler(const Clip& clip);
-  // Fills pose.values (resized to the clip's channel count on the first call) with the clip at t.
-  // Identical, value for value, to Channel::Evaluate.
-  void Evaluate(double t, Pose& pose) noexcept;
-  void Evaluate(double t, double* values) noexcept;
+  ClipSampler() = default;
+  explicit ClipSampler(const Clip& clip) { Bind(clip); }
+  explicit ClipSampler(const Clip&&) = delete;  // a temporary would not outlive the sampler
+
+  void Bind(const Clip& clip);  // forgets everything about a previous clip
+  void Bind(const Clip&&) = delete;
+  void Unbind() noexcept;
+  // Forgets the cached spans (Evaluate re-reads every channel); the binding stays.
+  void Invalidate() noexcept;
+  bool is_bound() const noexcept { return clip_ != nullptr; }
+  bool is_bound_to(const Clip& clip) const noexcept { return clip_ == &clip; }
+  std::size_t channels() const noexcept { return lo_.size(); }
+
+  // Writes the bound clip at time t into out[0, size), identical value for value to
+  // Channel::Evaluate. Returns false, writing nothing, when unbound, when size is not channels(),
+  // or when the clip's channel count is no longer the one it was bound with.
+  bool Evaluate(double t, double* out, std::size_t size) noexcept;
 
  private:
   double Refresh(std::size_t channel, double t) noexcept;  // updates the cached cubic
+  void Forget(std::size_t channel) noexcept;
 
-  const Clip* clip_;
+  const Clip* clip_ = nullptr;
   std::vector<ChannelCursor> cursors_;
+  std::vector<std::uint64_t> revision_;  // of each channel when its cache was filled
+  std::uint64_t checked_ = 0;            // Channel::LatestRevision() when revision_ was checked
   // The cached cubic of channel i gives it for lo_[i] <= t < hi_[i] (a constant for a held end
   // value); outside, Refresh decides.
   std::vector<double> lo_, hi_, t0_, inv_dt_, a_, b_, c_, d_;
@@ -119,6 +137,8 @@ class ClipSampler {
 // Evaluates the clip at frame_count frames start_time_s + i * frame_time_s.
 PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,
                double start_time_s = 0);
+// Evaluates the clip at the given times (increasing; uniform or not).
+PoseArray Bake(const Clip& clip, std::vector<double> times_s);
 
 // The lossless way back from poses to channels: a key on every frame, linear in between.
 // (The compact way is the fitter's.)

@@ -3,23 +3,28 @@
 // For each group of channels that share key times (one channel, or the channels of a joint) and
 // with a tolerance per channel, every sample must end within tolerance: |f(t_i) - y_i| <= tol.
 //
-//  1. Prepare. Rotation channels are unwrapped (360-degree jumps removed). Value discontinuities
-//     (a step between two samples larger than 10 tolerances and 5 times the steps on either side:
-//     a cut or a teleport) split the channel into segments joined by a jump key. A group whose
-//     every channel stays inside a band of +-tolerance becomes a single flat key.
+//  1. Prepare. Angle channels are unwrapped (360-degree turns between samples removed). Value
+//     discontinuities (a step between two samples larger than 10 tolerances and 5 times the steps
+//     on either side: a cut or a teleport) split the channel into segments joined by a jump key.
+//     A group whose every channel stays inside a band of +-tolerance becomes a single flat key.
 //  2. Start each segment with a key on its first sample, its value and slope from the data.
 //  3. Place keys greedily, forward: from the last key, find the furthest sample the next key can
-//     sit on (galloping, then bisection) such that least squares, pushed towards minimax by
-//     Lawson's iteratively reweighted least squares, brings every sample since the key before
-//     the last within tolerance. The previous key's value and slope move with the new key's; keys
-//     before it stay. A key on the very next sample always fits, so this always ends.
+//     sit on (galloping from the previous span's length, then bisection) such that least squares,
+//     pushed towards minimax by Lawson's iteratively reweighted least squares, brings every
+//     sample since the key before the last within tolerance. The previous key's value and slopes
+//     move with the new key's; keys before it stay. A light penalty pulls free keys towards the
+//     data's value and slope at them: it decides what few samples cannot. A key on the very next
+//     sample always fits, so this always ends. (detail/segment_fitter.cc, detail/window_solver.cc)
 //  4. Remove keys: drop each interior key whose two neighbours, re-optimized the same way with
 //     the keys beyond them fixed, keep every sample of their spans within tolerance.
-//  5. Optimize jointly: all values and slopes of each channel of the segment together, with
-//     Ceres (Levenberg-Marquardt), minimizing sum (error / tol)^8, a smooth stand-in for the
-//     maximum error. The result is kept only when every sample is within tolerance.
-//  6. Check: evaluate the finished Channel at every sample; a channel that is not within
-//     tolerance (which only rounding could cause) is refitted with a key on every sample.
+//  5. Optimize jointly: every value and slope of each channel of the segment together, with
+//     Ceres (least squares, Levenberg-Marquardt on span residual blocks with analytic Jacobians).
+//     The errors are linear in the parameters, so the largest error is convex along the line
+//     from the keys of steps 3-4 to Ceres' optimum: keep the furthest point of that line that is
+//     within tolerance. (detail/ceres_polish.cc)
+//  6. Check: evaluate each finished Channel at every sample (MeasureChannel); a group with a
+//     channel outside tolerance (which only rounding could cause) is fitted again with a key on
+//     every sample, which reproduces the samples exactly.
 // Groups are independent and fitted in parallel; the result does not depend on the order.
 #include "fit/fitter.h"
 
@@ -32,9 +37,10 @@
 #include <map>
 #include <stdexcept>
 
-#include "fit/detail/local_fit.h"
+#include "fit/detail/fit_group.h"
+#include "fit/detail/segment_fitter.h"
+#include "fit/error.h"
 #include "fit/measure.h"
-#include "io/sampled.h"
 
 namespace keyfit {
 namespace {
@@ -47,7 +53,7 @@ struct Group {
   std::vector<std::size_t> channels;
 };
 
-std::vector<Group> MakeGroups(const SampledClip& samples, KeyMode mode) {
+std::vector<Group> MakeGroups(const Samples& samples, KeyMode mode) {
   std::vector<Group> groups;
   if (mode == KeyMode::kPerChannel) {
     for (std::size_t c = 0; c < samples.channels(); ++c) groups.push_back({{c}});
@@ -87,17 +93,16 @@ std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
 }
 
 // Fits one group; returns one Channel per member.
-std::vector<Channel> FitGroup(const SampledClip& samples, const Group& group,
+std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::size_t>& channels,
                               const FitOptions& options, bool force_dense) {
   const std::size_t n = samples.frames();
-  const std::size_t G = group.channels.size();
+  const std::size_t G = channels.size();
   std::vector<std::vector<double>> y(G);
   std::vector<double> tol(G);
   for (std::size_t g = 0; g < G; ++g) {
-    const std::size_t c = group.channels[g];
+    const std::size_t c = channels[g];
     y[g] = samples.ChannelValues(c);
-    if (samples.infos[c].is_rotation() || samples.infos[c].unit == "deg")
-      y[g] = UnwrapDegrees(y[g]);
+    if (samples.infos[c].is_angle()) y[g] = UnwrapDegrees(y[g]);
     tol[g] = InternalTolerance(options.tolerance.For(samples.infos[c]));
   }
   const double* t = samples.times_s.data();
@@ -170,19 +175,6 @@ std::vector<Channel> FitGroup(const SampledClip& samples, const Group& group,
   return out;
 }
 
-bool WithinTolerance(const Channel& channel, const SampledClip& samples, std::size_t c,
-                     double tol) {
-  const bool rotation = samples.infos[c].is_rotation() || samples.infos[c].unit == "deg";
-  ChannelCursor cursor;
-  for (std::size_t f = 0; f < samples.frames(); ++f) {
-    const double fitted = channel.Evaluate(samples.times_s[f], cursor);
-    const double e =
-        rotation ? RotationDifferenceDeg(fitted, samples.at(f, c)) : fitted - samples.at(f, c);
-    if (!(std::fabs(e) <= tol)) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
@@ -191,46 +183,43 @@ std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
   for (std::size_t i = 0; i < degrees.size(); ++i) {
     if (i > 0) {
       const double step = degrees[i] - degrees[i - 1];
-      shift -= 360.0 * std::round(step / 360.0);
+      if (std::fabs(step) > 180.0) shift -= 360.0 * std::round(step / 360.0);
     }
     out[i] = degrees[i] + shift;
   }
   return out;
 }
 
-Clip FitClip(const SampledClip& samples, const FitOptions& options) {
-  options.tolerance.Validate();
-  if (samples.frames() == 0) throw std::invalid_argument(samples.path + ": no frames to fit");
-  if (samples.channels() == 0) throw std::invalid_argument(samples.path + ": no channels to fit");
-  if (options.threads < 0) throw std::invalid_argument("threads must be 0 (all cores) or more");
-  if (samples.values.size() != samples.frames() * samples.channels())
-    throw std::invalid_argument(samples.path + ": " + std::to_string(samples.values.size()) +
-                                " values for " + std::to_string(samples.frames()) + " frames of " +
-                                std::to_string(samples.channels()) + " channels");
-  for (std::size_t f = 0; f < samples.frames(); ++f) {
-    if (!std::isfinite(samples.times_s[f]) ||
-        (f > 0 && !(samples.times_s[f] > samples.times_s[f - 1])))
-      throw std::invalid_argument(samples.path + ": frame " + std::to_string(f) +
-                                  ": sample times must be finite and increase strictly");
-  }
-  for (std::size_t i = 0; i < samples.values.size(); ++i) {
-    if (!std::isfinite(samples.values[i]))
-      throw std::invalid_argument(
-          samples.path + ": frame " + std::to_string(i / samples.channels()) + ", channel '" +
-          samples.infos[i % samples.channels()].name + "': the sample is not a finite number");
-  }
+void FitOptions::Validate() const {
+  tolerance.Validate();
+  if (threads < 0) throw InvalidArgument("threads must be 0 (all cores) or more");
+}
+
+namespace detail {
+
+std::vector<Channel> FitGroupChecked(const Samples& samples,
+                                     const std::vector<std::size_t>& channels,
+                                     const FitOptions& options, const ChannelCheck& within) {
+  std::vector<Channel> fitted = FitGroup(samples, channels, options, false);
+  for (std::size_t k = 0; k < channels.size(); ++k)
+    if (!within(channels[k], fitted[k])) return FitGroup(samples, channels, options, true);
+  return fitted;
+}
+
+}  // namespace detail
+
+Clip FitClip(const Samples& samples, const FitOptions& options) {
+  options.Validate();
+  samples.Validate();
 
   const std::vector<Group> groups = MakeGroups(samples, options.keys);
   std::vector<std::vector<Channel>> fitted(groups.size());
   std::atomic<std::size_t> done{0};
+  const detail::ChannelCheck within = [&](std::size_t c, const Channel& channel) {
+    return MeasureChannel(channel, samples, c, options.tolerance.For(samples.infos[c])).within();
+  };
   auto fit_one = [&](std::size_t gi) {
-    fitted[gi] = FitGroup(samples, groups[gi], options, false);
-    bool ok = true;
-    for (std::size_t k = 0; k < groups[gi].channels.size() && ok; ++k) {
-      const std::size_t c = groups[gi].channels[k];
-      ok = WithinTolerance(fitted[gi][k], samples, c, options.tolerance.For(samples.infos[c]));
-    }
-    if (!ok) fitted[gi] = FitGroup(samples, groups[gi], options, true);
+    fitted[gi] = detail::FitGroupChecked(samples, groups[gi].channels, options, within);
     if (options.progress) options.progress(++done, groups.size());
   };
   const int threads =

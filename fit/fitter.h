@@ -3,13 +3,13 @@
 
 #include <cstddef>
 #include <functional>
+#include <vector>
 
 #include "fit/clip.h"
+#include "fit/samples.h"
 #include "fit/tolerance.h"
 
 namespace keyfit {
-
-struct SampledClip;
 
 enum class KeyMode {
   kPerChannel,  // each channel gets its own key times
@@ -22,25 +22,28 @@ enum class TangentMode {
 };
 
 struct FitOptions {
-  ToleranceOptions tolerance;  // degrees for rotations, file units for positions
+  ToleranceOptions tolerance;  // degrees for angles, file units for the rest
   KeyMode keys = KeyMode::kPerChannel;
   TangentMode tangents = TangentMode::kBroken;
-  int threads = 0;          // channel groups fitted in parallel; 0: all cores
-  bool polish = true;       // step 5, the joint Ceres pass (off: a little faster)
-  bool remove_keys = true;  // step 4
+  int threads = 0;          // channel groups fitted in parallel, >= 0; 0: all cores
+  bool polish = true;       // step 5, the joint Ceres pass (off: a little faster, same keys)
+  bool remove_keys = true;  // step 4 (off: more keys)
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
+
+  // Throws InvalidArgument: a tolerance that is not a positive finite number, threads < 0.
+  void Validate() const;
 };
 
 // Fits every channel of `samples`. The result's channels are in the samples' order, with the
-// same metadata; rotation channels are unwrapped, so they equal the samples modulo 360 degrees.
-// Every sample is within tolerance as Channel::Evaluate computes it (checked before returning).
-// The result does not depend on `threads`. Throws std::invalid_argument, naming the frame and
-// channel, for unusable input: no frames, invalid tolerances, sample times that do not increase,
-// samples that are not finite, or values that do not match frames x channels.
-Clip FitClip(const SampledClip& samples, const FitOptions& options);
+// same metadata; angle channels are unwrapped, so they equal the samples modulo 360 degrees.
+// Every sample is within tolerance as MeasureChannel computes it (checked before returning).
+// The result does not depend on `threads`. Throws InvalidArgument for options that fail
+// FitOptions::Validate and samples that fail Samples::Validate, naming the frame and channel.
+Clip FitClip(const Samples& samples, const FitOptions& options);
 
-// Removes 360-degree jumps between consecutive samples (|step| > 180 degrees).
+// Removes 360-degree turns between consecutive samples: a step larger than 180 degrees in
+// magnitude is replaced by the equivalent step of at most 180 (a step of exactly +-180 stays).
 std::vector<double> UnwrapDegrees(const std::vector<double>& degrees);
 
 }  // namespace keyfit

@@ -2,6 +2,8 @@
 // power-form coefficients below), baking and the fitter's least-squares rows all use it.
 #pragma once
 
+#include <array>
+
 namespace keyfit {
 
 // Weights of the four Hermite controls at normalized time u in [0, 1]:
@@ -15,6 +17,14 @@ inline constexpr HermiteWeights HermiteBasis(double u) noexcept {
   const double u2 = u * u;
   const double u3 = u2 * u;
   return {2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2};
+}
+
+// The weights of one sample in a span of dt seconds on the controls (p0, m0, p1, m1) with the
+// slopes m0, m1 per second: f(t) = row . (p0, m0, p1, m1). The row of every least-squares and
+// minimax problem the fitter solves, since f is linear in the controls.
+inline constexpr std::array<double, 4> HermiteRow(double u, double dt) noexcept {
+  const HermiteWeights h = HermiteBasis(u);
+  return {h.h00, h.h10 * dt, h.h01, h.h11 * dt};
 }
 
 // Derivatives of the weights with respect to u.

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
-#include <stdexcept>
 #include <unordered_map>
 
-#include "io/sampled.h"
+#include "fit/error.h"
 
 namespace keyfit {
 
@@ -46,41 +46,47 @@ double RotationDifferenceDeg(double fitted, double sample) noexcept {
   return std::remainder(fitted - sample, 360.0);
 }
 
-FitReport MeasureFit(const Clip& clip, const SampledClip& samples,
-                     const ToleranceOptions& tolerances) {
+ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
+                             double tolerance) {
+  const ChannelInfo& info = samples.infos[c];
+  ChannelReport r;
+  r.name = info.name;
+  r.samples = samples.frames();
+  r.keys = channel.size();
+  r.tolerance = tolerance;
+  r.rotation = info.is_angle();
+  ChannelCursor cursor;
+  double sum_sq = 0;
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    const double t = samples.times_s[f];
+    const double fitted = channel.Evaluate(t, cursor);
+    const double sample = samples.at(f, c);
+    const double e =
+        std::fabs(r.rotation ? RotationDifferenceDeg(fitted, sample) : fitted - sample);
+    if (!(e <= r.max_error)) {  // NaN counts as the worst
+      r.max_error = std::isnan(e) ? std::numeric_limits<double>::infinity() : e;
+      r.max_error_time_s = t;
+    }
+    sum_sq += e * e;
+  }
+  r.rms_error = samples.frames() ? std::sqrt(sum_sq / static_cast<double>(samples.frames())) : 0;
+  return r;
+}
+
+FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOptions& tolerances) {
   std::unordered_map<std::string, std::size_t> by_name;
   for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
   FitReport report;
   report.frames = samples.frames();
   report.duration_s = samples.frames() > 1 ? samples.times_s.back() - samples.times_s.front() : 0.0;
-  report.channels.resize(samples.channels());
+  report.channels.reserve(samples.channels());
   for (std::size_t s = 0; s < samples.channels(); ++s) {
     const ChannelInfo& info = samples.infos[s];
     const auto it = by_name.find(info.name);
     if (it == by_name.end())
-      throw std::invalid_argument("the keyframes have no channel '" + info.name + "'");
-    const Channel& channel = clip.channels[it->second];
-    ChannelReport& r = report.channels[s];
-    r.name = info.name;
-    r.samples = samples.frames();
-    r.keys = channel.size();
-    r.tolerance = tolerances.For(info);
-    r.rotation = info.is_rotation() || info.unit == "deg";
-    ChannelCursor cursor;
-    double sum_sq = 0;
-    for (std::size_t f = 0; f < samples.frames(); ++f) {
-      const double t = samples.times_s[f];
-      const double fitted = channel.Evaluate(t, cursor);
-      const double sample = samples.at(f, s);
-      double e = r.rotation ? RotationDifferenceDeg(fitted, sample) : fitted - sample;
-      e = std::fabs(e);
-      if (!(e <= r.max_error)) {  // NaN counts as the worst
-        r.max_error = std::isnan(e) ? INFINITY : e;
-        r.max_error_time_s = t;
-      }
-      sum_sq += e * e;
-    }
-    r.rms_error = samples.frames() ? std::sqrt(sum_sq / static_cast<double>(samples.frames())) : 0;
+      throw InvalidArgument("the keyframes have no channel '" + info.name + "'");
+    report.channels.push_back(
+        MeasureChannel(clip.channels[it->second], samples, s, tolerances.For(info)));
   }
   return report;
 }

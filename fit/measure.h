@@ -1,5 +1,6 @@
 // The error of keyframe channels against samples, measured only through Channel::Evaluate:
-// independent of how the keys were made. Used after writing a fit and by `keyfit verify`.
+// independent of how the keys were made. The one measure of record: the fitter's final check,
+// the report written after a fit and `keyfit verify` all use MeasureChannel.
 #pragma once
 
 #include <cstddef>
@@ -7,21 +8,20 @@
 #include <vector>
 
 #include "fit/clip.h"
+#include "fit/samples.h"
 #include "fit/tolerance.h"
 
 namespace keyfit {
-
-struct SampledClip;
 
 struct ChannelReport {
   std::string name;
   std::size_t samples = 0;
   std::size_t keys = 0;
-  double max_error = 0;         // in the channel's unit (rotations modulo 360 degrees)
+  double max_error = 0;         // in the channel's unit (angles modulo 360 degrees); inf for NaN
   double max_error_time_s = 0;  // time of the worst sample
   double rms_error = 0;
   double tolerance = 0;
-  bool rotation = false;
+  bool rotation = false;  // an angle in degrees (ChannelInfo::is_angle)
   bool within() const noexcept { return max_error <= tolerance; }
 };
 
@@ -42,12 +42,17 @@ struct FitReport {
   std::vector<std::size_t> WorstFirst() const;
 };
 
-// The error of a rotation sample: the difference wrapped into [-180, 180] degrees.
+// The error of an angle sample: the difference wrapped into [-180, 180] degrees.
 double RotationDifferenceDeg(double fitted, double sample) noexcept;
 
-// Evaluates every channel of `clip` at every sample time and compares. Channels are matched by
-// name; throws std::invalid_argument naming a sample channel that the clip lacks.
-FitReport MeasureFit(const Clip& clip, const SampledClip& samples,
-                     const ToleranceOptions& tolerances);
+// Evaluates `channel` at times_s[f] for every frame f of `samples` and compares with the sample
+// of channel `c`: the largest and RMS error, and when the largest happened. Fills name, samples,
+// keys, the errors, `tolerance` and `rotation` (from samples.infos[c]).
+ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
+                             double tolerance);
+
+// Every sample channel against the clip's channel of the same name. Throws InvalidArgument naming
+// a sample channel that the clip lacks.
+FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOptions& tolerances);
 
 }  // namespace keyfit

@@ -2,7 +2,8 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <stdexcept>
+
+#include "fit/error.h"
 
 namespace keyfit {
 
@@ -27,7 +28,7 @@ bool GlobMatch(std::string_view p, std::string_view s) noexcept {
 }
 
 double ToleranceOptions::For(const ChannelInfo& info) const noexcept {
-  double tol = info.is_rotation() || info.unit == "deg" ? rotation_deg : position;
+  double tol = info.is_angle() ? rotation_deg : position;
   for (const ToleranceOverride& o : overrides)
     if (GlobMatch(o.pattern, info.name)) tol = o.value;
   return tol;
@@ -36,7 +37,7 @@ double ToleranceOptions::For(const ChannelInfo& info) const noexcept {
 void ToleranceOptions::Validate() const {
   auto check = [](double v, const std::string& what) {
     if (!(v > 0) || !std::isfinite(v))
-      throw std::invalid_argument(what + " must be a positive number, got " + std::to_string(v));
+      throw InvalidArgument(what + " must be a number greater than 0");
   };
   check(rotation_deg, "rotation tolerance");
   check(position, "position tolerance");
@@ -46,14 +47,14 @@ void ToleranceOptions::Validate() const {
 ToleranceOverride ParseToleranceOverride(const std::string& text) {
   const std::size_t eq = text.rfind('=');
   if (eq == std::string::npos || eq == 0)
-    throw std::invalid_argument("expected PATTERN=VALUE, got '" + text + "'");
+    throw InvalidArgument("expected PATTERN=VALUE, got '" + text + "'");
   ToleranceOverride o;
   o.pattern = text.substr(0, eq);
   const std::string value = text.substr(eq + 1);
   char* end = nullptr;
   o.value = std::strtod(value.c_str(), &end);
   if (value.empty() || *end != '\0' || !(o.value > 0) || !std::isfinite(o.value))
-    throw std::invalid_argument("tolerance in '" + text + "' must be a positive number");
+    throw InvalidArgument("tolerance in '" + text + "' must be a positive number");
   return o;
 }
 

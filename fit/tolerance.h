@@ -15,17 +15,17 @@ struct ToleranceOverride {
 };
 
 struct ToleranceOptions {
-  double rotation_deg = 0.5;                 // rotation channels, degrees (> 0)
-  double position = 0.1;                     // every other channel, file units (> 0)
+  double rotation_deg = 0.5;                 // angle channels (ChannelInfo::is_angle), degrees, > 0
+  double position = 0.1;                     // every other channel, file units, > 0
   std::vector<ToleranceOverride> overrides;  // the last pattern that matches wins
 
   double For(const ChannelInfo& info) const noexcept;
-  // Throws std::invalid_argument when a tolerance is not a positive finite number.
+  // Throws InvalidArgument when a tolerance is not a positive finite number.
   void Validate() const;
 };
 
 bool GlobMatch(std::string_view pattern, std::string_view name) noexcept;
-// "PATTERN=VALUE", e.g. "*Hand*.?rotation=0.2"; throws std::invalid_argument with the reason.
+// "PATTERN=VALUE", e.g. "*Hand*.?rotation=0.2"; throws InvalidArgument with the reason.
 ToleranceOverride ParseToleranceOverride(const std::string& text);
 
 }  // namespace keyfit

@@ -7,12 +7,34 @@
 #include <cmath>
 #include <string>
 #include <unordered_set>
+#include <utility>
 
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/text.h"
 
 namespace keyfit {
+namespace {
+
+constexpr std::pair<Dof, std::string_view> kDofNames[] = {
+    {Dof::kXPosition, "Xposition"}, {Dof::kYPosition, "Yposition"}, {Dof::kZPosition, "Zposition"},
+    {Dof::kXRotation, "Xrotation"}, {Dof::kYRotation, "Yrotation"}, {Dof::kZRotation, "Zrotation"},
+};
+
+}  // namespace
+
+std::string_view BvhChannelName(Dof dof) noexcept {
+  for (const auto& [d, name] : kDofNames)
+    if (d == dof) return name;
+  return "other";
+}
+
+bool ParseBvhDof(std::string_view keyword, Dof* dof) noexcept {
+  for (const auto& [d, name] : kDofNames)
+    if (name == keyword) return *dof = d, true;
+  return false;
+}
+
 namespace {
 
 struct Token {
@@ -240,7 +262,7 @@ std::vector<ChannelInfo> BvhChannelInfos(const Skeleton& skeleton) {
   for (const Joint& j : skeleton.joints) {
     for (Dof d : j.channels) {
       ChannelInfo info;
-      info.name = j.name + "." + std::string(ToString(d));
+      info.name = j.name + "." + std::string(BvhChannelName(d));
       info.joint = j.name;
       info.dof = d;
       info.unit = IsRotation(d) ? "deg" : "units";
@@ -250,19 +272,20 @@ std::vector<ChannelInfo> BvhChannelInfos(const Skeleton& skeleton) {
   return infos;
 }
 
-SampledClip ReadBvh(const std::string& path) { return ParseBvh(detail::ReadFile(path), path); }
+SampledFile ReadBvh(const std::string& path) { return ParseBvh(detail::ReadFile(path), path); }
 
-SampledClip ParseBvh(std::string_view text, const std::string& path, BvhLimits limits) {
-  SampledClip clip;
-  clip.path = path;
-  clip.format = SampleFormat::kBvh;
+SampledFile ParseBvh(std::string_view text, const std::string& path, BvhLimits limits) {
+  SampledFile file;
+  file.path = path;
+  file.format = SampleFormat::kBvh;
+  Samples& clip = file.samples;
   Lexer lex(text, path);
 
   Token t = lex.Next();
   if (t.text != "HIERARCHY")
     lex.Fail(t, t.text.empty() ? "empty file: expected HIERARCHY"
                                : "expected HIERARCHY, got " + Quote(t.text));
-  HierarchyParser hierarchy(lex, clip.skeleton, limits);
+  HierarchyParser hierarchy(lex, file.skeleton, limits);
   int roots = 0;
   for (;;) {
     t = lex.Next();
@@ -280,7 +303,7 @@ SampledClip ParseBvh(std::string_view text, const std::string& path, BvhLimits l
       lex.Fail(t, "expected ROOT or MOTION, got " + Quote(t.text));
     }
   }
-  clip.infos = BvhChannelInfos(clip.skeleton);
+  clip.infos = BvhChannelInfos(file.skeleton);
   const std::size_t channels = clip.infos.size();
   if (channels == 0) lex.Fail(t, "the hierarchy has no channels");
 
@@ -380,7 +403,7 @@ SampledClip ParseBvh(std::string_view text, const std::string& path, BvhLimits l
                          std::to_string(rows) + " rows");
   clip.times_s.resize(rows);
   for (std::size_t i = 0; i < rows; ++i) clip.times_s[i] = static_cast<double>(i) * frame_time;
-  return clip;
+  return file;
 }
 
 std::string FormatBvh(const Skeleton& skeleton, double frame_time_s, const double* values,
@@ -422,7 +445,7 @@ std::string FormatBvh(const Skeleton& skeleton, double frame_time_s, const doubl
       out += "CHANNELS " + std::to_string(j.channels.size());
       for (Dof d : j.channels) {
         out += ' ';
-        out += ToString(d);
+        out += BvhChannelName(d);
       }
       out += '\n';
     }

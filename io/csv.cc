@@ -6,10 +6,37 @@
 #include <unordered_set>
 
 #include "io/atomic_file.h"
+#include "io/bvh.h"
 #include "io/error.h"
 #include "io/text.h"
 
 namespace keyfit {
+namespace {
+
+bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (std::size_t i = 0; i < suffix.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i])
+      return false;
+  return true;
+}
+
+}  // namespace
+
+ChannelInfo CsvChannelInfo(std::string name) {
+  ChannelInfo info;
+  const std::size_t dot = name.rfind('.');
+  std::string_view suffix = name;
+  if (dot != std::string::npos) {
+    info.joint = name.substr(0, dot);
+    suffix = std::string_view(name).substr(dot + 1);
+  }
+  if (!ParseBvhDof(suffix, &info.dof)) info.dof = Dof::kOther;
+  info.unit = info.is_rotation() || EndsWithNoCase(name, "rotation") ? "deg" : "units";
+  info.name = std::move(name);
+  return info;
+}
+
 namespace {
 
 struct Field {
@@ -87,14 +114,15 @@ void AppendCsvName(std::string& out, const std::string& name) {
 
 }  // namespace
 
-SampledClip ReadCsv(const std::string& path, double frame_time_s) {
+SampledFile ReadCsv(const std::string& path, double frame_time_s) {
   return ParseCsv(detail::ReadFile(path), path, frame_time_s);
 }
 
-SampledClip ParseCsv(std::string_view text, const std::string& path, double frame_time_s) {
-  SampledClip clip;
-  clip.path = path;
-  clip.format = SampleFormat::kCsv;
+SampledFile ParseCsv(std::string_view text, const std::string& path, double frame_time_s) {
+  SampledFile file;
+  file.path = path;
+  file.format = SampleFormat::kCsv;
+  Samples& clip = file.samples;
   std::size_t line_no = 0, pos = 0;
   auto next_line = [&](std::string_view* line) {
     while (pos < text.size()) {
@@ -125,7 +153,7 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
     if (IsTimeName(f.text)) {
       time_col = static_cast<int>(c);
     } else {
-      clip.infos.push_back(InfoFromName(f.text));
+      clip.infos.push_back(CsvChannelInfo(f.text));
     }
   }
   if (clip.infos.empty()) throw ParseError(path, line_no, 1, "no channel columns in the header");
@@ -171,7 +199,7 @@ SampledClip ParseCsv(std::string_view text, const std::string& path, double fram
       uniform = std::fabs(clip.times_s[i] - clip.times_s[i - 1] - step) <= 1e-9 * step;
     clip.frame_time_s = uniform ? clip.times_s[1] - clip.times_s[0] : 0;
   }
-  return clip;
+  return file;
 }
 
 std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,

@@ -9,10 +9,15 @@
 
 namespace keyfit {
 
+// The metadata a CSV column name implies: the joint is the part before the last '.', a BVH
+// channel keyword after it gives the DOF, and a name ending in "rotation" (any case) is an angle
+// in degrees; anything else is in the file's units.
+ChannelInfo CsvChannelInfo(std::string name);
+
 // A column named "time" (any case) gives the sample times; without one, frame_time_s (> 0) must
 // be given. Comma separators, quoted or bare names, CRLF or LF. Throws ParseError / IoError.
-SampledClip ReadCsv(const std::string& path, double frame_time_s = 0);
-SampledClip ParseCsv(std::string_view text, const std::string& path, double frame_time_s = 0);
+SampledFile ReadCsv(const std::string& path, double frame_time_s = 0);
+SampledFile ParseCsv(std::string_view text, const std::string& path, double frame_time_s = 0);
 
 // A "time" column first, then one column per channel; numbers in shortest round-trip form.
 std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,

@@ -3,12 +3,13 @@
 #pragma once
 
 #include <cstddef>
-#include <stdexcept>
 #include <string>
+
+#include "fit/error.h"
 
 namespace keyfit {
 
-class ParseError : public std::runtime_error {
+class ParseError : public Error {
  public:
   ParseError(std::string path, std::size_t line, std::size_t column, const std::string& message);
   const std::string& path() const noexcept { return path_; }
@@ -23,9 +24,9 @@ class ParseError : public std::runtime_error {
 };
 
 // A file that cannot be opened, read or written, or a write that would replace an input.
-class IoError : public std::runtime_error {
+class IoError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 }  // namespace keyfit

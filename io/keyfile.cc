@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 
 #include "io/atomic_file.h"
+#include "io/bvh.h"
+#include "io/csv.h"
 #include "io/error.h"
 #include "io/text.h"
 
@@ -25,7 +27,7 @@ json SkeletonToJson(const Skeleton& skeleton) {
       o["end_site"] = true;
     } else {
       json ch = json::array();
-      for (Dof d : j.channels) ch.push_back(std::string(ToString(d)));
+      for (Dof d : j.channels) ch.push_back(std::string(BvhChannelName(d)));
       o["channels"] = std::move(ch);
     }
     joints.push_back(std::move(o));
@@ -124,16 +126,17 @@ Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& whe
 
 }  // namespace
 
-SourceInfo DescribeSource(const SampledClip& samples) {
+SourceInfo DescribeSource(const SampledFile& file) {
+  const Samples& samples = file.samples;
   SourceInfo s;
-  const std::size_t slash = samples.path.find_last_of('/');
-  s.file = slash == std::string::npos ? samples.path : samples.path.substr(slash + 1);
-  s.format = samples.format;
+  const std::size_t slash = file.path.find_last_of('/');
+  s.file = slash == std::string::npos ? file.path : file.path.substr(slash + 1);
+  s.format = file.format;
   s.frame_time_s = samples.frame_time_s;
   s.frame_count = samples.frames();
   s.start_time_s = samples.times_s.empty() ? 0 : samples.times_s.front();
   if (samples.frame_time_s == 0) s.times_s = samples.times_s;
-  s.skeleton = samples.skeleton;
+  s.skeleton = file.skeleton;
   return s;
 }
 
@@ -159,7 +162,7 @@ std::string FormatKeyFile(const KeyFile& file) {
     json head;
     head["name"] = info.name;
     head["joint"] = info.joint;
-    head["dof"] = std::string(ToString(info.dof));
+    head["dof"] = std::string(BvhChannelName(info.dof));
     head["unit"] = info.unit;
     head["pre"] = std::string(ToString(ch.pre()));
     head["post"] = std::string(ToString(ch.post()));
@@ -185,12 +188,22 @@ void WriteKeyFile(const std::string& path, const KeyFile& file,
 
 KeyFile ReadKeyFile(const std::string& path) { return ParseKeyFile(detail::ReadFile(path), path); }
 
-KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
-  json doc;
+namespace {
+
+// nlohmann's message without its "[json.exception.NAME.ID] " prefix.
+std::string JsonMessage(const json::exception& e) {
+  const std::string what = e.what();
+  const std::size_t end = what.find("] ");
+  return end == std::string::npos ? what : what.substr(end + 2);
+}
+
+// Parses the JSON text; every exception of the JSON library becomes a ParseError naming the
+// place: the byte it reports, or, for a number beyond double range, where that number is.
+json ParseJson(std::string_view text, const std::string& path) {
+  std::size_t line = 0, column = 0;
   try {
-    doc = json::parse(text.begin(), text.end());
+    return json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
-    std::size_t line, column;
     detail::LineColumn(text, e.byte == 0 ? 0 : e.byte - 1, &line, &column);
     std::string what = e.what();
     const std::size_t at = what.find("parse error");
@@ -198,7 +211,39 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
     throw ParseError(
         path, line, column,
         "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon + 2)));
+  } catch (const json::out_of_range& e) {
+    // "number overflow parsing '1e999'": find the number to name its line and column.
+    const std::string what = JsonMessage(e);
+    const std::size_t q0 = what.find('\''), q1 = what.rfind('\'');
+    if (q0 != std::string::npos && q1 > q0) {
+      const std::size_t pos = text.find(what.substr(q0 + 1, q1 - q0 - 1));
+      if (pos != std::string_view::npos) detail::LineColumn(text, pos, &line, &column);
+    }
+    throw ParseError(path, line, column,
+                     what.rfind("number overflow", 0) == 0
+                         ? what + " (beyond the range of a double)"
+                         : "invalid JSON: " + what);
+  } catch (const json::exception& e) {
+    throw ParseError(path, 0, 0, "invalid JSON: " + JsonMessage(e));
   }
+}
+
+KeyFile KeyFileFromJson(const json& doc, const std::string& path);
+
+}  // namespace
+
+KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
+  const json doc = ParseJson(text, path);
+  try {
+    return KeyFileFromJson(doc, path);
+  } catch (const json::exception& e) {  // a type the checks below did not foresee
+    throw ParseError(path, 0, 0, "unexpected JSON content: " + JsonMessage(e));
+  }
+}
+
+namespace {
+
+KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   Reader r(path);
   if (!doc.is_object()) r.Fail("", "expected a JSON object");
   if (r.String(doc, "format", "") != "keyfit") r.Fail("format", "expected \"keyfit\"");
@@ -237,7 +282,7 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
   for (std::size_t c = 0; c < channels.size(); ++c) {
     const std::string w = Reader::Index("channels", c);
     const json& o = channels[c];
-    ChannelInfo info = InfoFromName(r.String(o, "name", w));
+    ChannelInfo info = CsvChannelInfo(r.String(o, "name", w));
     if (o.contains("joint")) info.joint = r.String(o, "joint", w);
     if (o.contains("dof")) {
       const std::string dof = r.String(o, "dof", w);
@@ -281,6 +326,8 @@ KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
   }
   return file;
 }
+
+}  // namespace
 
 bool IsKeyFilePath(const std::string& path) { return HasExtension(path, ".json"); }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fit/clip.h"
+#include "fit/skeleton.h"
 #include "io/sampled.h"
 
 namespace keyfit {
@@ -30,7 +31,7 @@ struct KeyFile {
 };
 
 // Source metadata of sampled data, for a keyframe file fitted from it.
-SourceInfo DescribeSource(const SampledClip& samples);
+SourceInfo DescribeSource(const SampledFile& file);
 
 std::string FormatKeyFile(const KeyFile& file);
 // Atomic (temporary file, then rename); refuses to replace any of `inputs`.
@@ -39,8 +40,9 @@ void WriteKeyFile(const std::string& path, const KeyFile& file,
                   const std::vector<std::string>& inputs = {},
                   const std::function<void(const std::string& temporary)>& check = {});
 
-// Throws ParseError: "path:line:column: ..." for invalid JSON, "path: channels[2].keys[5]: ..."
-// for content errors. Unknown members are ignored; a version above kKeyFileVersion is rejected.
+// Throws ParseError: "path:line:column: ..." for invalid JSON (a number beyond double range too),
+// "path: channels[2].keys[5]: ..." for content errors; nothing else from the JSON library escapes.
+// Unknown members are ignored; a version above kKeyFileVersion is rejected.
 KeyFile ReadKeyFile(const std::string& path);
 KeyFile ParseKeyFile(std::string_view text, const std::string& path);
 

@@ -23,7 +23,7 @@ std::string Compose(const std::string& path, std::size_t line, std::size_t colum
 
 ParseError::ParseError(std::string path, std::size_t line, std::size_t column,
                        const std::string& message)
-    : std::runtime_error(Compose(path, line, column, message)),
+    : Error(Compose(path, line, column, message)),
       path_(std::move(path)),
       line_(line),
       column_(column),

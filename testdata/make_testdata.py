@@ -223,6 +223,11 @@ def bad():
                                     + key.format(1, 1) + "," + key.format(0.5, 2) + ']}]}\n')
     b["future_version.keys.json"] = '{"format":"keyfit","version":2,' + src + ',"channels":[]}\n'
     b["not_keyfit.keys.json"] = '{"format":"something else","version":1}\n'
+    # Numbers beyond double range: the JSON library's overflow must become keyfit's error.
+    b["frame_time_overflow.keys.json"] = ('{"format":"keyfit","version":1,\n"source": {"file":"x.csv","format":"csv",'
+                                          '"frame_time_s":1e999,"frame_count":3},"channels":[]}\n')
+    b["value_overflow.keys.json"] = ('{"format":"keyfit","version":1,' + src + ',"channels":[{"name":"a","keys":[\n  '
+                                     + key.format(0, "1e400") + ']}]}\n')
     for name, text in b.items():
         write("bad/" + name, text)
 

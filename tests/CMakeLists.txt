@@ -5,6 +5,9 @@ add_executable(keyfit_tests
   fit/channel_test.cc
   fit/clip_test.cc
   fit/fitter_test.cc
+  fit/least_squares_oracle.cc
+  fit/measure_test.cc
+  fit/window_solver_test.cc
   fit/readme_example_test.cc
   fit/tolerance_test.cc
   io/bvh_test.cc
@@ -26,3 +29,15 @@ add_test(NAME cli COMMAND ${CMAKE_COMMAND}
   -DTESTDATA=${PROJECT_SOURCE_DIR}/testdata
   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_work
   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.cmake)
+
+# The layering check itself: a tree whose fit/ includes io/ must fail it.
+set(layering_tree ${CMAKE_CURRENT_BINARY_DIR}/layering_tree)
+file(MAKE_DIRECTORY ${layering_tree}/fit ${layering_tree}/io)
+file(WRITE ${layering_tree}/fit/bad.h "#include \"io/bvh.h\"\n")
+file(WRITE ${layering_tree}/io/good.h "#include \"fit/clip.h\"\n")
+add_test(NAME layering_check_fails_on_fit_including_io COMMAND ${CMAKE_COMMAND}
+  -DROOT=${layering_tree} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
+set_tests_properties(layering_check_fails_on_fit_including_io PROPERTIES
+  WILL_FAIL TRUE)
+add_test(NAME layering_check_passes_on_the_project COMMAND ${CMAKE_COMMAND}
+  -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "io/csv.h"
+
 namespace keyfit::testing {
 
 namespace fs = std::filesystem;
@@ -35,6 +37,11 @@ void ExpectSameSkeleton(const Skeleton& expected, const Skeleton& actual) {
 }
 
 bool HaveMocap() { return fs::is_directory(MocapDir()); }
+
+bool MocapRequired() {
+  const char* v = std::getenv("KEYFIT_REQUIRE_MOCAP");
+  return v && *v && std::string(v) != "0";
+}
 
 std::vector<std::string> MocapClips() {
   std::vector<std::string> clips;
@@ -91,13 +98,11 @@ std::vector<double> UniformTimes(std::size_t n, double frame_time_s, double star
   return t;
 }
 
-SampledClip MakeClip(const std::vector<std::string>& names,
-                     const std::vector<std::vector<double>>& values,
-                     const std::vector<double>& times, double frame_time_s) {
-  SampledClip s;
-  s.path = "memory";
-  s.format = SampleFormat::kCsv;
-  for (const std::string& n : names) s.infos.push_back(InfoFromName(n));
+Samples MakeClip(const std::vector<std::string>& names,
+                 const std::vector<std::vector<double>>& values, const std::vector<double>& times,
+                 double frame_time_s) {
+  Samples s;
+  for (const std::string& n : names) s.infos.push_back(CsvChannelInfo(n));
   s.times_s = times;
   s.frame_time_s = frame_time_s;
   s.values.resize(times.size() * names.size());
@@ -106,7 +111,7 @@ SampledClip MakeClip(const std::vector<std::string>& names,
   return s;
 }
 
-double WorstRatio(const Clip& clip, const SampledClip& samples, double rotation_tol,
+double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
                   double position_tol) {
   double worst = 0;
   for (std::size_t c = 0; c < samples.channels(); ++c) {

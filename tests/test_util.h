@@ -1,17 +1,32 @@
 // Helpers shared by the tests: fixed-seed signals, sampled clips built in memory, temp folders.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <ostream>
 #include <random>
 #include <string>
 #include <vector>
 
-#include "io/sampled.h"
+#include "fit/clip.h"
+#include "fit/samples.h"
+#include "fit/skeleton.h"
 
 namespace keyfit::testing {
 
 std::string TestData(const std::string& relative);  // a path under testdata/
+
+// Expects f() to throw an E whose what() is exactly `message` (a gtest failure otherwise).
+template <class E, class F>
+void ExpectThrowsWithMessage(F&& f, const std::string& message) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception; expected \"" << message << "\"";
+  } catch (const E& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
 
 // A malformed file in testdata/bad/ and the error it must give.
 struct BadFileCase {
@@ -26,6 +41,19 @@ inline void PrintTo(const BadFileCase& c, std::ostream* os) { *os << c.file; }  
 void ExpectSameSkeleton(const Skeleton& expected, const Skeleton& actual);
 std::string MocapDir();  // ../shared/mocap (may not exist)
 bool HaveMocap();
+// Whether the environment says the mocap clips must be there (KEYFIT_REQUIRE_MOCAP=1, set by CI).
+bool MocapRequired();
+
+// At the top of a test that reads ../shared/mocap: skips it when the folder is absent, or fails
+// it when KEYFIT_REQUIRE_MOCAP is set, so that CI cannot pass by skipping.
+#define KEYFIT_NEEDS_MOCAP()                                                            \
+  do {                                                                                  \
+    if (!::keyfit::testing::HaveMocap()) {                                              \
+      if (::keyfit::testing::MocapRequired())                                           \
+        FAIL() << ::keyfit::testing::MocapDir() << " is absent (KEYFIT_REQUIRE_MOCAP)"; \
+      GTEST_SKIP() << ::keyfit::testing::MocapDir() << " is absent";                    \
+    }                                                                                   \
+  } while (0)
 std::vector<std::string> MocapClips();  // *.bvh there, sorted
 
 // A fresh, empty folder under the system temp dir, removed when the object dies.
@@ -48,15 +76,15 @@ std::vector<double> SmoothSignal(const std::vector<double>& times, std::mt19937_
                                  double amplitude, double max_hz);
 std::vector<double> UniformTimes(std::size_t n, double frame_time_s, double start_s = 0);
 
-// A sampled clip of one frame time, channels named as given (rotation when the name ends in
-// "rotation"), values[channel][frame].
-SampledClip MakeClip(const std::vector<std::string>& names,
-                     const std::vector<std::vector<double>>& values,
-                     const std::vector<double>& times, double frame_time_s);
+// Samples of one frame time, channels named as given (angles when the name ends in "rotation",
+// as a CSV says), values[channel][frame].
+Samples MakeClip(const std::vector<std::string>& names,
+                 const std::vector<std::vector<double>>& values, const std::vector<double>& times,
+                 double frame_time_s);
 
 // The largest |error| / tolerance over every sample, computed here by plain evaluation: an
 // independent check of the fitter's promise. Rotations compare modulo 360.
-double WorstRatio(const Clip& clip, const SampledClip& samples, double rotation_tol,
+double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
                   double position_tol);
 
 }  // namespace keyfit::testing

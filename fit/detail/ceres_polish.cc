@@ -2,6 +2,8 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 
@@ -21,10 +23,8 @@ class SpanCost : public ceres::CostFunction {
       : inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
     const double dt = t1 - t0;
     rows_.reserve(end - begin);
-    for (std::size_t i = begin; i < end; ++i) {
-      const HermiteWeights h = HermiteBasis((t[i] - t0) / dt);
-      rows_.push_back({{h.h00, h.h10 * dt, h.h01, h.h11 * dt}, y[i]});
-    }
+    for (std::size_t i = begin; i < end; ++i)
+      rows_.push_back({HermiteRow((t[i] - t0) / dt, dt), y[i]});
     set_num_residuals(static_cast<int>(rows_.size()));
     mutable_parameter_block_sizes()->push_back(block_size);
     mutable_parameter_block_sizes()->push_back(block_size);
@@ -54,7 +54,7 @@ class SpanCost : public ceres::CostFunction {
 
  private:
   struct Row {
-    double a[4];
+    std::array<double, 4> a;
     double y;
   };
   std::vector<Row> rows_;
@@ -81,18 +81,13 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   ceres::Problem::Options problem_options;
   problem_options.disable_all_safety_checks = true;  // the blocks are built right here
   ceres::Problem problem(problem_options);
-  std::size_t i = p.first;
-  for (std::size_t s = 0; s + 1 < K; ++s) {
-    const bool last_span = s + 2 == K;
-    std::size_t end = i;
-    while (end <= p.last && (last_span || p.t[end] < p.key_times[s + 1])) ++end;
-    if (end > i) {
-      problem.AddResidualBlock(new SpanCost(p.t, p.y, i, end, p.key_times[s], p.key_times[s + 1],
-                                            p.tol, static_cast<int>(B)),
-                               nullptr, &x[B * s], &x[B * (s + 1)]);
-    }
-    i = end;
-  }
+  ForEachSpan(
+      p.t, p.first, p.last, K, [&](std::size_t k) { return p.key_times[k]; },
+      [&](std::size_t s, std::size_t begin, std::size_t end) {
+        problem.AddResidualBlock(new SpanCost(p.t, p.y, begin, end, p.key_times[s],
+                                              p.key_times[s + 1], p.tol, static_cast<int>(B)),
+                                 nullptr, &x[B * s], &x[B * (s + 1)]);
+      });
   // A key whose spans hold no samples is in no residual block, so Ceres leaves it as it is.
   if (problem.NumResidualBlocks() == 0) return false;
   // With broken tangents no sample sees the first key's in slope or the last key's out slope:
@@ -139,6 +134,61 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
     (*out_slope)[k] = x[B * k + (B == 3 ? 2 : 1)];
   }
   return true;
+}
+
+void PolishSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
+                   bool broken_tangents, int iterations, SegmentKeys* keys) {
+  if (keys->time.size() < 2) return;
+  std::vector<double> e0, e1;  // per-sample errors at both ends of the line
+  GroupSamples single;
+  single.t = samples.t;
+  for (std::size_t c = 0; c < samples.channels(); ++c) {
+    CeresFitProblem p;
+    p.t = samples.t;
+    p.y = samples.y[c];
+    p.first = first;
+    p.last = last;
+    p.key_times = keys->time;
+    p.tol = samples.tol[c];
+    p.broken_tangents = broken_tangents;
+    p.max_iterations = iterations;
+    SegmentKeys start;
+    start.time = keys->time;
+    start.value = {keys->value[c]};
+    start.in_slope = {keys->in_slope[c]};
+    start.out_slope = {keys->out_slope[c]};
+    SegmentKeys end = start;
+    if (!OptimizeWithCeres(p, &end.value[0], &end.in_slope[0], &end.out_slope[0])) continue;
+    single.y = {samples.y[c]};
+    single.tol = {samples.tol[c]};
+    // Each error is linear along the line: e_i(alpha) = e0_i + alpha (e1_i - e0_i), so the
+    // furthest alpha in [0, 1] with every |e_i| <= tol is a minimum over the samples.
+    SegmentErrors(single, 0, first, last, start, &e0);
+    SegmentErrors(single, 0, first, last, end, &e1);
+    const double tol = samples.tol[c];
+    double alpha = 1.0;
+    for (std::size_t i = 0; i < e0.size(); ++i) {
+      const double d = e1[i] - e0[i];
+      if (d > 0) alpha = std::min(alpha, (tol - e0[i]) / d);
+      if (d < 0) alpha = std::min(alpha, (-tol - e0[i]) / d);
+    }
+    alpha = std::max(0.0, alpha * (1 - 1e-9));  // a hair inside, against rounding
+    if (!(alpha > 0)) continue;
+    SegmentKeys trial = start;
+    for (std::size_t k = 0; k < keys->time.size(); ++k) {
+      auto mix = [&](const std::vector<std::vector<double>>& a,
+                     const std::vector<std::vector<double>>& b) {
+        return a[0][k] + alpha * (b[0][k] - a[0][k]);
+      };
+      trial.value[0][k] = mix(start.value, end.value);
+      trial.in_slope[0][k] = mix(start.in_slope, end.in_slope);
+      trial.out_slope[0][k] = mix(start.out_slope, end.out_slope);
+    }
+    if (!(SegmentMaxRatio(single, 0, first, last, trial) <= 1.0)) continue;
+    keys->value[c] = std::move(trial.value[0]);
+    keys->in_slope[c] = std::move(trial.in_slope[0]);
+    keys->out_slope[c] = std::move(trial.out_slope[0]);
+  }
 }
 
 }  // namespace keyfit::detail

@@ -48,14 +48,18 @@ endfunction()
 
 # --- usage ------------------------------------------------------------------------------------
 run(help 0 STDOUT "fit.*bake.*verify.*info" ARGS --help)
-run(fit_help 0 STDOUT "--rotation-tolerance FLOAT:POSITIVE=0.5.*--keys TEXT:\\{per-channel,per-joint\\}=per-channel" ARGS fit --help)
+run(fit_help 0 STDOUT "--rotation-tolerance FLOAT:> 0=0.5.*--keys ENUM:value in \\{per-channel->0,per-joint->1\\} OR \\{0,1\\}=per-channel" ARGS fit --help)
 run(no_subcommand 2 STDERR "A subcommand is required" ARGS)
 run(fit_needs_output 2 STDERR "--output is required" ARGS fit walk.bvh)
 run(bad_keys_mode 2 STDERR "--keys" ARGS fit walk.bvh -o ${WORK}/x.json --keys per-bone)
 run(bad_tolerance 2 STDERR_EXACT "keyfit fit: --tolerance: expected PATTERN=VALUE, got 'Hips'"
     ARGS fit walk.bvh -o ${WORK}/x.json --tolerance Hips)
-run(negative_tolerance 2 STDERR "--rotation-tolerance" ARGS fit walk.bvh -o ${WORK}/x.json
-    --rotation-tolerance -1)
+run(negative_tolerance 2 STDERR "--rotation-tolerance: must be greater than 0, got -1"
+    ARGS fit walk.bvh -o ${WORK}/x.json --rotation-tolerance -1)
+run(zero_tolerance 2 STDERR "--rotation-tolerance: must be greater than 0, got 0"
+    ARGS fit walk.bvh -o ${WORK}/x.json --rotation-tolerance 0)
+run(tolerance_not_a_number 2 STDERR "--position-tolerance: 'abc' is not a number"
+    ARGS fit walk.bvh -o ${WORK}/x.json --position-tolerance abc)
 run(bake_bad_extension 2 STDERR_EXACT
     "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh or .csv"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
@@ -71,6 +75,13 @@ run(fit_csv_needs_frame_time 3 STDERR_EXACT
     ARGS fit csv/no_time.csv -o ${WORK}/no_time.keys.json)
 run(info_bad_json 3 STDERR "^bad/invalid_json.keys.json:4:16: invalid JSON: "
     ARGS info bad/invalid_json.keys.json)
+run(info_number_overflow 3 STDERR_EXACT
+    "bad/frame_time_overflow.keys.json:2:57: number overflow parsing '1e999' (beyond the range of a double)"
+    ARGS info bad/frame_time_overflow.keys.json)
+run(bake_number_overflow 3 STDERR_EXACT
+    "bad/value_overflow.keys.json:2:14: number overflow parsing '1e400' (beyond the range of a double)"
+    ARGS bake bad/value_overflow.keys.json -o ${WORK}/overflow.csv)
+check(bake_number_overflow_writes_nothing NOT EXISTS "${WORK}/overflow.csv")
 run(verify_future_version 3 STDERR_EXACT
     "bad/future_version.keys.json: version: version 2 is not supported (this keyfit reads 1)"
     ARGS verify csv/nonuniform.csv bad/future_version.keys.json)
@@ -85,7 +96,9 @@ run(fit_walk_quiet 0 STDOUT "^$" ARGS fit walk.bvh -o ${WORK}/walk2.keys.json -q
 # No progress bar when stderr is not a terminal (pipes, CI) ...
 run(fit_no_progress_in_pipes 0 STDERR "^$" ARGS fit walk.bvh -o ${WORK}/walk3.keys.json)
 # ... and one when it is (script(1) gives keyfit a pseudo-terminal).
+# script(1) is in util-linux (essential on Debian): its absence fails the test, never skips it.
 find_program(SCRIPT script)
+check(script_for_the_terminal_test SCRIPT)
 if(SCRIPT)
   execute_process(COMMAND "${SCRIPT}" -qec "'${KEYFIT}' fit walk.bvh -o '${WORK}/walk4.keys.json'" /dev/null
                   WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code OUTPUT_VARIABLE tty)
@@ -126,8 +139,13 @@ run(fit_csv_frame_time 0 STDOUT "within tolerance"
     ARGS fit csv/no_time.csv --frame-time 0.5 -o ${WORK}/no_time.keys.json)
 run(bake_nonuniform_csv 0 STDOUT "5 frames x 2 channels"
     ARGS bake ${WORK}/many/nonuniform.keys.json -o ${WORK}/nonuniform.csv)
-run(bake_nonuniform_needs_rate_for_bvh 2 STDERR "no skeleton|not uniform"
+# (A ';' would split a CMake argument: '.' stands for it in these two.)
+run(bake_nonuniform_needs_rate_for_bvh 2 STDERR
+    "^keyfit bake: ${WORK}/many/nonuniform.keys.json: the source's sample times are not uniform. give --frame-time or --fps for BVH\n$"
     ARGS bake ${WORK}/many/nonuniform.keys.json -o ${WORK}/nonuniform.bvh)
+run(bake_csv_source_has_no_skeleton 2 STDERR
+    "^keyfit bake: ${WORK}/many/quoted_crlf.keys.json: no skeleton in the keyframe file \\(its source was not a BVH\\). bake to .csv\n$"
+    ARGS bake ${WORK}/many/quoted_crlf.keys.json -o ${WORK}/quoted.bvh)
 run(verify_csv 0 STDOUT "within tolerance" ARGS verify csv/nonuniform.csv ${WORK}/many/nonuniform.keys.json)
 
 # An existing output is replaced only by a complete new one: a failed fit leaves it alone.

@@ -7,8 +7,11 @@
 #include <set>
 
 #include "fit/detail/ceres_polish.h"
-#include "fit/detail/local_fit.h"
-#include "io/keyfile.h"
+#include "fit/detail/fit_group.h"
+#include "fit/detail/segment_fitter.h"
+#include "fit/error.h"
+#include "fit/measure.h"
+#include "least_squares_oracle.h"
 #include "test_util.h"
 
 namespace keyfit {
@@ -29,33 +32,44 @@ FitOptions Options(double rot = 0.5, double pos = 0.1) {
 
 // --- errors first ---------------------------------------------------------------------------
 
-TEST(FitterTest, RejectsEmptyInputAndBadTolerances) {
-  SampledClip empty = MakeClip({"a"}, {{}}, {}, 0.1);
-  EXPECT_THROW(FitClip(empty, Options()), std::invalid_argument);
-  SampledClip one = MakeClip({"a"}, {{1.0}}, {0.0}, 0.1);
-  EXPECT_THROW(FitClip(one, Options(0.5, 0)), std::invalid_argument);
-  EXPECT_THROW(FitClip(one, Options(-1, 0.1)), std::invalid_argument);
+using testing::ExpectThrowsWithMessage;
+
+TEST(FitterTest, RejectsEmptyInputAndBadOptions) {
+  const Samples empty = MakeClip({"a"}, {{}}, {}, 0.1);
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(empty, Options()); }, "no frames to fit");
+  Samples none;
+  none.times_s = {0.0};
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(none, Options()); }, "no channels to fit");
+  const Samples one = MakeClip({"a"}, {{1.0}}, {0.0}, 0.1);
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(one, Options(0.5, 0)); },
+                                           "position tolerance must be a number greater than 0");
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(one, Options(-1, 0.1)); },
+                                           "rotation tolerance must be a number greater than 0");
+  FitOptions threads = Options();
+  threads.threads = -1;
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(one, threads); },
+                                           "threads must be 0 (all cores) or more");
+  // Every keyfit exception is a keyfit::Error.
+  EXPECT_THROW(FitClip(empty, Options()), Error);
 }
 
-TEST(FitterTest, RejectsSamplesItCannotFit) {
-  SampledClip s = MakeClip({"a", "b"}, {{0, 1, 2}, {0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
+TEST(FitterTest, RejectsSamplesItCannotFitNamingFrameAndChannel) {
+  Samples s = MakeClip({"a", "b"}, {{0, 1, 2}, {0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
   s.values[3] = NAN;  // frame 1, channel b
-  try {
-    FitClip(s, Options());
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "memory: frame 1, channel 'b': the sample is not a finite number");
-  }
-  SampledClip back = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.2, 0.1}, 0);
-  try {
-    FitClip(back, Options());
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "memory: frame 2: sample times must be finite and increase strictly");
-  }
-  SampledClip ragged = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
+  ExpectThrowsWithMessage<InvalidArgument>(
+      [&] { FitClip(s, Options()); }, "frame 1, channel 'b': the sample is not a finite number");
+  const Samples back = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.2, 0.1}, 0);
+  ExpectThrowsWithMessage<InvalidArgument>(
+      [&] { FitClip(back, Options()); },
+      "frame 2: sample times must be finite and increase strictly");
+  Samples ragged = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
   ragged.values.pop_back();
-  EXPECT_THROW(FitClip(ragged, Options()), std::invalid_argument);
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(ragged, Options()); },
+                                           "2 values for 3 frames of 1 channels");
+  Samples rate = MakeClip({"a"}, {{0, 1}}, {0, 0.1}, -0.1);
+  ExpectThrowsWithMessage<InvalidArgument>(
+      [&] { FitClip(rate, Options()); },
+      "the frame time must be a finite number of seconds, 0 or more");
 }
 
 // --- the simplest cases ---------------------------------------------------------------------
@@ -64,7 +78,7 @@ TEST(FitterTest, ConstantAndBandLimitedChannelsBecomeOneKey) {
   const auto t = UniformTimes(200, 1.0 / 60);
   std::vector<double> constant(200, 4.25), band(200);
   for (std::size_t i = 0; i < band.size(); ++i) band[i] = 3 + 0.09 * std::sin(i * 0.7);
-  const SampledClip s = MakeClip({"c", "band"}, {constant, band}, t, 1.0 / 60);
+  const Samples s = MakeClip({"c", "band"}, {constant, band}, t, 1.0 / 60);
   const Clip clip = FitClip(s, Options());
   EXPECT_EQ(clip.channels[0].size(), 1u);
   EXPECT_EQ(clip.channels[1].size(), 1u);
@@ -75,17 +89,17 @@ TEST(FitterTest, RampIsTwoKeysAndOneOrTwoSamplesFit) {
   const auto t = UniformTimes(300, 0.01);
   std::vector<double> ramp(300);
   for (std::size_t i = 0; i < ramp.size(); ++i) ramp[i] = 5 * t[i] - 2;
-  const SampledClip s = MakeClip({"ramp"}, {ramp}, t, 0.01);
+  const Samples s = MakeClip({"ramp"}, {ramp}, t, 0.01);
   const Clip clip = FitClip(s, Options());
   EXPECT_EQ(clip.channels[0].size(), 2u);
   EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
 
-  const SampledClip one = MakeClip({"x"}, {{3.0}}, {0.5}, 0.1);
+  const Samples one = MakeClip({"x"}, {{3.0}}, {0.5}, 0.1);
   const Clip c1 = FitClip(one, Options());
   ASSERT_EQ(c1.channels[0].size(), 1u);
   EXPECT_EQ(c1.channels[0].Evaluate(0.5), 3.0);
 
-  const SampledClip two = MakeClip({"x"}, {{0.0, 10.0}}, {0.0, 0.1}, 0.1);
+  const Samples two = MakeClip({"x"}, {{0.0, 10.0}}, {0.0, 0.1}, 0.1);
   const Clip c2 = FitClip(two, Options());
   EXPECT_LE(WorstRatio(c2, two, 0.5, 0.1), 1.0);
   EXPECT_LE(c2.channels[0].size(), 2u);
@@ -98,7 +112,7 @@ struct Case {
   std::size_t frames;
 };
 
-SampledClip MakeSignal(const Case& c, std::uint64_t seed, bool nonuniform) {
+Samples MakeSignal(const Case& c, std::uint64_t seed, bool nonuniform) {
   std::mt19937_64 rng(seed);
   std::vector<double> t;
   if (nonuniform) {
@@ -136,7 +150,7 @@ TEST(FitterPropertyTest, EverySampleWithinToleranceOnManySignals) {
   for (const Case& c : cases) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
       for (bool nonuniform : {false, true}) {
-        const SampledClip s = MakeSignal(c, seed, nonuniform);
+        const Samples s = MakeSignal(c, seed, nonuniform);
         for (TangentMode mode : {TangentMode::kBroken, TangentMode::kSmooth}) {
           FitOptions o = Options(0.5, 0.1);
           o.tangents = mode;
@@ -154,7 +168,7 @@ TEST(FitterPropertyTest, EverySampleWithinToleranceOnManySignals) {
 }
 
 TEST(FitterPropertyTest, TighterToleranceNeverNeedsFewerKeys) {
-  const SampledClip s = MakeSignal({"smooth", 1200}, 7, false);
+  const Samples s = MakeSignal({"smooth", 1200}, 7, false);
   std::size_t previous = 0;
   for (double tol : {2.0, 1.0, 0.5, 0.25, 0.1}) {
     const Clip clip = FitClip(s, Options(tol, tol / 5));
@@ -188,7 +202,7 @@ TEST(FitterPropertyTest, RefitsACurveOfKKeysWithAtMostKKeys) {
       const auto times = UniformTimes(n, 1.0 / 120);
       std::vector<double> y(n);
       for (std::size_t i = 0; i < n; ++i) y[i] = truth.Evaluate(times[i]);
-      const SampledClip s = MakeClip({"x"}, {y}, times, 1.0 / 120);
+      const Samples s = MakeClip({"x"}, {y}, times, 1.0 / 120);
       FitOptions o = Options(0.5, 0.01);
       o.tangents = mode;
       const Clip clip = FitClip(s, o);
@@ -202,8 +216,46 @@ TEST(FitterPropertyTest, RefitsACurveOfKKeysWithAtMostKKeys) {
   }
 }
 
-// The last resort of the check (step 6): a key on every sample reproduces the data exactly.
-TEST(FitterTest, TheLastResortReproducesEverySample) {
+// Step 6's last resort, forced by a check that rejects the first fit: the group is fitted again
+// with a key on every sample, which reproduces the samples exactly and, between them, is the
+// Hermite curve with finite-difference slopes (exact for a quadratic on interior spans).
+TEST(FitterTest, TheLastResortReproducesEverySampleAndTheCurveBetween) {
+  const auto t = UniformTimes(120, 1.0 / 60);
+  std::vector<double> quadratic(t.size()), teleport(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    quadratic[i] = 3 * t[i] * t[i] - 2 * t[i] + 1;
+    teleport[i] = 2 * t[i] + (i >= 70 ? 50.0 : 0.0);  // a jump the normal fit would keep
+  }
+  const Samples s = MakeClip({"j.Xposition", "j.Yposition"}, {quadratic, teleport}, t, 1.0 / 60);
+  int checks = 0;
+  const detail::ChannelCheck reject_first = [&](std::size_t, const Channel&) {
+    return ++checks > 1;
+  };
+  const std::vector<Channel> dense = detail::FitGroupChecked(s, {0, 1}, Options(), reject_first);
+  ASSERT_EQ(dense.size(), 2u);
+  for (std::size_t c = 0; c < 2; ++c) {
+    ASSERT_EQ(dense[c].size(), t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      EXPECT_EQ(dense[c].keys()[i].time_s, t[i]);
+      EXPECT_EQ(dense[c].Evaluate(t[i]), s.at(i, c)) << c << " " << i;
+      EXPECT_FALSE(dense[c].keys()[i].has_jump);
+    }
+  }
+  for (std::size_t i = 1; i + 2 < t.size(); ++i) {
+    const double mid = 0.5 * (t[i] + t[i + 1]);
+    EXPECT_NEAR(dense[0].Evaluate(mid), 3 * mid * mid - 2 * mid + 1, 1e-9) << i;
+  }
+  // With a check that accepts, the same group keeps its compact keys and its jump.
+  const std::vector<Channel> fitted = detail::FitGroupChecked(
+      s, {0, 1}, Options(), [](std::size_t, const Channel&) { return true; });
+  EXPECT_LT(fitted[0].size(), 10u);
+  int jumps = 0;
+  for (const Keyframe& k : fitted[1].keys()) jumps += k.has_jump;
+  EXPECT_EQ(jumps, 1);
+}
+
+// The dense mode of the segment fitter alone: a key on every sample.
+TEST(FitterTest, DenseSegmentHasAKeyOnEverySample) {
   std::mt19937_64 rng(31);
   const auto t = UniformTimes(250, 1.0 / 60);
   std::vector<double> y = SmoothSignal(t, rng, 30, 4);
@@ -231,8 +283,8 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
     for (double& x : y) x += noise(rng);
     const std::vector<double> key_times = {0, 0.7, 1.3, 2.0, 2.9, t.back()};
     std::vector<double> v_eigen, m_eigen;
-    detail::SolveLeastSquaresClosedForm(t.data(), y.data(), 0, t.size() - 1, key_times, &v_eigen,
-                                        &m_eigen);
+    testing::SolveLeastSquaresClosedForm(t.data(), y.data(), 0, t.size() - 1, key_times, &v_eigen,
+                                         &m_eigen);
     detail::CeresFitProblem p;
     p.t = t.data();
     p.y = y.data();
@@ -240,6 +292,7 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
     p.last = t.size() - 1;
     p.key_times = key_times;
     p.tol = 0.5;
+    p.broken_tangents = false;
     p.max_iterations = detail::SegmentFitOptions().polish_iterations;  // as the fitter runs it
     std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
     ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
@@ -251,13 +304,56 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
   }
 }
 
+// The default path (broken tangents) and one slope per key, against least squares built from
+// Channel::Evaluate alone: no Hermite row of the fitter is involved.
+TEST(CeresTest, LeastSquaresEqualsAnIndependentOracleInBothTangentModes) {
+  for (std::uint64_t seed : {4u, 5u, 6u}) {
+    for (bool broken : {true, false}) {
+      std::mt19937_64 rng(seed);
+      const auto t = UniformTimes(300, 1.0 / 120);
+      std::vector<double> y = SmoothSignal(t, rng, 30, 4);
+      std::normal_distribution<double> noise(0, 0.5);
+      for (double& x : y) x += noise(rng);
+      const std::vector<double> key_times = {0, 0.3, 0.75, 1.2, 1.9, t.back()};
+      std::vector<double> v0, in0, out0;
+      testing::SolveLeastSquaresByEvaluation(t.data(), y.data(), 0, t.size() - 1, key_times, broken,
+                                             &v0, &in0, &out0);
+      detail::CeresFitProblem p;  // the defaults are the fitter's
+      p.t = t.data();
+      p.y = y.data();
+      p.first = 0;
+      p.last = t.size() - 1;
+      p.key_times = key_times;
+      p.tol = 0.5;
+      p.broken_tangents = broken;
+      std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
+      ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
+      for (std::size_t k = 0; k < key_times.size(); ++k) {
+        SCOPED_TRACE(::testing::Message()
+                     << "seed " << seed << " broken " << broken << " key " << k);
+        EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
+        if (broken && k == 0) {
+          EXPECT_EQ(in[k], 0);  // held: no sample sees it
+        } else {
+          EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
+        }
+        if (broken && k + 1 == key_times.size()) {
+          EXPECT_EQ(out[k], 0);
+        } else {
+          EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
+        }
+      }
+    }
+  }
+}
+
 // --- features -------------------------------------------------------------------------------
 
 TEST(FitterTest, ATeleportBecomesOneJumpKey) {
   const auto t = UniformTimes(400, 1.0 / 100);
   std::vector<double> y(400);
   for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::sin(t[i]) + (i >= 250 ? 80.0 : 0.0);
-  const SampledClip s = MakeClip({"root.Xposition"}, {y}, t, 0.01);
+  const Samples s = MakeClip({"root.Xposition"}, {y}, t, 0.01);
   const Clip clip = FitClip(s, Options());
   EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
   int jumps = 0;
@@ -276,13 +372,18 @@ TEST(FitterTest, RotationsAreUnwrappedAndMatchModulo360) {
   std::vector<double> wrapped(600);
   for (std::size_t i = 0; i < wrapped.size(); ++i)
     wrapped[i] = std::remainder(170 + 60 * t[i], 360.0);  // crosses +180 at t = 1/6 s
-  const SampledClip s = MakeClip({"j.Yrotation"}, {wrapped}, t, 1.0 / 120);
+  const Samples s = MakeClip({"j.Yrotation"}, {wrapped}, t, 1.0 / 120);
   const Clip clip = FitClip(s, Options());
   EXPECT_EQ(clip.channels[0].size(), 2u);  // a ramp, not a jump
   EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
   EXPECT_NEAR(clip.channels[0].Evaluate(t.back()), 170 + 60 * t.back(), 0.5);
   const std::vector<double> back = UnwrapDegrees({170, -170, -150, 179, -179});
   EXPECT_EQ(back, (std::vector<double>{170, 190, 210, 179, 181}));
+  // A step of exactly 180 degrees is kept (it is no shorter the other way), one of 540 becomes 180.
+  EXPECT_EQ(UnwrapDegrees({0, 180}), (std::vector<double>{0, 180}));
+  EXPECT_EQ(UnwrapDegrees({0, -180}), (std::vector<double>{0, -180}));
+  EXPECT_EQ(UnwrapDegrees({0, 181}), (std::vector<double>{0, -179}));
+  EXPECT_EQ(UnwrapDegrees({10, 730}), (std::vector<double>{10, 10}));
 }
 
 TEST(FitterTest, PerJointModeSharesKeyTimes) {
@@ -291,7 +392,7 @@ TEST(FitterTest, PerJointModeSharesKeyTimes) {
   const std::vector<std::vector<double>> v = {
       SmoothSignal(t, rng, 40, 2), SmoothSignal(t, rng, 20, 1), SmoothSignal(t, rng, 5, 3),
       SmoothSignal(t, rng, 30, 2)};
-  const SampledClip s =
+  const Samples s =
       MakeClip({"A.Xrotation", "A.Yrotation", "A.Zrotation", "B.Xrotation"}, v, t, 1.0 / 120);
   FitOptions o = Options();
   o.keys = KeyMode::kPerJoint;
@@ -307,7 +408,7 @@ TEST(FitterTest, PerJointModeSharesKeyTimes) {
 }
 
 TEST(FitterTest, SmoothModeHasOneSlopePerKey) {
-  const SampledClip s = MakeSignal({"smooth", 800}, 4, false);
+  const Samples s = MakeSignal({"smooth", 800}, 4, false);
   FitOptions o = Options();
   o.tangents = TangentMode::kSmooth;
   const Clip clip = FitClip(s, o);
@@ -325,19 +426,31 @@ TEST(FitterTest, SameOutputWithOneAndTwoThreads) {
     v.push_back(SmoothSignal(t, rng, 45, 2.5));
     names.push_back("j" + std::to_string(c / 3) + (c % 3 == 0 ? ".Xposition" : ".Zrotation"));
   }
-  SampledClip s = MakeClip(names, v, t, 1.0 / 120);
-  std::set<std::string> outputs;
-  for (int threads : {1, 2, 2, 1}) {
+  Samples s = MakeClip(names, v, t, 1.0 / 120);
+  FitOptions one = Options();
+  one.threads = 1;
+  const Clip reference = FitClip(s, one);
+  for (int threads : {2, 2, 1}) {
     FitOptions o = Options();
     o.threads = threads;
-    KeyFile f{DescribeSource(s), FitClip(s, o)};
-    outputs.insert(FormatKeyFile(f));
+    const Clip clip = FitClip(s, o);
+    ASSERT_EQ(clip.size(), reference.size());
+    for (std::size_t c = 0; c < clip.size(); ++c) {
+      const auto& a = clip.channels[c].keys();
+      const auto& b = reference.channels[c].keys();
+      ASSERT_EQ(a.size(), b.size()) << c;
+      for (std::size_t k = 0; k < a.size(); ++k) {
+        EXPECT_EQ(a[k].time_s, b[k].time_s);
+        EXPECT_EQ(a[k].value, b[k].value);
+        EXPECT_EQ(a[k].in_slope_per_s, b[k].in_slope_per_s);
+        EXPECT_EQ(a[k].out_slope_per_s, b[k].out_slope_per_s);
+      }
+    }
   }
-  EXPECT_EQ(outputs.size(), 1u);
 }
 
 TEST(FitterTest, OptionalPassesKeepThePromise) {
-  const SampledClip s = MakeSignal({"smooth", 900}, 9, false);
+  const Samples s = MakeSignal({"smooth", 900}, 9, false);
   for (bool polish : {false, true}) {
     for (bool remove : {false, true}) {
       FitOptions o = Options();

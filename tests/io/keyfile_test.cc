@@ -5,6 +5,7 @@
 #include <random>
 
 #include "io/bvh.h"
+#include "io/csv.h"
 #include "io/error.h"
 #include "test_util.h"
 
@@ -38,7 +39,7 @@ KeyFile RandomKeyFile(std::uint64_t seed) {
         k.in_value = u(rng) * 100;
       }
     }
-    f.clip.infos.push_back(InfoFromName("joint" + std::to_string(c) + ".Zrotation"));
+    f.clip.infos.push_back(CsvChannelInfo("joint" + std::to_string(c) + ".Zrotation"));
     f.clip.channels.emplace_back(keys, static_cast<Extrapolation>(mode(rng)),
                                  static_cast<Extrapolation>(mode(rng)));
   }
@@ -131,6 +132,10 @@ TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
       {"future_version.keys.json", 0, 0,
        "version: version 2 is not supported (this keyfit reads 1)"},
       {"not_keyfit.keys.json", 0, 0, "format: expected \"keyfit\""},
+      {"frame_time_overflow.keys.json", 2, 57,
+       "number overflow parsing '1e999' (beyond the range of a double)"},
+      {"value_overflow.keys.json", 2, 14,
+       "number overflow parsing '1e400' (beyond the range of a double)"},
   };
   for (const Case& c : cases) {
     const std::string path = TestData(std::string("bad/") + c.file);
@@ -144,6 +149,30 @@ TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
       if (c.line == 0) {
         EXPECT_EQ(std::string(e.what()), path + ": " + c.message);
       }
+    }
+  }
+}
+
+// Whatever the JSON holds, what escapes is keyfit's ParseError naming the file, never an
+// exception of the JSON library.
+TEST(KeyFileTest, NoJsonLibraryExceptionEscapes) {
+  const char* texts[] = {
+      R"({"format":"keyfit","version":1,"source":{"file":"a","format":"csv","frame_time_s":-1e999,"frame_count":1},"channels":[]})",
+      R"({"format":"keyfit","version":1.5,"source":{},"channels":[]})",
+      R"({"format":"keyfit","version":1,"source":{"file":"a","format":"csv","frame_time_s":0.1,"frame_count":1,"skeleton":{"joints":[{"name":"r","parent":-1,"offset":[0,0,"x"],"channels":[]}]}},"channels":[]})",
+      R"({"format":"keyfit","version":1,"source":{"file":"a","format":"csv","frame_time_s":0.1,"frame_count":1,"times_s":[0,"x"]},"channels":[]})",
+      R"({"format":"keyfit","version":1,"source":{"file":"a","format":"csv","frame_time_s":0.1,"frame_count":1,"skeleton":{"joints":[{"name":"r","parent":-1,"offset":[0,0,0],"end_site":"yes"}]}},"channels":[]})",
+      "[1, 2, 3]",
+      "\xff\xfe",
+  };
+  for (const char* text : texts) {
+    try {
+      ParseKeyFile(text, "x.json");
+      ADD_FAILURE() << text;
+    } catch (const ParseError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("x.json:", 0), 0u) << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not a ParseError: " << e.what() << " for " << text;
     }
   }
 }

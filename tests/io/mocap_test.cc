@@ -14,16 +14,19 @@ namespace keyfit {
 namespace {
 
 TEST(MocapTest, EveryClipParsesAndRoundTrips) {
-  if (!testing::HaveMocap()) GTEST_SKIP() << testing::MocapDir() << " is absent";
+  KEYFIT_NEEDS_MOCAP();
   const auto clips = testing::MocapClips();
   ASSERT_FALSE(clips.empty());
   for (const std::string& path : clips) {
-    const SampledClip s = ReadBvh(path);
+    const SampledFile s_file = ReadBvh(path);
+    const Samples& s = s_file.samples;
     ASSERT_GT(s.frames(), 0u) << path;
-    const std::string text = FormatBvh(s.skeleton, s.frame_time_s, s.values.data(), s.frames());
-    const SampledClip back = ParseBvh(text, path + " (written)");
+    const std::string text =
+        FormatBvh(s_file.skeleton, s.frame_time_s, s.values.data(), s.frames());
+    const SampledFile back_file = ParseBvh(text, path + " (written)");
+    const Samples& back = back_file.samples;
     SCOPED_TRACE(path);
-    testing::ExpectSameSkeleton(s.skeleton, back.skeleton);
+    testing::ExpectSameSkeleton(s_file.skeleton, back_file.skeleton);
     EXPECT_EQ(back.frame_time_s, s.frame_time_s) << path;
     ASSERT_EQ(back.values.size(), s.values.size()) << path;
     double worst = 0;
@@ -34,12 +37,15 @@ TEST(MocapTest, EveryClipParsesAndRoundTrips) {
 }
 
 TEST(MocapTest, EveryClipFitsWithinToleranceAsWrittenAndReadBack) {
-  if (!testing::HaveMocap()) GTEST_SKIP() << testing::MocapDir() << " is absent";
-  for (const std::string& path : testing::MocapClips()) {
-    const SampledClip s = ReadBvh(path);
+  KEYFIT_NEEDS_MOCAP();
+  const auto clips = testing::MocapClips();
+  ASSERT_FALSE(clips.empty());
+  for (const std::string& path : clips) {
+    const SampledFile s_file = ReadBvh(path);
+    const Samples& s = s_file.samples;
     FitOptions o;
     o.threads = 2;
-    const KeyFile written{DescribeSource(s), FitClip(s, o)};
+    const KeyFile written{DescribeSource(s_file), FitClip(s, o)};
     const KeyFile back = ParseKeyFile(FormatKeyFile(written), "fit.json");
     EXPECT_LE(testing::WorstRatio(back.clip, s, 0.5, 0.1), 1.0) << path;
     const FitReport r = MeasureFit(back.clip, s, o.tolerance);

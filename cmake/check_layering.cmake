@@ -1,0 +1,22 @@
+# Fails when a dependency points the wrong way: fit/ may include only fit/; io/ only fit/ and io/.
+# Run at build time (target keyfit_layering): cmake -DROOT=<source dir> -P check_layering.cmake
+set(bad "")
+# Appends to `bad` each line of a file under ROOT/layer that includes a folder of `forbidden`.
+function(check_layer layer forbidden)
+  set(found "${bad}")
+  file(GLOB_RECURSE sources "${ROOT}/${layer}/*.h" "${ROOT}/${layer}/*.cc")
+  foreach(source ${sources})
+    file(STRINGS "${source}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*\"(${forbidden})/")
+    foreach(line ${includes})
+      file(RELATIVE_PATH rel "${ROOT}" "${source}")
+      string(APPEND found "  ${rel}: ${line}\n")
+    endforeach()
+  endforeach()
+  set(bad "${found}" PARENT_SCOPE)
+endfunction()
+check_layer(fit "io|cli")
+check_layer(io "cli")
+if(bad)
+  message(FATAL_ERROR
+    "keyfit layering: fit/ must not include io/ or cli/, io/ must not include cli/:\n${bad}")
+endif()

@@ -1,0 +1,38 @@
+#include "fit/samples.h"
+
+#include <cmath>
+#include <string>
+
+#include "fit/error.h"
+
+namespace keyfit {
+
+std::vector<double> Samples::ChannelValues(std::size_t channel) const {
+  std::vector<double> out(frames());
+  const std::size_t n = channels();
+  for (std::size_t f = 0; f < out.size(); ++f) out[f] = values[f * n + channel];
+  return out;
+}
+
+void Samples::Validate() const {
+  if (frames() == 0) throw InvalidArgument("no frames to fit");
+  if (channels() == 0) throw InvalidArgument("no channels to fit");
+  if (values.size() != frames() * channels())
+    throw InvalidArgument(std::to_string(values.size()) + " values for " +
+                          std::to_string(frames()) + " frames of " + std::to_string(channels()) +
+                          " channels");
+  for (std::size_t f = 0; f < frames(); ++f) {
+    if (!std::isfinite(times_s[f]) || (f > 0 && !(times_s[f] > times_s[f - 1])))
+      throw InvalidArgument("frame " + std::to_string(f) +
+                            ": sample times must be finite and increase strictly");
+  }
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i]))
+      throw InvalidArgument("frame " + std::to_string(i / channels()) + ", channel '" +
+                            infos[i % channels()].name + "': the sample is not a finite number");
+  }
+  if (!std::isfinite(frame_time_s) || frame_time_s < 0)
+    throw InvalidArgument("the frame time must be a finite number of seconds, 0 or more");
+}
+
+}  // namespace keyfit

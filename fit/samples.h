@@ -1,0 +1,35 @@
+// Sampled channels: the fitter's input. One value per channel per frame, at increasing times.
+// Plain data in the manner of ozz-animation's raw types: fill it, then Validate().
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "fit/clip.h"
+
+namespace keyfit {
+
+struct Samples {
+  std::vector<ChannelInfo> infos;
+  std::vector<double> times_s;  // one per frame
+  double frame_time_s = 0;      // the uniform step, as the source gave it; 0 when not uniform
+  std::vector<double> values;   // frame-major: values[frame * channels() + channel]
+
+  std::size_t frames() const noexcept { return times_s.size(); }
+  std::size_t channels() const noexcept { return infos.size(); }
+  double at(std::size_t frame, std::size_t channel) const noexcept {
+    return values[frame * infos.size() + channel];
+  }
+  // The samples of one channel, in frame order.
+  std::vector<double> ChannelValues(std::size_t channel) const;
+
+  // The rules, checked in this order; throws InvalidArgument naming the frame and channel:
+  //  1. at least one frame and one channel;
+  //  2. values holds frames() x channels() numbers;
+  //  3. times are finite and increase strictly;
+  //  4. every value is finite;
+  //  5. frame_time_s is finite and not negative.
+  void Validate() const;
+};
+
+}  // namespace keyfit

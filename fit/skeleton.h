@@ -1,0 +1,29 @@
+// A hierarchy of joints: what a BVH HIERARCHY (or, later, an ASF) describes. The skeleton is part
+// of the model, not of a format, so that kinematics and joint-space errors live in fit/.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "fit/clip.h"
+
+namespace keyfit {
+
+// A joint or End Site, in file order (parents before children, depth first).
+struct Joint {
+  std::string name;                       // "End Site" for end sites
+  int parent = -1;                        // index into Skeleton::joints; -1 for a root
+  std::array<double, 3> offset{0, 0, 0};  // from the parent, in the file's length unit
+  std::vector<Dof> channels;              // in the order the file lists them
+  bool end_site = false;
+};
+
+struct Skeleton {
+  std::vector<Joint> joints;
+  bool empty() const noexcept { return joints.empty(); }
+  // The rotation order of a joint as its rotation channels appear, e.g. "ZXY" ("" if none).
+  static std::string RotationOrder(const Joint& joint);
+};
+
+}  // namespace keyfit
