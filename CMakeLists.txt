@@ -37,10 +37,14 @@ add_library(keyfit_fit STATIC
   fit/channel.cc
   fit/clip.cc
   fit/fitter.cc
+  fit/kinematics.cc
   fit/measure.cc
   fit/samples.cc
   fit/skeleton.cc
   fit/tolerance.cc
+  fit/units.cc
+  fit/euler_filter.cc
+  fit/skeletal_fit.cc
   fit/detail/ceres_polish.cc
   fit/detail/segment.cc
   fit/detail/segment_fitter.cc
@@ -69,7 +73,7 @@ target_link_libraries(keyfit INTERFACE keyfit_fit keyfit_io)
 add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
-  cli/main.cc cli/common.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
+  cli/main.cc cli/common.cc cli/tolerances.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
   cli/info_command.cc)
 set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)

@@ -24,6 +24,7 @@ struct FitArgs {
   std::string report;
   bool quiet = false;
   bool no_polish = false;
+  bool euler_filter = true;
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);

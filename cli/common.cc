@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
 
@@ -20,26 +21,44 @@ const CLI::Validator kGreaterThanZero(
     },
     "> 0");
 
-ToleranceOptions ToleranceArgs::ToOptions() const {
-  ToleranceOptions t = options;
-  try {
-    for (const std::string& o : overrides) t.overrides.push_back(ParseToleranceOverride(o));
-    t.Validate();
-  } catch (const InvalidArgument& e) {
-    throw UsageError(std::string("--tolerance: ") + e.what());
-  }
-  return t;
-}
-
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
-  app->add_option("--rotation-tolerance", args->options.rotation_deg,
-                  "Largest error allowed on rotation channels, degrees")
+  app->add_option_function<double>(
+         "--rotation-tolerance",
+         [args](double v) {
+           args->options.rotation_deg = v;
+           args->rotation_given = true;
+         },
+         "Largest error allowed on rotation channels, degrees (with --rotation-error joint: on "
+         "each joint's rotation)")
       ->check(kGreaterThanZero)
-      ->capture_default_str();
-  app->add_option("--position-tolerance", args->options.position,
-                  "Largest error allowed on other (position) channels, file units")
-      ->check(kGreaterThanZero)
-      ->capture_default_str();
+      ->type_name("DEG")
+      ->default_str("0.5");
+  app->add_option("--position-tolerance", args->position,
+                  "Largest error allowed on other (position) channels: a length (1mm, 0.5cm, "
+                  "0.002m, 0.1in) or plain file units; default 1mm in the file's unit, or 0.06% "
+                  "of the skeleton's (or motion's) extent when the unit is unknown")
+      ->type_name("LENGTH");
+  const std::map<std::string, RotationError> modes = {{"channel", RotationError::kChannel},
+                                                      {"joint", RotationError::kJoint}};
+  app->add_option("--rotation-error", args->rotation_error,
+                  "channel: --rotation-tolerance bounds each Euler channel; joint: the angle of "
+                  "each joint's rotation against the source's")
+      ->transform(CLI::CheckedTransformer(modes).description(""))
+      ->type_name("channel|joint")
+      ->default_str("channel");
+  app->add_option("--world-tolerance", args->world,
+                  "Largest distance allowed between a fitted and a source joint or End Site in "
+                  "world space, at every frame: a length (1mm, 0.5cm, 0.002m) or file units")
+      ->type_name("LENGTH");
+  app->add_option("--units", args->units,
+                  "The file's length unit (m, cm, mm, in); default: inferred from a human "
+                  "skeleton's height")
+      ->check(CLI::IsMember({"m", "cm", "mm", "in"}).description(""))
+      ->type_name("m|cm|mm|in");
+  app->add_option("--skeleton", args->skeleton,
+                  "A BVH whose skeleton a CSV's channels drive (matched by name), for joint and "
+                  "world errors")
+      ->type_name("FILE.bvh");
   app->add_option("--tolerance", args->overrides,
                   "PATTERN=VALUE: tolerance for channels whose name matches the glob (* and ?), "
                   "in the channel's unit; repeatable, the last match wins")
@@ -58,23 +77,59 @@ std::string Unit(const ChannelReport& c) { return c.rotation ? "deg" : "units"; 
 
 }  // namespace
 
-void PrintSummary(std::ostream& out, const std::string& name, const FitReport& r, double seconds) {
+namespace {
+
+// A distance in millimetres when the unit is known, else in file units.
+std::string Distance(double d, const FileReport& f) {
+  return f.mm_per_unit > 0 ? fmt::format("{:.4g} mm", d * f.mm_per_unit)
+                           : fmt::format("{:.4g} units", d);
+}
+
+}  // namespace
+
+void PrintSummary(std::ostream& out, const std::string& name, const FileReport& f, double seconds) {
+  const FitReport& r = f.report;
   const std::size_t samples = r.TotalSamples();
   const std::size_t keys = r.TotalKeys();
   const std::vector<std::size_t> worst = r.WorstFirst();
   std::string worst_text = "no channels";
   if (!worst.empty()) {
     const ChannelReport& w = r.channels[worst.front()];
-    worst_text = fmt::format("worst {:.4g}/{:g} {} ({} at {:.4g} s)", w.max_error, w.tolerance,
-                             Unit(w), w.name, w.max_error_time_s);
+    worst_text = std::isfinite(w.tolerance)
+                     ? fmt::format("worst {:.4g}/{:g} {} ({} at {:.4g} s)", w.max_error,
+                                   w.tolerance, Unit(w), w.name, w.max_error_time_s)
+                     : fmt::format("worst {:.4g} {} ({} at {:.4g} s)", w.max_error, Unit(w), w.name,
+                                   w.max_error_time_s);
+  }
+  std::string joints;
+  if (const std::size_t j = r.WorstAngleJoint(); j < r.joints.size()) {
+    const JointReport& w = r.joints[j];
+    joints += fmt::format(
+        ", joint {:.4g}{} deg ({} at {:.4g} s)", w.max_angle_deg,
+        f.joint_angle_bound_deg > 0 ? fmt::format("/{:g}", f.joint_angle_bound_deg) : std::string(),
+        w.name, w.max_angle_time_s);
+  }
+  if (const std::size_t j = r.WorstDistanceJoint(); j < r.joints.size()) {
+    const JointReport& w = r.joints[j];
+    joints += fmt::format(", world {}{} ({} at {:.4g} s)", Distance(w.max_distance, f),
+                          f.world_bound > 0 ? " of " + Distance(f.world_bound, f) : std::string(),
+                          w.name, w.max_distance_time_s);
+  }
+  std::size_t joints_outside = 0;
+  for (const JointReport& j : r.joints) joints_outside += !j.within();
+  std::string verdict = "within tolerance";
+  if (!r.within()) {
+    verdict.clear();
+    if (r.ChannelsOutside()) verdict = fmt::format("{} channels", r.ChannelsOutside());
+    if (joints_outside)
+      verdict += fmt::format("{}{} joints", verdict.empty() ? "" : " and ", joints_outside);
+    verdict += " OUTSIDE tolerance";
   }
   out << fmt::format(
-      "{}: {} channels, {} frames, {} keys ({:.1f}% of samples), {}, {}{}\n", name,
+      "{}: {} channels, {} frames, {} keys ({:.1f}% of samples), {}{}, {}{}\n", name,
       r.channels.size(), r.frames, keys,
       samples ? 100.0 * static_cast<double>(keys) / static_cast<double>(samples) : 0.0, worst_text,
-      r.within() ? "within tolerance"
-                 : fmt::format("{} channels OUTSIDE tolerance", r.ChannelsOutside()),
-      seconds >= 0 ? fmt::format(", {:.3f} s", seconds) : std::string());
+      joints, verdict, seconds >= 0 ? fmt::format(", {:.3f} s", seconds) : std::string());
 }
 
 void PrintWorstChannels(std::ostream& out, const FitReport& r, std::size_t count) {
@@ -84,9 +139,10 @@ void PrintWorstChannels(std::ostream& out, const FitReport& r, std::size_t count
                      "max error", "rms error", "tolerance", "at (s)");
   for (std::size_t i = 0; i < order.size() && i < count; ++i) {
     const ChannelReport& c = r.channels[order[i]];
-    out << fmt::format("  {:<36} {:>6} {:>11.4g} {:>11.4g} {:>9g} {:>9.4g}{}\n", c.name, c.keys,
-                       c.max_error, c.rms_error, c.tolerance, c.max_error_time_s,
-                       c.within() ? "" : "  OUTSIDE");
+    out << fmt::format("  {:<36} {:>6} {:>11.4g} {:>11.4g} {:>9} {:>9.4g}{}\n", c.name, c.keys,
+                       c.max_error, c.rms_error,
+                       std::isfinite(c.tolerance) ? fmt::format("{:g}", c.tolerance) : "-",
+                       c.max_error_time_s, c.within() ? "" : "  OUTSIDE");
   }
 }
 
@@ -123,10 +179,46 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                    {"channels_outside", r.ChannelsOutside()},
                    {"within", r.within()}};
     if (command == "fit") totals["fit_seconds"] = r.fit_seconds;
+    json joints = json::array();
+    for (const JointReport& j : r.joints) {
+      json o = {{"name", j.name},
+                {"end_site", j.end_site},
+                {"max_distance", j.max_distance},
+                {"max_distance_time_s", j.max_distance_time_s},
+                {"within", j.within()}};
+      if (f.mm_per_unit > 0) o["max_distance_mm"] = j.max_distance * f.mm_per_unit;
+      if (j.distance_tolerance > 0) o["distance_tolerance"] = j.distance_tolerance;
+      if (j.rotates) {
+        o["max_angle_deg"] = j.max_angle_deg;
+        o["max_angle_time_s"] = j.max_angle_time_s;
+        if (j.angle_tolerance_deg > 0) o["angle_tolerance_deg"] = j.angle_tolerance_deg;
+      }
+      joints.push_back(std::move(o));
+    }
+    if (const std::size_t j = r.WorstAngleJoint(); j < r.joints.size())
+      totals["max_joint_angle_deg"] = r.joints[j].max_angle_deg;
+    if (const std::size_t j = r.WorstDistanceJoint(); j < r.joints.size()) {
+      totals["max_world_distance"] = r.joints[j].max_distance;
+      if (f.mm_per_unit > 0)
+        totals["max_world_distance_mm"] = r.joints[j].max_distance * f.mm_per_unit;
+    }
     json file = {{"input", f.input}};
     if (!f.output.empty()) file["output"] = f.output;
+    file["units"] = {{"length_unit", f.length_unit.empty() ? "unknown" : f.length_unit},
+                     {"reason", f.unit_reason}};
+    if (f.mm_per_unit > 0) file["units"]["mm_per_unit"] = f.mm_per_unit;
+    file["position_tolerance"] = f.position_note;
+    json bounds = json::object();
+    if (f.joint_angle_bound_deg > 0) bounds["joint_angle_deg"] = f.joint_angle_bound_deg;
+    if (f.world_bound > 0) bounds["world_distance"] = f.world_bound;
+    file["bounds"] = std::move(bounds);
+    json filtered = json::array();
+    for (const auto& [name, frames] : f.filtered)
+      filtered.push_back({{"joint", name}, {"flipped_frames", frames}});
+    file["euler_filter"] = {{"on", f.euler_filter}, {"filtered_joints", std::move(filtered)}};
     file["totals"] = std::move(totals);
     file["channels"] = std::move(channels);
+    file["joints"] = std::move(joints);
     list.push_back(std::move(file));
     all_within = all_within && r.within();
   }

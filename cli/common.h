@@ -31,26 +31,43 @@ class UsageError : public std::runtime_error {
 // A CLI11 check for a number that must be greater than 0 (and finite), saying so.
 extern const CLI::Validator kGreaterThanZero;
 
-struct ToleranceArgs {
-  ToleranceOptions options;            // the library's defaults, set by the options
-  std::vector<std::string> overrides;  // PATTERN=VALUE, parsed by ToOptions
+enum class RotationError { kChannel, kJoint };
 
-  ToleranceOptions ToOptions() const;  // throws UsageError
+// The tolerance options shared by fit and verify, as given; cli/tolerances.h resolves them for a
+// file (its unit, its skeleton).
+struct ToleranceArgs {
+  ToleranceOptions options;            // rotation_deg (set by --rotation-tolerance)
+  bool rotation_given = false;         // --rotation-tolerance was on the command line
+  std::string position;                // a length; "" for the default (1 mm)
+  std::vector<std::string> overrides;  // PATTERN=VALUE
+  RotationError rotation_error = RotationError::kChannel;
+  std::string world;     // a length; "" for none
+  std::string units;     // m, cm, mm, in; "" to infer
+  std::string skeleton;  // a BVH whose skeleton a CSV's channels drive
 };
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args);
 // --frame-time SECONDS, for a CSV without a time column.
 void AddFrameTimeOption(CLI::App* app, double* frame_time_s);
 
-// One line per file: channels, frames, keys, worst error against tolerance, time (if >= 0).
-void PrintSummary(std::ostream& out, const std::string& name, const FitReport& report,
+struct FileReport {
+  std::string input, output;
+  FitReport report;
+  std::string length_unit;  // "m", "cm", "mm", "in"; "" when unknown
+  double mm_per_unit = 0;   // 0 when unknown
+  std::string unit_reason;  // given, or inferred and why
+  std::string position_note;
+  bool euler_filter = false;
+  std::vector<std::pair<std::string, std::size_t>> filtered;  // joint, frames flipped
+  double joint_angle_bound_deg = 0, world_bound = 0;          // 0: none (world: file units)
+};
+
+// One line per file: channels, frames, keys, worst channel error against tolerance, and with a
+// skeleton the worst joint angle and world distance; time (if >= 0).
+void PrintSummary(std::ostream& out, const std::string& name, const FileReport& file,
                   double seconds);
 // The `count` worst channels, worst first (by error / tolerance).
 void PrintWorstChannels(std::ostream& out, const FitReport& report, std::size_t count);
 
-struct FileReport {
-  std::string input, output;
-  FitReport report;
-};
 // The --report JSON (format in README.md, "The report file").
 std::string FormatReportJson(const std::vector<FileReport>& files, const std::string& command);
 

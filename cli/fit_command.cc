@@ -7,7 +7,9 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/tolerances.h"
 #include "fit/error.h"
+#include "fit/skeletal_fit.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/keyfile.h"
@@ -44,19 +46,29 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   cmd->add_option("--keys", args->keys,
                   "per-channel: each channel its own key times; per-joint: the channels of a "
                   "joint share key times")
-      ->transform(CLI::CheckedTransformer(key_modes))
+      ->transform(CLI::CheckedTransformer(key_modes).description(""))
+      ->type_name("per-channel|per-joint")
       ->default_str("per-channel");
   const std::map<std::string, TangentMode> tangent_modes = {{"broken", TangentMode::kBroken},
                                                             {"smooth", TangentMode::kSmooth}};
   cmd->add_option("--tangents", args->tangents,
                   "broken: in and out slopes fitted apart (continuous value); smooth: one slope "
                   "per key (continuous slope too, more keys)")
-      ->transform(CLI::CheckedTransformer(tangent_modes))
+      ->transform(CLI::CheckedTransformer(tangent_modes).description(""))
+      ->type_name("broken|smooth")
       ->default_str("broken");
   cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
+  cmd->add_option(
+         "--euler-filter", args->euler_filter,
+         "on: before fitting, replace each joint's Euler triple by the equivalent one "
+         "nearest the previous frame's (needs a skeleton); off: fit the values as they are")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, bool>{{"on", true}, {"off", false}})
+                      .description(""))
+      ->type_name("on|off")
+      ->default_str("on");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");
   cmd->add_flag("--no-polish", args->no_polish,
                 "Skip the joint least-squares pass (step 5): a little faster, same keys");
@@ -67,7 +79,7 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
   FitOptions options;
   std::vector<std::string> outputs;
   try {
-    options.tolerance = args.tolerance.ToOptions();
+    CheckToleranceArgs(args.tolerance);
     if (args.inputs.size() == 1 && !fs::is_directory(args.output)) {
       outputs.push_back(args.output);
     } else {
@@ -112,14 +124,32 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
                                   ? fmt::format("[{}/{}] {}", i + 1, args.inputs.size(), input)
                                   : input;
     const auto start = std::chrono::steady_clock::now();
-    SampledFile samples;
+    SampledFile file;
+    PreparedFile prepared;
     Clip clip;
+    std::vector<double> tolerances;  // per channel, what the fit promises
     try {
-      samples = ReadSampled(input, args.frame_time_s);
+      file = ReadSampled(input, args.frame_time_s);
+      prepared = PrepareFile(args.tolerance, file, args.euler_filter);
+      options.tolerance = prepared.tolerance;
       options.progress = [&](std::size_t done, std::size_t total) {
         progress.Update(label, done, total);
       };
-      clip = FitClip(samples.samples, options);
+      if (prepared.bounds.any()) {
+        SkeletalFit fit =
+            FitSkeletal(prepared.samples, *prepared.rig, options, prepared.bounds, prepared.caps);
+        clip = std::move(fit.clip);
+        tolerances = std::move(fit.channel_tolerances);
+      } else {
+        clip = FitClip(prepared.samples, options);
+        for (const ChannelInfo& info : prepared.samples.infos)
+          tolerances.push_back(prepared.tolerance.For(info));
+      }
+    } catch (const UsageError& e) {
+      progress.Clear();
+      err << "keyfit fit: " << input << ": " << e.what() << "\n";
+      code = std::max<int>(code, kExitUsage);
+      continue;
     } catch (const InvalidArgument& e) {  // the library names the frame and channel
       progress.Clear();
       err << input << ": " << e.what() << "\n";
@@ -132,13 +162,19 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
       continue;
     }
     progress.Clear();
-    KeyFile file{DescribeSource(samples), std::move(clip)};
-    FileReport fr{input, outputs[i], {}};
+    KeyFile keys{DescribeSource(file), std::move(clip)};
+    keys.source.skeleton = prepared.skeleton;
+    if (prepared.unit != LengthUnit::kUnknown)
+      keys.source.length_unit = std::string(ToString(prepared.unit));
+    keys.source.euler_filter = prepared.euler_filter;
+    for (const auto& j : prepared.filter.joints)
+      keys.source.euler_filtered_joints.push_back(j.name);
+    FileReport fr = DescribeFile(input, outputs[i], prepared);
     try {
       // The promise is checked on the file as written, read back, before it replaces OUT.
-      WriteKeyFile(outputs[i], file, args.inputs, [&](const std::string& temporary) {
+      WriteKeyFile(outputs[i], keys, args.inputs, [&](const std::string& temporary) {
         const KeyFile back = ReadKeyFile(temporary);
-        fr.report = MeasureFit(back.clip, samples.samples, options.tolerance);
+        fr.report = MeasureAll(back.clip, prepared, tolerances);
         if (!fr.report.within()) throw OutsideTolerance(fr.report);
       });
     } catch (const OutsideTolerance& e) {
@@ -158,7 +194,7 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
     fr.report.fit_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!args.quiet) {
-      PrintSummary(out, input, fr.report, fr.report.fit_seconds);
+      PrintSummary(out, input, fr, fr.report.fit_seconds);
       PrintWorstChannels(out, fr.report, 5);
     }
     reports.push_back(std::move(fr));

@@ -5,6 +5,7 @@
 #include <ostream>
 
 #include "cli/commands.h"
+#include "fit/units.h"
 #include "io/error.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
@@ -37,6 +38,11 @@ void PrintSkeleton(std::ostream& out, const Skeleton& skeleton) {
     text += fmt::format("{}{} ({} joint{})", text.empty() ? "" : ", ", order, count,
                         count == 1 ? "" : "s");
   out << "rotation orders: " << (text.empty() ? "none" : text) << "\n";
+  const UnitGuess g = InferLengthUnit(skeleton);
+  out << fmt::format("rest extent: {:.6g} units\n", g.extent);
+  out << fmt::format(
+      "length unit: {} ({}{})\n", ToString(g.unit),
+      g.unit == LengthUnit::kUnknown ? "give --units m, cm, mm or in: " : "inferred: ", g.reason);
 }
 
 void PrintSampled(std::ostream& out, const SampledFile& file) {
@@ -61,6 +67,14 @@ void PrintKeyFile(std::ostream& out, const KeyFile& f) {
                      src.format == SampleFormat::kBvh ? "BVH" : "CSV", src.frame_count,
                      Rate(src.frame_time_s));
   if (!src.skeleton.empty()) PrintSkeleton(out, src.skeleton);
+  if (!src.length_unit.empty()) out << "fitted with length unit: " << src.length_unit << "\n";
+  if (src.euler_filter) {
+    std::string joints;
+    for (const std::string& j : src.euler_filtered_joints)
+      joints += (joints.empty() ? "" : ", ") + j;
+    out << fmt::format("Euler filter: on ({} joints with flipped triples{}{})\n",
+                       src.euler_filtered_joints.size(), joints.empty() ? "" : ": ", joints);
+  }
   std::size_t min_keys = f.clip.size() ? SIZE_MAX : 0, max_keys = 0;
   for (const Channel& c : f.clip.channels) {
     min_keys = std::min(min_keys, c.size());

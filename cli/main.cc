@@ -10,6 +10,10 @@ int main(int argc, char** argv) {
       "keyfit: compress motion-capture samples (BVH, CSV) into keyframe curves that stay within "
       "a tolerance, verify them, and bake them back into samples."};
   app.require_subcommand(1);
+  // A usage error is one line: what is wrong, and where to look.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return "keyfit: " + std::string(e.what()) + " (see --help)\n";
+  });
   app.set_version_flag("--version", "keyfit 0.1.0");
   FitArgs fit;
   BakeArgs bake;

@@ -1,6 +1,7 @@
 #include <ostream>
 
 #include "cli/commands.h"
+#include "cli/tolerances.h"
 #include "fit/error.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -15,7 +16,10 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
       "Evaluate a keyframe file at every sample of INPUT and compare with the tolerance. Exit 0: "
       "every sample within tolerance; 1: some outside; 2: usage; 3: unreadable or malformed input");
   cmd->add_option("INPUT", args->input, "The sampled source (BVH or CSV)")->required();
-  cmd->add_option("KEYS", args->keys, "The keyframe file (.json)")->required();
+  cmd->add_option("KEYS", args->keys,
+                  "The keyframe file (.json), or a sampled file (a baked .bvh or .csv) to compare "
+                  "frame by frame")
+      ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
@@ -24,18 +28,45 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
 }
 
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
-  ToleranceOptions tolerance;
   try {
-    tolerance = args.tolerance.ToOptions();
+    CheckToleranceArgs(args.tolerance);
   } catch (const UsageError& e) {
     err << "keyfit verify: " << e.what() << "\n";
     return kExitUsage;
   }
-  FileReport fr{args.input, "", {}};
+  FileReport fr;
   try {
-    const SampledFile samples = ReadSampled(args.input, args.frame_time_s);
-    const KeyFile keys = ReadKeyFile(args.keys);
-    fr.report = MeasureFit(keys.clip, samples.samples, tolerance);
+    SampledFile source = ReadSampled(args.input, args.frame_time_s);
+    KeyFile keys;
+    if (IsKeyFilePath(args.keys)) {
+      keys = ReadKeyFile(args.keys);
+    } else {
+      // A sampled file (a baked BVH or CSV): its frames, joined linearly, against the source, as
+      // fit would have seen the source (Euler-filtered where there is a skeleton).
+      const SampledFile other = ReadSampled(args.keys, args.frame_time_s);
+      PoseArray poses(other.samples.times_s, other.samples.channels());
+      poses.values() = other.samples.values;
+      keys.clip = ToKeyframes(poses, other.samples.infos);
+      keys.source.skeleton = other.skeleton;
+      keys.source.euler_filter = true;
+    }
+    // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether the
+    // Euler filter ran (then the channels are compared with the filtered source).
+    ToleranceArgs tolerance = args.tolerance;
+    if (source.skeleton.empty() && tolerance.skeleton.empty())
+      source.skeleton = keys.source.skeleton;
+    if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;
+    const PreparedFile prepared = PrepareFile(tolerance, source, keys.source.euler_filter);
+    std::vector<double> tolerances;
+    for (std::size_t c = 0; c < prepared.samples.channels(); ++c)
+      tolerances.push_back(prepared.bounds.any()
+                               ? prepared.caps[c]
+                               : prepared.tolerance.For(prepared.samples.infos[c]));
+    fr = DescribeFile(args.input, "", prepared);
+    fr.report = MeasureAll(keys.clip, prepared, tolerances);
+  } catch (const UsageError& e) {
+    err << "keyfit verify: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const InvalidArgument& e) {  // a channel the keyframes lack
     err << args.keys << ": " << e.what() << "\n";
     return kExitBadInput;
@@ -45,7 +76,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   }
   const bool within = fr.report.within();
   if (!args.quiet || !within) {
-    PrintSummary(within ? out : err, args.keys, fr.report, -1.0);
+    PrintSummary(within ? out : err, args.keys, fr, -1.0);
     PrintWorstChannels(within ? out : err, fr.report, 5);
   }
   if (!args.report.empty()) {

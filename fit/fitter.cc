@@ -46,8 +46,9 @@ namespace keyfit {
 namespace {
 
 // Internal bound: a hair under the promise, so rounding between the solver's basis form and the
-// channel's power form cannot cross it.
-double InternalTolerance(double tol) { return tol * (1 - 1e-9); }
+// channel's power form cannot cross it, less room for the BVH writer's rounding to 6 decimals
+// (up to 5e-7), so that a baked BVH is within tolerance too (for tolerances above 5e-5).
+double InternalTolerance(double tol) { return tol * (1 - 1e-9) - std::min(5e-7, 0.01 * tol); }
 
 struct Group {
   std::vector<std::size_t> channels;
@@ -103,7 +104,7 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
     const std::size_t c = channels[g];
     y[g] = samples.ChannelValues(c);
     if (samples.infos[c].is_angle()) y[g] = UnwrapDegrees(y[g]);
-    tol[g] = InternalTolerance(options.tolerance.For(samples.infos[c]));
+    tol[g] = InternalTolerance(options.ToleranceFor(samples, c));
   }
   const double* t = samples.times_s.data();
 
@@ -193,6 +194,10 @@ std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
 void FitOptions::Validate() const {
   tolerance.Validate();
   if (threads < 0) throw InvalidArgument("threads must be 0 (all cores) or more");
+  for (std::size_t c = 0; c < channel_tolerances.size(); ++c)
+    if (!(channel_tolerances[c] > 0) || !std::isfinite(channel_tolerances[c]))
+      throw InvalidArgument("the tolerance of channel " + std::to_string(c) +
+                            " must be a number greater than 0");
 }
 
 namespace detail {
@@ -211,12 +216,17 @@ std::vector<Channel> FitGroupChecked(const Samples& samples,
 Clip FitClip(const Samples& samples, const FitOptions& options) {
   options.Validate();
   samples.Validate();
+  if (!options.channel_tolerances.empty() &&
+      options.channel_tolerances.size() != samples.channels())
+    throw InvalidArgument(std::to_string(options.channel_tolerances.size()) +
+                          " channel tolerances for " + std::to_string(samples.channels()) +
+                          " channels");
 
   const std::vector<Group> groups = MakeGroups(samples, options.keys);
   std::vector<std::vector<Channel>> fitted(groups.size());
   std::atomic<std::size_t> done{0};
   const detail::ChannelCheck within = [&](std::size_t c, const Channel& channel) {
-    return MeasureChannel(channel, samples, c, options.tolerance.For(samples.infos[c])).within();
+    return MeasureChannel(channel, samples, c, options.ToleranceFor(samples, c)).within();
   };
   auto fit_one = [&](std::size_t gi) {
     fitted[gi] = detail::FitGroupChecked(samples, groups[gi].channels, options, within);

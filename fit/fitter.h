@@ -28,10 +28,18 @@ struct FitOptions {
   int threads = 0;          // channel groups fitted in parallel, >= 0; 0: all cores
   bool polish = true;       // step 5, the joint Ceres pass (off: a little faster, same keys)
   bool remove_keys = true;  // step 4 (off: more keys)
+  // When not empty, one tolerance per channel of the samples, in the channel's unit, in place of
+  // `tolerance` (what the joint and world bounds of fit/skeletal_fit.h set).
+  std::vector<double> channel_tolerances;
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
 
-  // Throws InvalidArgument: a tolerance that is not a positive finite number, threads < 0.
+  // The tolerance of channel c of samples with these options.
+  double ToleranceFor(const Samples& samples, std::size_t c) const noexcept {
+    return channel_tolerances.empty() ? tolerance.For(samples.infos[c]) : channel_tolerances[c];
+  }
+  // Throws InvalidArgument: a tolerance that is not a positive finite number, threads < 0,
+  // channel_tolerances neither empty nor one per channel (checked by FitClip).
   void Validate() const;
 };
 

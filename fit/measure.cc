@@ -26,7 +26,26 @@ double FitReport::KeysPerSecond() const noexcept {
   return duration_s > 0 ? static_cast<double>(TotalKeys()) / duration_s : 0.0;
 }
 
-bool FitReport::within() const noexcept { return ChannelsOutside() == 0; }
+bool FitReport::within() const noexcept {
+  return ChannelsOutside() == 0 &&
+         std::all_of(joints.begin(), joints.end(), [](const JointReport& j) { return j.within(); });
+}
+
+std::size_t FitReport::WorstAngleJoint() const noexcept {
+  std::size_t worst = joints.size();
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    if (joints[j].rotates &&
+        (worst == joints.size() || joints[j].max_angle_deg > joints[worst].max_angle_deg))
+      worst = j;
+  return worst;
+}
+
+std::size_t FitReport::WorstDistanceJoint() const noexcept {
+  std::size_t worst = joints.size();
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    if (worst == joints.size() || joints[j].max_distance > joints[worst].max_distance) worst = j;
+  return worst;
+}
 
 std::size_t FitReport::ChannelsOutside() const noexcept {
   return static_cast<std::size_t>(
@@ -73,7 +92,82 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
   return r;
 }
 
+namespace {
+
+// The clip's channels, matched to the source's by name, at the source's times: frames x source
+// channels, frame-major.
+std::vector<double> EvaluateAsSource(const Clip& clip, const Samples& source) {
+  std::unordered_map<std::string, std::size_t> by_name;
+  for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
+  const std::size_t n = source.channels();
+  std::vector<double> values(source.frames() * n);
+  for (std::size_t s = 0; s < n; ++s) {
+    const auto it = by_name.find(source.infos[s].name);
+    if (it == by_name.end())
+      throw InvalidArgument("the keyframes have no channel '" + source.infos[s].name + "'");
+    const Channel& channel = clip.channels[it->second];
+    ChannelCursor cursor;
+    for (std::size_t f = 0; f < source.frames(); ++f)
+      values[f * n + s] = channel.Evaluate(source.times_s[f], cursor);
+  }
+  return values;
+}
+
+}  // namespace
+
+std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
+                                       double angle_tolerance_deg, double distance_tolerance) {
+  const std::vector<double> fitted = EvaluateAsSource(clip, source);
+  const std::size_t J = rig.joints(), n = source.channels();
+  std::vector<JointReport> out(J);
+  for (std::size_t j = 0; j < J; ++j) {
+    const Joint& joint = rig.skeleton().joints[j];
+    JointReport& r = out[j];
+    r.end_site = joint.end_site;
+    r.name = joint.end_site && joint.parent >= 0
+                 ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/End Site"
+                 : joint.name;
+    r.rotates = rig.binding(j).rotations > 0;
+    r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
+    r.distance_tolerance = distance_tolerance;
+  }
+  std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J);
+  std::vector<Eigen::Vector3d> pos_a(J), pos_b(J);
+  for (std::size_t f = 0; f < source.frames(); ++f) {
+    const double t = source.times_s[f];
+    const double* src = source.values.data() + f * n;
+    const double* fit = fitted.data() + f * n;
+    rig.Pose(src, rot_a.data(), pos_a.data());
+    rig.Pose(fit, rot_b.data(), pos_b.data());
+    for (std::size_t j = 0; j < J; ++j) {
+      JointReport& r = out[j];
+      const double d = (pos_b[j] - pos_a[j]).norm();
+      if (!(d <= r.max_distance)) {
+        r.max_distance = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
+        r.max_distance_time_s = t;
+      }
+      if (r.rotates) {
+        const double a = AngleBetweenDeg(rig.LocalRotation(j, src), rig.LocalRotation(j, fit));
+        if (!(a <= r.max_angle_deg)) {
+          r.max_angle_deg = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
+          r.max_angle_time_s = t;
+        }
+      }
+    }
+  }
+  return out;
+}
+
 FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOptions& tolerances) {
+  std::vector<double> tol(samples.channels());
+  for (std::size_t c = 0; c < tol.size(); ++c) tol[c] = tolerances.For(samples.infos[c]);
+  return MeasureFit(clip, samples, tol);
+}
+
+FitReport MeasureFit(const Clip& clip, const Samples& samples,
+                     const std::vector<double>& channel_tolerances) {
+  if (channel_tolerances.size() != samples.channels())
+    throw InvalidArgument("one tolerance per channel expected");
   std::unordered_map<std::string, std::size_t> by_name;
   for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
   FitReport report;
@@ -86,7 +180,7 @@ FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOp
     if (it == by_name.end())
       throw InvalidArgument("the keyframes have no channel '" + info.name + "'");
     report.channels.push_back(
-        MeasureChannel(clip.channels[it->second], samples, s, tolerances.For(info)));
+        MeasureChannel(clip.channels[it->second], samples, s, channel_tolerances[s]));
   }
   return report;
 }

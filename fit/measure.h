@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fit/clip.h"
+#include "fit/kinematics.h"
 #include "fit/samples.h"
 #include "fit/tolerance.h"
 
@@ -25,8 +26,27 @@ struct ChannelReport {
   bool within() const noexcept { return max_error <= tolerance; }
 };
 
+// Errors as a viewer sees them, for one joint or End Site of a skeleton: the angle of the
+// rotation between the fitted and the source local rotation of the joint (what Unity's rotation
+// error and Maya's Euler filter reason in), and the distance between its fitted and source world
+// positions (forward kinematics through every ancestor).
+struct JointReport {
+  std::string name;  // the joint's; an End Site is "PARENT/End Site"
+  bool end_site = false;
+  bool rotates = false;  // has rotation channels, so an angle
+  double max_angle_deg = 0, max_angle_time_s = 0;
+  double max_distance = 0, max_distance_time_s = 0;  // file units
+  double angle_tolerance_deg = 0;                    // the bound it was fitted to; 0 when none
+  double distance_tolerance = 0;                     // likewise, file units
+  bool within() const noexcept {
+    return (angle_tolerance_deg <= 0 || max_angle_deg <= angle_tolerance_deg) &&
+           (distance_tolerance <= 0 || max_distance <= distance_tolerance);
+  }
+};
+
 struct FitReport {
   std::vector<ChannelReport> channels;  // in clip order
+  std::vector<JointReport> joints;      // in skeleton order; empty without a skeleton
   std::size_t frames = 0;
   double duration_s = 0;   // of the motion: last sample time - first
   double fit_seconds = 0;  // filled by the caller that timed the fit
@@ -40,6 +60,10 @@ struct FitReport {
   std::size_t ChannelsOutside() const noexcept;
   // Indices of channels, worst first (largest max_error / tolerance).
   std::vector<std::size_t> WorstFirst() const;
+  // The joint with the largest angle error, and the one (joint or End Site) farthest from its
+  // source position; joints.size() when there are none.
+  std::size_t WorstAngleJoint() const noexcept;
+  std::size_t WorstDistanceJoint() const noexcept;
 };
 
 // The error of an angle sample: the difference wrapped into [-180, 180] degrees.
@@ -51,8 +75,17 @@ double RotationDifferenceDeg(double fitted, double sample) noexcept;
 ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
                              double tolerance);
 
+// Every joint and End Site of `rig` (bound to source.infos): fitted channels (matched by name,
+// evaluated at the source's times) against the source, through forward kinematics. Tolerances
+// of 0 mean none. Throws InvalidArgument naming a source channel that the clip lacks.
+std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
+                                       double angle_tolerance_deg, double distance_tolerance);
+
 // Every sample channel against the clip's channel of the same name. Throws InvalidArgument naming
 // a sample channel that the clip lacks.
 FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOptions& tolerances);
+// The same with one tolerance per sample channel (infinity: measured, not bounded).
+FitReport MeasureFit(const Clip& clip, const Samples& samples,
+                     const std::vector<double>& channel_tolerances);
 
 }  // namespace keyfit

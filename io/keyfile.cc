@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "fit/units.h"
 #include "io/atomic_file.h"
 #include "io/bvh.h"
 #include "io/csv.h"
@@ -150,6 +151,11 @@ std::string FormatKeyFile(const KeyFile& file) {
   source["start_time_s"] = src.start_time_s;
   if (!src.times_s.empty()) source["times_s"] = src.times_s;
   if (!src.skeleton.empty()) source["skeleton"] = SkeletonToJson(src.skeleton);
+  if (!src.length_unit.empty()) source["length_unit"] = src.length_unit;
+  if (src.euler_filter) {
+    source["euler_filter"] = true;
+    source["euler_filtered_joints"] = src.euler_filtered_joints;
+  }
 
   // Written by hand around nlohmann's dump so that each key sits on one line; numbers are
   // nlohmann's shortest round-trip form.
@@ -276,6 +282,24 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   }
   if (src.contains("skeleton"))
     s.skeleton = SkeletonFromJson(r, src["skeleton"], "source.skeleton");
+  if (src.contains("length_unit")) {
+    s.length_unit = r.String(src, "length_unit", "source");
+    LengthUnit unit;
+    if (!ParseLengthUnit(s.length_unit, &unit))
+      r.Fail("source.length_unit", "expected \"m\", \"cm\", \"mm\" or \"in\"");
+  }
+  if (src.contains("euler_filter")) {
+    if (!src["euler_filter"].is_boolean()) r.Fail("source.euler_filter", "expected true or false");
+    s.euler_filter = src["euler_filter"].get<bool>();
+  }
+  if (src.contains("euler_filtered_joints")) {
+    const json& names = src["euler_filtered_joints"];
+    if (!names.is_array()) r.Fail("source.euler_filtered_joints", "expected an array of names");
+    for (const json& n : names) {
+      if (!n.is_string()) r.Fail("source.euler_filtered_joints", "expected an array of names");
+      s.euler_filtered_joints.push_back(n.get<std::string>());
+    }
+  }
 
   const json& channels = r.Member(doc, "channels", "");
   if (!channels.is_array()) r.Fail("channels", "expected an array");

@@ -23,6 +23,11 @@ struct SourceInfo {
   double start_time_s = 0;
   std::vector<double> times_s;  // only when the sample times were not uniform
   Skeleton skeleton;            // BVH sources only
+  std::string length_unit;      // "m", "cm", "mm", "in" when known (given or inferred), else ""
+  // The Euler filter ran on the source before fitting (its channels are then compared with the
+  // filtered source), and the joints where it replaced triples.
+  bool euler_filter = false;
+  std::vector<std::string> euler_filtered_joints;
 };
 
 struct KeyFile {

@@ -4,16 +4,21 @@ include(GoogleTest)
 add_executable(keyfit_tests
   fit/channel_test.cc
   fit/clip_test.cc
+  fit/euler_filter_test.cc
   fit/fitter_test.cc
+  fit/kinematics_test.cc
   fit/least_squares_oracle.cc
   fit/measure_test.cc
   fit/window_solver_test.cc
   fit/readme_example_test.cc
+  fit/skeletal_fit_test.cc
   fit/tolerance_test.cc
+  fit/units_test.cc
   io/bvh_test.cc
   io/csv_test.cc
   io/keyfile_test.cc
   io/mocap_test.cc
+  test_kinematics.cc
   test_util.cc)
 target_include_directories(keyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(keyfit_tests PRIVATE -Wall -Wextra)

@@ -48,18 +48,38 @@ endfunction()
 
 # --- usage ------------------------------------------------------------------------------------
 run(help 0 STDOUT "fit.*bake.*verify.*info" ARGS --help)
-run(fit_help 0 STDOUT "--rotation-tolerance FLOAT:> 0=0.5.*--keys ENUM:value in \\{per-channel->0,per-joint->1\\} OR \\{0,1\\}=per-channel" ARGS fit --help)
+run(fit_help 0 STDOUT "--rotation-tolerance DEG:> 0=0.5.*--world-tolerance LENGTH.*--keys per-channel\\|per-joint=per-channel.*--euler-filter on\\|off=on" ARGS fit --help)
 run(no_subcommand 2 STDERR "A subcommand is required" ARGS)
 run(fit_needs_output 2 STDERR "--output is required" ARGS fit walk.bvh)
 run(bad_keys_mode 2 STDERR "--keys" ARGS fit walk.bvh -o ${WORK}/x.json --keys per-bone)
 run(bad_tolerance 2 STDERR_EXACT "keyfit fit: --tolerance: expected PATTERN=VALUE, got 'Hips'"
     ARGS fit walk.bvh -o ${WORK}/x.json --tolerance Hips)
-run(negative_tolerance 2 STDERR "--rotation-tolerance: must be greater than 0, got -1"
+run(negative_tolerance 2 STDERR_EXACT "keyfit: --rotation-tolerance: must be greater than 0, got -1 (see --help)"
     ARGS fit walk.bvh -o ${WORK}/x.json --rotation-tolerance -1)
-run(zero_tolerance 2 STDERR "--rotation-tolerance: must be greater than 0, got 0"
+run(zero_tolerance 2 STDERR_EXACT "keyfit: --rotation-tolerance: must be greater than 0, got 0 (see --help)"
     ARGS fit walk.bvh -o ${WORK}/x.json --rotation-tolerance 0)
-run(tolerance_not_a_number 2 STDERR "--position-tolerance: 'abc' is not a number"
+run(tolerance_not_a_number 2 STDERR_EXACT
+    "keyfit fit: --position-tolerance: 'abc' is not a length: expected a number, then optionally mm, cm, m or in"
     ARGS fit walk.bvh -o ${WORK}/x.json --position-tolerance abc)
+# Lengths and units (viewer-space errors): one clear line, exit 2.
+run(world_zero 2 STDERR_EXACT "keyfit fit: --world-tolerance: '0': a length must be greater than 0"
+    ARGS fit walk.bvh -o ${WORK}/x.json --world-tolerance 0)
+run(world_negative 2 STDERR_EXACT "keyfit fit: --world-tolerance: '-1mm': a length must be greater than 0"
+    ARGS fit walk.bvh -o ${WORK}/x.json --world-tolerance -1mm)
+run(world_furlong 2 STDERR_EXACT
+    "keyfit fit: --world-tolerance: '1 furlong' is not a length: expected a number, then optionally mm, cm, m or in"
+    ARGS fit walk.bvh -o ${WORK}/x.json --world-tolerance "1 furlong")
+run(units_parsec 2 STDERR_EXACT "keyfit: --units: parsec not in {m,cm,mm,in} (see --help)"
+    ARGS fit walk.bvh -o ${WORK}/x.json --units parsec)
+run(world_on_csv_without_skeleton 2 STDERR_EXACT
+    "keyfit fit: csv/nonuniform.csv: --world-tolerance needs a skeleton: csv/nonuniform.csv has none (give one with --skeleton FILE.bvh)"
+    ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --world-tolerance 1)
+run(joint_on_csv_without_skeleton 2 STDERR_EXACT
+    "keyfit fit: csv/nonuniform.csv: --rotation-error joint needs a skeleton: csv/nonuniform.csv has none (give one with --skeleton FILE.bvh)"
+    ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --rotation-error joint)
+run(length_with_unit_in_unknown_units 2 STDERR_EXACT
+    "keyfit fit: csv/nonuniform.csv: --position-tolerance: the file's length unit is unknown: give --units (m, cm, mm or in) to use a length in mm"
+    ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --position-tolerance 1mm)
 run(bake_bad_extension 2 STDERR_EXACT
     "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh or .csv"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
@@ -90,7 +110,7 @@ run(fit_refuses_input_as_output 4 STDERR "refusing to write over the input file"
 
 # --- fit, verify, bake, info on the example walk ---------------------------------------------
 run(fit_walk 0
-    STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.[15] (deg|units) \\([A-Za-z.]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
+    STDOUT "^walk.bvh: 48 channels, 480 frames, [0-9]+ keys \\([0-9.]+% of samples\\), worst [0-9.]+/0.[15] (deg|units) \\([A-Za-z.]+ at [0-9.]+ s\\), joint [0-9.]+ deg \\([A-Za-z]+ at [0-9.]+ s\\), world [0-9.]+ mm \\([A-Za-z/ ]+ at [0-9.]+ s\\), within tolerance, [0-9.]+ s\n  worst channels"
     ARGS fit walk.bvh -o ${WORK}/walk.keys.json --report ${WORK}/walk.report.json)
 run(fit_walk_quiet 0 STDOUT "^$" ARGS fit walk.bvh -o ${WORK}/walk2.keys.json -q --threads 1)
 # No progress bar when stderr is not a terminal (pipes, CI) ...
@@ -119,7 +139,7 @@ run(bake_walk 0 STDOUT "walk.baked.bvh: 480 frames x 48 channels at 120[0-9.]* f
 run(verify_baked_against_keys 0 STDOUT "within tolerance"
     ARGS verify ${WORK}/walk.baked.bvh ${WORK}/walk.keys.json --rotation-tolerance 1e-5
     --position-tolerance 1e-5)
-run(info_baked 0 STDOUT "joints: 15 \\(1 root, 5 end sites\\)\nrotation orders: ZXY \\(15 joints\\)\nchannels: 48 \\(45 rotation, 3 other\\)\nframes: 480\n"
+run(info_baked 0 STDOUT "joints: 15 \\(1 root, 5 end sites\\)\nrotation orders: ZXY \\(15 joints\\)\nrest extent: 154 units\nlength unit: cm \\(inferred: 15 joints, 154 units tall at rest: a human 1.54 m tall only if the unit is cm\\)\nchannels: 48 \\(45 rotation, 3 other\\)\nframes: 480\n"
     ARGS info ${WORK}/walk.baked.bvh)
 run(bake_csv_resampled 0 STDOUT "walk.csv: 121 frames x 48 channels at 30 fps"
     ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk.csv --fps 30 --start 0 --end 4)
@@ -127,6 +147,31 @@ run(info_keys 0 STDOUT "source: walk.bvh \\(BVH\\), 480 frames.*channels: 48, ke
     ARGS info ${WORK}/walk.keys.json)
 run(fit_per_joint 0 STDOUT "within tolerance"
     ARGS fit walk.bvh -o ${WORK}/walk.joint.keys.json --keys per-joint --tangents smooth)
+
+# The baked BVH is within the fit's tolerance of the source too (room was left for its rounding).
+run(verify_baked_against_source 0 STDOUT "within tolerance"
+    ARGS verify walk.bvh ${WORK}/walk.baked.bvh)
+
+# --- errors as a viewer sees them ---------------------------------------------------------------
+run(fit_world 0 STDOUT "world [0-9.]+ mm of 5 mm \\([^)]*\\), within tolerance"
+    ARGS fit walk.bvh -o ${WORK}/walk.world.keys.json --world-tolerance 5mm --report ${WORK}/world.json)
+file(READ "${WORK}/world.json" world_report)
+string(JSON world_max GET "${world_report}" files 0 totals max_world_distance_mm)
+string(JSON world_unit GET "${world_report}" files 0 units length_unit)
+string(JSON world_joints LENGTH "${world_report}" files 0 joints)
+check(world_report_json world_max LESS_EQUAL 5 AND world_unit STREQUAL "cm" AND world_joints EQUAL 20)
+run(verify_world 0 STDOUT "world [0-9.]+ mm of 5 mm"
+    ARGS verify walk.bvh ${WORK}/walk.world.keys.json --world-tolerance 0.5cm)
+run(verify_world_tighter 1 STDERR "joints OUTSIDE tolerance"
+    ARGS verify walk.bvh ${WORK}/walk.world.keys.json --world-tolerance 0.5mm)
+run(fit_joint_angles 0 STDOUT "joint 0.[0-9]+/0.5 deg"
+    ARGS fit walk.bvh -o ${WORK}/walk.joint.keys.json --rotation-error joint)
+# A CSV of the walk's channels drives the walk's skeleton with --skeleton.
+run(bake_walk_csv 0 STDOUT "480 frames" ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk_frames.csv)
+run(fit_csv_with_skeleton 0 STDOUT "world [0-9.]+ mm of 5 mm"
+    ARGS fit ${WORK}/walk_frames.csv --skeleton walk.bvh -o ${WORK}/walk_csv.keys.json --world-tolerance 5mm)
+run(verify_csv_with_its_skeleton 0 STDOUT "world [0-9.]+ mm of 5 mm"
+    ARGS verify ${WORK}/walk_frames.csv ${WORK}/walk_csv.keys.json --world-tolerance 5mm)
 
 # --- several inputs into a directory, CSV with and without time ------------------------------
 run(fit_many 0 STDOUT "csv/quoted_crlf.csv: 3 channels.*csv/nonuniform.csv: 2 channels"

@@ -4,10 +4,15 @@
 
 #include <cmath>
 
+#include "fit/euler_filter.h"
 #include "fit/fitter.h"
+#include "fit/kinematics.h"
 #include "fit/measure.h"
+#include "fit/skeletal_fit.h"
+#include "fit/units.h"
 #include "io/bvh.h"
 #include "io/keyfile.h"
+#include "test_kinematics.h"
 #include "test_util.h"
 
 namespace keyfit {
@@ -52,6 +57,62 @@ TEST(MocapTest, EveryClipFitsWithinToleranceAsWrittenAndReadBack) {
     EXPECT_TRUE(r.within()) << path;
     // Compression that is worth having: under 10% of the samples as keys.
     EXPECT_LT(r.TotalKeys() * 10, r.TotalSamples()) << path;
+  }
+}
+
+// With a world bound of 0.5% of the skeleton's height, every joint and End Site of every clip is
+// within it at every frame, by the test-side forward kinematics, on the file as written.
+TEST(MocapTest, EveryClipWithinAWorldBoundByAnIndependentFk) {
+  KEYFIT_NEEDS_MOCAP();
+  const auto clips = testing::MocapClips();
+  ASSERT_FALSE(clips.empty());
+  for (const std::string& path : clips) {
+    SampledFile file = ReadBvh(path);
+    const Rig rig(file.skeleton, file.samples.infos);
+    ApplyEulerFilter(rig, &file.samples);
+    SkeletalBounds bounds;
+    bounds.world_distance = 0.005 * RestExtent(file.skeleton);
+    FitOptions o;
+    o.threads = 2;
+    const SkeletalFit fit = FitSkeletal(file.samples, rig, o, bounds);
+    const KeyFile back =
+        ParseKeyFile(FormatKeyFile({DescribeSource(file), fit.clip}), "world.json");
+    const Samples& s = file.samples;
+    double worst = 0;
+    std::vector<double> fitted(s.channels());
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      for (std::size_t c = 0; c < s.channels(); ++c)
+        fitted[c] = back.clip.channels[c].Evaluate(s.times_s[f]);
+      const auto a =
+          testing::TestSideFk(file.skeleton, s.infos, s.values.data() + f * s.channels());
+      const auto b = testing::TestSideFk(file.skeleton, s.infos, fitted.data());
+      for (std::size_t j = 0; j < a.position.size(); ++j)
+        worst = std::max(worst, (a.position[j] - b.position[j]).norm());
+    }
+    EXPECT_LE(worst, bounds.world_distance) << path;
+    EXPECT_GT(worst, 0.5 * bounds.world_distance) << path;  // the room is used
+  }
+}
+
+// The Euler filter changes no rotation of any clip, and leaves no flip between frames.
+TEST(MocapTest, TheEulerFilterKeepsEveryRotationOfEveryClip) {
+  KEYFIT_NEEDS_MOCAP();
+  for (const std::string& path : testing::MocapClips()) {
+    const SampledFile file = ReadBvh(path);
+    Samples filtered = file.samples;
+    const Rig rig(file.skeleton, filtered.infos);
+    ApplyEulerFilter(rig, &filtered);
+    const Samples& s = file.samples;
+    double worst = 0;
+    for (std::size_t f = 0; f < s.frames(); f += 7) {
+      const auto a =
+          testing::TestSideFk(file.skeleton, s.infos, s.values.data() + f * s.channels());
+      const auto b =
+          testing::TestSideFk(file.skeleton, s.infos, filtered.values.data() + f * s.channels());
+      for (std::size_t j = 0; j < a.local.size(); ++j)
+        worst = std::max(worst, testing::TestSideAngleDeg(a.local[j], b.local[j]));
+    }
+    EXPECT_LT(worst, 1e-5) << path;
   }
 }
 

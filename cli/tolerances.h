@@ -1,0 +1,57 @@
+// The tolerance options resolved for one file: its length unit (given or inferred), its skeleton
+// (its own or --skeleton's), the Euler filter, and what each bound means in the file's units.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli/common.h"
+#include "fit/euler_filter.h"
+#include "fit/kinematics.h"
+#include "fit/samples.h"
+#include "fit/skeletal_fit.h"
+#include "fit/tolerance.h"
+#include "fit/units.h"
+#include "io/sampled.h"
+
+namespace keyfit::cli {
+
+struct PreparedFile {
+  Samples samples;         // the file's, Euler-filtered when euler_filter
+  Skeleton skeleton;       // the file's or --skeleton's (empty: none)
+  std::optional<Rig> rig;  // bound to samples.infos when there is a skeleton
+  LengthUnit unit = LengthUnit::kUnknown;
+  bool unit_given = false;  // --units (else inferred, or unknown)
+  std::string unit_reason;  // why the unit is what it is
+  bool euler_filter = false;
+  EulerFilterReport filter;
+
+  ToleranceOptions tolerance;  // per channel: rotation (deg) and position (file units)
+  std::string position_note;   // how the position tolerance was chosen
+  SkeletalBounds bounds;       // --rotation-error joint, --world-tolerance (file units)
+  std::vector<double> caps;    // per channel, for FitSkeletal: explicit tolerances or inf
+  double mm_per_unit() const noexcept { return MillimetresPer(unit); }
+};
+
+// Checks what can be checked before any file is read (lengths, overrides); throws UsageError.
+void CheckToleranceArgs(const ToleranceArgs& args);
+
+// Resolves `args` for `file`. euler_filter: run the filter (it needs a skeleton; ignored
+// without one). Throws UsageError for options that do not fit the file (a length with a unit in
+// a file of unknown unit, a joint or world bound without a skeleton, a bad value), and lets
+// ParseError / IoError of --skeleton's file through.
+PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, bool euler_filter);
+
+// The report's description of a prepared file (units, filter, bounds); the errors are left to
+// MeasureAll.
+FileReport DescribeFile(const std::string& input, const std::string& output,
+                        const PreparedFile& file);
+
+// Every measure on `clip` against the prepared (filtered) samples: channels against `tolerances`
+// (one per channel, infinity for none) and, with a skeleton, every joint and End Site against
+// the bounds.
+FitReport MeasureAll(const Clip& clip, const PreparedFile& file,
+                     const std::vector<double>& tolerances);
+
+}  // namespace keyfit::cli

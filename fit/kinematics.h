@@ -1,0 +1,85 @@
+// Forward kinematics: the world rotation and position of every joint and End Site of a skeleton,
+// frame by frame, from its channels. Rotations are Eigen quaternions; nothing is hand-rolled.
+//
+// The convention is BVH's: a joint's local transform is a translation, then its rotation
+// channels applied in the order the file lists them (CHANNELS ... Zrotation Xrotation Yrotation
+// is R = Rz * Rx * Ry acting on column vectors), angles in degrees. The translation is the
+// joint's OFFSET, except along an axis where the joint has a position channel, which replaces it.
+// End Sites have their OFFSET and no rotation. World: R_j = R_parent R_local, p_j = p_parent +
+// R_parent t_j.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "fit/clip.h"
+#include "fit/skeleton.h"
+
+namespace keyfit {
+
+// Where one joint's DOFs are in a channel list.
+struct JointBinding {
+  std::array<int, 3> position{-1, -1, -1};  // channel of X, Y, Z position; -1 where none
+  std::array<int, 3> rotation{-1, -1, -1};  // channels of the rotations, in the listed order
+  std::array<int, 3> axis{0, 0, 0};         // their axes (0 X, 1 Y, 2 Z)
+  int rotations = 0;                        // how many of rotation[] are used
+};
+
+// A skeleton bound to a channel list: which channel drives which DOF of which joint.
+class Rig {
+ public:
+  Rig() = default;
+  // Binds each joint's DOFs (Joint::channels) to the channel whose ChannelInfo has the joint's
+  // name and that DOF. Throws InvalidArgument naming a joint DOF that no channel has, or a
+  // channel listed twice.
+  Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels);
+
+  const Skeleton& skeleton() const noexcept { return skeleton_; }
+  std::size_t joints() const noexcept { return skeleton_.joints.size(); }
+  const JointBinding& binding(std::size_t joint) const noexcept { return bindings_[joint]; }
+  // Joints whose every ancestor comes first (file order is such an order).
+  int parent(std::size_t joint) const noexcept { return skeleton_.joints[joint].parent; }
+
+  // The local rotation of a joint from one frame's channel values (degrees).
+  Eigen::Quaterniond LocalRotation(std::size_t joint, const double* values) const noexcept;
+  // Every joint's and End Site's world rotation and position for one frame of channel values
+  // (in the order of the channel list the rig was bound to). No allocation.
+  void Pose(const double* values, Eigen::Quaterniond* world_rotation,
+            Eigen::Vector3d* world_position) const noexcept;
+
+ private:
+  Skeleton skeleton_;
+  std::vector<JointBinding> bindings_;
+  std::vector<Eigen::Vector3d> offsets_;
+};
+
+// World positions of every joint for every frame: frames x joints, frame-major.
+struct WorldPositions {
+  std::size_t joints = 0;
+  std::vector<Eigen::Vector3d> positions;
+  const Eigen::Vector3d& at(std::size_t frame, std::size_t joint) const noexcept {
+    return positions[frame * joints + joint];
+  }
+};
+// Local rotations of every joint for every frame, frames x joints, frame-major.
+struct LocalRotations {
+  std::size_t joints = 0;
+  std::vector<Eigen::Quaterniond> rotations;
+  const Eigen::Quaterniond& at(std::size_t frame, std::size_t joint) const noexcept {
+    return rotations[frame * joints + joint];
+  }
+};
+
+// values: frames x channels, frame-major, in the rig's channel order.
+WorldPositions WorldPositionsOf(const Rig& rig, const double* values, std::size_t frames,
+                                std::size_t channels);
+LocalRotations LocalRotationsOf(const Rig& rig, const double* values, std::size_t frames,
+                                std::size_t channels);
+
+// The angle of the rotation between a and b, in degrees, in [0, 180].
+double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept;
+
+}  // namespace keyfit

@@ -1,0 +1,231 @@
+#include "fit/skeletal_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include "fit/error.h"
+
+namespace keyfit {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
+
+// Each joint's largest translation from its parent over the frames (its OFFSET, or its position
+// channels where it has them).
+std::vector<double> BoneLengths(const Samples& samples, const Rig& rig) {
+  std::vector<double> length(rig.joints(), 0.0);
+  const std::size_t n = samples.channels();
+  for (std::size_t j = 0; j < rig.joints(); ++j) {
+    const Joint& joint = rig.skeleton().joints[j];
+    const JointBinding& b = rig.binding(j);
+    const bool moves = b.position[0] >= 0 || b.position[1] >= 0 || b.position[2] >= 0;
+    for (std::size_t f = 0; f < (moves ? samples.frames() : 1); ++f) {
+      double sq = 0;
+      for (int a = 0; a < 3; ++a) {
+        const int c = b.position[static_cast<std::size_t>(a)];
+        const double x = c >= 0 ? samples.values[f * n + static_cast<std::size_t>(c)]
+                                : joint.offset[static_cast<std::size_t>(a)];
+        sq += x * x;
+      }
+      length[j] = std::max(length[j], std::sqrt(sq));
+    }
+  }
+  return length;
+}
+
+}  // namespace
+
+SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
+                        const SkeletalBounds& bounds, const std::vector<double>& caps,
+                        double optimism) {
+  samples.Validate();
+  if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
+  if (!caps.empty() && caps.size() != samples.channels())
+    throw InvalidArgument("caps: one per channel expected");
+  const std::size_t J = rig.joints(), C = samples.channels();
+  const auto parent = [&](std::size_t j) { return rig.parent(j); };
+
+  // The hierarchy: reach (the longest chain below a joint) and, per point, the error sources on
+  // its path (rotations of strict ancestors, translations of itself and its ancestors).
+  const std::vector<double> bone = BoneLengths(samples, rig);
+  std::vector<double> reach(J, 0.0);
+  for (std::size_t j = J; j-- > 0;)
+    if (parent(j) >= 0) {
+      const std::size_t p = static_cast<std::size_t>(parent(j));
+      reach[p] = std::max(reach[p], bone[j] + reach[j]);
+    }
+  auto translates = [&](std::size_t j) {
+    const JointBinding& b = rig.binding(j);
+    return b.position[0] >= 0 || b.position[1] >= 0 || b.position[2] >= 0;
+  };
+  std::vector<int> sources(J, 0);  // on the path to each point
+  for (std::size_t j = 0; j < J; ++j) {
+    const int up = parent(j);
+    sources[j] = (up >= 0 ? sources[static_cast<std::size_t>(up)] +
+                                (rig.binding(static_cast<std::size_t>(up)).rotations > 0)
+                          : 0) +
+                 (translates(j) ? 1 : 0);
+  }
+  // The most sources on any path through a joint's rotation (points strictly below) and through
+  // its translation (its subtree).
+  std::vector<int> through_rotation(J, 0), through_translation(J, 0);
+  for (std::size_t j = J; j-- > 0;) {
+    through_translation[j] = std::max(through_translation[j], sources[j]);
+    if (parent(j) >= 0) {
+      const std::size_t p = static_cast<std::size_t>(parent(j));
+      through_rotation[p] = std::max(through_rotation[p], through_translation[j]);
+      through_translation[p] = std::max(through_translation[p], through_translation[j]);
+    }
+  }
+
+  // The guaranteed split, per channel.
+  std::vector<double> guaranteed(C, kInf);
+  for (std::size_t j = 0; j < J; ++j) {
+    const JointBinding& b = rig.binding(j);
+    double angle = kInf;  // the joint's rotation bound, degrees
+    if (bounds.joint_angle_deg > 0) angle = bounds.joint_angle_deg;
+    if (bounds.world_distance > 0 && reach[j] > 0 && through_rotation[j] > 0)
+      angle = std::min(
+          angle, bounds.world_distance / (through_rotation[j] * reach[j]) * kDegreesPerRadian);
+    for (int r = 0; r < b.rotations; ++r) {
+      const std::size_t c = static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)]);
+      guaranteed[c] = angle / b.rotations;
+    }
+    for (int a = 0; a < 3; ++a) {
+      const int c = b.position[static_cast<std::size_t>(a)];
+      if (c < 0) continue;
+      if (bounds.world_distance > 0)
+        guaranteed[static_cast<std::size_t>(c)] =
+            bounds.world_distance / (std::max(1, through_translation[j]) * std::sqrt(3.0));
+    }
+  }
+  std::vector<double> cap(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    cap[c] = caps.empty() ? kInf : caps[c];
+    if (guaranteed[c] == kInf && cap[c] == kInf) cap[c] = options.tolerance.For(samples.infos[c]);
+    guaranteed[c] = std::min(guaranteed[c], cap[c]);
+  }
+
+  SkeletalFit out;
+  out.clip.infos = samples.infos;
+  out.clip.channels.resize(C);
+  std::vector<double> tol(C), fitted_at(C, -1.0);
+  for (std::size_t c = 0; c < C; ++c)
+    tol[c] = std::min(cap[c], guaranteed[c] == kInf ? kInf : guaranteed[c] * optimism);
+
+  // Fits the channels whose tolerance changed since they were last fitted (with --keys
+  // per-joint, every channel of a joint with one that changed).
+  auto refit = [&] {
+    std::set<std::size_t> todo;
+    for (std::size_t c = 0; c < C; ++c)
+      if (tol[c] != fitted_at[c]) todo.insert(c);
+    if (options.keys == KeyMode::kPerJoint)
+      for (std::size_t c : std::set<std::size_t>(todo))
+        for (std::size_t d = 0; d < C; ++d)
+          if (!samples.infos[c].joint.empty() && samples.infos[d].joint == samples.infos[c].joint)
+            todo.insert(d);
+    if (todo.empty()) return;
+    Samples part;
+    part.times_s = samples.times_s;
+    part.frame_time_s = samples.frame_time_s;
+    const std::vector<std::size_t> list(todo.begin(), todo.end());
+    for (std::size_t c : list) part.infos.push_back(samples.infos[c]);
+    part.values.resize(samples.frames() * list.size());
+    for (std::size_t f = 0; f < samples.frames(); ++f)
+      for (std::size_t k = 0; k < list.size(); ++k)
+        part.values[f * list.size() + k] = samples.values[f * C + list[k]];
+    FitOptions o = options;
+    o.channel_tolerances.clear();
+    for (std::size_t c : list) o.channel_tolerances.push_back(tol[c]);
+    Clip fitted = FitClip(part, o);
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      out.clip.channels[list[k]] = std::move(fitted.channels[k]);
+      fitted_at[list[k]] = tol[list[k]];
+    }
+    ++out.rounds;
+  };
+  auto measure = [&] {
+    out.joints =
+        MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg, bounds.world_distance);
+  };
+
+  // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
+  std::vector<std::vector<std::size_t>> moves(C);
+  std::vector<int> angle_of(C, -1);
+  for (std::size_t p = 0; p < J; ++p) {
+    for (int a = static_cast<int>(p); a >= 0; a = parent(static_cast<std::size_t>(a))) {
+      const std::size_t ja = static_cast<std::size_t>(a);
+      const JointBinding& b = rig.binding(ja);
+      for (int k = 0; k < 3; ++k)
+        if (b.position[static_cast<std::size_t>(k)] >= 0)
+          moves[static_cast<std::size_t>(b.position[static_cast<std::size_t>(k)])].push_back(p);
+      if (ja == p) {
+        for (int k = 0; k < b.rotations; ++k)
+          angle_of[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(k)])] =
+              static_cast<int>(p);
+        continue;  // a point's own rotation does not move it
+      }
+      for (int k = 0; k < b.rotations; ++k)
+        moves[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(k)])].push_back(p);
+    }
+  }
+  // How far each point (angle) is from its bound: bound / error, > 1 within.
+  auto slack = [&](std::size_t c) {
+    double s = kInf;
+    if (bounds.world_distance > 0)
+      for (std::size_t p : moves[c])
+        s = std::min(
+            s, out.joints[p].distance_tolerance / std::max(out.joints[p].max_distance, 1e-300));
+    if (angle_of[c] >= 0 && bounds.joint_angle_deg > 0) {
+      const JointReport& r = out.joints[static_cast<std::size_t>(angle_of[c])];
+      s = std::min(s, r.angle_tolerance_deg / std::max(r.max_angle_deg, 1e-300));
+    }
+    return s;
+  };
+  auto all_within = [&] {
+    return std::all_of(out.joints.begin(), out.joints.end(),
+                       [](const JointReport& r) { return r.within(); });
+  };
+
+  // Rounds: tighten the channels of what misses its bound; once everything is within, loosen
+  // each channel by the slack of everything it moves, keeping the fit with the fewest keys.
+  SkeletalFit best;
+  std::size_t best_keys = std::numeric_limits<std::size_t>::max();
+  for (int round = 0; round < bounds.max_rounds; ++round) {
+    refit();
+    measure();
+    const bool within = all_within();
+    if (within && out.clip.KeyCount() < best_keys) {
+      best_keys = out.clip.KeyCount();
+      best = out;
+      best.channel_tolerances = fitted_at;
+    }
+    bool changed = false;
+    for (std::size_t c = 0; c < C; ++c) {
+      const double s = slack(c);
+      if (!std::isfinite(s)) continue;
+      double next = tol[c];
+      if (s < 1)
+        next = std::max(guaranteed[c], tol[c] * 0.9 * s);  // tighten
+      else if (within && s > 1.05)
+        next = std::min(cap[c], tol[c] * std::min(4.0, 0.95 * s));  // loosen into the slack
+      if (next != tol[c]) tol[c] = next, changed = true;
+    }
+    if (!changed) break;
+  }
+  if (best_keys == std::numeric_limits<std::size_t>::max()) {
+    tol = guaranteed;
+    refit();
+    measure();
+    out.guaranteed_split = true;
+    out.channel_tolerances = fitted_at;
+    return out;
+  }
+  best.rounds = out.rounds;
+  return best;
+}
+
+}  // namespace keyfit

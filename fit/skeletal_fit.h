@@ -1,0 +1,50 @@
+// Fitting to bounds a viewer sees: joint angles and world positions of joints, rather than one
+// tolerance per Euler channel.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "fit/clip.h"
+#include "fit/fitter.h"
+#include "fit/kinematics.h"
+#include "fit/measure.h"
+#include "fit/samples.h"
+
+namespace keyfit {
+
+struct SkeletalBounds {
+  double joint_angle_deg = 0;  // > 0: each joint's local rotation within this angle, degrees
+  double world_distance = 0;   // > 0: each joint and End Site within this distance, file units
+  int max_rounds = 8;          // fit-and-measure rounds before the guaranteed split
+
+  bool any() const noexcept { return joint_angle_deg > 0 || world_distance > 0; }
+};
+
+struct SkeletalFit {
+  Clip clip;
+  std::vector<double> channel_tolerances;  // what each channel was fitted to, its unit
+  std::vector<JointReport> joints;         // measured on `clip` by forward kinematics
+  int rounds = 0;                          // fits it took
+  bool guaranteed_split = false;           // ended on the split that holds by construction
+};
+
+// Fits `samples` (to which `rig` is bound) so that every joint meets the bounds at every frame,
+// as forward kinematics measures it on the fitted curves:
+//  1. Split the budget over the hierarchy: a joint whose rotation errs by e radians moves a point
+//     of its subtree by at most e times the chain length to it, so each joint's rotation gets
+//     world_distance / (n * reach), n the most error sources on any path through it, reach its
+//     longest chain; translation channels get world_distance / (n * sqrt 3). A joint angle is at
+//     most the sum of its channels' errors. Divided by the channel count, these bounds hold by
+//     construction (the guaranteed split); the first round fits to `optimism` times them.
+//  2. Fit, measure every joint and End Site, and tighten the channels of the joints that miss
+//     the bound (those of every ancestor, for a distance), refitting only those channels.
+//  3. After max_rounds, fit the guaranteed split.
+// `caps` (one per channel, or empty) bounds each channel's tolerance from above, e.g. an explicit
+// --rotation-tolerance. Channels that no bound reaches (a leaf joint's rotation in world mode)
+// are held to their cap, or to options.tolerance when there is none.
+SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
+                        const SkeletalBounds& bounds, const std::vector<double>& caps = {},
+                        double optimism = 3.0);
+
+}  // namespace keyfit

@@ -1,0 +1,147 @@
+#include "fit/skeletal_fit.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "test_kinematics.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+const char* kDofName[] = {"Xposition", "Yposition", "Zposition",
+                          "Xrotation", "Yrotation", "Zrotation"};
+
+// A small figure: a translating, rotating root, a spine of three, two arms of three ending in End
+// Sites; smooth random motion of every channel (fixed seed).
+struct Figure {
+  Skeleton skeleton;
+  Samples samples;
+};
+
+Figure MakeFigure(std::uint64_t seed) {
+  Figure fig;
+  auto add = [&](const std::string& name, int parent, std::array<double, 3> offset,
+                 std::vector<Dof> dofs, bool end = false) {
+    Joint j;
+    j.name = name;
+    j.parent = parent;
+    j.offset = offset;
+    j.channels = std::move(dofs);
+    j.end_site = end;
+    fig.skeleton.joints.push_back(j);
+    return static_cast<int>(fig.skeleton.joints.size()) - 1;
+  };
+  const std::vector<Dof> zxy = {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation};
+  std::vector<Dof> root_dofs = {Dof::kXPosition, Dof::kYPosition, Dof::kZPosition};
+  root_dofs.insert(root_dofs.end(), zxy.begin(), zxy.end());
+  int p = add("hips", -1, {0, 90, 0}, root_dofs);
+  p = add("spine", p, {0, 15, 0}, zxy);
+  const int chest = add("chest", p, {0, 20, 0}, zxy);
+  add("End Site", add("head", chest, {0, 25, 0}, zxy), {0, 15, 0}, {}, true);
+  for (int side : {-1, 1}) {
+    int a = add(side < 0 ? "larm" : "rarm", chest, {side * 15.0, 10, 0}, zxy);
+    a = add(side < 0 ? "lfore" : "rfore", a, {side * 28.0, 0, 0}, zxy);
+    a = add(side < 0 ? "lhand" : "rhand", a, {side * 25.0, 0, 0}, zxy);
+    add("End Site", a, {side * 15.0, 0, 0}, {}, true);
+  }
+  for (const Joint& j : fig.skeleton.joints)
+    for (Dof d : j.channels)
+      fig.samples.infos.push_back({j.name + "." + kDofName[static_cast<int>(d)], j.name, d,
+                                   IsRotation(d) ? "deg" : "units"});
+  std::mt19937_64 rng(seed);
+  const auto t = testing::UniformTimes(360, 1.0 / 120);
+  std::vector<std::vector<double>> channels;
+  for (const ChannelInfo& info : fig.samples.infos)
+    channels.push_back(testing::SmoothSignal(t, rng, info.is_angle() ? 40 : 20, 1.5));
+  fig.samples.times_s = t;
+  fig.samples.frame_time_s = 1.0 / 120;
+  for (std::size_t f = 0; f < t.size(); ++f)
+    for (const auto& ch : channels) fig.samples.values.push_back(ch[f]);
+  return fig;
+}
+
+// The test-side forward kinematics of the fitted clip against the source's, at every frame.
+void WorstErrors(const Figure& fig, const Clip& clip, double* distance, double* angle) {
+  *distance = *angle = 0;
+  std::vector<double> fitted(fig.samples.channels());
+  for (std::size_t f = 0; f < fig.samples.frames(); ++f) {
+    for (std::size_t c = 0; c < fitted.size(); ++c)
+      fitted[c] = clip.channels[c].Evaluate(fig.samples.times_s[f]);
+    const auto a = testing::TestSideFk(fig.skeleton, fig.samples.infos,
+                                       fig.samples.values.data() + f * fitted.size());
+    const auto b = testing::TestSideFk(fig.skeleton, fig.samples.infos, fitted.data());
+    for (std::size_t j = 0; j < fig.skeleton.joints.size(); ++j) {
+      *distance = std::max(*distance, (a.position[j] - b.position[j]).norm());
+      if (!fig.skeleton.joints[j].end_site)
+        *angle = std::max(*angle, testing::TestSideAngleDeg(a.local[j], b.local[j]));
+    }
+  }
+}
+
+TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    const Figure fig = MakeFigure(seed);
+    const Rig rig(fig.skeleton, fig.samples.infos);
+    FitOptions o;
+    o.threads = 1;
+    for (double bound : {0.5, 2.0}) {
+      SkeletalBounds b;
+      b.world_distance = bound;
+      const SkeletalFit fit = FitSkeletal(fig.samples, rig, o, b);
+      double distance, angle;
+      WorstErrors(fig, fit.clip, &distance, &angle);
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " bound " << bound);
+      EXPECT_LE(distance, bound);
+      EXPECT_GT(distance, 0.5 * bound);  // and uses the room it has
+      for (const JointReport& r : fit.joints) EXPECT_LE(r.max_distance, bound) << r.name;
+      // The hips get less room than the hands: their lever arm is longer.
+      double hips = 0, hand = 0;
+      for (std::size_t c = 0; c < fig.samples.channels(); ++c) {
+        if (fig.samples.infos[c].name == "hips.Zrotation") hips = fit.channel_tolerances[c];
+        if (fig.samples.infos[c].name == "lhand.Zrotation") hand = fit.channel_tolerances[c];
+      }
+      EXPECT_LT(hips, hand);
+    }
+  }
+}
+
+TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
+  const Figure fig = MakeFigure(3);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  FitOptions o;
+  o.threads = 1;
+  SkeletalBounds b;
+  b.joint_angle_deg = 0.5;
+  const SkeletalFit fit = FitSkeletal(fig.samples, rig, o, b);
+  double distance, angle;
+  WorstErrors(fig, fit.clip, &distance, &angle);
+  EXPECT_LE(angle, 0.5);
+  EXPECT_GT(angle, 0.3);
+  // Per channel 0.5 degrees lets a joint's rotation err by more than 0.5.
+  const Clip per_channel = FitClip(fig.samples, o);
+  WorstErrors(fig, per_channel, &distance, &angle);
+  EXPECT_GT(angle, 0.5);
+}
+
+TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
+  const Figure fig = MakeFigure(4);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  FitOptions o;
+  o.threads = 1;
+  SkeletalBounds b;
+  b.world_distance = 1.0;
+  b.joint_angle_deg = 1.0;
+  b.max_rounds = 0;  // straight to the split that holds by construction
+  const SkeletalFit fit = FitSkeletal(fig.samples, rig, o, b);
+  EXPECT_TRUE(fit.guaranteed_split);
+  double distance, angle;
+  WorstErrors(fig, fit.clip, &distance, &angle);
+  EXPECT_LE(distance, 1.0);
+  EXPECT_LE(angle, 1.0);
+}
+
+}  // namespace
+}  // namespace keyfit

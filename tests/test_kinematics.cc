@@ -1,0 +1,45 @@
+#include "test_kinematics.h"
+
+#include <cmath>
+#include <map>
+#include <string>
+
+namespace keyfit::testing {
+
+TestPose TestSideFk(const Skeleton& skeleton, const std::vector<ChannelInfo>& infos,
+                    const double* values) {
+  std::map<std::string, double> by_name;
+  for (std::size_t c = 0; c < infos.size(); ++c) by_name[infos[c].name] = values[c];
+  const double rad = 3.14159265358979323846 / 180;
+  TestPose pose;
+  for (const Joint& j : skeleton.joints) {
+    Eigen::Vector3d t(j.offset[0], j.offset[1], j.offset[2]);
+    Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+    for (Dof d : j.channels) {
+      const char* names[] = {"Xposition", "Yposition", "Zposition",
+                             "Xrotation", "Yrotation", "Zrotation"};
+      const int k = static_cast<int>(d);
+      const double v = by_name.at(j.name + "." + names[k]);
+      if (k < 3) t[k] = v;
+      if (k >= 3)
+        r = r * Eigen::AngleAxisd(v * rad, Eigen::Vector3d::Unit(k - 3)).toRotationMatrix();
+    }
+    pose.local.push_back(r);
+    if (j.parent < 0) {
+      pose.world.push_back(r);
+      pose.position.push_back(t);
+    } else {
+      const std::size_t p = static_cast<std::size_t>(j.parent);
+      pose.position.push_back(pose.position[p] + pose.world[p] * t);
+      pose.world.push_back(pose.world[p] * r);
+    }
+  }
+  return pose;
+}
+
+double TestSideAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const double c = std::clamp(((a.transpose() * b).trace() - 1) / 2, -1.0, 1.0);
+  return std::acos(c) * 180 / 3.14159265358979323846;
+}
+
+}  // namespace keyfit::testing

@@ -1,0 +1,25 @@
+// A test-side forward kinematics, written apart from fit/kinematics.cc (rotation matrices from
+// Eigen's AngleAxis, channels found by name): an independent check of the library's.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "fit/clip.h"
+#include "fit/skeleton.h"
+
+namespace keyfit::testing {
+
+struct TestPose {
+  std::vector<Eigen::Matrix3d> local, world;  // per joint
+  std::vector<Eigen::Vector3d> position;      // world, per joint
+};
+
+// One frame: values in the order of `infos` (channels named "JOINT.Xrotation" etc.).
+TestPose TestSideFk(const Skeleton& skeleton, const std::vector<ChannelInfo>& infos,
+                    const double* values);
+
+// The angle between two rotation matrices, degrees.
+double TestSideAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
+}  // namespace keyfit::testing
