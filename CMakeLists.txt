@@ -48,6 +48,7 @@ add_library(keyfit_fit STATIC
   fit/detail/ceres_polish.cc
   fit/detail/segment.cc
   fit/detail/segment_fitter.cc
+  fit/detail/sincos.cc
   fit/detail/window_solver.cc)
 add_dependencies(keyfit_fit keyfit_layering)
 target_include_directories(keyfit_fit PUBLIC

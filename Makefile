@@ -2,6 +2,7 @@
 #   make demo           install what is missing, build Release, fit/bake/verify the example clip
 #   make test           install what is missing, build, run every test (ctest)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
+#   make test-clients   keyfit's output checked by real clients (Blender), installed when missing
 #   make bench          the benchmarks (Release)
 #   make format         apply .clang-format to every C++ file; make format-check only checks
 
@@ -12,7 +13,7 @@ DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libeigen3-dev libcli11-
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test test-sanitize demo bench format format-check clean
+.PHONY: deps configure build test test-sanitize test-clients demo bench format format-check clean
 
 deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \
@@ -39,6 +40,11 @@ test-sanitize: deps
 	cmake --build $(BUILD)-sanitize -j $(JOBS)
 	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS)
+
+# The clients: Debian's Blender 3.4 (headless, -b), without its recommends.
+test-clients: build
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES=blender
+	tests/clients/run.sh $(BUILD)
 
 demo: build
 	@mkdir -p $(DEMO)

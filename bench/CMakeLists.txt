@@ -2,7 +2,8 @@ find_package(benchmark REQUIRED)
 add_executable(keyfit_bench
   channel_bench.cc
   fit_bench.cc
-  io_bench.cc)
+  io_bench.cc
+  kinematics_bench.cc)
 target_link_libraries(keyfit_bench PRIVATE keyfit benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(keyfit_bench PRIVATE
   KEYFIT_MOCAP="${PROJECT_SOURCE_DIR}/../shared/mocap"

@@ -2,6 +2,7 @@
 """Keys against the lower bound: fits every clip with `keyfit fit`, counts spans (keys - 1 per
 channel, 1 for a one-key channel) and divides by what ../shared/tools/lower_bound.py reports for
 the same tolerances (the fewest spans any piecewise cubic needs, even a discontinuous one).
+The Euler filter is off: the bound is of the file's own channel values.
 
 usage: bench/key_ratio.py [--keyfit build/keyfit] [--rot 0.5] [--pos 0.1] [--cache DIR] [FILE.bvh ...]
 Needs python3-numpy and python3-scipy for lower_bound.py; lower bounds are cached in --cache.
@@ -30,7 +31,8 @@ def lower_bound(path, rot, pos, cache):
 def spans(keyfit, path, rot, pos, extra):
     with tempfile.TemporaryDirectory() as tmp:
         keys = os.path.join(tmp, "k.json")
-        subprocess.run([keyfit, "fit", path, "-o", keys, "-q", "--rotation-tolerance", str(rot),
+        subprocess.run([keyfit, "fit", path, "-o", keys, "-q", "--euler-filter", "off",
+                        "--rotation-tolerance", str(rot),
                         "--position-tolerance", str(pos)] + extra, check=True)
         doc = json.load(open(keys))
         return sum(max(1, len(c["keys"]) - 1) for c in doc["channels"])

@@ -135,6 +135,13 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   if (frame_time > 0 && (resample || src.frame_time_s > 0))
     out << fmt::format(" at {:g} fps", 1.0 / frame_time);
   out << "\n";
+  if (!src.euler_filtered_joints.empty()) {
+    std::string joints;
+    for (const std::string& j : src.euler_filtered_joints)
+      joints += (joints.empty() ? "" : ", ") + j;
+    out << "  note: Euler-filtered before fitting: the rotation channels of " << joints
+        << " hold the source's rotations as other, equivalent triples\n";
+  }
   return kExitOk;
 }
 

@@ -38,14 +38,10 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
                   "0.002m, 0.1in) or plain file units; default 1mm in the file's unit, or 0.06% "
                   "of the skeleton's (or motion's) extent when the unit is unknown")
       ->type_name("LENGTH");
-  const std::map<std::string, RotationError> modes = {{"channel", RotationError::kChannel},
-                                                      {"joint", RotationError::kJoint}};
-  app->add_option("--rotation-error", args->rotation_error,
-                  "channel: --rotation-tolerance bounds each Euler channel; joint: the angle of "
-                  "each joint's rotation against the source's")
-      ->transform(CLI::CheckedTransformer(modes).description(""))
-      ->type_name("channel|joint")
-      ->default_str("channel");
+  AddChoice<RotationError>(app, "--rotation-error", &args->rotation_error,
+                           {{"channel", RotationError::kChannel}, {"joint", RotationError::kJoint}},
+                           "channel: --rotation-tolerance bounds each Euler channel; joint: the "
+                           "angle of each joint's rotation against the source's");
   app->add_option("--world-tolerance", args->world,
                   "Largest distance allowed between a fitted and a source joint or End Site in "
                   "world space, at every frame: a length (1mm, 0.5cm, 0.002m) or file units")
@@ -130,6 +126,19 @@ void PrintSummary(std::ostream& out, const std::string& name, const FileReport& 
       r.channels.size(), r.frames, keys,
       samples ? 100.0 * static_cast<double>(keys) / static_cast<double>(samples) : 0.0, worst_text,
       joints, verdict, seconds >= 0 ? fmt::format(", {:.3f} s", seconds) : std::string());
+}
+
+void PrintNotes(std::ostream& out, const FileReport& f) {
+  if (f.length_unit.empty() && f.position_note != "given")
+    out << "  note: length unit " << f.unit_reason << "; position tolerance " << f.position_note
+        << "\n";
+  if (f.euler_filter && !f.filtered.empty()) {
+    std::string joints;
+    for (const auto& [name, frames] : f.filtered)
+      joints += fmt::format("{}{} ({} frames)", joints.empty() ? "" : ", ", name, frames);
+    out << "  note: Euler filter flipped the triples of " << f.filtered.size()
+        << " joints: " << joints << "; their channels are compared with the filtered source\n";
+  }
 }
 
 void PrintWorstChannels(std::ostream& out, const FitReport& r, std::size_t count) {

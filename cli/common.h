@@ -4,8 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <cstddef>
 #include <iosfwd>
+#include <map>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fit/measure.h"
@@ -30,6 +32,24 @@ class UsageError : public std::runtime_error {
 
 // A CLI11 check for a number that must be greater than 0 (and finite), saying so.
 extern const CLI::Validator kGreaterThanZero;
+
+// An option that takes one of the names of `choices` (CLI11's checked transformer), shown in the
+// help as name|name=default.
+template <class T>
+CLI::Option* AddChoice(CLI::App* app, const std::string& name, T* value,
+                       const std::vector<std::pair<std::string, T>>& choices,
+                       const std::string& help) {
+  std::map<std::string, T> map(choices.begin(), choices.end());
+  std::string names, fallback;
+  for (const auto& [text, v] : choices) {
+    names += (names.empty() ? "" : "|") + text;
+    if (v == *value) fallback = text;
+  }
+  return app->add_option(name, *value, help)
+      ->transform(CLI::CheckedTransformer(map).description(""))
+      ->type_name(names)
+      ->default_str(fallback);
+}
 
 enum class RotationError { kChannel, kJoint };
 
@@ -65,6 +85,9 @@ struct FileReport {
 // skeleton the worst joint angle and world distance; time (if >= 0).
 void PrintSummary(std::ostream& out, const std::string& name, const FileReport& file,
                   double seconds);
+// Notes a reader of the summary needs: an unknown length unit (and what the position tolerance
+// became), the Euler filter's flips. Nothing when there is nothing to say.
+void PrintNotes(std::ostream& out, const FileReport& file);
 // The `count` worst channels, worst first (by error / tolerance).
 void PrintWorstChannels(std::ostream& out, const FitReport& report, std::size_t count);
 

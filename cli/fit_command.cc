@@ -41,34 +41,22 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
-  const std::map<std::string, KeyMode> key_modes = {{"per-channel", KeyMode::kPerChannel},
-                                                    {"per-joint", KeyMode::kPerJoint}};
-  cmd->add_option("--keys", args->keys,
-                  "per-channel: each channel its own key times; per-joint: the channels of a "
-                  "joint share key times")
-      ->transform(CLI::CheckedTransformer(key_modes).description(""))
-      ->type_name("per-channel|per-joint")
-      ->default_str("per-channel");
-  const std::map<std::string, TangentMode> tangent_modes = {{"broken", TangentMode::kBroken},
-                                                            {"smooth", TangentMode::kSmooth}};
-  cmd->add_option("--tangents", args->tangents,
-                  "broken: in and out slopes fitted apart (continuous value); smooth: one slope "
-                  "per key (continuous slope too, more keys)")
-      ->transform(CLI::CheckedTransformer(tangent_modes).description(""))
-      ->type_name("broken|smooth")
-      ->default_str("broken");
+  AddChoice<KeyMode>(cmd, "--keys", &args->keys,
+                     {{"per-channel", KeyMode::kPerChannel}, {"per-joint", KeyMode::kPerJoint}},
+                     "per-channel: each channel its own key times; per-joint: the channels of a "
+                     "joint share key times");
+  AddChoice<TangentMode>(cmd, "--tangents", &args->tangents,
+                         {{"broken", TangentMode::kBroken}, {"smooth", TangentMode::kSmooth}},
+                         "broken: in and out slopes fitted apart (continuous value); smooth: one "
+                         "slope per key (continuous slope too, more keys)");
   cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
-  cmd->add_option(
-         "--euler-filter", args->euler_filter,
-         "on: before fitting, replace each joint's Euler triple by the equivalent one "
-         "nearest the previous frame's (needs a skeleton); off: fit the values as they are")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, bool>{{"on", true}, {"off", false}})
-                      .description(""))
-      ->type_name("on|off")
-      ->default_str("on");
+  AddChoice<bool>(cmd, "--euler-filter", &args->euler_filter, {{"on", true}, {"off", false}},
+                  "on: before fitting, replace each joint's Euler triple by the equivalent one "
+                  "nearest the previous frame's (needs a skeleton); off: fit the values as they "
+                  "are");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");
   cmd->add_flag("--no-polish", args->no_polish,
                 "Skip the joint least-squares pass (step 5): a little faster, same keys");
@@ -195,6 +183,7 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!args.quiet) {
       PrintSummary(out, input, fr, fr.report.fit_seconds);
+      PrintNotes(out, fr);
       PrintWorstChannels(out, fr.report, 5);
     }
     reports.push_back(std::move(fr));

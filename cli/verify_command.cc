@@ -77,6 +77,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   const bool within = fr.report.within();
   if (!args.quiet || !within) {
     PrintSummary(within ? out : err, args.keys, fr, -1.0);
+    PrintNotes(within ? out : err, fr);
     PrintWorstChannels(within ? out : err, fr.report, 5);
   }
   if (!args.report.empty()) {

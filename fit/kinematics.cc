@@ -4,12 +4,11 @@
 #include <map>
 #include <utility>
 
+#include "fit/detail/sincos.h"
 #include "fit/error.h"
 
 namespace keyfit {
 namespace {
-
-constexpr double kHalfDegree = 3.14159265358979323846 / 360.0;  // radians per degree, halved
 
 int PositionAxis(Dof d) {
   return d == Dof::kXPosition ? 0 : d == Dof::kYPosition ? 1 : d == Dof::kZPosition ? 2 : -1;
@@ -18,11 +17,21 @@ int RotationAxis(Dof d) {
   return d == Dof::kXRotation ? 0 : d == Dof::kYRotation ? 1 : d == Dof::kZRotation ? 2 : -1;
 }
 
-// The rotation of `deg` degrees about one axis, as a quaternion.
-Eigen::Quaterniond AxisRotation(int axis, double deg) noexcept {
-  const double h = deg * kHalfDegree;
-  const double s = std::sin(h), c = std::cos(h);
+// The rotation about one axis whose half angle has sine s and cosine c, as a quaternion.
+Eigen::Quaterniond AxisRotation(int axis, double s, double c) noexcept {
   return Eigen::Quaterniond(c, axis == 0 ? s : 0, axis == 1 ? s : 0, axis == 2 ? s : 0);
+}
+
+// The product of a joint's axis rotations, in listed order, from their half-angle sines and
+// cosines.
+Eigen::Quaterniond Compose(const JointBinding& b, const double* s, const double* c) noexcept {
+  if (b.rotations == 0) return Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond q = AxisRotation(b.axis[0], s[0], c[0]);
+  for (int r = 1; r < b.rotations; ++r) {
+    const std::size_t i = static_cast<std::size_t>(r);
+    q = q * AxisRotation(b.axis[i], s[i], c[i]);
+  }
+  return q;
 }
 
 }  // namespace
@@ -52,30 +61,41 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
         b.rotation[static_cast<std::size_t>(b.rotations)] = it->second;
         b.axis[static_cast<std::size_t>(b.rotations)] = a;
         ++b.rotations;
+        rotation_channels_.push_back(it->second);
       }
     }
   }
 }
 
+PoseScratch::PoseScratch(const Rig& rig)
+    : degrees_(rig.rotation_channels()),
+      sin_(rig.rotation_channels()),
+      cos_(rig.rotation_channels()) {}
+
 Eigen::Quaterniond Rig::LocalRotation(std::size_t j, const double* values) const noexcept {
   const JointBinding& b = bindings_[j];
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  for (int r = 0; r < b.rotations; ++r) {
-    const std::size_t i = static_cast<std::size_t>(r);
-    q = q * AxisRotation(b.axis[i], values[b.rotation[i]]);
-  }
-  return q;
+  double deg[3], sin[3], cos[3];
+  for (int r = 0; r < b.rotations; ++r) deg[r] = values[b.rotation[static_cast<std::size_t>(r)]];
+  detail::SinCosHalfDegrees(deg, sin, cos, static_cast<std::size_t>(b.rotations));
+  return Compose(b, sin, cos);
 }
 
-void Rig::Pose(const double* values, Eigen::Quaterniond* world_rotation,
-               Eigen::Vector3d* world_position) const noexcept {
+void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
+               Eigen::Vector3d* world_position, Eigen::Quaterniond* local_rotation) const noexcept {
+  // Every rotation channel's half-angle sine and cosine in one vectorized pass, then the joints.
+  const std::size_t n = rotation_channels_.size();
+  for (std::size_t i = 0; i < n; ++i) scratch.degrees_[i] = values[rotation_channels_[i]];
+  detail::SinCosHalfDegrees(scratch.degrees_.data(), scratch.sin_.data(), scratch.cos_.data(), n);
+  std::size_t next = 0;
   for (std::size_t j = 0; j < bindings_.size(); ++j) {
     const JointBinding& b = bindings_[j];
     Eigen::Vector3d t = offsets_[j];
     for (int a = 0; a < 3; ++a)
       if (b.position[static_cast<std::size_t>(a)] >= 0)
         t[a] = values[b.position[static_cast<std::size_t>(a)]];
-    const Eigen::Quaterniond local = LocalRotation(j, values);
+    const Eigen::Quaterniond local = Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
+    next += static_cast<std::size_t>(b.rotations);
+    if (local_rotation) local_rotation[j] = local;
     const int p = skeleton_.joints[j].parent;
     if (p < 0) {
       world_rotation[j] = local;
@@ -94,8 +114,10 @@ WorldPositions WorldPositionsOf(const Rig& rig, const double* values, std::size_
   out.joints = rig.joints();
   out.positions.resize(frames * out.joints);
   std::vector<Eigen::Quaterniond> rotations(out.joints);
+  PoseScratch scratch(rig);
   for (std::size_t f = 0; f < frames; ++f)
-    rig.Pose(values + f * channels, rotations.data(), out.positions.data() + f * out.joints);
+    rig.Pose(values + f * channels, scratch, rotations.data(),
+             out.positions.data() + f * out.joints);
   return out;
 }
 

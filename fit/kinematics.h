@@ -28,6 +28,18 @@ struct JointBinding {
   int rotations = 0;                        // how many of rotation[] are used
 };
 
+class Rig;
+
+// Scratch space for Rig::Pose, sized for one rig: reusing it makes Pose allocation-free.
+class PoseScratch {
+ public:
+  explicit PoseScratch(const Rig& rig);
+
+ private:
+  friend class Rig;
+  std::vector<double> degrees_, sin_, cos_;
+};
+
 // A skeleton bound to a channel list: which channel drives which DOF of which joint.
 class Rig {
  public:
@@ -45,15 +57,19 @@ class Rig {
 
   // The local rotation of a joint from one frame's channel values (degrees).
   Eigen::Quaterniond LocalRotation(std::size_t joint, const double* values) const noexcept;
-  // Every joint's and End Site's world rotation and position for one frame of channel values
-  // (in the order of the channel list the rig was bound to). No allocation.
-  void Pose(const double* values, Eigen::Quaterniond* world_rotation,
-            Eigen::Vector3d* world_position) const noexcept;
+  // Every joint's and End Site's world rotation and position, and (when local_rotation is not
+  // null) local rotation, for one frame of channel values in the order of the channel list the
+  // rig was bound to. `scratch` must be made for this rig. No allocation.
+  void Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
+            Eigen::Vector3d* world_position,
+            Eigen::Quaterniond* local_rotation = nullptr) const noexcept;
+  std::size_t rotation_channels() const noexcept { return rotation_channels_.size(); }
 
  private:
   Skeleton skeleton_;
   std::vector<JointBinding> bindings_;
   std::vector<Eigen::Vector3d> offsets_;
+  std::vector<int> rotation_channels_;  // every joint's, in joint order then listed order
 };
 
 // World positions of every joint for every frame: frames x joints, frame-major.

@@ -131,14 +131,15 @@ std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, 
     r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
     r.distance_tolerance = distance_tolerance;
   }
-  std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J);
+  std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), local_a(J), local_b(J);
   std::vector<Eigen::Vector3d> pos_a(J), pos_b(J);
+  PoseScratch scratch(rig);
   for (std::size_t f = 0; f < source.frames(); ++f) {
     const double t = source.times_s[f];
     const double* src = source.values.data() + f * n;
     const double* fit = fitted.data() + f * n;
-    rig.Pose(src, rot_a.data(), pos_a.data());
-    rig.Pose(fit, rot_b.data(), pos_b.data());
+    rig.Pose(src, scratch, rot_a.data(), pos_a.data(), local_a.data());
+    rig.Pose(fit, scratch, rot_b.data(), pos_b.data(), local_b.data());
     for (std::size_t j = 0; j < J; ++j) {
       JointReport& r = out[j];
       const double d = (pos_b[j] - pos_a[j]).norm();
@@ -147,7 +148,7 @@ std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, 
         r.max_distance_time_s = t;
       }
       if (r.rotates) {
-        const double a = AngleBetweenDeg(rig.LocalRotation(j, src), rig.LocalRotation(j, fit));
+        const double a = AngleBetweenDeg(local_a[j], local_b[j]);
         if (!(a <= r.max_angle_deg)) {
           r.max_angle_deg = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
           r.max_angle_time_s = t;

@@ -11,6 +11,7 @@ add_executable(keyfit_tests
   fit/measure_test.cc
   fit/window_solver_test.cc
   fit/readme_example_test.cc
+  fit/sincos_test.cc
   fit/skeletal_fit_test.cc
   fit/tolerance_test.cc
   fit/units_test.cc

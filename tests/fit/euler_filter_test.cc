@@ -6,6 +6,7 @@
 #include <random>
 #include <string>
 
+#include "fit/fitter.h"
 #include "test_kinematics.h"
 #include "test_util.h"
 
@@ -86,6 +87,30 @@ TEST(EulerFilterTest, FlipsAndWrapsBecomeContinuousCurvesOfTheSameRotations) {
       EXPECT_GT(worst_source_step, 170);  // the source jumps ...
       EXPECT_LT(worst_step, 12);          // ... the filtered curves do not
     }
+  }
+}
+
+std::size_t JumpKeys(const Clip& clip) {
+  std::size_t n = 0;
+  for (const Channel& c : clip.channels)
+    for (const Keyframe& k : c.keys()) n += k.has_jump;
+  return n;
+}
+
+// Flips fitted as they are become jump keys (and many keys); filtered, none, and far fewer keys.
+TEST(EulerFilterTest, FlipsNoLongerBecomeJumpKeys) {
+  for (const std::string order : {"XYZ", "ZXY", "YZX"}) {
+    FlippyClip c = MakeFlippy(order, 7);
+    FitOptions o;
+    o.threads = 1;
+    const Clip raw = FitClip(c.samples, o);
+    const Rig rig(c.skeleton, c.samples.infos);
+    ApplyEulerFilter(rig, &c.samples);
+    const Clip filtered = FitClip(c.samples, o);
+    SCOPED_TRACE(order);
+    EXPECT_GT(JumpKeys(raw), 20u);
+    EXPECT_EQ(JumpKeys(filtered), 0u);
+    EXPECT_LT(filtered.KeyCount() * 3, raw.KeyCount());
   }
 }
 

@@ -62,7 +62,8 @@ struct Posed {
 Posed PoseOf(const Chain& c, const std::vector<double>& values) {
   const Rig rig(c.skeleton, c.infos);
   Posed p{std::vector<Eigen::Quaterniond>(3), std::vector<Eigen::Vector3d>(3)};
-  rig.Pose(values.data(), p.rotation.data(), p.position.data());
+  PoseScratch scratch(rig);
+  rig.Pose(values.data(), scratch, p.rotation.data(), p.position.data());
   return p;
 }
 
