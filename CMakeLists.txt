@@ -39,6 +39,7 @@ add_library(keyfit_fit STATIC
   fit/fitter.cc
   fit/kinematics.cc
   fit/measure.cc
+  fit/playback.cc
   fit/samples.cc
   fit/skeleton.cc
   fit/tolerance.cc

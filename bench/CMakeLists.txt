@@ -4,7 +4,9 @@ add_executable(keyfit_bench
   fit_bench.cc
   io_bench.cc
   kinematics_bench.cc)
-target_link_libraries(keyfit_bench PRIVATE keyfit benchmark::benchmark benchmark::benchmark_main)
+find_package(TBB REQUIRED)
+target_link_libraries(keyfit_bench PRIVATE keyfit benchmark::benchmark benchmark::benchmark_main
+  TBB::tbb)
 target_compile_definitions(keyfit_bench PRIVATE
   KEYFIT_MOCAP="${PROJECT_SOURCE_DIR}/../shared/mocap"
   KEYFIT_TESTDATA="${PROJECT_SOURCE_DIR}/testdata")

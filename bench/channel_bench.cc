@@ -1,9 +1,11 @@
 // Channel and clip playback. Items are channel-samples.
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
 
 #include <random>
 
 #include "fit/clip.h"
+#include "fit/playback.h"
 
 namespace keyfit {
 namespace {
@@ -102,6 +104,114 @@ void BM_DensePosePlayback(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));
 }
 BENCHMARK(BM_DensePosePlayback);
+
+// The dense copy into a PoseArray: like with like for BM_ClipBakeSequential.
+void BM_DenseCopyToPoseArray(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PoseArray poses = Bake(fx.clip, fx.frame_time, fx.frames);
+  PoseArray out(fx.frames, fx.clip.size(), fx.frame_time);
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    for (std::size_t f = 0; f < poses.frames(); ++f)
+      poses.CopyFrame(f, out.Frame(f), out.channels());
+    benchmark::DoNotOptimize(out.values().data());
+    benchmark::ClobberMemory();
+    samples += poses.frames() * poses.channels();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_DenseCopyToPoseArray);
+
+// The playback form, each frame into one caller-owned Pose: like with like for
+// BM_DensePosePlayback.
+void BM_ClipPlaybackSequential(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PlaybackClip form(fx.clip);
+  PlaybackContext ctx(form);
+  Pose pose;
+  pose.values.resize(fx.clip.size());
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    ctx.Seek(0);
+    for (std::size_t f = 0; f < fx.frames; ++f) {
+      ctx.Evaluate(static_cast<double>(f) * fx.frame_time, pose.values.data(), pose.values.size());
+      benchmark::DoNotOptimize(pose.values.data());
+      benchmark::ClobberMemory();
+    }
+    samples += fx.frames * fx.clip.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_ClipPlaybackSequential);
+
+void BM_ClipPlaybackBackward(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PlaybackClip form(fx.clip);
+  PlaybackContext ctx(form);
+  Pose pose;
+  pose.values.resize(fx.clip.size());
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    for (std::size_t f = fx.frames; f-- > 0;) {
+      ctx.Evaluate(static_cast<double>(f) * fx.frame_time, pose.values.data(), pose.values.size());
+      benchmark::DoNotOptimize(pose.values.data());
+      benchmark::ClobberMemory();
+    }
+    samples += fx.frames * fx.clip.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_ClipPlaybackBackward);
+
+// Random times: every frame a seek (items: channel-samples).
+void BM_ClipPlaybackSeek(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PlaybackClip form(fx.clip);
+  PlaybackContext ctx(form);
+  Pose pose;
+  pose.values.resize(fx.clip.size());
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, static_cast<double>(fx.frames) * fx.frame_time);
+  std::vector<double> times(4096);
+  for (double& t : times) t = u(rng);
+  std::size_t samples = 0, i = 0;
+  for (auto _ : state) {
+    ctx.Seek(times[i++ % times.size()]);
+    ctx.Evaluate(times[i % times.size()] - 1e-9, pose.values.data(), pose.values.size());
+    benchmark::DoNotOptimize(pose.values.data());
+    samples += fx.clip.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_ClipPlaybackSeek);
+
+// A crowd: 1,000 clips of 60 channels, each with its own context, played forwards in parallel
+// (TBB, all cores); items: channel-samples.
+void BM_PlaybackCrowd(benchmark::State& state) {
+  std::mt19937_64 rng(11);
+  std::vector<PlaybackClip> forms;
+  for (int i = 0; i < 1000; ++i) {
+    Clip clip;
+    for (int c = 0; c < 60; ++c) clip.channels.push_back(MakeChannel(rng, 100, 0.1));
+    clip.infos.resize(60);
+    forms.emplace_back(clip);
+  }
+  std::vector<PlaybackContext> contexts(forms.size());
+  for (std::size_t i = 0; i < forms.size(); ++i) contexts[i].Bind(forms[i]);
+  std::vector<double> poses(forms.size() * 60);
+  std::size_t samples = 0;
+  double t = 0;
+  for (auto _ : state) {
+    tbb::parallel_for(std::size_t{0}, forms.size(),
+                      [&](std::size_t i) { contexts[i].Evaluate(t, poses.data() + 60 * i, 60); });
+    benchmark::DoNotOptimize(poses.data());
+    t += 1.0 / 120;
+    if (t > 9) t = 0;
+    samples += forms.size() * 60;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_PlaybackCrowd)->UseRealTime();
 
 }  // namespace
 }  // namespace keyfit

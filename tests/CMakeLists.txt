@@ -10,6 +10,7 @@ add_executable(keyfit_tests
   fit/least_squares_oracle.cc
   fit/measure_test.cc
   fit/window_solver_test.cc
+  fit/playback_test.cc
   fit/readme_example_test.cc
   fit/sincos_test.cc
   fit/skeletal_fit_test.cc
