@@ -3,6 +3,7 @@
 #   make test           install what is missing, build, run every test (ctest)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
 #   make test-clients   keyfit's output checked by real clients (Blender), installed when missing
+#   make fuzz           each reader's libFuzzer harness for FUZZ_SECONDS (clang-14, installed when missing)
 #   make bench          the benchmarks (Release)
 #   make format         apply .clang-format to every C++ file; make format-check only checks
 
@@ -13,7 +14,7 @@ DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libeigen3-dev libcli11-
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test test-sanitize test-clients demo bench format format-check clean
+.PHONY: deps configure build test test-sanitize test-clients fuzz demo bench format format-check clean
 
 deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \
@@ -46,6 +47,14 @@ test-clients: build
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES=blender
 	tests/clients/run.sh $(BUILD)
 
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="clang-14 libclang-rt-14-dev"
+	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DKEYFIT_FUZZ=ON -DKEYFIT_BUILD_TESTS=OFF -DKEYFIT_BUILD_BENCH=OFF
+	cmake --build $(BUILD)-fuzz -j $(JOBS) --target keyfit_fuzz_bvh keyfit_fuzz_csv keyfit_fuzz_keyfile
+	tests/fuzz/run.sh $(BUILD)-fuzz $(FUZZ_SECONDS)
+
 demo: build
 	@mkdir -p $(DEMO)
 	$(BUILD)/keyfit info testdata/walk.bvh
@@ -68,4 +77,4 @@ format-check:
 	git ls-files '*.cc' '*.h' | xargs clang-format --dry-run -Werror
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-sanitize out
+	rm -rf $(BUILD) $(BUILD)-sanitize $(BUILD)-fuzz out

@@ -48,3 +48,14 @@ set_tests_properties(layering_check_fails_on_fit_including_io PROPERTIES
   WILL_FAIL TRUE)
 add_test(NAME layering_check_passes_on_the_project COMMAND ${CMAKE_COMMAND}
   -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
+
+# Every fuzzing input kept (the test files as seeds, tests/fuzz/corpus, every crash once found in
+# tests/fuzz/regressions) replayed through each reader's harness: under the sanitizers in
+# make test-sanitize.
+add_executable(keyfit_fuzz_replay fuzz/fuzz_targets.cc fuzz/replay.cc)
+target_link_libraries(keyfit_fuzz_replay PRIVATE keyfit)
+foreach(reader bvh csv keyfile)
+  add_test(NAME fuzz_replay_${reader} COMMAND keyfit_fuzz_replay ${reader}
+    ${PROJECT_SOURCE_DIR}/testdata ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader}
+    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${reader})
+endforeach()
