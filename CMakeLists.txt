@@ -65,6 +65,7 @@ target_compile_options(keyfit_fit PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_fit PRIVATE Ceres::ceres TBB::tbb PUBLIC Eigen3::Eigen)
 
 add_library(keyfit_io STATIC
+  io/asf.cc
   io/atomic_file.cc
   io/bvh.cc
   io/csv.cc
@@ -92,7 +93,7 @@ if(KEYFIT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(KEYFIT_FUZZ)
-  foreach(reader bvh csv keyfile)
+  foreach(reader bvh csv asf amc keyfile)
     string(TOUPPER ${reader} upper)
     add_executable(keyfit_fuzz_${reader} tests/fuzz/fuzz_targets.cc)
     target_compile_definitions(keyfit_fuzz_${reader} PRIVATE KEYFIT_FUZZ_${upper})

@@ -98,6 +98,12 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
           << ": no skeleton in the keyframe file (its source was not a BVH); bake to .csv\n";
       return kExitUsage;
     }
+    for (const Joint& j : src.skeleton.joints)
+      if (j.has_axis()) {
+        err << "keyfit bake: " << args.input << ": joint '" << j.name
+            << "' has an axis frame (an ASF source), which BVH cannot hold; bake to .csv\n";
+        return kExitUsage;
+      }
     std::unordered_map<std::string, std::size_t> by_name;
     for (std::size_t c = 0; c < file.clip.size(); ++c) by_name.emplace(file.clip.infos[c].name, c);
     for (const ChannelInfo& info : BvhChannelInfos(src.skeleton)) {

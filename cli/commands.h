@@ -53,6 +53,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err);
 struct InfoArgs {
   std::string input;
   double frame_time_s = 0;
+  std::string skeleton;  // the ASF of an AMC
 };
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
 int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);

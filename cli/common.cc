@@ -9,6 +9,7 @@
 #include <ostream>
 
 #include "fit/error.h"
+#include "io/asf.h"
 
 namespace keyfit::cli {
 
@@ -52,9 +53,9 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
       ->check(CLI::IsMember({"m", "cm", "mm", "in"}).description(""))
       ->type_name("m|cm|mm|in");
   app->add_option("--skeleton", args->skeleton,
-                  "A BVH whose skeleton a CSV's channels drive (matched by name), for joint and "
-                  "world errors")
-      ->type_name("FILE.bvh");
+                  "The ASF of an AMC input, or a BVH (or ASF) whose skeleton a CSV's channels "
+                  "drive (matched by name), for joint and world errors")
+      ->type_name("FILE.bvh|FILE.asf");
   app->add_option("--tolerance", args->overrides,
                   "PATTERN=VALUE: tolerance for channels whose name matches the glob (* and ?), "
                   "in the channel's unit; repeatable, the last match wins")
@@ -62,9 +63,31 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
 }
 
 void AddFrameTimeOption(CLI::App* app, double* frame_time_s) {
-  app->add_option("--frame-time", *frame_time_s,
-                  "Seconds between rows, for a CSV without a time column")
-      ->check(kGreaterThanZero);
+  auto* seconds = app->add_option("--frame-time", *frame_time_s,
+                                  "Seconds between rows of a CSV without a time column, or between "
+                                  "frames of an AMC (default 1/120)")
+                      ->check(kGreaterThanZero);
+  app->add_option_function<double>(
+         "--fps", [frame_time_s](double fps) { *frame_time_s = 1.0 / fps; },
+         "Frames per second, in place of --frame-time (an AMC stores none: 120 by default)")
+      ->check(kGreaterThanZero)
+      ->excludes(seconds);
+}
+
+bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
+
+SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
+                      std::string* note) {
+  if (!HasExtension(path, ".amc")) return ReadSampled(path, frame_time_s);
+  if (asf.empty())
+    throw UsageError(
+        "an AMC needs its ASF: give it before the AMC (keyfit fit subject.asf "
+        "trial.amc) or with --skeleton subject.asf");
+  if (!(frame_time_s > 0)) {
+    frame_time_s = 1.0 / 120;
+    if (note) *note = "the AMC stores no frame rate: 120 fps assumed (CMU's; --fps to change)";
+  }
+  return ReadAmc(path, ReadAsf(asf), frame_time_s);
 }
 
 namespace {
@@ -129,6 +152,7 @@ void PrintSummary(std::ostream& out, const std::string& name, const FileReport& 
 }
 
 void PrintNotes(std::ostream& out, const FileReport& f) {
+  if (!f.input_note.empty()) out << "  note: " << f.input_note << "\n";
   if (f.length_unit.empty() && f.position_note != "given")
     out << "  note: length unit " << f.unit_reason << "; position tolerance " << f.position_note
         << "\n";
@@ -217,6 +241,7 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                      {"reason", f.unit_reason}};
     if (f.mm_per_unit > 0) file["units"]["mm_per_unit"] = f.mm_per_unit;
     file["position_tolerance"] = f.position_note;
+    if (!f.input_note.empty()) file["input_note"] = f.input_note;
     json bounds = json::object();
     if (f.joint_angle_bound_deg > 0) bounds["joint_angle_deg"] = f.joint_angle_bound_deg;
     if (f.world_bound > 0) bounds["world_distance"] = f.world_bound;

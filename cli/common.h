@@ -12,6 +12,7 @@
 
 #include "fit/measure.h"
 #include "fit/tolerance.h"
+#include "io/sampled.h"
 
 namespace keyfit::cli {
 
@@ -66,8 +67,16 @@ struct ToleranceArgs {
   std::string skeleton;  // a BVH whose skeleton a CSV's channels drive
 };
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args);
-// --frame-time SECONDS, for a CSV without a time column.
+// --frame-time SECONDS and --fps F: the sampling of a CSV without a time column, or of an AMC
+// (which stores none; CMU's is 120 fps, the default).
 void AddFrameTimeOption(CLI::App* app, double* frame_time_s);
+
+// Reads a sampled input: BVH, CSV, or an AMC with the ASF `asf` (its skeleton; "" when none was
+// given, which is a UsageError for an AMC). frame_time_s: as AddFrameTimeOption sets it (0: none
+// given). Sets *note when it had to assume something (an AMC's 120 fps).
+SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
+                      std::string* note);
+bool IsAsfPath(const std::string& path);
 
 struct FileReport {
   std::string input, output;
@@ -79,6 +88,7 @@ struct FileReport {
   bool euler_filter = false;
   std::vector<std::pair<std::string, std::size_t>> filtered;  // joint, frames flipped
   double joint_angle_bound_deg = 0, world_bound = 0;          // 0: none (world: file units)
+  std::string input_note;                                     // what reading had to assume
 };
 
 // One line per file: channels, frames, keys, worst channel error against tolerance, and with a

@@ -63,9 +63,28 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   return cmd;
 }
 
-int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
+int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
   FitOptions options;
   std::vector<std::string> outputs;
+  // An ASF among the inputs is the skeleton of the AMCs after it.
+  FitArgs args = given;
+  std::vector<std::string> asf_of;
+  {
+    std::string asf = IsAsfPath(given.tolerance.skeleton) ? given.tolerance.skeleton : "";
+    args.inputs.clear();
+    for (const std::string& in : given.inputs) {
+      if (IsAsfPath(in)) {
+        asf = in;
+        continue;
+      }
+      args.inputs.push_back(in);
+      asf_of.push_back(asf);
+    }
+    if (args.inputs.empty()) {
+      err << "keyfit fit: an ASF alone has no motion: give its AMC after it\n";
+      return kExitUsage;
+    }
+  }
   try {
     CheckToleranceArgs(args.tolerance);
     if (args.inputs.size() == 1 && !fs::is_directory(args.output)) {
@@ -113,11 +132,12 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
                                   : input;
     const auto start = std::chrono::steady_clock::now();
     SampledFile file;
+    std::string input_note;
     PreparedFile prepared;
     Clip clip;
     std::vector<double> tolerances;  // per channel, what the fit promises
     try {
-      file = ReadSampled(input, args.frame_time_s);
+      file = ReadInput(input, args.frame_time_s, asf_of[i], &input_note);
       prepared = PrepareFile(args.tolerance, file, args.euler_filter);
       options.tolerance = prepared.tolerance;
       options.progress = [&](std::size_t done, std::size_t total) {
@@ -158,6 +178,7 @@ int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err) {
     for (const auto& j : prepared.filter.joints)
       keys.source.euler_filtered_joints.push_back(j.name);
     FileReport fr = DescribeFile(input, outputs[i], prepared);
+    fr.input_note = input_note;
     try {
       // The promise is checked on the file as written, read back, before it replaces OUT.
       WriteKeyFile(outputs[i], keys, args.inputs, [&](const std::string& temporary) {

@@ -6,12 +6,17 @@
 
 #include "cli/commands.h"
 #include "fit/units.h"
+#include "io/asf.h"
 #include "io/error.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
 namespace keyfit::cli {
 namespace {
+
+const char* FormatName(SampleFormat f) {
+  return f == SampleFormat::kBvh ? "BVH" : f == SampleFormat::kAmc ? "ASF/AMC" : "CSV";
+}
 
 std::string Rate(double frame_time) {
   return frame_time > 0 ? fmt::format("{:g} s ({:.6g} fps)", frame_time, 1.0 / frame_time)
@@ -49,7 +54,7 @@ void PrintSampled(std::ostream& out, const SampledFile& file) {
   const Samples& s = file.samples;
   std::size_t rotations = 0;
   for (const ChannelInfo& i : s.infos) rotations += i.is_angle();
-  out << "format: " << (file.format == SampleFormat::kBvh ? "BVH" : "CSV") << "\n";
+  out << "format: " << FormatName(file.format) << "\n";
   if (!file.skeleton.empty()) PrintSkeleton(out, file.skeleton);
   out << fmt::format("channels: {} ({} rotation, {} other)\n", s.channels(), rotations,
                      s.channels() - rotations);
@@ -64,8 +69,7 @@ void PrintKeyFile(std::ostream& out, const KeyFile& f) {
   const SourceInfo& src = f.source;
   out << fmt::format("format: keyfit keyframe file, version {}\n", kKeyFileVersion);
   out << fmt::format("source: {} ({}), {} frames, frame time {}\n", src.file,
-                     src.format == SampleFormat::kBvh ? "BVH" : "CSV", src.frame_count,
-                     Rate(src.frame_time_s));
+                     FormatName(src.format), src.frame_count, Rate(src.frame_time_s));
   if (!src.skeleton.empty()) PrintSkeleton(out, src.skeleton);
   if (!src.length_unit.empty()) out << "fitted with length unit: " << src.length_unit << "\n";
   if (src.euler_filter) {
@@ -97,6 +101,7 @@ CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
       "info", "Describe a BVH, CSV or keyframe file: joints, channels, frames, rates, keys");
   cmd->add_option("FILE", args->input, "A .bvh, .csv or .json (keyframe) file")->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
+  cmd->add_option("--skeleton", args->skeleton, "The ASF of an AMC")->type_name("FILE.asf");
   return cmd;
 }
 
@@ -104,9 +109,20 @@ int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err) {
   try {
     if (IsKeyFilePath(args.input)) {
       PrintKeyFile(out, ReadKeyFile(args.input));
+    } else if (IsAsfPath(args.input)) {
+      const AsfSkeleton asf = ReadAsf(args.input);
+      out << "format: ASF\n";
+      PrintSkeleton(out, asf.skeleton);
+      out << fmt::format("channels: {} (an AMC of this skeleton has these per frame)\n",
+                         asf.channels.size());
     } else {
-      PrintSampled(out, ReadSampled(args.input, args.frame_time_s));
+      std::string note;
+      PrintSampled(out, ReadInput(args.input, args.frame_time_s, args.skeleton, &note));
+      if (!note.empty()) out << "note: " << note << "\n";
     }
+  } catch (const UsageError& e) {
+    err << "keyfit info: " << args.input << ": " << e.what() << "\n";
+    return kExitUsage;
   } catch (const Error& e) {  // ParseError, IoError: they name the file
     err << e.what() << "\n";
     return kExitBadInput;

@@ -8,6 +8,7 @@
 
 #include "fit/error.h"
 #include "fit/measure.h"
+#include "io/asf.h"
 #include "io/bvh.h"
 
 namespace keyfit::cli {
@@ -82,7 +83,9 @@ PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, boo
   PreparedFile p;
   p.samples = file.samples;
   p.skeleton = file.skeleton;
-  if (!args.skeleton.empty()) p.skeleton = ReadBvh(args.skeleton).skeleton;
+  if (!args.skeleton.empty() && file.format != SampleFormat::kAmc)
+    p.skeleton = HasExtension(args.skeleton, ".asf") ? ReadAsf(args.skeleton).skeleton
+                                                     : ReadBvh(args.skeleton).skeleton;
   if (!p.skeleton.empty()) {
     try {
       p.rig.emplace(p.skeleton, p.samples.infos);

@@ -36,7 +36,10 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   }
   FileReport fr;
   try {
-    SampledFile source = ReadSampled(args.input, args.frame_time_s);
+    std::string input_note;
+    SampledFile source =
+        ReadInput(args.input, args.frame_time_s,
+                  IsAsfPath(args.tolerance.skeleton) ? args.tolerance.skeleton : "", &input_note);
     KeyFile keys;
     if (IsKeyFilePath(args.keys)) {
       keys = ReadKeyFile(args.keys);
@@ -63,6 +66,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
                                ? prepared.caps[c]
                                : prepared.tolerance.For(prepared.samples.infos[c]));
     fr = DescribeFile(args.input, "", prepared);
+    fr.input_note = input_note;
     fr.report = MeasureAll(keys.clip, prepared, tolerances);
   } catch (const UsageError& e) {
     err << "keyfit verify: " << e.what() << "\n";

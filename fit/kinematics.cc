@@ -47,9 +47,13 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
   }
   bindings_.resize(skeleton.joints.size());
   offsets_.resize(skeleton.joints.size());
+  axes_.resize(skeleton.joints.size());
+  has_axis_.resize(skeleton.joints.size());
   for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
     offsets_[j] = Eigen::Vector3d(joint.offset[0], joint.offset[1], joint.offset[2]);
+    axes_[j] = Eigen::Quaterniond(joint.axis[0], joint.axis[1], joint.axis[2], joint.axis[3]);
+    has_axis_[j] = joint.has_axis();
     JointBinding& b = bindings_[j];
     for (Dof d : joint.channels) {
       const auto it = index.find({joint.name, d});
@@ -77,7 +81,8 @@ Eigen::Quaterniond Rig::LocalRotation(std::size_t j, const double* values) const
   double deg[3], sin[3], cos[3];
   for (int r = 0; r < b.rotations; ++r) deg[r] = values[b.rotation[static_cast<std::size_t>(r)]];
   detail::SinCosHalfDegrees(deg, sin, cos, static_cast<std::size_t>(b.rotations));
-  return Compose(b, sin, cos);
+  const Eigen::Quaterniond q = Compose(b, sin, cos);
+  return has_axis_[j] ? axes_[j] * q * axes_[j].conjugate() : q;
 }
 
 void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
@@ -93,7 +98,8 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
     for (int a = 0; a < 3; ++a)
       if (b.position[static_cast<std::size_t>(a)] >= 0)
         t[a] = values[b.position[static_cast<std::size_t>(a)]];
-    const Eigen::Quaterniond local = Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
+    Eigen::Quaterniond local = Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
+    if (has_axis_[j]) local = axes_[j] * local * axes_[j].conjugate();
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;
     const int p = skeleton_.joints[j].parent;

@@ -3,7 +3,8 @@
 //
 // The convention is BVH's: a joint's local transform is a translation, then its rotation
 // channels applied in the order the file lists them (CHANNELS ... Zrotation Xrotation Yrotation
-// is R = Rz * Rx * Ry acting on column vectors), angles in degrees. The translation is the
+// is R = Rz * Rx * Ry acting on column vectors), angles in degrees; with an axis frame A (ASF),
+// the rotation is A R A^-1. The translation is the
 // joint's OFFSET, except along an axis where the joint has a position channel, which replaces it.
 // End Sites have their OFFSET and no rotation. World: R_j = R_parent R_local, p_j = p_parent +
 // R_parent t_j.
@@ -12,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -69,7 +71,9 @@ class Rig {
   Skeleton skeleton_;
   std::vector<JointBinding> bindings_;
   std::vector<Eigen::Vector3d> offsets_;
-  std::vector<int> rotation_channels_;  // every joint's, in joint order then listed order
+  std::vector<int> rotation_channels_;    // every joint's, in joint order then listed order
+  std::vector<Eigen::Quaterniond> axes_;  // per joint, its axis frame
+  std::vector<std::uint8_t> has_axis_;
 };
 
 // World positions of every joint for every frame: frames x joints, frame-major.

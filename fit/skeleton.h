@@ -17,6 +17,10 @@ struct Joint {
   std::array<double, 3> offset{0, 0, 0};  // from the parent, in the file's length unit
   std::vector<Dof> channels;              // in the order the file lists them
   bool end_site = false;
+  // The joint's axis frame, a unit quaternion (w, x, y, z): its local rotation is A R A^-1, R the
+  // product of its rotation channels. Identity for BVH; an ASF bone's `axis`.
+  std::array<double, 4> axis{1, 0, 0, 0};
+  bool has_axis() const noexcept { return axis != std::array<double, 4>{1, 0, 0, 0}; }
 };
 
 struct Skeleton {

@@ -15,7 +15,9 @@ namespace {
 
 using nlohmann::json;
 
-std::string_view FormatName(SampleFormat f) { return f == SampleFormat::kBvh ? "bvh" : "csv"; }
+std::string_view FormatName(SampleFormat f) {
+  return f == SampleFormat::kBvh ? "bvh" : f == SampleFormat::kAmc ? "amc" : "csv";
+}
 
 json SkeletonToJson(const Skeleton& skeleton) {
   json joints = json::array();
@@ -24,6 +26,7 @@ json SkeletonToJson(const Skeleton& skeleton) {
     o["name"] = j.name;
     o["parent"] = j.parent;
     o["offset"] = {j.offset[0], j.offset[1], j.offset[2]};
+    if (j.has_axis()) o["axis"] = {j.axis[0], j.axis[1], j.axis[2], j.axis[3]};
     if (j.end_site) {
       o["end_site"] = true;
     } else {
@@ -108,6 +111,16 @@ Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& whe
     for (int k = 0; k < 3; ++k) {
       if (!off[k].is_number()) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
       j.offset[k] = off[k].get<double>();
+    }
+    if (o.contains("axis")) {
+      const json& axis = o["axis"];
+      if (!axis.is_array() || axis.size() != 4)
+        r.Fail(Reader::Join(w, "axis"), "expected 4 numbers (a unit quaternion w, x, y, z)");
+      for (int k = 0; k < 4; ++k) {
+        if (!axis[k].is_number())
+          r.Fail(Reader::Join(w, "axis"), "expected 4 numbers (a unit quaternion w, x, y, z)");
+        j.axis[static_cast<std::size_t>(k)] = axis[k].get<double>();
+      }
     }
     j.end_site = o.value("end_site", false);
     if (!j.end_site) {
@@ -263,8 +276,11 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   SourceInfo& s = file.source;
   s.file = r.String(src, "file", "source");
   const std::string format = r.String(src, "format", "source");
-  if (format != "bvh" && format != "csv") r.Fail("source.format", "expected \"bvh\" or \"csv\"");
-  s.format = format == "bvh" ? SampleFormat::kBvh : SampleFormat::kCsv;
+  if (format != "bvh" && format != "csv" && format != "amc")
+    r.Fail("source.format", "expected \"bvh\", \"csv\" or \"amc\"");
+  s.format = format == "bvh"   ? SampleFormat::kBvh
+             : format == "amc" ? SampleFormat::kAmc
+                               : SampleFormat::kCsv;
   s.frame_time_s = r.Number(src, "frame_time_s", "source");
   if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");
   const double count = r.Number(src, "frame_count", "source");

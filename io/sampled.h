@@ -9,7 +9,7 @@
 
 namespace keyfit {
 
-enum class SampleFormat { kBvh, kCsv };
+enum class SampleFormat { kBvh, kCsv, kAmc };
 
 struct SampledFile {
   std::string path;  // where it was read from

@@ -232,7 +232,89 @@ def bad():
         write("bad/" + name, text)
 
 
+TINY_ASF = """# a tiny ASF: a root, a spine of two bones and an arm
+:version 1.10
+:name tiny
+:units
+  mass 1.0
+  length 1.0
+  angle deg
+:documentation
+  made by keyfit's make_testdata.py
+:root
+   order TX TY TZ RX RY RZ
+   axis XYZ
+   position 0 0 0
+   orientation 0 0 0
+:bonedata
+  begin
+     id 1
+     name spine
+     direction 0 1 0
+     length 10
+     axis 0 0 0  XYZ
+    dof rx ry rz
+    limits (-180.0 180.0)
+           (-180.0 180.0)
+           (-180.0 180.0)
+  end
+  begin
+     id 2
+     name neck
+     direction 0 1 0
+     length 5
+     axis 0 0 30  XYZ
+    dof rx rz
+    limits (-180.0 180.0)
+           (-180.0 180.0)
+  end
+  begin
+     id 3
+     name arm
+     direction 1 0 0
+     length 8
+     axis 0 0 -90  XYZ
+    dof rx
+    limits (-180.0 180.0)
+  end
+:hierarchy
+  begin
+    root spine
+    spine neck arm
+  end
+"""
+
+
+def tiny_amc(frames):
+    lines = ["# a tiny AMC", ":FULLY-SPECIFIED", ":DEGREES"]
+    for f in range(frames):
+        t = f / 120.0
+        lines.append(str(f + 1))
+        lines.append("root %s %s %s %s %s %s" % tuple(fmt(x) for x in (
+            10 * math.sin(t), 90 + math.sin(2 * t), 3 * t, 5 * math.sin(t), 20 * math.sin(0.5 * t), 2 * math.cos(t))))
+        lines.append("spine %s %s %s" % tuple(fmt(x) for x in (15 * math.sin(1.5 * t), 10 * math.cos(t), 5 * math.sin(3 * t))))
+        lines.append("neck %s %s" % (fmt(20 * math.sin(2 * t)), fmt(8 * math.cos(1.3 * t))))
+        lines.append("arm %s" % fmt(45 * math.sin(t)))
+    return "\n".join(lines) + "\n"
+
+
+def asf_amc():
+    write("asf/tiny.asf", TINY_ASF)
+    write("asf/tiny.amc", tiny_amc(240))
+    bad = {
+        "bad_angle_unit.asf": TINY_ASF.replace("angle deg", "angle grad"),
+        "bad_hierarchy.asf": TINY_ASF.replace("spine neck arm", "spine neck leg"),
+        "bad_dof.asf": TINY_ASF.replace("dof rx rz", "dof rx l"),
+    }
+    for name, text in bad.items():
+        write("bad/" + name, text)
+    amc = tiny_amc(2).split("\n")
+    write("bad/unknown_bone.amc", "\n".join(amc).replace("arm 0", "leg 0", 1))
+    write("bad/dof_count.amc", "\n".join(l if not l.startswith("neck") else l + " 1" for l in amc))
+
+
 if __name__ == "__main__":
     walk()
     quirks()
     bad()
+    asf_amc()

@@ -16,6 +16,7 @@ add_executable(keyfit_tests
   fit/skeletal_fit_test.cc
   fit/tolerance_test.cc
   fit/units_test.cc
+  io/asf_test.cc
   io/bvh_test.cc
   io/csv_test.cc
   io/keyfile_test.cc
@@ -54,7 +55,7 @@ add_test(NAME layering_check_passes_on_the_project COMMAND ${CMAKE_COMMAND}
 # make test-sanitize.
 add_executable(keyfit_fuzz_replay fuzz/fuzz_targets.cc fuzz/replay.cc)
 target_link_libraries(keyfit_fuzz_replay PRIVATE keyfit)
-foreach(reader bvh csv keyfile)
+foreach(reader bvh csv asf amc keyfile)
   add_test(NAME fuzz_replay_${reader} COMMAND keyfit_fuzz_replay ${reader}
     ${PROJECT_SOURCE_DIR}/testdata ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader}
     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${reader})

@@ -173,6 +173,22 @@ run(fit_csv_with_skeleton 0 STDOUT "world [0-9.]+ mm of 5 mm"
 run(verify_csv_with_its_skeleton 0 STDOUT "world [0-9.]+ mm of 5 mm"
     ARGS verify ${WORK}/walk_frames.csv ${WORK}/walk_csv.keys.json --world-tolerance 5mm)
 
+# --- ASF/AMC -------------------------------------------------------------------------------------
+run(fit_asf_amc 0 STDOUT "tiny.amc: 12 channels, 240 frames.*within tolerance.*note: the AMC stores no frame rate: 120 fps assumed"
+    ARGS fit asf/tiny.asf asf/tiny.amc -o ${WORK}/tiny.keys.json)
+run(verify_amc 0 STDOUT "within tolerance"
+    ARGS verify asf/tiny.amc ${WORK}/tiny.keys.json --skeleton asf/tiny.asf)
+run(fit_amc_without_asf 2 STDERR_EXACT
+    "keyfit fit: asf/tiny.amc: an AMC needs its ASF: give it before the AMC (keyfit fit subject.asf trial.amc) or with --skeleton subject.asf"
+    ARGS fit asf/tiny.amc -o ${WORK}/x.json)
+run(fit_amc_unknown_bone 3 STDERR_EXACT "bad/unknown_bone.amc:8:1: bone 'leg' is not in the ASF (asf/tiny.asf)"
+    ARGS fit asf/tiny.asf bad/unknown_bone.amc -o ${WORK}/x.json)
+run(bake_amc_to_csv 0 STDOUT "240 frames x 12 channels at 120 fps"
+    ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.csv)
+run(bake_amc_to_bvh_refused 2 STDERR "joint 'spine' has an axis frame|joint '[a-z]+' has an axis frame"
+    ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.bvh)
+check(bake_amc_to_bvh_writes_nothing NOT EXISTS "${WORK}/tiny.bvh")
+
 # --- several inputs into a directory, CSV with and without time ------------------------------
 run(fit_many 0 STDOUT "csv/quoted_crlf.csv: 3 channels.*csv/nonuniform.csv: 2 channels"
     ARGS fit csv/quoted_crlf.csv csv/nonuniform.csv -o ${WORK}/many)

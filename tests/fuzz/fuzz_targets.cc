@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "io/asf.h"
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
@@ -41,6 +42,58 @@ void Csv(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+void Asf(const std::uint8_t* data, std::size_t size) {
+  try {
+    const AsfSkeleton asf = ParseAsf(Text(data, size), "fuzz.asf");
+    for (const Joint& j : asf.skeleton.joints)
+      if (j.parent >= static_cast<int>(asf.skeleton.joints.size())) __builtin_trap();
+  } catch (const ParseError&) {
+  }
+}
+
+// AMC motion of a fixed small skeleton (a root and three bones with 3, 2 and 1 DOFs).
+void Amc(const std::uint8_t* data, std::size_t size) {
+  static const AsfSkeleton asf = ParseAsf(R"(:units
+  angle deg
+:root
+  order TX TY TZ RX RY RZ
+  axis XYZ
+:bonedata
+  begin
+    name a
+    direction 0 1 0
+    length 2
+    axis 0 0 10 XYZ
+    dof rx ry rz
+  end
+  begin
+    name b
+    direction 1 0 0
+    length 1
+    axis 0 0 0 XYZ
+    dof rx rz
+  end
+  begin
+    name c
+    direction 0 0 1
+    length 1
+    axis 30 0 0 XYZ
+    dof ry
+  end
+:hierarchy
+  begin
+    root a
+    a b c
+  end
+)",
+                                          "fuzz.asf");
+  try {
+    const SampledFile f = ParseAmc(Text(data, size), "fuzz.amc", asf, 1.0 / 120);
+    if (f.samples.values.size() != f.samples.frames() * f.samples.channels()) __builtin_trap();
+  } catch (const ParseError&) {
+  }
+}
+
 void KeyFileReader(const std::uint8_t* data, std::size_t size) {
   try {
     const KeyFile f = ParseKeyFile(Text(data, size), "fuzz.keys.json");
@@ -51,12 +104,17 @@ void KeyFileReader(const std::uint8_t* data, std::size_t size) {
 
 }  // namespace keyfit::fuzz
 
-#if defined(KEYFIT_FUZZ_BVH) || defined(KEYFIT_FUZZ_CSV) || defined(KEYFIT_FUZZ_KEYFILE)
+#if defined(KEYFIT_FUZZ_BVH) || defined(KEYFIT_FUZZ_CSV) || defined(KEYFIT_FUZZ_KEYFILE) || \
+    defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
 #if defined(KEYFIT_FUZZ_BVH)
   keyfit::fuzz::Bvh(data, size);
 #elif defined(KEYFIT_FUZZ_CSV)
   keyfit::fuzz::Csv(data, size);
+#elif defined(KEYFIT_FUZZ_ASF)
+  keyfit::fuzz::Asf(data, size);
+#elif defined(KEYFIT_FUZZ_AMC)
+  keyfit::fuzz::Amc(data, size);
 #else
   keyfit::fuzz::KeyFileReader(data, size);
 #endif
