@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <ostream>
 #include <unordered_map>
@@ -7,6 +8,7 @@
 #include "cli/commands.h"
 #include "fit/clip.h"
 #include "fit/error.h"
+#include "fit/kinematics.h"
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
@@ -14,6 +16,38 @@
 #include "io/sampled.h"
 
 namespace keyfit::cli {
+namespace {
+
+// An ASF source's skeleton has axis frames, which BVH cannot hold: each joint's local rotation
+// goes to BVH as Zrotation Xrotation Yrotation (continuous by the Euler filter).
+int BakeAxesToBvh(const BakeArgs& args, const KeyFile& file, const std::vector<double>& times,
+                  double frame_time, std::ostream& out, std::ostream& err) {
+  Skeleton skeleton;
+  std::vector<double> values;
+  try {
+    const Rig rig(file.source.skeleton, file.clip.infos);
+    const PoseArray poses = Bake(file.clip, times);
+    ToEulerSkeleton(rig, poses.values().data(), poses.frames(), poses.channels(), &skeleton,
+                    &values);
+    WriteBvh(args.output, skeleton, frame_time, values.data(), times.size(), {args.input});
+  } catch (const InvalidArgument& e) {
+    err << args.input << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const IoError& e) {
+    err << e.what() << "\n";
+    return kExitWriteFailed;
+  }
+  std::size_t channels = 0;
+  for (const Joint& j : skeleton.joints) channels += j.channels.size();
+  out << fmt::format("{}: {} frames x {} channels at {:g} fps\n", args.output, times.size(),
+                     channels, 1.0 / frame_time);
+  out << "  note: the source's axis frames (ASF) are folded into each joint's rotation, written as "
+         "Zrotation Xrotation Yrotation\n";
+  return kExitOk;
+}
+
+}  // namespace
+
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
@@ -98,12 +132,9 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
           << ": no skeleton in the keyframe file (its source was not a BVH); bake to .csv\n";
       return kExitUsage;
     }
-    for (const Joint& j : src.skeleton.joints)
-      if (j.has_axis()) {
-        err << "keyfit bake: " << args.input << ": joint '" << j.name
-            << "' has an axis frame (an ASF source), which BVH cannot hold; bake to .csv\n";
-        return kExitUsage;
-      }
+    const bool axes = std::any_of(src.skeleton.joints.begin(), src.skeleton.joints.end(),
+                                  [](const Joint& j) { return j.has_axis(); });
+    if (axes) return BakeAxesToBvh(args, file, times, frame_time, out, err);
     std::unordered_map<std::string, std::size_t> by_name;
     for (std::size_t c = 0; c < file.clip.size(); ++c) by_name.emplace(file.clip.infos[c].name, c);
     for (const ChannelInfo& info : BvhChannelInfos(src.skeleton)) {

@@ -6,9 +6,12 @@
 
 #include "fit/detail/sincos.h"
 #include "fit/error.h"
+#include "fit/euler_filter.h"
 
 namespace keyfit {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 int PositionAxis(Dof d) {
   return d == Dof::kXPosition ? 0 : d == Dof::kYPosition ? 1 : d == Dof::kZPosition ? 2 : -1;
@@ -136,6 +139,52 @@ LocalRotations LocalRotationsOf(const Rig& rig, const double* values, std::size_
     for (std::size_t j = 0; j < out.joints; ++j)
       out.rotations[f * out.joints + j] = rig.LocalRotation(j, values + f * channels);
   return out;
+}
+
+void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
+                     Skeleton* out_skeleton, std::vector<double>* out_values) {
+  Skeleton& out = *out_skeleton;
+  out = rig.skeleton();
+  std::vector<ChannelInfo> infos;
+  for (std::size_t j = 0; j < out.joints.size(); ++j) {
+    Joint& joint = out.joints[j];
+    joint.axis = {1, 0, 0, 0};
+    std::vector<Dof> dofs;
+    for (Dof d : joint.channels)
+      if (!IsRotation(d)) dofs.push_back(d);
+    if (rig.binding(j).rotations > 0)
+      dofs.insert(dofs.end(), {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation});
+    joint.channels = dofs;
+    for (Dof d : dofs)
+      infos.push_back({joint.name + "." + std::to_string(static_cast<int>(d)), joint.name, d,
+                       IsRotation(d) ? "deg" : "units"});
+  }
+  const std::size_t n = infos.size();
+  Samples converted;
+  converted.infos = infos;
+  converted.values.assign(frames * n, 0.0);
+  converted.times_s.resize(frames);
+  for (std::size_t f = 0; f < frames; ++f) {
+    const double* v = values + f * channels;
+    std::size_t c = 0;
+    for (std::size_t j = 0; j < out.joints.size(); ++j) {
+      const JointBinding& b = rig.binding(j);
+      for (Dof d : out.joints[j].channels) {
+        if (IsRotation(d)) continue;
+        const int a = d == Dof::kXPosition ? 0 : d == Dof::kYPosition ? 1 : 2;
+        converted.values[f * n + c++] = v[b.position[static_cast<std::size_t>(a)]];
+      }
+      if (b.rotations == 0) continue;
+      // R = Rz(a) Rx(b) Ry(c): Eigen's angles about axes 2, 0, 1 in that order.
+      const Eigen::Vector3d e =
+          rig.LocalRotation(j, v).toRotationMatrix().eulerAngles(2, 0, 1) * (180 / kPi);
+      for (int k = 0; k < 3; ++k) converted.values[f * n + c++] = e[k];
+    }
+  }
+  // Continuous curves: the filter picks, frame to frame, the nearest of the equivalent triples.
+  const Rig euler(out, infos);
+  ApplyEulerFilter(euler, &converted);
+  *out_values = std::move(converted.values);
 }
 
 double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept {

@@ -99,6 +99,14 @@ WorldPositions WorldPositionsOf(const Rig& rig, const double* values, std::size_
 LocalRotations LocalRotationsOf(const Rig& rig, const double* values, std::size_t frames,
                                 std::size_t channels);
 
+// The same motion on a skeleton without axis frames (what BVH can hold): each joint that rotates
+// gets Zrotation Xrotation Yrotation channels (after its position channels), the values of its
+// local rotation decomposed in that order and made continuous by the Euler filter; positions as
+// they are. values: frames x channels in the rig's channel order; *out_values: frames x
+// out_skeleton's channels in skeleton order (as BVH lists them).
+void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
+                     Skeleton* out_skeleton, std::vector<double>* out_values);
+
 // The angle of the rotation between a and b, in degrees, in [0, 180].
 double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept;
 

@@ -8,22 +8,23 @@ namespace keyfit::testing {
 
 TestPose TestSideFk(const Skeleton& skeleton, const std::vector<ChannelInfo>& infos,
                     const double* values) {
-  std::map<std::string, double> by_name;
-  for (std::size_t c = 0; c < infos.size(); ++c) by_name[infos[c].name] = values[c];
+  std::map<std::pair<std::string, Dof>, double> by_dof;  // channels by joint and DOF
+  for (std::size_t c = 0; c < infos.size(); ++c) by_dof[{infos[c].joint, infos[c].dof}] = values[c];
   const double rad = 3.14159265358979323846 / 180;
   TestPose pose;
   for (const Joint& j : skeleton.joints) {
     Eigen::Vector3d t(j.offset[0], j.offset[1], j.offset[2]);
     Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
     for (Dof d : j.channels) {
-      const char* names[] = {"Xposition", "Yposition", "Zposition",
-                             "Xrotation", "Yrotation", "Zrotation"};
       const int k = static_cast<int>(d);
-      const double v = by_name.at(j.name + "." + names[k]);
+      const double v = by_dof.at({j.name, d});
       if (k < 3) t[k] = v;
       if (k >= 3)
         r = r * Eigen::AngleAxisd(v * rad, Eigen::Vector3d::Unit(k - 3)).toRotationMatrix();
     }
+    // An axis frame A (ASF): the joint turns by A R A^-1.
+    const Eigen::Quaterniond axis(j.axis[0], j.axis[1], j.axis[2], j.axis[3]);
+    r = axis.toRotationMatrix() * r * axis.toRotationMatrix().transpose();
     pose.local.push_back(r);
     if (j.parent < 0) {
       pose.world.push_back(r);

@@ -1,5 +1,5 @@
 // A test-side forward kinematics, written apart from fit/kinematics.cc (rotation matrices from
-// Eigen's AngleAxis, channels found by name): an independent check of the library's.
+// Eigen's AngleAxis, channels found by joint and DOF): an independent check of the library's.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -15,7 +15,7 @@ struct TestPose {
   std::vector<Eigen::Vector3d> position;      // world, per joint
 };
 
-// One frame: values in the order of `infos` (channels named "JOINT.Xrotation" etc.).
+// One frame: values in the order of `infos` (found by their joint and DOF).
 TestPose TestSideFk(const Skeleton& skeleton, const std::vector<ChannelInfo>& infos,
                     const double* values);
 

@@ -185,9 +185,10 @@ run(fit_amc_unknown_bone 3 STDERR_EXACT "bad/unknown_bone.amc:8:1: bone 'leg' is
     ARGS fit asf/tiny.asf bad/unknown_bone.amc -o ${WORK}/x.json)
 run(bake_amc_to_csv 0 STDOUT "240 frames x 12 channels at 120 fps"
     ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.csv)
-run(bake_amc_to_bvh_refused 2 STDERR "joint 'spine' has an axis frame|joint '[a-z]+' has an axis frame"
+run(bake_amc_to_bvh 0 STDOUT "tiny.bvh: 240 frames x 15 channels at 120 fps\n  note: the source's axis frames"
     ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.bvh)
-check(bake_amc_to_bvh_writes_nothing NOT EXISTS "${WORK}/tiny.bvh")
+run(info_baked_amc 0 STDOUT "joints: 4 \\(1 root, 2 end sites\\)\nrotation orders: ZXY \\(4 joints\\)"
+    ARGS info ${WORK}/tiny.bvh)
 
 # --- several inputs into a directory, CSV with and without time ------------------------------
 run(fit_many 0 STDOUT "csv/quoted_crlf.csv: 3 channels.*csv/nonuniform.csv: 2 channels"

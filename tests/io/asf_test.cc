@@ -159,6 +159,41 @@ TEST(AsfTest, KinematicsAgreeWithTheSameTakeAsBvh) {
   EXPECT_LT(worst_distance, 0.002);  // units (a human is about 26 tall)
 }
 
+// For BVH the axis frames are folded into each joint's rotation: the converted skeleton and
+// values have the same world poses, frame by frame, and continuous curves.
+TEST(AsfTest, ToEulerSkeletonKeepsEveryWorldPose) {
+  KEYFIT_NEEDS_MOCAP();
+  const AsfSkeleton asf = ReadAsf(Other("cmu_01.asf"));
+  const SampledFile amc = ReadAmc(Other("cmu_01_01.amc"), asf, 1.0 / 120);
+  const Samples& s = amc.samples;
+  const Rig rig(asf.skeleton, s.infos);
+  Skeleton euler;
+  std::vector<double> values;
+  ToEulerSkeleton(rig, s.values.data(), s.frames(), s.channels(), &euler, &values);
+  std::vector<ChannelInfo> infos;
+  const char* names[] = {"Xposition", "Yposition", "Zposition",
+                         "Xrotation", "Yrotation", "Zrotation"};
+  for (const Joint& j : euler.joints) {
+    EXPECT_FALSE(j.has_axis());
+    for (Dof d : j.channels)
+      infos.push_back({j.name + "." + names[static_cast<int>(d)], j.name, d, "deg"});
+  }
+  const std::size_t n = infos.size();
+  ASSERT_EQ(values.size(), s.frames() * n);
+  double worst = 0, worst_step = 0;
+  for (std::size_t f = 0; f < s.frames(); f += 3) {
+    const auto a = testing::TestSideFk(asf.skeleton, s.infos, s.values.data() + f * s.channels());
+    const auto b = testing::TestSideFk(euler, infos, values.data() + f * n);
+    for (std::size_t j = 0; j < a.position.size(); ++j)
+      worst = std::max(worst, (a.position[j] - b.position[j]).norm());
+    if (f >= 3)
+      for (std::size_t c = 0; c < n; ++c)
+        worst_step = std::max(worst_step, std::fabs(values[f * n + c] - values[(f - 3) * n + c]));
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst_step, 60);  // degrees in 3 frames: no flips left (the fastest joint turns ~30)
+}
+
 // The CMU take fitted within tolerance as written and read back, and baked to CSV and read again.
 TEST(AsfTest, TheCmuTakeFitsWithinToleranceAndBakesBack) {
   KEYFIT_NEEDS_MOCAP();
