@@ -277,6 +277,7 @@ class AsfParser {
     for (const AsfBone& b : asf_.bones)
       for (Dof d : b.dofs) asf_.channels.push_back(Info(b.name, d));
     // Depth first from the root, children in :hierarchy order.
+    std::vector<bool> visited(asf_.bones.size(), false);
     std::vector<std::pair<int, int>> stack;  // (node, its joint's parent joint)
     for (auto it = children_[0].rbegin(); it != children_[0].rend(); ++it)
       stack.push_back({*it, 0});
@@ -284,6 +285,7 @@ class AsfParser {
       const auto [node, parent_joint] = stack.back();
       stack.pop_back();
       const AsfBone& b = asf_.bones[static_cast<std::size_t>(node - 1)];
+      visited[static_cast<std::size_t>(node - 1)] = true;
       Joint j;
       j.name = b.name;
       j.parent = parent_joint;
@@ -311,10 +313,15 @@ class AsfParser {
       }
       for (auto it = kids.rbegin(); it != kids.rend(); ++it) stack.push_back({*it, me});
     }
-    for (std::size_t k = 0; k < asf_.bones.size(); ++k)
+    for (std::size_t k = 0; k < asf_.bones.size(); ++k) {
       if (!placed_[k + 1])
         throw ParseError(path_, 0, 0,
                          ":hierarchy: bone '" + asf_.bones[k].name + "' is in no hierarchy line");
+      if (!visited[k])
+        throw ParseError(path_, 0, 0,
+                         ":hierarchy: bone '" + asf_.bones[k].name +
+                             "' is not reached from the root (its parents form a loop)");
+    }
   }
 
   static ChannelInfo Info(const std::string& bone, Dof d) {

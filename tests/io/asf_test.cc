@@ -62,6 +62,13 @@ TEST(AsfTest, EveryErrorHasItsExactMessage) {
     }
   }
   EXPECT_THROW(ParseAsf("", "empty.asf"), ParseError);
+  // Parents in a loop: neither bone hangs from the root.
+  const std::string loop =
+      ":root\n order TX TY TZ RX RY RZ\n:bonedata\n begin\n name a\n end\n begin\n name b\n end\n"
+      ":hierarchy\n begin\n a b\n b a\n end\n";
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseAsf(loop, "loop.asf"); },
+      "loop.asf: :hierarchy: bone 'a' is not reached from the root (its parents form a loop)");
   EXPECT_THROW(ParseAsf(":root\n order TX TY TZ RX RY RZ\n", "no_bones.asf"), ParseError);
   EXPECT_THROW(ParseAmc("1\nroot 0 0 0 0 0 0\n", "a.amc", tiny, 0), ParseError);  // no rate
 }
