@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <ostream>
 #include <unordered_map>
 
@@ -9,6 +10,8 @@
 #include "fit/clip.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
+#include "io/asf.h"
+#include "io/atomic_file.h"
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
@@ -46,6 +49,40 @@ int BakeAxesToBvh(const BakeArgs& args, const KeyFile& file, const std::vector<d
   return kExitOk;
 }
 
+// An ASF/AMC fit back to AMC, with its ASF next to it (OUT.asf): the skeleton as the fit kept it.
+int BakeAmc(const BakeArgs& args, const KeyFile& file, const std::vector<double>& times,
+            std::ostream& out, std::ostream& err) {
+  if (file.source.format != SampleFormat::kAmc) {
+    err << "keyfit bake: " << args.input
+        << ": only a fit of an ASF/AMC bakes to .amc (its source is not one); bake to .bvh or "
+           ".csv\n";
+    return kExitUsage;
+  }
+  const std::string asf_path =
+      (std::filesystem::path(args.output).replace_extension(".asf")).string();
+  std::string asf, amc;
+  try {
+    const PoseArray poses = Bake(file.clip, times);
+    asf = FormatAsf(file.source.skeleton);
+    amc = FormatAmc(file.source.skeleton, file.clip.infos, poses.values().data(), poses.frames(),
+                    std::filesystem::path(asf_path).filename().string());
+  } catch (const InvalidArgument& e) {
+    err << args.input << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  try {
+    CheckNotAnInput(asf_path, {args.input});
+    WriteFileAtomically(asf_path, asf, {args.input});
+    WriteFileAtomically(args.output, amc, {args.input});
+  } catch (const IoError& e) {
+    err << e.what() << "\n";
+    return kExitWriteFailed;
+  }
+  out << fmt::format("{}: {} frames x {} channels, skeleton in {}\n", args.output, times.size(),
+                     file.clip.size(), asf_path);
+  return kExitOk;
+}
+
 }  // namespace
 
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
@@ -67,8 +104,9 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
 
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   const bool to_bvh = HasExtension(args.output, ".bvh");
-  if (!to_bvh && !HasExtension(args.output, ".csv")) {
-    err << "keyfit bake: -o " << args.output << ": the output must end in .bvh or .csv\n";
+  const bool to_amc = HasExtension(args.output, ".amc");
+  if (!to_bvh && !to_amc && !HasExtension(args.output, ".csv")) {
+    err << "keyfit bake: -o " << args.output << ": the output must end in .bvh, .amc or .csv\n";
     return kExitUsage;
   }
   KeyFile file;
@@ -123,6 +161,8 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
     times.resize(frames);
     for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
   }
+
+  if (to_amc) return BakeAmc(args, file, times, out, err);
 
   // Channel order of the output: the skeleton's for BVH, the file's for CSV.
   std::vector<std::size_t> order;

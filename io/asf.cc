@@ -7,6 +7,7 @@
 #include <map>
 #include <utility>
 
+#include "fit/error.h"
 #include "io/error.h"
 #include "io/text.h"
 
@@ -64,6 +65,11 @@ bool ParseDof(std::string_view word, Dof* dof) {
   for (const auto& [name, d] : kDofs)
     if (w == name) return *dof = d, true;
   return false;
+}
+
+std::string Upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
 }
 
 std::string DofName(Dof d) {
@@ -421,6 +427,127 @@ SampledFile ParseAmc(std::string_view text, const std::string& path, const AsfSk
   if (frames == 0) throw ParseError(path, 0, 0, "no frames");
   finish();
   return file;
+}
+
+namespace {
+
+// Each bone's vector (from its start to its end): its End Site's offset, or any child's.
+std::vector<Eigen::Vector3d> BoneVectors(const Skeleton& s) {
+  std::vector<Eigen::Vector3d> v(s.joints.size(), Eigen::Vector3d::Zero());
+  std::vector<bool> known(s.joints.size(), false);
+  for (std::size_t j = 1; j < s.joints.size(); ++j) {
+    const int p = s.joints[j].parent;
+    if (p < 1) continue;  // the root has no length
+    const Eigen::Vector3d o(s.joints[j].offset[0], s.joints[j].offset[1], s.joints[j].offset[2]);
+    const std::size_t up = static_cast<std::size_t>(p);
+    if (known[up] && (v[up] - o).norm() > 1e-9 * (1 + o.norm()))
+      throw InvalidArgument("joint '" + s.joints[up].name +
+                            "' has children at different offsets: not an ASF skeleton");
+    v[up] = o;
+    known[up] = true;
+  }
+  return v;
+}
+
+std::vector<Dof> AsfDofs(const Joint& j) {  // back in the ASF's order (first applied first)
+  std::vector<Dof> positions, rotations;
+  for (Dof d : j.channels) (IsRotation(d) ? rotations : positions).push_back(d);
+  positions.insert(positions.end(), rotations.rbegin(), rotations.rend());
+  return positions;
+}
+
+std::string Num(double x) {
+  std::string out;
+  detail::AppendShortest(out, x);
+  return out;
+}
+
+// Euler angles of an axis frame in the order XYZ, the first applied first (A = Rz Ry Rx).
+std::array<double, 3> AxisDegrees(const std::array<double, 4>& q) {
+  const Eigen::Vector3d zyx =
+      Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix().eulerAngles(2, 1, 0) *
+      (180 / kPi);
+  return {zyx[2], zyx[1], zyx[0]};
+}
+
+}  // namespace
+
+std::string FormatAsf(const Skeleton& s) {
+  if (s.joints.empty() || s.joints[0].name != "root" || s.joints[0].parent != -1)
+    throw InvalidArgument("not an ASF skeleton: its first joint is not 'root'");
+  const std::vector<Eigen::Vector3d> bone = BoneVectors(s);
+  std::string out =
+      "# written by keyfit\n:version 1.10\n:name keyfit\n:units\n  mass 1.0\n  length 1.0\n"
+      "  angle deg\n:documentation\n  keyframes baked by keyfit\n:root\n  order";
+  for (Dof d : AsfDofs(s.joints[0])) out += " " + Upper(DofName(d));
+  const auto ra = AxisDegrees(s.joints[0].axis);
+  const auto& rp = s.joints[0].offset;
+  out += "\n  axis XYZ\n  position " + Num(rp[0]) + " " + Num(rp[1]) + " " + Num(rp[2]) +
+         "\n  orientation " + Num(ra[0]) + " " + Num(ra[1]) + " " + Num(ra[2]) + "\n:bonedata\n";
+  int id = 0;
+  for (std::size_t j = 1; j < s.joints.size(); ++j) {
+    const Joint& joint = s.joints[j];
+    if (joint.end_site) continue;
+    if (joint.parent < 0) throw InvalidArgument("not an ASF skeleton: it has several roots");
+    const double length = bone[j].norm();
+    const Eigen::Vector3d dir =
+        length > 0 ? Eigen::Vector3d(bone[j] / length) : Eigen::Vector3d(1, 0, 0);
+    const auto a = AxisDegrees(joint.axis);
+    out += "  begin\n    id " + std::to_string(++id) + "\n    name " + joint.name +
+           "\n    direction " + Num(dir[0]) + " " + Num(dir[1]) + " " + Num(dir[2]) +
+           "\n    length " + Num(length) + "\n    axis " + Num(a[0]) + " " + Num(a[1]) + " " +
+           Num(a[2]) + " XYZ\n";
+    const std::vector<Dof> dofs = AsfDofs(joint);
+    if (!dofs.empty()) {
+      out += "    dof";
+      for (Dof d : dofs) out += " " + DofName(d);
+      out += "\n    limits";
+      for (std::size_t k = 0; k < dofs.size(); ++k)
+        out += std::string(k ? "\n          " : " ") + "(-1e+06 1e+06)";
+      out += "\n";
+    }
+    out += "  end\n";
+  }
+  out += ":hierarchy\n  begin\n";
+  for (std::size_t j = 0; j < s.joints.size(); ++j) {
+    std::string line;
+    for (std::size_t k = j + 1; k < s.joints.size(); ++k)
+      if (s.joints[k].parent == static_cast<int>(j) && !s.joints[k].end_site)
+        line += " " + s.joints[k].name;
+    if (!line.empty()) out += "    " + s.joints[j].name + line + "\n";
+  }
+  return out + "  end\n";
+}
+
+std::string FormatAmc(const Skeleton& s, const std::vector<ChannelInfo>& infos,
+                      const double* values, std::size_t frames, const std::string& asf_name) {
+  std::map<std::pair<std::string, Dof>, std::size_t> column;
+  for (std::size_t c = 0; c < infos.size(); ++c) column[{infos[c].joint, infos[c].dof}] = c;
+  // Per line: the bone's name and its channels in ASF order.
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> lines;
+  for (const Joint& j : s.joints) {
+    if (j.end_site) continue;
+    std::vector<std::size_t> cols;
+    for (Dof d : AsfDofs(j)) {
+      const auto it = column.find({j.name, d});
+      if (it == column.end()) throw InvalidArgument("no channel for " + j.name + "." + DofName(d));
+      cols.push_back(it->second);
+    }
+    if (!cols.empty()) lines.push_back({j.name, cols});
+  }
+  std::string out = "#!OML:ASF " + asf_name + "\n# written by keyfit\n:FULLY-SPECIFIED\n:DEGREES\n";
+  for (std::size_t f = 0; f < frames; ++f) {
+    out += std::to_string(f + 1) + "\n";
+    for (const auto& [name, cols] : lines) {
+      out += name;
+      for (std::size_t c : cols) {
+        out += ' ';
+        detail::AppendFixed6(out, values[f * infos.size() + c]);
+      }
+      out += '\n';
+    }
+  }
+  return out;
 }
 
 SampledFile ReadAmc(const std::string& path, const AsfSkeleton& asf, double frame_time_s) {

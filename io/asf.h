@@ -49,4 +49,12 @@ SampledFile ReadAmc(const std::string& path, const AsfSkeleton& asf, double fram
 SampledFile ParseAmc(std::string_view text, const std::string& path, const AsfSkeleton& asf,
                      double frame_time_s);
 
+// Writing back a skeleton that ParseAsf built (a root, a joint with its axis frame at the start of
+// each bone, End Sites at the leaves): the ASF, and an AMC of channels named BONE.rx etc. (values
+// frames x infos, rounded to 6 decimals). Throws InvalidArgument for a skeleton that is not of
+// that shape (a BVH's, say), or a DOF with no channel.
+std::string FormatAsf(const Skeleton& skeleton);
+std::string FormatAmc(const Skeleton& skeleton, const std::vector<ChannelInfo>& infos,
+                      const double* values, std::size_t frames, const std::string& asf_name);
+
 }  // namespace keyfit

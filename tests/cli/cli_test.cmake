@@ -81,7 +81,7 @@ run(length_with_unit_in_unknown_units 2 STDERR_EXACT
     "keyfit fit: csv/nonuniform.csv: --position-tolerance: the file's length unit is unknown: give --units (m, cm, mm or in) to use a length in mm"
     ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --position-tolerance 1mm)
 run(bake_bad_extension 2 STDERR_EXACT
-    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh or .csv"
+    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc or .csv"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
 
 # --- bad input: exit 3, the file and line named, nothing written ------------------------------
@@ -187,6 +187,13 @@ run(bake_amc_to_csv 0 STDOUT "240 frames x 12 channels at 120 fps"
     ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.csv)
 run(bake_amc_to_bvh 0 STDOUT "tiny.bvh: 240 frames x 15 channels at 120 fps\n  note: the source's axis frames"
     ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.bvh)
+run(bake_amc 0 STDOUT "tiny_back.amc: 240 frames x 12 channels, skeleton in .*tiny_back.asf"
+    ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny_back.amc)
+run(verify_baked_amc 0 STDOUT "within tolerance"
+    ARGS verify ${WORK}/tiny_back.amc ${WORK}/tiny.keys.json --skeleton ${WORK}/tiny_back.asf
+    --rotation-tolerance 1e-5 --position-tolerance 1e-5)
+run(bake_bvh_fit_to_amc_refused 2 STDERR "only a fit of an ASF/AMC bakes to .amc"
+    ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk.amc)
 run(info_baked_amc 0 STDOUT "joints: 4 \\(1 root, 2 end sites\\)\nrotation orders: ZXY \\(4 joints\\)"
     ARGS info ${WORK}/tiny.bvh)
 

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 
+#include "fit/error.h"
 #include "fit/fitter.h"
 #include "fit/kinematics.h"
 #include "fit/measure.h"
@@ -199,6 +201,37 @@ TEST(AsfTest, ToEulerSkeletonKeepsEveryWorldPose) {
   }
   EXPECT_LT(worst, 1e-9);
   EXPECT_LT(worst_step, 60);  // degrees in 3 frames: no flips left (the fastest joint turns ~30)
+}
+
+// Written back: the ASF reads as the same skeleton, the AMC as the same values to 6 decimals.
+TEST(AsfTest, WriteThenReadIsTheSameSkeletonAndMotion) {
+  KEYFIT_NEEDS_MOCAP();
+  const AsfSkeleton asf = ReadAsf(Other("cmu_01.asf"));
+  const SampledFile amc = ReadAmc(Other("cmu_01_01.amc"), asf, 1.0 / 120);
+  const AsfSkeleton back = ParseAsf(FormatAsf(asf.skeleton), "back.asf");
+  ASSERT_EQ(back.skeleton.joints.size(), asf.skeleton.joints.size());
+  for (std::size_t j = 0; j < asf.skeleton.joints.size(); ++j) {
+    const Joint& a = asf.skeleton.joints[j];
+    const Joint& b = back.skeleton.joints[j];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.parent, b.parent);
+    EXPECT_EQ(a.channels, b.channels);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.offset[k], b.offset[k], 1e-9) << a.name;
+    // The same rotation (q and -q are one).
+    const double dot = std::fabs(a.axis[0] * b.axis[0] + a.axis[1] * b.axis[1] +
+                                 a.axis[2] * b.axis[2] + a.axis[3] * b.axis[3]);
+    EXPECT_NEAR(dot, 1.0, 1e-12) << a.name;
+  }
+  const SampledFile again =
+      ParseAmc(FormatAmc(asf.skeleton, amc.samples.infos, amc.samples.values.data(),
+                         amc.samples.frames(), "back.asf"),
+               "back.amc", back, 1.0 / 120);
+  ASSERT_EQ(again.samples.values.size(), amc.samples.values.size());
+  for (std::size_t i = 0; i < amc.samples.values.size(); ++i)
+    ASSERT_NEAR(again.samples.values[i], amc.samples.values[i], 5.000001e-7) << i;  // 6 decimals
+  // A BVH's skeleton is not an ASF's.
+  const SampledFile walk = ReadBvh(testing::TestData("walk.bvh"));
+  EXPECT_THROW(FormatAsf(walk.skeleton), InvalidArgument);
 }
 
 // The CMU take fitted within tolerance as written and read back, and baked to CSV and read again.
