@@ -122,9 +122,9 @@ void BM_DenseCopyToPoseArray(benchmark::State& state) {
 }
 BENCHMARK(BM_DenseCopyToPoseArray);
 
-// The playback form, each frame into one caller-owned Pose: like with like for
-// BM_DensePosePlayback.
-void BM_ClipPlaybackSequential(benchmark::State& state) {
+// The playback form, each frame into one caller-owned Pose, forwards (like with like for
+// BM_DensePosePlayback) or backwards.
+void ClipPlayback(benchmark::State& state, bool forwards) {
   const PlaybackFixture fx;
   const PlaybackClip form(fx.clip);
   PlaybackContext ctx(form);
@@ -132,8 +132,9 @@ void BM_ClipPlaybackSequential(benchmark::State& state) {
   pose.values.resize(fx.clip.size());
   std::size_t samples = 0;
   for (auto _ : state) {
-    ctx.Seek(0);
-    for (std::size_t f = 0; f < fx.frames; ++f) {
+    if (forwards) ctx.Seek(0);
+    for (std::size_t i = 0; i < fx.frames; ++i) {
+      const std::size_t f = forwards ? i : fx.frames - 1 - i;
       ctx.Evaluate(static_cast<double>(f) * fx.frame_time, pose.values.data(), pose.values.size());
       benchmark::DoNotOptimize(pose.values.data());
       benchmark::ClobberMemory();
@@ -142,25 +143,9 @@ void BM_ClipPlaybackSequential(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));
 }
+void BM_ClipPlaybackSequential(benchmark::State& state) { ClipPlayback(state, true); }
 BENCHMARK(BM_ClipPlaybackSequential);
-
-void BM_ClipPlaybackBackward(benchmark::State& state) {
-  const PlaybackFixture fx;
-  const PlaybackClip form(fx.clip);
-  PlaybackContext ctx(form);
-  Pose pose;
-  pose.values.resize(fx.clip.size());
-  std::size_t samples = 0;
-  for (auto _ : state) {
-    for (std::size_t f = fx.frames; f-- > 0;) {
-      ctx.Evaluate(static_cast<double>(f) * fx.frame_time, pose.values.data(), pose.values.size());
-      benchmark::DoNotOptimize(pose.values.data());
-      benchmark::ClobberMemory();
-    }
-    samples += fx.frames * fx.clip.size();
-  }
-  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
-}
+void BM_ClipPlaybackBackward(benchmark::State& state) { ClipPlayback(state, false); }
 BENCHMARK(BM_ClipPlaybackBackward);
 
 // Random times: every frame a seek (items: channel-samples).

@@ -38,14 +38,14 @@ double LengthOption(const std::string& option, const std::string& text, LengthUn
 }  // namespace
 
 void CheckToleranceArgs(const ToleranceArgs& args) {
-  try {
-    if (!args.position.empty()) ParseLength(args.position);
-    if (!args.world.empty()) ParseLength(args.world);
-  } catch (const InvalidArgument& e) {
-    throw UsageError(std::string(args.world.empty() || !args.position.empty()
-                                     ? "--position-tolerance: "
-                                     : "--world-tolerance: ") +
-                     e.what());
+  for (const auto& [option, text] :
+       {std::pair<const char*, const std::string&>{"--position-tolerance", args.position},
+        {"--world-tolerance", args.world}}) {
+    try {
+      if (!text.empty()) ParseLength(text);
+    } catch (const InvalidArgument& e) {
+      throw UsageError(std::string(option) + ": " + e.what());
+    }
   }
   try {
     for (const std::string& o : args.overrides) ParseToleranceOverride(o);

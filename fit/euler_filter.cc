@@ -10,12 +10,6 @@ double Nearest(double x, double near) { return x + 360.0 * std::round((near - x)
 
 }  // namespace
 
-std::size_t EulerFilterReport::flipped_frames() const noexcept {
-  std::size_t n = 0;
-  for (const FilteredJoint& j : joints) n += j.flipped_frames;
-  return n;
-}
-
 EulerFilterReport ApplyEulerFilter(const Rig& rig, Samples* samples) {
   EulerFilterReport report;
   const std::size_t n = samples->channels(), frames = samples->frames();

@@ -17,7 +17,6 @@ struct EulerFilterReport {
     std::size_t flipped_frames = 0;  // frames whose triple was replaced by the other family
   };
   std::vector<FilteredJoint> joints;  // the joints where a flip was needed, in skeleton order
-  std::size_t flipped_frames() const noexcept;
 };
 
 // For every joint of `rig` with three rotation channels about three distinct axes, in any order,

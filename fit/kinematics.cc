@@ -117,30 +117,6 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
   }
 }
 
-WorldPositions WorldPositionsOf(const Rig& rig, const double* values, std::size_t frames,
-                                std::size_t channels) {
-  WorldPositions out;
-  out.joints = rig.joints();
-  out.positions.resize(frames * out.joints);
-  std::vector<Eigen::Quaterniond> rotations(out.joints);
-  PoseScratch scratch(rig);
-  for (std::size_t f = 0; f < frames; ++f)
-    rig.Pose(values + f * channels, scratch, rotations.data(),
-             out.positions.data() + f * out.joints);
-  return out;
-}
-
-LocalRotations LocalRotationsOf(const Rig& rig, const double* values, std::size_t frames,
-                                std::size_t channels) {
-  LocalRotations out;
-  out.joints = rig.joints();
-  out.rotations.resize(frames * out.joints);
-  for (std::size_t f = 0; f < frames; ++f)
-    for (std::size_t j = 0; j < out.joints; ++j)
-      out.rotations[f * out.joints + j] = rig.LocalRotation(j, values + f * channels);
-  return out;
-}
-
 void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
                      Skeleton* out_skeleton, std::vector<double>* out_values) {
   Skeleton& out = *out_skeleton;

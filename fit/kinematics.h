@@ -76,29 +76,6 @@ class Rig {
   std::vector<std::uint8_t> has_axis_;
 };
 
-// World positions of every joint for every frame: frames x joints, frame-major.
-struct WorldPositions {
-  std::size_t joints = 0;
-  std::vector<Eigen::Vector3d> positions;
-  const Eigen::Vector3d& at(std::size_t frame, std::size_t joint) const noexcept {
-    return positions[frame * joints + joint];
-  }
-};
-// Local rotations of every joint for every frame, frames x joints, frame-major.
-struct LocalRotations {
-  std::size_t joints = 0;
-  std::vector<Eigen::Quaterniond> rotations;
-  const Eigen::Quaterniond& at(std::size_t frame, std::size_t joint) const noexcept {
-    return rotations[frame * joints + joint];
-  }
-};
-
-// values: frames x channels, frame-major, in the rig's channel order.
-WorldPositions WorldPositionsOf(const Rig& rig, const double* values, std::size_t frames,
-                                std::size_t channels);
-LocalRotations LocalRotationsOf(const Rig& rig, const double* values, std::size_t frames,
-                                std::size_t channels);
-
 // The same motion on a skeleton without axis frames (what BVH can hold): each joint that rotates
 // gets Zrotation Xrotation Yrotation channels (after its position channels), the values of its
 // local rotation decomposed in that order and made continuous by the Euler filter; positions as

@@ -97,7 +97,7 @@ void PlaybackContext::Unbind() noexcept {
 void PlaybackContext::Load(const PlaybackClip::Record& r) noexcept {
   const std::size_t c = r.channel;
   t0_[c] = r.t0, inv_dt_[c] = r.inv_dt, a_[c] = r.a, b_[c] = r.b, c_[c] = r.c, d_[c] = r.d;
-  if (r.fallback != fallback_[c]) {
+  if (__builtin_expect(r.fallback != fallback_[c], 0)) {
     fallback_[c] = static_cast<std::uint8_t>(r.fallback);
     fallbacks_ += r.fallback ? 1 : std::size_t(-1);
   }
@@ -176,8 +176,8 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     const PlaybackClip::Record* records = clip_->records_.data();
     const std::size_t end = clip_->records_.size();
     std::size_t next = next_;
-    // Load, inline: six stores into the channel's slots (the fallback bookkeeping only when it
-    // changes).
+    // Load, inline with the state's pointers hoisted: six stores into the channel's slots (the
+    // fallback bookkeeping only when it changes). Calling Load here measured 10% slower.
     double *t0 = t0_.data(), *inv_dt = inv_dt_.data(), *a = a_.data(), *b = b_.data(),
            *c = c_.data(), *d = d_.data();
     std::uint32_t* position = position_.data();

@@ -145,7 +145,6 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       out.clip.channels[list[k]] = std::move(fitted.channels[k]);
       fitted_at[list[k]] = tol[list[k]];
     }
-    ++out.rounds;
   };
   auto measure = [&] {
     out.joints =
@@ -224,7 +223,6 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     out.channel_tolerances = fitted_at;
     return out;
   }
-  best.rounds = out.rounds;
   return best;
 }
 

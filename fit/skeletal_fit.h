@@ -25,7 +25,6 @@ struct SkeletalFit {
   Clip clip;
   std::vector<double> channel_tolerances;  // what each channel was fitted to, its unit
   std::vector<JointReport> joints;         // measured on `clip` by forward kinematics
-  int rounds = 0;                          // fits it took
   bool guaranteed_split = false;           // ended on the split that holds by construction
 };
 

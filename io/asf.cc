@@ -456,12 +456,6 @@ std::vector<Dof> AsfDofs(const Joint& j) {  // back in the ASF's order (first ap
   return positions;
 }
 
-std::string Num(double x) {
-  std::string out;
-  detail::AppendShortest(out, x);
-  return out;
-}
-
 // Euler angles of an axis frame in the order XYZ, the first applied first (A = Rz Ry Rx).
 std::array<double, 3> AxisDegrees(const std::array<double, 4>& q) {
   const Eigen::Vector3d zyx =
@@ -482,8 +476,10 @@ std::string FormatAsf(const Skeleton& s) {
   for (Dof d : AsfDofs(s.joints[0])) out += " " + Upper(DofName(d));
   const auto ra = AxisDegrees(s.joints[0].axis);
   const auto& rp = s.joints[0].offset;
-  out += "\n  axis XYZ\n  position " + Num(rp[0]) + " " + Num(rp[1]) + " " + Num(rp[2]) +
-         "\n  orientation " + Num(ra[0]) + " " + Num(ra[1]) + " " + Num(ra[2]) + "\n:bonedata\n";
+  out += "\n  axis XYZ\n  position " + detail::FormatShortest(rp[0]) + " " +
+         detail::FormatShortest(rp[1]) + " " + detail::FormatShortest(rp[2]) + "\n  orientation " +
+         detail::FormatShortest(ra[0]) + " " + detail::FormatShortest(ra[1]) + " " +
+         detail::FormatShortest(ra[2]) + "\n:bonedata\n";
   int id = 0;
   for (std::size_t j = 1; j < s.joints.size(); ++j) {
     const Joint& joint = s.joints[j];
@@ -494,9 +490,10 @@ std::string FormatAsf(const Skeleton& s) {
         length > 0 ? Eigen::Vector3d(bone[j] / length) : Eigen::Vector3d(1, 0, 0);
     const auto a = AxisDegrees(joint.axis);
     out += "  begin\n    id " + std::to_string(++id) + "\n    name " + joint.name +
-           "\n    direction " + Num(dir[0]) + " " + Num(dir[1]) + " " + Num(dir[2]) +
-           "\n    length " + Num(length) + "\n    axis " + Num(a[0]) + " " + Num(a[1]) + " " +
-           Num(a[2]) + " XYZ\n";
+           "\n    direction " + detail::FormatShortest(dir[0]) + " " +
+           detail::FormatShortest(dir[1]) + " " + detail::FormatShortest(dir[2]) + "\n    length " +
+           detail::FormatShortest(length) + "\n    axis " + detail::FormatShortest(a[0]) + " " +
+           detail::FormatShortest(a[1]) + " " + detail::FormatShortest(a[2]) + " XYZ\n";
     const std::vector<Dof> dofs = AsfDofs(joint);
     if (!dofs.empty()) {
       out += "    dof";

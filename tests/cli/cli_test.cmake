@@ -69,6 +69,9 @@ run(world_negative 2 STDERR_EXACT "keyfit fit: --world-tolerance: '-1mm': a leng
 run(world_furlong 2 STDERR_EXACT
     "keyfit fit: --world-tolerance: '1 furlong' is not a length: expected a number, then optionally mm, cm, m or in"
     ARGS fit walk.bvh -o ${WORK}/x.json --world-tolerance "1 furlong")
+run(world_bad_with_position_given 2 STDERR_EXACT
+    "keyfit fit: --world-tolerance: 'furlong' is not a length: expected a number, then optionally mm, cm, m or in"
+    ARGS fit walk.bvh -o ${WORK}/x.json --position-tolerance 1mm --world-tolerance furlong)
 run(units_parsec 2 STDERR_EXACT "keyfit: --units: parsec not in {m,cm,mm,in} (see --help)"
     ARGS fit walk.bvh -o ${WORK}/x.json --units parsec)
 run(world_on_csv_without_skeleton 2 STDERR_EXACT
