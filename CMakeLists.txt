@@ -69,10 +69,17 @@ add_library(keyfit_io STATIC
   io/atomic_file.cc
   io/bvh.cc
   io/csv.cc
+  io/gltf.cc
   io/keyfile.cc
   io/sampled.cc
-  io/text.cc)
+  io/text.cc
+  io/tiny_gltf_impl.cc)
 target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
+# tinygltf (Debian's libtinygltf-dev, header only here): no image codecs, JSON by nlohmann.
+find_file(KEYFIT_TINYGLTF_HEADER tiny_gltf.h REQUIRED)
+target_compile_definitions(keyfit_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
+                           TINYGLTF_NO_EXTERNAL_IMAGE)
+set_source_files_properties(io/tiny_gltf_impl.cc PROPERTIES COMPILE_OPTIONS "-w")
 target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
   PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json)
@@ -83,7 +90,7 @@ add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
   cli/main.cc cli/common.cc cli/tolerances.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
-  cli/info_command.cc)
+  cli/info_command.cc cli/gltf_output.cc)
 set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -9,7 +9,7 @@
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libeigen3-dev libcli11-dev libgtest-dev \
+DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libtinygltf-dev libeigen3-dev libcli11-dev libgtest-dev \
   libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo

@@ -15,6 +15,7 @@
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
+#include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -83,12 +84,86 @@ int BakeAmc(const BakeArgs& args, const KeyFile& file, const std::vector<double>
   return kExitOk;
 }
 
+// A glTF: evaluated per Appendix C at the times, each rotation written as Zrotation Xrotation
+// Yrotation (continuous by the Euler filter), lengths back in the source's unit.
+int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
+  GltfAnimation gltf;
+  try {
+    gltf = ReadGltf(args.input);
+  } catch (const Error& e) {
+    err << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const GltfSourceInfo& src = gltf.source;
+  const double frame_time = args.frame_time_s > 0 ? args.frame_time_s
+                            : args.fps > 0        ? 1.0 / args.fps
+                                                  : src.frame_time_s;
+  if (!(frame_time > 0)) {
+    err << "keyfit bake: " << args.input
+        << ": the glTF does not say its source's frame time; give --fps or --frame-time\n";
+    return kExitUsage;
+  }
+  double last = 0;
+  for (const GltfTrack& t : gltf.tracks)
+    if (!t.times.empty()) last = std::max(last, t.times.back());
+  const bool resample = args.frame_time_s > 0 || args.fps > 0 || args.start_s || args.end_s;
+  const double start = args.start_s ? *args.start_s : src.start_time_s;
+  const double end = args.end_s ? *args.end_s : last;
+  if (!(end >= start) || !std::isfinite(start) || !std::isfinite(end)) {
+    err << "keyfit bake: --end " << end << " is before --start " << start << "\n";
+    return kExitUsage;
+  }
+  std::size_t frames = 0;
+  if (!resample && src.frame_count > 0) {
+    frames = src.frame_count;
+  } else {
+    const double n = std::floor((end - start) / frame_time + 1e-6) + 1;
+    if (n > 1e8) {
+      err << "keyfit bake: " << n << " frames is more than keyfit bakes (100 million)\n";
+      return kExitUsage;
+    }
+    frames = static_cast<std::size_t>(n);
+  }
+  std::vector<double> times(frames);
+  for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
+  Skeleton skeleton;
+  std::vector<double> values;
+  try {
+    std::vector<ChannelInfo> infos;
+    const Skeleton q = SkeletonOf(gltf, &infos);
+    const Rig rig(q, infos);
+    const std::vector<double> sampled = SampleGltf(gltf, times);
+    ToEulerSkeleton(rig, sampled.data(), frames, infos.size(), &skeleton, &values);
+    if (HasExtension(args.output, ".bvh")) {
+      WriteBvh(args.output, skeleton, frame_time, values.data(), frames, {args.input});
+    } else {
+      const std::vector<ChannelInfo> euler = BvhChannelInfos(skeleton);
+      std::vector<std::string> names;
+      for (const ChannelInfo& i : euler) names.push_back(i.name);
+      WriteCsv(args.output, names, times, values.data(), {args.input});
+    }
+  } catch (const InvalidArgument& e) {
+    err << args.input << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const IoError& e) {
+    err << e.what() << "\n";
+    return kExitWriteFailed;
+  }
+  std::size_t channels = 0;
+  for (const Joint& j : skeleton.joints) channels += j.channels.size();
+  out << fmt::format("{}: {} frames x {} channels at {:g} fps\n", args.output, frames, channels,
+                     1.0 / frame_time);
+  out << "  note: glTF rotations (quaternions) written as Zrotation Xrotation Yrotation\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
-  cmd->add_option("KEYS", args->input, "The keyframe file (.json)")->required();
+  cmd->add_option("KEYS", args->input, "The keyframe file (.json), or a glTF (.glb, .gltf)")
+      ->required();
   cmd->add_option("-o,--output", args->output, "OUT.bvh or OUT.csv")->required();
   auto* ft = cmd->add_option("--frame-time", args->frame_time_s,
                              "Seconds between frames (default: the source's)")
@@ -108,6 +183,13 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   if (!to_bvh && !to_amc && !HasExtension(args.output, ".csv")) {
     err << "keyfit bake: -o " << args.output << ": the output must end in .bvh, .amc or .csv\n";
     return kExitUsage;
+  }
+  if (IsGltfPath(args.input)) {
+    if (to_amc) {
+      err << "keyfit bake: " << args.input << ": a glTF bakes to .bvh or .csv\n";
+      return kExitUsage;
+    }
+    return BakeGltf(args, out, err);
   }
   KeyFile file;
   try {

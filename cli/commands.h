@@ -25,6 +25,7 @@ struct FitArgs {
   bool quiet = false;
   bool no_polish = false;
   bool euler_filter = true;
+  bool embed = false;  // .gltf output: the buffer inside it, not in a .bin
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);

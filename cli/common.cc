@@ -153,6 +153,7 @@ void PrintSummary(std::ostream& out, const std::string& name, const FileReport& 
 
 void PrintNotes(std::ostream& out, const FileReport& f) {
   if (!f.input_note.empty()) out << "  note: " << f.input_note << "\n";
+  if (!f.output_note.empty()) out << "  " << f.output_note << "\n";
   if (f.length_unit.empty() && f.position_note != "given")
     out << "  note: length unit " << f.unit_reason << "; position tolerance " << f.position_note
         << "\n";
@@ -242,6 +243,10 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
     if (f.mm_per_unit > 0) file["units"]["mm_per_unit"] = f.mm_per_unit;
     file["position_tolerance"] = f.position_note;
     if (!f.input_note.empty()) file["input_note"] = f.input_note;
+    if (f.output_bytes > 0) {
+      file["animation_bytes"] = f.output_bytes;
+      file["dense_animation_bytes"] = f.dense_bytes;
+    }
     json bounds = json::object();
     if (f.joint_angle_bound_deg > 0) bounds["joint_angle_deg"] = f.joint_angle_bound_deg;
     if (f.world_bound > 0) bounds["world_distance"] = f.world_bound;

@@ -89,6 +89,8 @@ struct FileReport {
   std::vector<std::pair<std::string, std::size_t>> filtered;  // joint, frames flipped
   double joint_angle_bound_deg = 0, world_bound = 0;          // 0: none (world: file units)
   std::string input_note;                                     // what reading had to assume
+  std::string output_note;  // what the output holds, when it says more than the keys (glTF)
+  std::size_t output_bytes = 0, dense_bytes = 0;  // glTF: animation bytes, and dense float32's
 };
 
 // One line per file: channels, frames, keys, worst channel error against tolerance, and with a

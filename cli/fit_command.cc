@@ -2,16 +2,19 @@
 
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/gltf_output.h"
 #include "cli/tolerances.h"
 #include "fit/error.h"
 #include "fit/skeletal_fit.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -30,6 +33,66 @@ std::string KeyFileName(const std::string& input) {
   return fs::path(input).stem().string() + ".keys.json";
 }
 
+// Fits a prepared file in glTF's curve space and writes it; fills fr. The fit is measured as the
+// file holds it (float32, Appendix C); should rounding still push a measure over its bound, the
+// fit is repeated with bounds a little tighter (at most three times) before giving up.
+void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const FitArgs& args,
+               FitOptions options, const std::string& input, const std::string& output,
+               FileReport* fr) {
+  const GltfPrepared g = PrepareGltf(prepared, targs);
+  options.keys = KeyMode::kPerJoint;  // a glTF sampler's components share key times
+  const std::vector<double> promised = PromisedTolerances(g, prepared);
+  const GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
+  GltfWriteOptions write;
+  write.binary = HasExtension(output, ".glb");
+  write.embedded = args.embed;
+  auto to_gltf = [&](const Clip& clip) {
+    GltfAnimation a = ToGltf(g.skeleton, clip, g.samples.times_s, interpolation, g.metres_per_unit);
+    a.source.file = fs::path(input).filename().string();
+    a.source.frame_time_s = g.samples.frame_time_s;
+    a.source.frame_count = g.samples.frames();
+    a.source.start_time_s = g.samples.times_s.empty() ? 0 : g.samples.times_s.front();
+    if (prepared.unit != LengthUnit::kUnknown)
+      a.source.length_unit = std::string(ToString(prepared.unit));
+    return a;
+  };
+  for (int attempt = 0;; ++attempt) {
+    const double margin = 1.0 - 0.02 * attempt;
+    SkeletalBounds bounds = g.bounds;
+    bounds.joint_angle_deg *= margin;
+    bounds.world_distance *= margin;
+    std::vector<double> caps = g.caps;
+    for (double& c : caps) c *= margin;
+    options.tolerance.position = prepared.tolerance.position * margin;
+    const SkeletalFit fit =
+        FitSkeletal(g.samples, *g.rig, options, bounds, caps, 3.0, [&](const Clip& clip) {
+          GltfAnimation a = to_gltf(clip);
+          RoundToFloat(&a);
+          return SampledAsClip(a, g.samples);
+        });
+    GltfAnimation animation = to_gltf(fit.clip);
+    try {
+      WriteGltf(output, &animation, write, args.inputs, [&](const GltfAnimation& back) {
+        fr->report = MeasureGltf(back, g, promised);
+        if (!fr->report.within()) throw OutsideTolerance(fr->report);
+      });
+    } catch (const OutsideTolerance&) {
+      if (attempt < 3) continue;
+      throw;
+    }
+    fr->joint_angle_bound_deg = g.bounds.joint_angle_deg;
+    fr->world_bound = g.bounds.world_distance;
+    fr->output_bytes = animation.animation_bytes;
+    fr->dense_bytes = DenseGltfBytes(animation, g.samples.frames());
+    fr->output_note = fmt::format(
+        "glTF: {} tracks, {} keys (CUBICSPLINE), animation {} bytes against {} dense ({:.1f}%)",
+        animation.tracks.size(), animation.KeyCount(), fr->output_bytes, fr->dense_bytes,
+        100.0 * static_cast<double>(fr->output_bytes) /
+            static_cast<double>(std::max<std::size_t>(fr->dense_bytes, 1)));
+    return;
+  }
+}
+
 }  // namespace
 
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
@@ -37,7 +100,8 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
       "fit", "Fit keyframe channels to sampled data (BVH or CSV) within tolerance");
   cmd->add_option("INPUT", args->inputs, "BVH or CSV files to fit")->required();
   cmd->add_option("-o,--output", args->output,
-                  "The keyframe file (one input), or a directory for NAME.keys.json (several)")
+                  "The keyframe file (one input; .gltf or .glb writes glTF 2.0), or a directory "
+                  "for NAME.keys.json (several)")
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
@@ -57,6 +121,8 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                   "on: before fitting, replace each joint's Euler triple by the equivalent one "
                   "nearest the previous frame's (needs a skeleton); off: fit the values as they "
                   "are");
+  cmd->add_flag("--embed", args->embed,
+                "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");
   cmd->add_flag("--no-polish", args->no_polish,
                 "Skip the joint least-squares pass (step 5): a little faster, same keys");
@@ -143,6 +209,34 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
       options.progress = [&](std::size_t done, std::size_t total) {
         progress.Update(label, done, total);
       };
+      if (IsGltfPath(outputs[i])) {
+        FileReport fr = DescribeFile(input, outputs[i], prepared);
+        fr.input_note = input_note;
+        try {
+          FitToGltf(prepared, args.tolerance, args, options, input, outputs[i], &fr);
+        } catch (const OutsideTolerance& e) {
+          progress.Clear();
+          err << outputs[i] << ": not written: the fit is outside tolerance\n";
+          PrintWorstChannels(err, e.report, 5);
+          code = std::max<int>(code, kExitOutsideTolerance);
+          continue;
+        } catch (const IoError& e) {
+          progress.Clear();
+          err << e.what() << "\n";
+          code = std::max<int>(code, kExitWriteFailed);
+          continue;
+        }
+        progress.Clear();
+        fr.report.fit_seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (!args.quiet) {
+          PrintSummary(out, input, fr, fr.report.fit_seconds);
+          PrintNotes(out, fr);
+          PrintWorstChannels(out, fr.report, 5);
+        }
+        reports.push_back(std::move(fr));
+        continue;
+      }
       if (prepared.bounds.any()) {
         SkeletalFit fit =
             FitSkeletal(prepared.samples, *prepared.rig, options, prepared.bounds, prepared.caps);

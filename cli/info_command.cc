@@ -8,6 +8,7 @@
 #include "fit/units.h"
 #include "io/asf.h"
 #include "io/error.h"
+#include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -94,12 +95,47 @@ void PrintKeyFile(std::ostream& out, const KeyFile& f) {
   }
 }
 
+void PrintGltf(std::ostream& out, const GltfAnimation& a) {
+  std::size_t end_sites = 0, roots = 0;
+  for (const GltfNode& n : a.nodes) end_sites += n.end_site, roots += n.parent < 0;
+  out << "format: glTF 2.0\n";
+  out << fmt::format("nodes: {} ({} root{}, {} end site{})\n", a.nodes.size(), roots,
+                     roots == 1 ? "" : "s", end_sites, end_sites == 1 ? "" : "s");
+  std::map<std::string, std::size_t> kinds;
+  double start = 0, end = 0;
+  for (const GltfTrack& t : a.tracks) {
+    const char* interpolation = t.interpolation == GltfInterpolation::kCubicSpline ? "CUBICSPLINE"
+                                : t.interpolation == GltfInterpolation::kLinear    ? "LINEAR"
+                                                                                   : "STEP";
+    ++kinds[fmt::format("{} {}", t.path == GltfPath::kRotation ? "rotation" : "translation",
+                        interpolation)];
+    if (!t.times.empty()) {
+      start = &t == &a.tracks.front() ? t.times.front() : std::min(start, t.times.front());
+      end = std::max(end, t.times.back());
+    }
+  }
+  std::string text;
+  for (const auto& [kind, count] : kinds)
+    text += fmt::format("{}{} {}", text.empty() ? "" : ", ", count, kind);
+  out << fmt::format("tracks: {} ({})\n", a.tracks.size(), text.empty() ? "none" : text);
+  out << fmt::format("keys: {}, from {:g} s to {:g} s\n", a.KeyCount(), start, end);
+  out << fmt::format("animation bytes: {}\n", a.animation_bytes);
+  const GltfSourceInfo& s = a.source;
+  if (!s.file.empty())
+    out << fmt::format("source: {}, {} frames, frame time {}, length unit {} ({:g} m per unit)\n",
+                       s.file, s.frame_count, Rate(s.frame_time_s),
+                       s.length_unit.empty() ? "unknown" : s.length_unit, s.metres_per_unit);
+}
+
 }  // namespace
 
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
   CLI::App* cmd = app.add_subcommand(
-      "info", "Describe a BVH, CSV or keyframe file: joints, channels, frames, rates, keys");
-  cmd->add_option("FILE", args->input, "A .bvh, .csv or .json (keyframe) file")->required();
+      "info",
+      "Describe a BVH, CSV, ASF/AMC, keyframe or glTF file: joints, channels, frames, rates, keys");
+  cmd->add_option("FILE", args->input,
+                  "A .bvh, .csv, .asf, .amc, .json (keyframe), .glb or .gltf file")
+      ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   cmd->add_option("--skeleton", args->skeleton, "The ASF of an AMC")->type_name("FILE.asf");
   return cmd;
@@ -109,6 +145,8 @@ int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err) {
   try {
     if (IsKeyFilePath(args.input)) {
       PrintKeyFile(out, ReadKeyFile(args.input));
+    } else if (IsGltfPath(args.input)) {
+      PrintGltf(out, ReadGltf(args.input));
     } else if (IsAsfPath(args.input)) {
       const AsfSkeleton asf = ReadAsf(args.input);
       out << "format: ASF\n";

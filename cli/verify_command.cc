@@ -1,10 +1,13 @@
+#include <cmath>
 #include <ostream>
 
 #include "cli/commands.h"
+#include "cli/gltf_output.h"
 #include "cli/tolerances.h"
 #include "fit/error.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -17,8 +20,8 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
       "every sample within tolerance; 1: some outside; 2: usage; 3: unreadable or malformed input");
   cmd->add_option("INPUT", args->input, "The sampled source (BVH or CSV)")->required();
   cmd->add_option("KEYS", args->keys,
-                  "The keyframe file (.json), or a sampled file (a baked .bvh or .csv) to compare "
-                  "frame by frame")
+                  "The keyframe file (.json), a glTF keyfit wrote (.glb, .gltf), or a sampled "
+                  "file (a baked .bvh or .csv) to compare frame by frame")
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
@@ -41,7 +44,23 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         ReadInput(args.input, args.frame_time_s,
                   IsAsfPath(args.tolerance.skeleton) ? args.tolerance.skeleton : "", &input_note);
     KeyFile keys;
-    if (IsKeyFilePath(args.keys)) {
+    if (IsGltfPath(args.keys)) {
+      // A glTF: evaluated per Appendix C at every source frame, in its own curve space.
+      const GltfAnimation gltf = ReadGltf(args.keys);
+      ToleranceArgs tolerance = args.tolerance;
+      if (tolerance.units.empty()) tolerance.units = gltf.source.length_unit;
+      const PreparedFile prepared = PrepareFile(tolerance, source, false);
+      const GltfPrepared g = PrepareGltf(prepared, tolerance);
+      if (std::abs(g.metres_per_unit - gltf.source.metres_per_unit) > 1e-9 * g.metres_per_unit)
+        throw UsageError(args.keys + " holds lengths at " +
+                         std::to_string(gltf.source.metres_per_unit) + " m per source unit, " +
+                         args.input + " is in " + std::to_string(g.metres_per_unit) +
+                         " m units: give --units");
+      fr = DescribeFile(args.input, "", prepared);
+      fr.input_note = input_note;
+      fr.joint_angle_bound_deg = g.bounds.joint_angle_deg;
+      fr.report = MeasureGltf(gltf, g, PromisedTolerances(g, prepared));
+    } else if (IsKeyFilePath(args.keys)) {
       keys = ReadKeyFile(args.keys);
     } else {
       // A sampled file (a baked BVH or CSV): its frames, joined linearly, against the source, as
@@ -53,21 +72,23 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       keys.source.skeleton = other.skeleton;
       keys.source.euler_filter = true;
     }
-    // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether the
-    // Euler filter ran (then the channels are compared with the filtered source).
-    ToleranceArgs tolerance = args.tolerance;
-    if (source.skeleton.empty() && tolerance.skeleton.empty())
-      source.skeleton = keys.source.skeleton;
-    if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;
-    const PreparedFile prepared = PrepareFile(tolerance, source, keys.source.euler_filter);
-    std::vector<double> tolerances;
-    for (std::size_t c = 0; c < prepared.samples.channels(); ++c)
-      tolerances.push_back(prepared.bounds.any()
-                               ? prepared.caps[c]
-                               : prepared.tolerance.For(prepared.samples.infos[c]));
-    fr = DescribeFile(args.input, "", prepared);
-    fr.input_note = input_note;
-    fr.report = MeasureAll(keys.clip, prepared, tolerances);
+    if (!IsGltfPath(args.keys)) {
+      // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether the
+      // Euler filter ran (then the channels are compared with the filtered source).
+      ToleranceArgs tolerance = args.tolerance;
+      if (source.skeleton.empty() && tolerance.skeleton.empty())
+        source.skeleton = keys.source.skeleton;
+      if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;
+      const PreparedFile prepared = PrepareFile(tolerance, source, keys.source.euler_filter);
+      std::vector<double> tolerances;
+      for (std::size_t c = 0; c < prepared.samples.channels(); ++c)
+        tolerances.push_back(prepared.bounds.any()
+                                 ? prepared.caps[c]
+                                 : prepared.tolerance.For(prepared.samples.infos[c]));
+      fr = DescribeFile(args.input, "", prepared);
+      fr.input_note = input_note;
+      fr.report = MeasureAll(keys.clip, prepared, tolerances);
+    }
   } catch (const UsageError& e) {
     err << "keyfit verify: " << e.what() << "\n";
     return kExitUsage;

@@ -12,10 +12,32 @@
 namespace keyfit {
 
 // Which degree of freedom a channel drives. (The words formats use for them live in io/.)
-enum class Dof { kXPosition, kYPosition, kZPosition, kXRotation, kYRotation, kZRotation, kOther };
+// kQuatW..kQuatZ are the four components of a joint's local rotation as a quaternion (glTF's
+// form): unitless, the rotation is the normalized quaternion.
+enum class Dof {
+  kXPosition,
+  kYPosition,
+  kZPosition,
+  kXRotation,
+  kYRotation,
+  kZRotation,
+  kOther,
+  kQuatW,
+  kQuatX,
+  kQuatY,
+  kQuatZ,
+};
 
 inline bool IsRotation(Dof dof) noexcept {
   return dof == Dof::kXRotation || dof == Dof::kYRotation || dof == Dof::kZRotation;
+}
+// Component 0 (w) to 3 (z) of a quaternion DOF; -1 for any other.
+inline int QuaternionComponent(Dof dof) noexcept {
+  return dof == Dof::kQuatW   ? 0
+         : dof == Dof::kQuatX ? 1
+         : dof == Dof::kQuatY ? 2
+         : dof == Dof::kQuatZ ? 3
+                              : -1;
 }
 
 struct ChannelInfo {

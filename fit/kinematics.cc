@@ -1,5 +1,6 @@
 #include "fit/kinematics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <utility>
@@ -64,6 +65,10 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
         throw InvalidArgument("joint '" + joint.name + "' has a DOF that no channel drives");
       if (const int a = PositionAxis(d); a >= 0)
         b.position[static_cast<std::size_t>(a)] = it->second;
+      if (const int q = QuaternionComponent(d); q >= 0) {
+        b.quaternion[static_cast<std::size_t>(q)] = it->second;
+        continue;
+      }
       if (const int a = RotationAxis(d); a >= 0 && b.rotations < 3) {
         b.rotation[static_cast<std::size_t>(b.rotations)] = it->second;
         b.axis[static_cast<std::size_t>(b.rotations)] = a;
@@ -71,6 +76,13 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
         rotation_channels_.push_back(it->second);
       }
     }
+    const bool some =
+        std::any_of(b.quaternion.begin(), b.quaternion.end(), [](int c) { return c >= 0; });
+    const bool all =
+        std::all_of(b.quaternion.begin(), b.quaternion.end(), [](int c) { return c >= 0; });
+    if (some && (!all || b.rotations > 0))
+      throw InvalidArgument("joint '" + joint.name +
+                            "' needs all four quaternion channels and no Euler rotation channels");
   }
 }
 
@@ -79,8 +91,23 @@ PoseScratch::PoseScratch(const Rig& rig)
       sin_(rig.rotation_channels()),
       cos_(rig.rotation_channels()) {}
 
+namespace {
+
+// A quaternion joint's rotation: its channels' quaternion, normalized (identity when zero).
+Eigen::Quaterniond QuaternionOf(const JointBinding& b, const double* values) noexcept {
+  Eigen::Quaterniond q(values[b.quaternion[0]], values[b.quaternion[1]], values[b.quaternion[2]],
+                       values[b.quaternion[3]]);
+  const double n = q.norm();
+  if (!(n > 0)) return n == 0 ? Eigen::Quaterniond::Identity() : q;  // NaN stays NaN
+  q.coeffs() /= n;
+  return q;
+}
+
+}  // namespace
+
 Eigen::Quaterniond Rig::LocalRotation(std::size_t j, const double* values) const noexcept {
   const JointBinding& b = bindings_[j];
+  if (b.has_quaternion()) return QuaternionOf(b, values);
   double deg[3], sin[3], cos[3];
   for (int r = 0; r < b.rotations; ++r) deg[r] = values[b.rotation[static_cast<std::size_t>(r)]];
   detail::SinCosHalfDegrees(deg, sin, cos, static_cast<std::size_t>(b.rotations));
@@ -101,8 +128,10 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
     for (int a = 0; a < 3; ++a)
       if (b.position[static_cast<std::size_t>(a)] >= 0)
         t[a] = values[b.position[static_cast<std::size_t>(a)]];
-    Eigen::Quaterniond local = Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
-    if (has_axis_[j]) local = axes_[j] * local * axes_[j].conjugate();
+    Eigen::Quaterniond local = b.has_quaternion()
+                                   ? QuaternionOf(b, values)
+                                   : Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
+    if (has_axis_[j] && !b.has_quaternion()) local = axes_[j] * local * axes_[j].conjugate();
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;
     const int p = skeleton_.joints[j].parent;
@@ -127,8 +156,8 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
     joint.axis = {1, 0, 0, 0};
     std::vector<Dof> dofs;
     for (Dof d : joint.channels)
-      if (!IsRotation(d)) dofs.push_back(d);
-    if (rig.binding(j).rotations > 0)
+      if (!IsRotation(d) && QuaternionComponent(d) < 0) dofs.push_back(d);
+    if (rig.binding(j).rotates())
       dofs.insert(dofs.end(), {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation});
     joint.channels = dofs;
     for (Dof d : dofs)
@@ -150,7 +179,7 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
         const int a = d == Dof::kXPosition ? 0 : d == Dof::kYPosition ? 1 : 2;
         converted.values[f * n + c++] = v[b.position[static_cast<std::size_t>(a)]];
       }
-      if (b.rotations == 0) continue;
+      if (!b.rotates()) continue;
       // R = Rz(a) Rx(b) Ry(c): Eigen's angles about axes 2, 0, 1 in that order.
       const Eigen::Vector3d e =
           rig.LocalRotation(j, v).toRotationMatrix().eulerAngles(2, 0, 1) * (180 / kPi);
@@ -161,6 +190,75 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
   const Rig euler(out, infos);
   ApplyEulerFilter(euler, &converted);
   *out_values = std::move(converted.values);
+}
+
+std::string QuaternionChannelSuffix(Dof dof) {
+  switch (dof) {
+    case Dof::kQuatW:
+      return "qw";
+    case Dof::kQuatX:
+      return "qx";
+    case Dof::kQuatY:
+      return "qy";
+    case Dof::kQuatZ:
+      return "qz";
+    case Dof::kXPosition:
+      return "Xposition";
+    case Dof::kYPosition:
+      return "Yposition";
+    case Dof::kZPosition:
+      return "Zposition";
+    default:
+      return "";
+  }
+}
+
+void ToQuaternionSkeleton(const Rig& rig, const double* values, std::size_t frames,
+                          std::size_t channels, Skeleton* out_skeleton,
+                          std::vector<ChannelInfo>* out_infos, std::vector<double>* out_values) {
+  Skeleton& out = *out_skeleton;
+  out = rig.skeleton();
+  std::vector<ChannelInfo>& infos = *out_infos;
+  infos.clear();
+  for (std::size_t j = 0; j < out.joints.size(); ++j) {
+    Joint& joint = out.joints[j];
+    joint.axis = {1, 0, 0, 0};
+    std::vector<Dof> dofs;
+    for (Dof d : joint.channels)
+      if (PositionAxis(d) >= 0) dofs.push_back(d);
+    if (rig.binding(j).rotates())
+      dofs.insert(dofs.end(), {Dof::kQuatW, Dof::kQuatX, Dof::kQuatY, Dof::kQuatZ});
+    joint.channels = dofs;
+    for (Dof d : dofs)
+      infos.push_back({joint.name + "." + QuaternionChannelSuffix(d), joint.name, d,
+                       QuaternionComponent(d) >= 0 ? "" : "units"});
+  }
+  const std::size_t n = infos.size();
+  std::vector<double>& vals = *out_values;
+  vals.assign(frames * n, 0.0);
+  std::vector<Eigen::Quaterniond> previous(out.joints.size(), Eigen::Quaterniond::Identity());
+  for (std::size_t f = 0; f < frames; ++f) {
+    const double* v = values + f * channels;
+    std::size_t c = 0;
+    for (std::size_t j = 0; j < out.joints.size(); ++j) {
+      const JointBinding& b = rig.binding(j);
+      for (Dof d : out.joints[j].channels) {
+        const int a = PositionAxis(d);
+        if (a < 0) continue;
+        vals[f * n + c++] = v[b.position[static_cast<std::size_t>(a)]];
+      }
+      if (!b.rotates()) continue;
+      Eigen::Quaterniond q = rig.LocalRotation(j, v);
+      // The sign nearest the previous frame's (on the first frame, w >= 0).
+      const double dot = f == 0 ? q.w() : q.coeffs().dot(previous[j].coeffs());
+      if (dot < 0) q.coeffs() = -q.coeffs();
+      previous[j] = q;
+      vals[f * n + c++] = q.w();
+      vals[f * n + c++] = q.x();
+      vals[f * n + c++] = q.y();
+      vals[f * n + c++] = q.z();
+    }
+  }
 }
 
 double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept {

@@ -4,7 +4,8 @@
 // The convention is BVH's: a joint's local transform is a translation, then its rotation
 // channels applied in the order the file lists them (CHANNELS ... Zrotation Xrotation Yrotation
 // is R = Rz * Rx * Ry acting on column vectors), angles in degrees; with an axis frame A (ASF),
-// the rotation is A R A^-1. The translation is the
+// the rotation is A R A^-1. A joint with quaternion channels (w, x, y, z, glTF's form) rotates by
+// the normalized quaternion, as glTF's Appendix C says. The translation is the
 // joint's OFFSET, except along an axis where the joint has a position channel, which replaces it.
 // End Sites have their OFFSET and no rotation. World: R_j = R_parent R_local, p_j = p_parent +
 // R_parent t_j.
@@ -28,6 +29,11 @@ struct JointBinding {
   std::array<int, 3> rotation{-1, -1, -1};  // channels of the rotations, in the listed order
   std::array<int, 3> axis{0, 0, 0};         // their axes (0 X, 1 Y, 2 Z)
   int rotations = 0;                        // how many of rotation[] are used
+  // Channels of the w, x, y, z components of a quaternion rotation (glTF's form); -1 where
+  // none. A joint has Euler rotation channels or a quaternion, not both.
+  std::array<int, 4> quaternion{-1, -1, -1, -1};
+  bool has_quaternion() const noexcept { return quaternion[0] >= 0; }
+  bool rotates() const noexcept { return rotations > 0 || has_quaternion(); }
 };
 
 class Rig;
@@ -83,6 +89,18 @@ class Rig {
 // out_skeleton's channels in skeleton order (as BVH lists them).
 void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
                      Skeleton* out_skeleton, std::vector<double>* out_values);
+
+// The same motion with each rotating joint's local rotation as four quaternion channels
+// "JOINT.qw" .. "JOINT.qz" (after its position channels; the axis frame folded in), the sign of
+// each frame's quaternion chosen nearest the previous frame's (never q then -q; w >= 0 on the
+// first frame), so that each component is a continuous curve. Positions as they are.
+void ToQuaternionSkeleton(const Rig& rig, const double* values, std::size_t frames,
+                          std::size_t channels, Skeleton* out_skeleton,
+                          std::vector<ChannelInfo>* out_infos, std::vector<double>* out_values);
+
+// The channel name suffixes of quaternion DOFs ("qw" .. "qz"), of position DOFs as BVH names
+// them ("Xposition" ...), empty for the rest.
+std::string QuaternionChannelSuffix(Dof dof);
 
 // The angle of the rotation between a and b, in degrees, in [0, 180].
 double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept;

@@ -127,7 +127,7 @@ std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, 
     r.name = joint.end_site && joint.parent >= 0
                  ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/End Site"
                  : joint.name;
-    r.rotates = rig.binding(j).rotations > 0;
+    r.rotates = rig.binding(j).rotates();
     r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
     r.distance_tolerance = distance_tolerance;
   }

@@ -40,7 +40,7 @@ std::vector<double> BoneLengths(const Samples& samples, const Rig& rig) {
 
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps,
-                        double optimism) {
+                        double optimism, const std::function<Clip(const Clip&)>& as_written) {
   samples.Validate();
   if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
   if (!caps.empty() && caps.size() != samples.channels())
@@ -65,7 +65,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   for (std::size_t j = 0; j < J; ++j) {
     const int up = parent(j);
     sources[j] = (up >= 0 ? sources[static_cast<std::size_t>(up)] +
-                                (rig.binding(static_cast<std::size_t>(up)).rotations > 0)
+                                rig.binding(static_cast<std::size_t>(up)).rotates()
                           : 0) +
                  (translates(j) ? 1 : 0);
   }
@@ -94,6 +94,13 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       const std::size_t c = static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)]);
       guaranteed[c] = angle / b.rotations;
     }
+    // Quaternion components each within e of the unit source q: the fitted q' = q + d has
+    // |d| <= 2e, so the 4-D angle between q' and q is at most asin(2e) and the rotation angle
+    // (twice that) at most 2 asin(2e) = angle when e = sin(angle / 2) / 2.
+    if (b.has_quaternion() && angle < kInf)
+      for (int c : b.quaternion)
+        guaranteed[static_cast<std::size_t>(c)] =
+            std::sin(std::min(angle, 180.0) / kDegreesPerRadian / 2) / 2;
     for (int a = 0; a < 3; ++a) {
       const int c = b.position[static_cast<std::size_t>(a)];
       if (c < 0) continue;
@@ -147,8 +154,8 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
   };
   auto measure = [&] {
-    out.joints =
-        MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg, bounds.world_distance);
+    out.joints = MeasureJoints(as_written ? as_written(out.clip) : out.clip, samples, rig,
+                               bounds.joint_angle_deg, bounds.world_distance);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
@@ -161,14 +168,13 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       for (int k = 0; k < 3; ++k)
         if (b.position[static_cast<std::size_t>(k)] >= 0)
           moves[static_cast<std::size_t>(b.position[static_cast<std::size_t>(k)])].push_back(p);
+      std::vector<int> rotation(b.rotation.begin(), b.rotation.begin() + b.rotations);
+      if (b.has_quaternion()) rotation.assign(b.quaternion.begin(), b.quaternion.end());
       if (ja == p) {
-        for (int k = 0; k < b.rotations; ++k)
-          angle_of[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(k)])] =
-              static_cast<int>(p);
+        for (int c : rotation) angle_of[static_cast<std::size_t>(c)] = static_cast<int>(p);
         continue;  // a point's own rotation does not move it
       }
-      for (int k = 0; k < b.rotations; ++k)
-        moves[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(k)])].push_back(p);
+      for (int c : rotation) moves[static_cast<std::size_t>(c)].push_back(p);
     }
   }
   // How far each point (angle) is from its bound: bound / error, > 1 within.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "fit/clip.h"
@@ -42,8 +43,14 @@ struct SkeletalFit {
 // `caps` (one per channel, or empty) bounds each channel's tolerance from above, e.g. an explicit
 // --rotation-tolerance. Channels that no bound reaches (a leaf joint's rotation in world mode)
 // are held to their cap, or to options.tolerance when there is none.
+// Quaternion joints (fit/kinematics.h) take the joint-angle bound on their four components: each
+// within sin(angle / 2) / 2 keeps the normalized rotation within the angle.
+// `as_written`, when given, maps a fitted clip to what a format will store of it (float32
+// rounding, say), evaluated at the sample times; the rounds measure that, so the file as written
+// meets the bounds.
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
-                        double optimism = 3.0);
+                        double optimism = 3.0,
+                        const std::function<Clip(const Clip&)>& as_written = {});
 
 }  // namespace keyfit

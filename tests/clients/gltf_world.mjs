@@ -1,0 +1,121 @@
+// node gltf_world.mjs SOURCE.bvh FILE.glb|FILE.gltf METRES_PER_UNIT BOUND_M [REPORT.json]
+// three.js (GLTFLoader + AnimationMixer) plays keyfit's glTF at every frame of its source BVH and
+// compares the world position of every joint and End Site with the source's forward kinematics,
+// computed here from the BVH text (an evaluator of the test's own, not keyfit's). Fails when any
+// distance exceeds BOUND_M metres, or (with REPORT, keyfit's --report JSON) when the worst
+// distance three.js sees differs from keyfit's reported worst by more than float32 noise.
+import fs from 'fs';
+import path from 'path';
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+
+globalThis.ProgressEvent ??= class extends Event {
+  constructor(type, init = {}) { super(type); Object.assign(this, init); }
+};
+
+const [bvhPath, gltfPath, scaleArg, boundArg, reportPath] = process.argv.slice(2);
+const scale = Number(scaleArg), bound = Number(boundArg);
+
+// --- the source: BVH parsed and posed here ---
+function parseBvh(text) {
+  const tokens = text.split(/\s+/).filter((t) => t.length);
+  let i = 0;
+  const joints = [];  // {name, parent, offset, channels}
+  const stack = [];
+  while (tokens[i] !== 'MOTION') {
+    const t = tokens[i++];
+    if (t === 'ROOT' || t === 'JOINT') {
+      joints.push({ name: tokens[i++], parent: stack.length ? stack[stack.length - 1] : -1, offset: [0, 0, 0], channels: [] });
+    } else if (t === 'End') {
+      i++;  // Site
+      const parent = stack[stack.length - 1];
+      joints.push({ name: joints[parent].name + '/End Site', parent, offset: [0, 0, 0], channels: [], end: true });
+    } else if (t === '{') {
+      stack.push(joints.length - 1);
+    } else if (t === '}') {
+      stack.pop();
+    } else if (t === 'OFFSET') {
+      joints[joints.length - 1].offset = [0, 1, 2].map(() => Number(tokens[i++]));
+    } else if (t === 'CHANNELS') {
+      const n = Number(tokens[i++]);
+      for (let k = 0; k < n; k++) joints[joints.length - 1].channels.push(tokens[i++]);
+    }
+  }
+  i++;  // MOTION
+  i++; const frames = Number(tokens[i++]);  // Frames: N
+  i += 2; const frameTime = Number(tokens[i++]);  // Frame Time: T
+  const perFrame = joints.reduce((n, j) => n + j.channels.length, 0);
+  const values = tokens.slice(i, i + frames * perFrame).map(Number);
+  return { joints, frames, frameTime, perFrame, values };
+}
+
+function sourcePositions(bvh, f) {
+  const out = [], world = [];
+  let c = f * bvh.perFrame;
+  const axes = { X: new THREE.Vector3(1, 0, 0), Y: new THREE.Vector3(0, 1, 0), Z: new THREE.Vector3(0, 0, 1) };
+  for (const j of bvh.joints) {
+    const t = new THREE.Vector3(...j.offset);
+    const q = new THREE.Quaternion();
+    for (const ch of j.channels) {
+      const v = bvh.values[c++];
+      const axis = ch[0];
+      if (ch.endsWith('position')) t.setComponent('XYZ'.indexOf(axis), v);
+      else q.multiply(new THREE.Quaternion().setFromAxisAngle(axes[axis], (v * Math.PI) / 180));
+    }
+    const local = new THREE.Matrix4().compose(t, q, new THREE.Vector3(1, 1, 1));
+    const w = j.parent < 0 ? local : world[j.parent].clone().multiply(local);
+    world.push(w);
+    out.push(new THREE.Vector3().setFromMatrixPosition(w).multiplyScalar(scale));
+  }
+  return out;
+}
+
+// --- the client: three.js ---
+let data = fs.readFileSync(gltfPath);
+if (gltfPath.endsWith('.gltf')) {  // external buffers inlined: the loader then needs no fetch
+  const json = JSON.parse(data.toString('utf8'));
+  for (const b of json.buffers || [])
+    if (b.uri && !b.uri.startsWith('data:'))
+      b.uri = 'data:application/octet-stream;base64,' +
+              fs.readFileSync(path.join(path.dirname(gltfPath), decodeURIComponent(b.uri))).toString('base64');
+  data = JSON.stringify(json);
+} else {
+  data = data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength);
+}
+const bvh = parseBvh(fs.readFileSync(bvhPath, 'utf8'));
+new GLTFLoader().parse(data, '', (gltf) => {
+  const mixer = new THREE.AnimationMixer(gltf.scene);
+  const action = mixer.clipAction(gltf.animations[0]);
+  action.setLoop(THREE.LoopOnce);
+  action.clampWhenFinished = true;
+  action.play();
+  const byName = new Map();
+  gltf.scene.traverse((o) => { if (o.userData.name || o.name) byName.set(o.userData.name || o.name, o); });
+  const nodes = bvh.joints.map((j) => {
+    const o = byName.get(j.name);
+    if (!o) { console.error(`three: no node '${j.name}' in ${gltfPath}`); process.exit(1); }
+    return o;
+  });
+  let worst = 0, where = '';
+  const v = new THREE.Vector3();
+  for (let f = 0; f < bvh.frames; f++) {
+    mixer.setTime(f * bvh.frameTime);
+    gltf.scene.updateMatrixWorld(true);
+    const src = sourcePositions(bvh, f);
+    nodes.forEach((o, k) => {
+      o.getWorldPosition(v);
+      const d = v.distanceTo(src[k]);
+      if (d > worst) { worst = d; where = `${bvh.joints[k].name} at frame ${f}`; }
+    });
+  }
+  console.log(`three: ${nodes.length} joints and End Sites, ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
+  let ok = worst <= bound * (1 + 1e-4) + 1e-6;
+  if (reportPath) {
+    const report = JSON.parse(fs.readFileSync(reportPath, 'utf8'));
+    const joints = report.files[0].joints || [];
+    const reported = Math.max(...joints.map((j) => j.max_distance_mm)) / 1000;
+    console.log(`three: keyfit reported ${(reported * 1000).toFixed(4)} mm`);
+    if (Math.abs(reported - worst) > 2e-5) { console.error('three: differs from keyfit\'s report'); ok = false; }
+  }
+  process.exit(ok ? 0 : 1);
+}, (e) => { console.error('three: cannot load', gltfPath, e); process.exit(2); });
