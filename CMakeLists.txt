@@ -70,6 +70,7 @@ add_library(keyfit_io STATIC
   io/bvh.cc
   io/csv.cc
   io/gltf.cc
+  io/gltf_fit.cc
   io/keyfile.cc
   io/sampled.cc
   io/text.cc

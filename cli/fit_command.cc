@@ -33,47 +33,51 @@ std::string KeyFileName(const std::string& input) {
   return fs::path(input).stem().string() + ".keys.json";
 }
 
+// "15 CUBICSPLINE, 2 LINEAR": the tracks' interpolations.
+std::string Describe(const GltfAnimation& a) {
+  std::size_t cubic = 0, linear = 0;
+  for (const GltfTrack& t : a.tracks)
+    (t.interpolation == GltfInterpolation::kCubicSpline ? cubic : linear) += 1;
+  std::string s;
+  if (cubic) s = fmt::format("{} CUBICSPLINE", cubic);
+  if (linear) s += fmt::format("{}{} LINEAR", s.empty() ? "" : ", ", linear);
+  return s.empty() ? "none" : s;
+}
+
 // Fits a prepared file in glTF's curve space and writes it; fills fr. The fit is measured as the
-// file holds it (float32, Appendix C); should rounding still push a measure over its bound, the
-// fit is repeated with bounds a little tighter (at most three times) before giving up.
+// file holds it (float32, Appendix C); should the check of the written bytes still find a measure
+// over its bound, the fit is repeated with bounds 2% tighter (at most three times).
 void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const FitArgs& args,
-               FitOptions options, const std::string& input, const std::string& output,
+               const FitOptions& fit, const std::string& input, const std::string& output,
                FileReport* fr) {
   const GltfPrepared g = PrepareGltf(prepared, targs);
-  options.keys = KeyMode::kPerJoint;  // a glTF sampler's components share key times
   const std::vector<double> promised = PromisedTolerances(g, prepared);
-  const GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
   GltfWriteOptions write;
   write.binary = HasExtension(output, ".glb");
   write.embedded = args.embed;
-  auto to_gltf = [&](const Clip& clip) {
-    GltfAnimation a = ToGltf(g.skeleton, clip, g.samples.times_s, interpolation, g.metres_per_unit);
-    a.source.file = fs::path(input).filename().string();
-    a.source.frame_time_s = g.samples.frame_time_s;
-    a.source.frame_count = g.samples.frames();
-    a.source.start_time_s = g.samples.times_s.empty() ? 0 : g.samples.times_s.front();
-    if (prepared.unit != LengthUnit::kUnknown)
-      a.source.length_unit = std::string(ToString(prepared.unit));
-    return a;
-  };
   for (int attempt = 0;; ++attempt) {
     const double margin = 1.0 - 0.02 * attempt;
-    SkeletalBounds bounds = g.bounds;
-    bounds.joint_angle_deg *= margin;
-    bounds.world_distance *= margin;
-    std::vector<double> caps = g.caps;
-    for (double& c : caps) c *= margin;
-    options.tolerance.position = prepared.tolerance.position * margin;
-    const SkeletalFit fit =
-        FitSkeletal(g.samples, *g.rig, options, bounds, caps, 3.0, [&](const Clip& clip) {
-          GltfAnimation a = to_gltf(clip);
-          RoundToFloat(&a);
-          return SampledAsClip(a, g.samples);
-        });
-    GltfAnimation animation = to_gltf(fit.clip);
+    GltfFitOptions o;
+    o.fit = fit;
+    o.fit.tolerance.position *= margin;
+    o.bounds = g.bounds;
+    o.bounds.joint_angle_deg *= margin;
+    o.bounds.world_distance *= margin;
+    o.caps = g.caps;
+    for (double& c : o.caps) c *= margin;
+    o.interpolation = args.linear ? GltfInterpolation::kLinear : GltfInterpolation::kCubicSpline;
+    o.metres_per_unit = g.metres_per_unit;
+    GltfAnimation animation = FitGltf(g.motion, o);
+    GltfSourceInfo& src = animation.source;
+    src.file = fs::path(input).filename().string();
+    src.frame_time_s = g.motion.samples.frame_time_s;
+    src.frame_count = g.motion.samples.frames();
+    src.start_time_s = g.motion.samples.times_s.empty() ? 0 : g.motion.samples.times_s.front();
+    if (prepared.unit != LengthUnit::kUnknown)
+      src.length_unit = std::string(ToString(prepared.unit));
     try {
       WriteGltf(output, &animation, write, args.inputs, [&](const GltfAnimation& back) {
-        fr->report = MeasureGltf(back, g, promised);
+        fr->report = MeasureGltf(back, g.motion, promised, g.bounds);
         if (!fr->report.within()) throw OutsideTolerance(fr->report);
       });
     } catch (const OutsideTolerance&) {
@@ -83,12 +87,13 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
     fr->joint_angle_bound_deg = g.bounds.joint_angle_deg;
     fr->world_bound = g.bounds.world_distance;
     fr->output_bytes = animation.animation_bytes;
-    fr->dense_bytes = DenseGltfBytes(animation, g.samples.frames());
-    fr->output_note = fmt::format(
-        "glTF: {} tracks, {} keys (CUBICSPLINE), animation {} bytes against {} dense ({:.1f}%)",
-        animation.tracks.size(), animation.KeyCount(), fr->output_bytes, fr->dense_bytes,
-        100.0 * static_cast<double>(fr->output_bytes) /
-            static_cast<double>(std::max<std::size_t>(fr->dense_bytes, 1)));
+    fr->dense_bytes = DenseGltfBytes(animation, g.motion.samples.frames());
+    fr->output_note =
+        fmt::format("glTF: {} tracks ({}), {} keys, animation {} bytes against {} dense ({:.1f}%)",
+                    animation.tracks.size(), Describe(animation), animation.KeyCount(),
+                    fr->output_bytes, fr->dense_bytes,
+                    100.0 * static_cast<double>(fr->output_bytes) /
+                        static_cast<double>(std::max<std::size_t>(fr->dense_bytes, 1)));
     return;
   }
 }
@@ -113,6 +118,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                          {{"broken", TangentMode::kBroken}, {"smooth", TangentMode::kSmooth}},
                          "broken: in and out slopes fitted apart (continuous value); smooth: one "
                          "slope per key (continuous slope too, more keys)");
+  AddChoice<bool>(cmd, "--interpolation", &args->linear, {{"cubic", false}, {"linear", true}},
+                  "cubic: Hermite spans (glTF CUBICSPLINE); linear: straight lines between keys "
+                  "(glTF LINEAR, slerp for rotations), for engines that want them; more keys");
   cmd->add_option("--threads", args->threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
@@ -174,7 +182,7 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
     return kExitUsage;
   }
   options.keys = args.keys;
-  options.tangents = args.tangents;
+  options.tangents = args.linear ? TangentMode::kLinear : args.tangents;
   options.threads = args.threads;
   options.polish = !args.no_polish;
 

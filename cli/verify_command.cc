@@ -59,7 +59,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       fr = DescribeFile(args.input, "", prepared);
       fr.input_note = input_note;
       fr.joint_angle_bound_deg = g.bounds.joint_angle_deg;
-      fr.report = MeasureGltf(gltf, g, PromisedTolerances(g, prepared));
+      fr.report = MeasureGltf(gltf, g.motion, PromisedTolerances(g, prepared), g.bounds);
     } else if (IsKeyFilePath(args.keys)) {
       keys = ReadKeyFile(args.keys);
     } else {

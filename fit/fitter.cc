@@ -22,6 +22,8 @@
 //     The errors are linear in the parameters, so the largest error is convex along the line
 //     from the keys of steps 3-4 to Ceres' optimum: keep the furthest point of that line that is
 //     within tolerance. (detail/ceres_polish.cc)
+// With TangentMode::kLinear, steps 2-5 are instead a greedy placement of keys on samples joined by
+// straight lines (FitLinear).
 //  6. Check: evaluate each finished Channel at every sample (MeasureChannel); a group with a
 //     channel outside tolerance (which only rounding could cause) is fitted again with a key on
 //     every sample, which reproduces the samples exactly.
@@ -93,6 +95,54 @@ std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
   return jumps;
 }
 
+// Whether the straight lines from sample i to sample j of every channel pass within tolerance of
+// every sample between them.
+bool LinesFit(const std::vector<std::vector<double>>& y, const std::vector<double>& tol,
+              const double* t, std::size_t i, std::size_t j) {
+  for (std::size_t g = 0; g < y.size(); ++g) {
+    const double slope = (y[g][j] - y[g][i]) / (t[j] - t[i]);
+    for (std::size_t m = i + 1; m < j; ++m)
+      if (!(std::fabs(y[g][i] + slope * (t[m] - t[i]) - y[g][m]) <= tol[g])) return false;
+  }
+  return true;
+}
+
+// TangentMode::kLinear: keys on samples, each placed as far from the last as the lines allow
+// (galloping, then bisection; every accepted span is checked whole). With force_dense, a key on
+// every sample.
+std::vector<Channel> FitLinear(const std::vector<std::vector<double>>& y,
+                               const std::vector<double>& tol, const double* t, std::size_t n,
+                               bool force_dense) {
+  std::vector<std::size_t> at{0};
+  for (std::size_t i = 0; i + 1 < n;) {
+    std::size_t good = i + 1;
+    if (!force_dense) {
+      std::size_t step = 1, bad = n;
+      while (good + step < n && LinesFit(y, tol, t, i, good + step)) good += step, step *= 2;
+      if (good + step < n) bad = good + step;
+      while (bad - good > 1) {
+        const std::size_t mid = good + (bad - good) / 2;
+        (LinesFit(y, tol, t, i, mid) ? good : bad) = mid;
+      }
+    }
+    at.push_back(good);
+    i = good;
+  }
+  std::vector<Channel> out;
+  for (std::size_t g = 0; g < y.size(); ++g) {
+    std::vector<Keyframe> keys;
+    for (std::size_t i : at) {
+      Keyframe k;
+      k.time_s = t[i];
+      k.value = y[g][i];
+      k.in_rule = k.out_rule = TangentRule::kLinear;
+      keys.push_back(k);
+    }
+    out.emplace_back(std::move(keys));
+  }
+  return out;
+}
+
 // Fits one group; returns one Channel per member.
 std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::size_t>& channels,
                               const FitOptions& options, bool force_dense) {
@@ -127,6 +177,7 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
     return out;
   }
 
+  if (options.tangents == TangentMode::kLinear) return FitLinear(y, tol, t, n, force_dense);
   detail::GroupSamples gs;
   gs.t = t;
   gs.tol = tol;

@@ -19,6 +19,7 @@ enum class KeyMode {
 enum class TangentMode {
   kBroken,  // in and out slopes of a key fitted apart: a curve continuous in value (C0)
   kSmooth,  // one slope per key: continuous in value and slope (C1), about 1.5x the keys
+  kLinear,  // straight lines between keys on samples (glTF's LINEAR): many more keys
 };
 
 struct FitOptions {

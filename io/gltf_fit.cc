@@ -1,0 +1,85 @@
+#include "io/gltf_fit.h"
+
+#include <map>
+#include <utility>
+
+namespace keyfit {
+
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples) {
+  GltfMotion m;
+  std::vector<ChannelInfo> infos;
+  ToQuaternionSkeleton(rig, samples.values.data(), samples.frames(), samples.channels(),
+                       &m.skeleton, &infos, &m.samples.values);
+  m.samples.infos = std::move(infos);
+  m.samples.times_s = samples.times_s;
+  m.samples.frame_time_s = samples.frame_time_s;
+  m.rig = Rig(m.skeleton, m.samples.infos);
+  return m;
+}
+
+Clip SampledAsClip(const GltfAnimation& animation, const Samples& samples) {
+  std::vector<ChannelInfo> infos;
+  SkeletonOf(animation, &infos);
+  PoseArray poses(samples.times_s, infos.size());
+  poses.values() = SampleGltf(animation, samples.times_s);
+  return ToKeyframes(poses, infos);
+}
+
+GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
+  const Samples& s = motion.samples;
+  FitOptions fit = options.fit;
+  fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
+  if (options.interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
+  // A key on every frame, for the tracks where CUBICSPLINE would take more bytes than that.
+  PoseArray poses(s.times_s, s.channels());
+  poses.values() = s.values;
+  const GltfAnimation dense = ToGltf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
+                                     GltfInterpolation::kLinear, options.metres_per_unit);
+  auto to_gltf = [&](const Clip& clip) {
+    GltfAnimation a =
+        ToGltf(motion.skeleton, clip, s.times_s, options.interpolation, options.metres_per_unit);
+    for (std::size_t k = 0; k < a.tracks.size(); ++k) {
+      const GltfTrack& t = a.tracks[k];
+      const std::size_t n = t.components();
+      if (t.keys() * (4 + 4 * n * t.elements()) > s.frames() * 4 * n) a.tracks[k] = dense.tracks[k];
+    }
+    return a;
+  };
+  const SkeletalFit result =
+      FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0, [&](const Clip& clip) {
+        GltfAnimation a = to_gltf(clip);
+        RoundToFloat(&a);
+        return SampledAsClip(a, s);
+      });
+  GltfAnimation out = to_gltf(result.clip);
+  out.source.metres_per_unit = options.metres_per_unit;
+  return out;
+}
+
+FitReport MeasureGltf(const GltfAnimation& animation, const GltfMotion& motion,
+                      const std::vector<double>& tolerances, const SkeletalBounds& bounds) {
+  const Clip clip = SampledAsClip(animation, motion.samples);
+  FitReport report = MeasureFit(clip, motion.samples, tolerances);
+  // Keys as the file has them: each channel counts its track's keys.
+  std::map<std::pair<std::string, GltfPath>, std::size_t> keys;
+  for (const GltfTrack& t : animation.tracks)
+    keys[{animation.nodes[t.node].name, t.path}] = t.keys();
+  for (std::size_t c = 0; c < report.channels.size(); ++c) {
+    const ChannelInfo& info = motion.samples.infos[c];
+    const GltfPath path =
+        QuaternionComponent(info.dof) >= 0 ? GltfPath::kRotation : GltfPath::kTranslation;
+    const auto it = keys.find({info.joint, path});
+    report.channels[c].keys = it == keys.end() ? 0 : it->second;
+  }
+  report.joints = MeasureJoints(clip, motion.samples, motion.rig, bounds.joint_angle_deg,
+                                bounds.world_distance);
+  return report;
+}
+
+std::size_t DenseGltfBytes(const GltfAnimation& animation, std::size_t frames) {
+  std::size_t bytes = frames * 4;
+  for (const GltfTrack& t : animation.tracks) bytes += frames * t.components() * 4;
+  return bytes;
+}
+
+}  // namespace keyfit

@@ -1,0 +1,55 @@
+// Fitting for glTF: a motion in glTF's own curve space (quaternion rotations, fit/kinematics.h's
+// ToQuaternionSkeleton), fitted so that the file as written, float32 and evaluated per Appendix
+// C, meets joint-angle and world bounds at every sample.
+#pragma once
+
+#include <vector>
+
+#include "fit/clip.h"
+#include "fit/fitter.h"
+#include "fit/kinematics.h"
+#include "fit/measure.h"
+#include "fit/samples.h"
+#include "fit/skeletal_fit.h"
+#include "io/gltf.h"
+
+namespace keyfit {
+
+// A motion in glTF's curve space.
+struct GltfMotion {
+  Samples samples;    // quaternion rotations (sign-continuous) and positions, source units
+  Skeleton skeleton;  // with quaternion DOFs
+  Rig rig;            // bound to samples.infos
+};
+// The motion of `rig` (bound to `samples`) in glTF's curve space.
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples);
+
+struct GltfFitOptions {
+  FitOptions fit;            // tolerance.position holds position channels no bound reaches
+  SkeletalBounds bounds;     // joint_angle_deg > 0 always; world_distance optional (source units)
+  std::vector<double> caps;  // per channel (FitSkeletal's), or empty
+  GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
+  double metres_per_unit = 1;
+};
+
+// Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
+// options.interpolation (LINEAR fits straight lines), every round measured on the animation as
+// the file will hold it. A CUBICSPLINE track that would take more bytes than a key on every
+// frame becomes that (LINEAR, exact at the samples). The source fields are left for the caller.
+GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options);
+
+// The animation evaluated per Appendix C at the samples' times: a clip (a key on every sample)
+// whose channels are named as the motion's.
+Clip SampledAsClip(const GltfAnimation& animation, const Samples& samples);
+
+// The animation (as read back) against the motion: channels against `tolerances` (one per
+// channel; infinity: measured, not bounded), counting each channel's track keys, and every joint
+// and End Site against `bounds`.
+FitReport MeasureGltf(const GltfAnimation& animation, const GltfMotion& motion,
+                      const std::vector<double>& tolerances, const SkeletalBounds& bounds);
+
+// Bytes of a dense float32 animation of the same tracks (a key on every frame, one shared time
+// accessor).
+std::size_t DenseGltfBytes(const GltfAnimation& animation, std::size_t frames);
+
+}  // namespace keyfit
