@@ -62,6 +62,7 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
   if (K == 1 || t <= times.front() || t >= times.back()) {
     const double* v = value(K == 1 || t <= times.front() ? 0 : K - 1);
     std::copy(v, v + n, out);
+    if (path == GltfPath::kRotation) Normalize4(out);
     return;
   }
   const std::size_t k =
@@ -72,6 +73,7 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
   switch (interpolation) {
     case GltfInterpolation::kStep:
       std::copy(v0, v0 + n, out);
+      if (path == GltfPath::kRotation) Normalize4(out);
       return;
     case GltfInterpolation::kLinear:
       if (path == GltfPath::kRotation) {
@@ -128,7 +130,9 @@ double LeftValue(const Channel& c, double t) {
 }
 
 bool JumpsAt(const Channel& c, double t) {
-  return std::abs(LeftValue(c, t) - c.Evaluate(t)) > 0 && t > c.start_time_s();
+  // Rounding makes a span's end differ from the next key's value by a few ulps: that is no jump.
+  const double v = c.Evaluate(t);
+  return std::abs(LeftValue(c, t) - v) > 1e-9 * (1 + std::abs(v)) && t > c.start_time_s();
 }
 
 // One track's keys from its channels (nullptr: a constant component `fixed`), exact at every

@@ -1,0 +1,544 @@
+#include "io/gltf.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "fit/kinematics.h"
+#include "fit/units.h"
+#include "io/bvh.h"
+#include "io/error.h"
+#include "io/gltf_fit.h"
+#include "test_kinematics.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+using testing::TempDir;
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Bytes(const std::string& path);
+void ExpectParseError(const std::string& path, const std::string& message);
+
+// --- a test-side evaluator, written from the specification's Appendix C ------------------------
+
+// One glTF sampler's output at time t: clamped outside the keys; STEP holds; LINEAR lerps
+// (Eigen's slerp for rotations); CUBICSPLINE is p(u) = (2u^3 - 3u^2 + 1) v_k + td (u^3 - 2u^2 + u)
+// b_k + (-2u^3 + 3u^2) v_k+1 + td (u^3 - u^2) a_k+1, normalized for rotations.
+std::vector<double> SpecEvaluate(const GltfTrack& t, double time) {
+  const std::size_t n = t.path == GltfPath::kRotation ? 4 : 3;
+  const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
+  auto element = [&](std::size_t key, std::size_t which) {  // which: 0 in, 1 value, 2 out
+    const std::size_t e = cubic ? key * 3 + which : key;
+    return std::vector<double>(t.values.begin() + static_cast<long>(e * n),
+                               t.values.begin() + static_cast<long>((e + 1) * n));
+  };
+  const std::size_t K = t.times.size();
+  auto normalized = [&](std::vector<double> v) {  // a rotation is its normalized quaternion
+    if (n == 4) {
+      const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+      for (double& x : v) x /= norm;
+    }
+    return v;
+  };
+  if (time <= t.times.front()) return normalized(element(0, 1));
+  if (time >= t.times.back()) return normalized(element(K - 1, 1));
+  std::size_t k = 0;
+  while (t.times[k + 1] <= time) ++k;
+  const double td = t.times[k + 1] - t.times[k], u = (time - t.times[k]) / td;
+  const std::vector<double> v0 = element(k, 1), v1 = element(k + 1, 1);
+  std::vector<double> out(n);
+  if (t.interpolation == GltfInterpolation::kStep) return normalized(v0);
+  if (t.interpolation == GltfInterpolation::kLinear) {
+    if (n == 4) {
+      const Eigen::Quaterniond a(v0[3], v0[0], v0[1], v0[2]), b(v1[3], v1[0], v1[1], v1[2]);
+      const Eigen::Quaterniond q = a.slerp(u, b);
+      return {q.x(), q.y(), q.z(), q.w()};
+    }
+    for (std::size_t i = 0; i < n; ++i) out[i] = v0[i] + u * (v1[i] - v0[i]);
+    return out;
+  }
+  const std::vector<double> b0 = element(k, 2), a1 = element(k + 1, 0);
+  const double u2 = u * u, u3 = u2 * u;
+  double norm = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i] = (2 * u3 - 3 * u2 + 1) * v0[i] + td * (u3 - 2 * u2 + u) * b0[i] +
+             (-2 * u3 + 3 * u2) * v1[i] + td * (u3 - u2) * a1[i];
+    norm += out[i] * out[i];
+  }
+  if (n == 4)
+    for (double& x : out) x /= std::sqrt(norm);
+  return out;
+}
+
+GltfTrack HandMadeTrack(GltfPath path, GltfInterpolation interpolation, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  GltfTrack t;
+  t.path = path;
+  t.interpolation = interpolation;
+  t.times = {0.0, 0.4, 0.5, 1.3, 2.0};
+  const std::size_t n = t.components(), e = t.elements();
+  for (std::size_t k = 0; k < t.times.size(); ++k)
+    for (std::size_t j = 0; j < e; ++j) {
+      std::vector<double> v(n);
+      for (double& x : v) x = u(rng);
+      if (path == GltfPath::kRotation && (e == 1 || j == 1)) {  // values are unit quaternions
+        double norm = 0;
+        for (double x : v) norm += x * x;
+        for (double& x : v) x /= std::sqrt(norm);
+      }
+      t.values.insert(t.values.end(), v.begin(), v.end());
+    }
+  return t;
+}
+
+TEST(GltfTrackTest, EvaluatesAsTheSpecificationSaysForEveryInterpolationAndPath) {
+  std::mt19937_64 rng(7);
+  for (GltfPath path : {GltfPath::kTranslation, GltfPath::kRotation})
+    for (GltfInterpolation i :
+         {GltfInterpolation::kStep, GltfInterpolation::kLinear, GltfInterpolation::kCubicSpline}) {
+      const GltfTrack t = HandMadeTrack(path, i, rng);
+      for (double time = -0.5; time <= 2.5; time += 0.0371) {
+        const std::vector<double> want = SpecEvaluate(t, time);
+        double got[4];
+        t.Evaluate(time, got);
+        for (std::size_t c = 0; c < want.size(); ++c) {
+          // A quaternion and its negation are one rotation; slerp may return either.
+          const double sign =
+              path == GltfPath::kRotation && i == GltfInterpolation::kLinear &&
+                      want[0] * got[0] + want[1] * got[1] + want[2] * got[2] + want[3] * got[3] < 0
+                  ? -1
+                  : 1;
+          EXPECT_NEAR(sign * got[c], want[c], 1e-12) << "t " << time << " component " << c;
+        }
+      }
+    }
+}
+
+// --- quaternion curves from Euler channels -----------------------------------------------------
+
+Skeleton OneJoint(const std::vector<Dof>& rotations) {
+  Skeleton s;
+  Joint j;
+  j.name = "J";
+  j.channels = rotations;
+  s.joints.push_back(j);
+  Joint end;
+  end.name = "End Site";
+  end.parent = 0;
+  end.end_site = true;
+  end.offset = {0, 10, 0};
+  s.joints.push_back(end);
+  return s;
+}
+
+std::vector<ChannelInfo> InfosOf(const Skeleton& s) { return BvhChannelInfos(s); }
+
+TEST(QuaternionSkeletonTest, SignsStayContinuousThroughSeveralTurns) {
+  // Three full turns about Y: the quaternion passes w = 0 (180 degrees) six times; each frame's
+  // sign must be the one nearest the previous frame's, and the rotation the Euler one.
+  const Skeleton s = OneJoint({Dof::kYRotation});
+  const std::vector<ChannelInfo> infos = InfosOf(s);
+  std::vector<double> values;
+  for (int f = 0; f <= 1080; f += 3) values.push_back(f);
+  const Rig rig(s, infos);
+  Skeleton q;
+  std::vector<ChannelInfo> qinfos;
+  std::vector<double> qv;
+  ToQuaternionSkeleton(rig, values.data(), values.size(), 1, &q, &qinfos, &qv);
+  ASSERT_EQ(qinfos.size(), 4u);
+  EXPECT_EQ(qinfos[0].name, "J.qw");
+  EXPECT_GE(qv[0], 0);
+  for (std::size_t f = 0; f < values.size(); ++f) {
+    const double* v = &qv[f * 4];
+    const double half = values[f] * kPi / 360;
+    // The continuous curve: cos and sin of the half angle, never flipped.
+    EXPECT_NEAR(v[0], std::cos(half), 1e-12) << values[f];
+    EXPECT_NEAR(v[2], std::sin(half), 1e-12) << values[f];
+    EXPECT_NEAR(v[1], 0, 1e-15);
+    EXPECT_NEAR(v[3], 0, 1e-15);
+  }
+}
+
+TEST(QuaternionSkeletonTest, EveryRotationOrderConvertsExactly) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-180, 180);
+  const Dof X = Dof::kXRotation, Y = Dof::kYRotation, Z = Dof::kZRotation;
+  for (const std::vector<Dof>& order : std::vector<std::vector<Dof>>{
+           {X, Y, Z}, {X, Z, Y}, {Y, X, Z}, {Y, Z, X}, {Z, X, Y}, {Z, Y, X}, {X}, {Y, Z}}) {
+    const Skeleton s = OneJoint(order);
+    const std::vector<ChannelInfo> infos = InfosOf(s);
+    const Rig rig(s, infos);
+    std::vector<double> values;
+    for (int f = 0; f < 50; ++f)
+      for (std::size_t c = 0; c < order.size(); ++c) values.push_back(angle(rng));
+    Skeleton q;
+    std::vector<ChannelInfo> qinfos;
+    std::vector<double> qv;
+    ToQuaternionSkeleton(rig, values.data(), 50, order.size(), &q, &qinfos, &qv);
+    for (int f = 0; f < 50; ++f) {
+      const testing::TestPose want =
+          testing::TestSideFk(s, infos, &values[static_cast<std::size_t>(f) * order.size()]);
+      const double* v = &qv[static_cast<std::size_t>(f) * 4];
+      const Eigen::Matrix3d got =
+          Eigen::Quaterniond(v[0], v[1], v[2], v[3]).normalized().toRotationMatrix();
+      EXPECT_LT((got - want.local[0]).norm(), 1e-12) << Skeleton::RotationOrder(s.joints[0]);
+    }
+  }
+}
+
+// --- from channels to tracks: exact at the samples, jumps included -----------------------------
+
+TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFrames) {
+  // Position channels with a jump at 0.45 s (between the frames at 0.4 and 0.5), one without.
+  Skeleton s;
+  Joint root;
+  root.name = "Root";
+  root.channels = {Dof::kXPosition, Dof::kYPosition};
+  s.joints.push_back(root);
+  Clip clip;
+  clip.infos = {{"Root.Xposition", "Root", Dof::kXPosition, "units"},
+                {"Root.Yposition", "Root", Dof::kYPosition, "units"}};
+  auto key = [](double t, double v, double in, double out) {
+    Keyframe k;
+    k.time_s = t, k.value = v, k.in_slope_per_s = in, k.out_slope_per_s = out;
+    k.in_rule = k.out_rule = TangentRule::kFixed;
+    return k;
+  };
+  Keyframe jump = key(0.45, 5, 2, -1);
+  jump.has_jump = true;
+  jump.in_value = 1;
+  clip.channels.emplace_back(std::vector<Keyframe>{key(0, 0, 0, 3), jump, key(1, 2, 1, 0)});
+  clip.channels.emplace_back(std::vector<Keyframe>{key(0, 1, 0, -2), key(1, 0.5, 4, 0)});
+  const std::vector<double> times = testing::UniformTimes(11, 0.1);
+  const GltfAnimation a = ToGltf(s, clip, times, GltfInterpolation::kCubicSpline, 0.01);
+  ASSERT_EQ(a.tracks.size(), 1u);
+  const GltfTrack& t = a.tracks[0];
+  EXPECT_EQ(t.times, (std::vector<double>{0, 0.4, 0.45, 1}));  // the bridge key at 0.4 s
+  for (double time : times) {
+    const std::vector<double> got = SpecEvaluate(t, time);
+    EXPECT_NEAR(got[0], clip.channels[0].Evaluate(time) * 0.01, 1e-14) << time;
+    EXPECT_NEAR(got[1], clip.channels[1].Evaluate(time) * 0.01, 1e-14) << time;
+    EXPECT_NEAR(got[2], 0, 0);  // Z from the OFFSET
+  }
+  // The first in-tangent and the last out-tangent are 0, as the specification asks.
+  for (std::size_t c = 0; c < 3; ++c) {
+    EXPECT_EQ(t.values[c], 0);
+    EXPECT_EQ(t.values[(t.keys() * 3 - 1) * 3 + c], 0);
+  }
+}
+
+// --- fitting, writing, reading ----------------------------------------------------------------
+
+// The test clip as glTF, fitted and written; returns the motion.
+GltfMotion FitWalk(const std::string& path, GltfInterpolation interpolation, double world,
+                   GltfAnimation* written) {
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const Rig rig(bvh.skeleton, bvh.samples.infos);
+  GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 0.5;
+  o.bounds.world_distance = world;
+  o.interpolation = interpolation;
+  o.metres_per_unit = 0.01;
+  *written = FitGltf(motion, o);
+  GltfWriteOptions w;
+  w.binary = HasExtension(path, ".glb");
+  WriteGltf(path, written, w);
+  return motion;
+}
+
+TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
+  const TempDir dir;
+  for (const char* name : {"walk.glb", "walk.gltf"}) {
+    GltfAnimation written;
+    FitWalk(dir.Path(name), GltfInterpolation::kCubicSpline, 0, &written);
+    const GltfAnimation back = ReadGltf(dir.Path(name));
+    ASSERT_EQ(back.nodes.size(), written.nodes.size()) << name;
+    for (std::size_t j = 0; j < back.nodes.size(); ++j) {
+      EXPECT_EQ(back.nodes[j].name, written.nodes[j].name);
+      EXPECT_EQ(back.nodes[j].parent, written.nodes[j].parent);
+      EXPECT_EQ(back.nodes[j].translation, written.nodes[j].translation);
+      EXPECT_EQ(back.nodes[j].end_site, written.nodes[j].end_site);
+    }
+    ASSERT_EQ(back.tracks.size(), written.tracks.size());
+    for (std::size_t k = 0; k < back.tracks.size(); ++k) {
+      EXPECT_EQ(back.tracks[k].times, written.tracks[k].times);    // written is float-rounded
+      EXPECT_EQ(back.tracks[k].values, written.tracks[k].values);  // bit for bit
+      EXPECT_EQ(back.tracks[k].interpolation, written.tracks[k].interpolation);
+    }
+    EXPECT_EQ(back.animation_bytes, written.animation_bytes);
+    EXPECT_EQ(back.source.metres_per_unit, 0.01);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir.Path("walk.bin")));
+}
+
+// Every joint's rotation and every joint's and End Site's world position, evaluated here (the
+// test-side Appendix C and forward kinematics) from the file as read, against the source's
+// test-side forward kinematics: within the bounds at every frame.
+void ExpectWithinBySpec(const GltfAnimation& a, const Skeleton& source, const Samples& samples,
+                        double angle_deg, double world_units, double metres_per_unit) {
+  const std::size_t J = a.nodes.size();
+  ASSERT_EQ(J, source.joints.size());
+  std::vector<const GltfTrack*> rotation(J, nullptr), translation(J, nullptr);
+  for (const GltfTrack& t : a.tracks)
+    (t.path == GltfPath::kRotation ? rotation : translation)[t.node] = &t;
+  double worst_angle = 0, worst_distance = 0;
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    const double time = samples.times_s[f];
+    const testing::TestPose want =
+        testing::TestSideFk(source, samples.infos, &samples.values[f * samples.channels()]);
+    std::vector<Eigen::Matrix3d> world(J);
+    std::vector<Eigen::Vector3d> position(J);
+    for (std::size_t j = 0; j < J; ++j) {
+      Eigen::Vector3d t(a.nodes[j].translation[0], a.nodes[j].translation[1],
+                        a.nodes[j].translation[2]);
+      Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+      if (translation[j]) {
+        const std::vector<double> v = SpecEvaluate(*translation[j], time);
+        t = Eigen::Vector3d(v[0], v[1], v[2]);
+      }
+      if (rotation[j]) {
+        const std::vector<double> v = SpecEvaluate(*rotation[j], time);
+        r = Eigen::Quaterniond(v[3], v[0], v[1], v[2]).toRotationMatrix();
+        const double ang = testing::TestSideAngleDeg(r, want.local[j]);
+        worst_angle = std::max(worst_angle, ang);
+      }
+      t /= metres_per_unit;
+      const int p = a.nodes[j].parent;
+      world[j] = p < 0 ? r : world[static_cast<std::size_t>(p)] * r;
+      position[j] = p < 0 ? t
+                          : Eigen::Vector3d(position[static_cast<std::size_t>(p)] +
+                                            world[static_cast<std::size_t>(p)] * t);
+      worst_distance = std::max(worst_distance, (position[j] - want.position[j]).norm());
+    }
+  }
+  EXPECT_LE(worst_angle, angle_deg);
+  if (world_units > 0) EXPECT_LE(worst_distance, world_units);
+  EXPECT_GT(worst_angle, 0.2 * angle_deg);  // a real fit, not a key on every frame
+}
+
+TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  for (GltfInterpolation i : {GltfInterpolation::kCubicSpline, GltfInterpolation::kLinear})
+    for (double world : {0.0, 0.1}) {
+      GltfAnimation written;
+      const GltfMotion motion = FitWalk(dir.Path("w.glb"), i, world, &written);
+      const GltfAnimation back = ReadGltf(dir.Path("w.glb"));
+      (void)motion;
+      ExpectWithinBySpec(back, bvh.skeleton, bvh.samples, 0.5, world, 0.01);
+      for (const GltfTrack& t : back.tracks)
+        if (i == GltfInterpolation::kLinear) {
+          EXPECT_EQ(t.interpolation, i);
+        }
+      // Smaller than a key on every frame; CUBICSPLINE at the angle bound alone much smaller.
+      const std::size_t dense = DenseGltfBytes(back, bvh.samples.frames());
+      EXPECT_LT(back.animation_bytes, dense);
+      if (i == GltfInterpolation::kCubicSpline && world == 0) {
+        EXPECT_LT(back.animation_bytes, dense / 4);
+      }
+    }
+}
+
+TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecification) {
+  KEYFIT_NEEDS_MOCAP();
+  for (const std::string& path : testing::MocapClips()) {
+    SCOPED_TRACE(path);
+    const SampledFile bvh = ReadBvh(path);
+    const Rig rig(bvh.skeleton, bvh.samples.infos);
+    const GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+    // A world bound of 0.1% of the skeleton's height (about 1.7 mm on a person).
+    const double world = 0.001 * RestExtent(bvh.skeleton);
+    for (double w : {0.0, world}) {
+      GltfFitOptions o;
+      o.bounds.joint_angle_deg = 0.5;
+      o.bounds.world_distance = w;
+      GltfAnimation a = FitGltf(motion, o);
+      const TempDir dir;
+      WriteGltf(dir.Path("clip.glb"), &a, GltfWriteOptions{});
+      ExpectWithinBySpec(ReadGltf(dir.Path("clip.glb")), bvh.skeleton, bvh.samples, 0.5, w, 1.0);
+    }
+  }
+}
+
+// --- bad files ---------------------------------------------------------------------------------
+
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void ExpectParseError(const std::string& path, const std::string& message) {
+  try {
+    ReadGltf(path);
+    ADD_FAILURE() << path << ": no error, expected " << message;
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
+}
+
+// A hand-written glTF (the JSON built here, the buffer a data: URI): one node with a rotation
+// sampler whose times, outputs and output component type are given.
+std::string Base64(const std::string& bytes) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned b0 = static_cast<unsigned char>(bytes[i]);
+    const unsigned b1 = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0;
+    const unsigned b2 = i + 2 < bytes.size() ? static_cast<unsigned char>(bytes[i + 2]) : 0;
+    out += k[b0 >> 2];
+    out += k[((b0 & 3) << 4) | (b1 >> 4)];
+    out += i + 1 < bytes.size() ? k[((b1 & 15) << 2) | (b2 >> 6)] : '=';
+    out += i + 2 < bytes.size() ? k[b2 & 63] : '=';
+  }
+  return out;
+}
+
+struct HandMade {
+  std::vector<float> times = {0, 0.5, 1};
+  std::vector<double> rotations = {
+      0, 0,          0, 1,          0, 0.38268343,
+      0, 0.92387953, 0, 0.70710678, 0, 0.70710678};  // x y z w: 0, 45, 90 degrees about Y
+  std::string interpolation = "LINEAR";
+  int component_type = 5126;  // FLOAT; 5122 SHORT (normalized)
+  int output_count = -1;      // -1: as many as the data
+};
+
+std::string HandMadeGltf(const HandMade& h) {
+  std::string bin(reinterpret_cast<const char*>(h.times.data()), h.times.size() * 4);
+  const std::size_t out_offset = bin.size();
+  for (double v : h.rotations) {
+    if (h.component_type == 5126) {
+      const float f = static_cast<float>(v);
+      bin.append(reinterpret_cast<const char*>(&f), 4);
+    } else {
+      const std::int16_t s = static_cast<std::int16_t>(std::lround(v * 32767));
+      bin.append(reinterpret_cast<const char*>(&s), 2);
+    }
+  }
+  while (bin.size() % 4) bin += '\0';
+  const std::size_t elements = h.rotations.size() / 4;
+  const int count = h.output_count >= 0 ? h.output_count : static_cast<int>(elements);
+  const std::size_t out_bytes = bin.size() - out_offset;
+  return "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, \"scenes\": [{\"nodes\": [0]}],"
+         "\"nodes\": [{\"name\": \"Root\", \"children\": [1]}, {\"name\": \"Tip\", "
+         "\"translation\": [0, 1, 0]}],"
+         "\"buffers\": [{\"byteLength\": " +
+         std::to_string(bin.size()) + ", \"uri\": \"data:application/octet-stream;base64," +
+         Base64(bin) +
+         "\"}],"
+         "\"bufferViews\": [{\"buffer\": 0, \"byteLength\": " +
+         std::to_string(out_offset) +
+         "}, {\"buffer\": 0, \"byteOffset\": " + std::to_string(out_offset) +
+         ", \"byteLength\": " + std::to_string(out_bytes) +
+         "}],"
+         "\"accessors\": [{\"bufferView\": 0, \"componentType\": 5126, \"count\": " +
+         std::to_string(h.times.size()) +
+         ", \"type\": \"SCALAR\"}, {\"bufferView\": 1, "
+         "\"componentType\": " +
+         std::to_string(h.component_type) +
+         (h.component_type == 5126 ? "" : ", \"normalized\": true") +
+         ", \"count\": " + std::to_string(count) +
+         ", \"type\": \"VEC4\"}],"
+         "\"animations\": [{\"samplers\": [{\"input\": 0, \"output\": 1, "
+         "\"interpolation\": \"" +
+         h.interpolation +
+         "\"}], \"channels\": [{\"sampler\": 0, "
+         "\"target\": {\"node\": 0, \"path\": \"rotation\"}}]}]}";
+}
+
+TEST(GltfReadTest, LinearStepAndCubicSamplersWithFloatAndInt16Outputs) {
+  const TempDir dir;
+  HandMade h;
+  for (const std::string interpolation : {"LINEAR", "STEP"})
+    for (int type : {5126, 5122}) {
+      h.interpolation = interpolation;
+      h.component_type = type;
+      testing::WriteText(dir.Path("h.gltf"), HandMadeGltf(h));
+      const GltfAnimation a = ReadGltf(dir.Path("h.gltf"));
+      ASSERT_EQ(a.nodes.size(), 2u);
+      EXPECT_EQ(a.nodes[1].parent, 0);
+      ASSERT_EQ(a.tracks.size(), 1u);
+      const GltfTrack& t = a.tracks[0];
+      double q[4];
+      t.Evaluate(0.25, q);  // halfway from 0 to 45 degrees about Y
+      const double angle = 2 * std::atan2(q[1], q[3]) * 180 / kPi;
+      EXPECT_NEAR(angle, interpolation == "STEP" ? 0 : 22.5, type == 5126 ? 1e-5 : 5e-3)
+          << interpolation << " " << type;
+    }
+  // CUBICSPLINE: three elements per key (in-tangent, value, out-tangent), all zero tangents.
+  h.interpolation = "CUBICSPLINE";
+  h.component_type = 5126;
+  const std::vector<double> values = h.rotations;
+  h.rotations.clear();
+  for (std::size_t k = 0; k < 3; ++k) {
+    h.rotations.insert(h.rotations.end(), 4, 0.0);
+    h.rotations.insert(h.rotations.end(), values.begin() + static_cast<long>(k * 4),
+                       values.begin() + static_cast<long>(k * 4 + 4));
+    h.rotations.insert(h.rotations.end(), 4, 0.0);
+  }
+  testing::WriteText(dir.Path("c.gltf"), HandMadeGltf(h));
+  const GltfAnimation c = ReadGltf(dir.Path("c.gltf"));
+  ASSERT_EQ(c.tracks.size(), 1u);
+  double q[4];
+  c.tracks[0].Evaluate(0.25, q);  // the Hermite basis at u = 1/2 with flat tangents, normalized
+  const std::vector<double> want = SpecEvaluate(c.tracks[0], 0.25);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(q[i], want[static_cast<std::size_t>(i)], 1e-12);
+}
+
+TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
+  const TempDir dir;
+  GltfAnimation written;
+  FitWalk(dir.Path("good.glb"), GltfInterpolation::kCubicSpline, 0, &written);
+  FitWalk(dir.Path("good.gltf"), GltfInterpolation::kCubicSpline, 0, &written);
+  const std::string glb = Bytes(dir.Path("good.glb"));
+  testing::WriteText(dir.Path("truncated.glb"), glb.substr(0, glb.size() / 2));
+  ExpectParseError(dir.Path("truncated.glb"), "glb: ");
+
+  std::filesystem::rename(dir.Path("good.bin"), dir.Path("elsewhere.bin"));
+  ExpectParseError(dir.Path("good.gltf"), "good.bin");
+
+  HandMade h;
+  h.output_count = 50;  // the output accessor claims more than its view holds
+  testing::WriteText(dir.Path("range.gltf"), HandMadeGltf(h));
+  ExpectParseError(dir.Path("range.gltf"),
+                   "animations[0].samplers[0].output: accessor 1: out of range");
+  h = HandMade();
+  h.times = {0, 1, 0.5};
+  testing::WriteText(dir.Path("times.gltf"), HandMadeGltf(h));
+  ExpectParseError(dir.Path("times.gltf"),
+                   "animations[0].samplers[0].input: times not increasing at key 2");
+  h = HandMade();
+  h.component_type = 5125;  // UNSIGNED_INT
+  testing::WriteText(dir.Path("type.gltf"), HandMadeGltf(h));
+  ExpectParseError(dir.Path("type.gltf"), "wrong component type 5125");
+  h = HandMade();
+  h.times = {0, 1};  // three rotations for two keys
+  testing::WriteText(dir.Path("count.gltf"), HandMadeGltf(h));
+  ExpectParseError(dir.Path("count.gltf"), "3 elements for 2 keys");
+}
+
+TEST(GltfWriteTest, KeyTimesThatCollapseInFloat32AreRefusedAndNothingIsWritten) {
+  const TempDir dir;
+  GltfAnimation a;
+  a.nodes.push_back({"Root", -1, {0, 0, 0}, {0, 0, 0, 1}, false});
+  GltfTrack t;
+  t.path = GltfPath::kTranslation;
+  t.interpolation = GltfInterpolation::kLinear;
+  t.times = {0, 1, 1 + 1e-12};  // equal in float32
+  t.values = {0, 0, 0, 1, 1, 1, 2, 2, 2};
+  a.tracks.push_back(t);
+  EXPECT_THROW(WriteGltf(dir.Path("bad.gltf"), &a, GltfWriteOptions{false, true}), InvalidArgument);
+  EXPECT_FALSE(std::filesystem::exists(dir.Path("bad.gltf")));
+}
+
+}  // namespace
+}  // namespace keyfit
