@@ -454,10 +454,16 @@ tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes)
     if (fresh) it->second = b.Add(Floats(t.times), TINYGLTF_TYPE_SCALAR, t.keys(), true);
     tinygltf::AnimationSampler s;
     s.input = it->second;
-    s.output =
-        b.Add(Floats(t.values), t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
-              t.keys() * t.elements(), false);
-    s.interpolation = InterpolationName(t.interpolation);
+    // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
+    const GltfInterpolation interpolation =
+        t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
+    std::vector<double> values = t.values;
+    if (interpolation != t.interpolation)
+      values.assign(t.values.begin() + static_cast<long>(t.components()),
+                    t.values.begin() + static_cast<long>(2 * t.components()));
+    s.output = b.Add(Floats(values), t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
+                     values.size() / t.components(), false);
+    s.interpolation = InterpolationName(interpolation);
     anim.samplers.push_back(s);
     tinygltf::AnimationChannel c;
     c.sampler = static_cast<int>(anim.samplers.size()) - 1;

@@ -4,12 +4,26 @@
 # Blender 3.4 (Debian's): a --world-tolerance fit, baked to BVH, imported by Blender's own BVH
 # importer next to its source; Blender's forward kinematics must agree that every bone stays
 # within the bound, and with the distances keyfit reported.
+# glTF: every file keyfit writes here passes the Khronos glTF-Validator with 0 errors and 0
+# warnings; three.js (GLTFLoader + AnimationMixer, in node) plays it and every joint and End Site
+# stays within the world bound of the source BVH's forward kinematics (computed by the test), as
+# keyfit reported; Blender's glTF importer builds the armature with every key.
+# The node packages (tests/clients/node/package-lock.json) are installed into BUILD_DIR/node.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 BUILD="${1:-build}"
 KEYFIT="$BUILD/keyfit"
 WORK="$BUILD/clients"
 rm -rf "$WORK" && mkdir -p "$WORK"
+NODE="$BUILD/node"
+if ! cmp -s tests/clients/node/package-lock.json "$NODE/package-lock.json" ||
+  [ ! -d "$NODE/node_modules/three" ]; then
+  rm -rf "$NODE" && mkdir -p "$NODE" &&
+    cp tests/clients/node/package.json tests/clients/node/package-lock.json "$NODE/" &&
+    (cd "$NODE" && npm ci --no-audit --no-fund --loglevel=error) ||
+    { echo "FAIL npm ci of the glTF clients"; exit 1; }
+fi
+cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs "$NODE/"
 passed=0
 failed=0
 
@@ -18,7 +32,8 @@ check() {  # NAME COMMAND...
   shift
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
-    echo "ok   $name: $(grep -h '^blender:' "$WORK/$name.log" || true)"
+    echo "ok   $name"
+    grep -h '^blender:\|^three:' "$WORK/$name.log" | sed 's/^/       /'
   else
     failed=$((failed + 1))
     echo "FAIL $name"
@@ -38,11 +53,49 @@ blender_world() {
       "$WORK/$stem.report.json" "$bound"
 }
 
+# CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
+# A CUBICSPLINE .glb and a LINEAR .gltf (+ .bin), both fitted to the world bound: validated, played
+# by three.js against the source, imported by Blender.
+gltf_clients() {
+  local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
+  stem=$(basename "$clip" .bvh)
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.glb" --units "$units" --world-tolerance "$world" \
+    --report "$WORK/$stem.glb.json" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.gltf" --units "$units" \
+      --world-tolerance "$world" --interpolation linear --report "$WORK/$stem.linear.json" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.angle.gltf" --units "$units" -q &&
+    node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" \
+      "$WORK/$stem.angle.gltf" &&
+    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
+    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
+      "$WORK/$stem.linear.json" &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.angle.gltf" "$scale" "$bound" &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.linear.gltf" "$scale" \
+      "$bound" linear
+}
+
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
-if [ -f ../shared/mocap/cmu_05_20_cgspeed_daz.bvh ]; then
-  check blender_world_cmu_05_20 blender_world ../shared/mocap/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
+check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
+M=../shared/mocap
+if [ -d "$M" ]; then
+  check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
+  # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
+  while read -r clip units world scale bound; do
+    check "gltf_$clip" gltf_clients "$M/$clip.bvh" "$units" "$world" "$scale" "$bound"
+  done <<'CLIPS'
+bandai_ds1_walk_happy_001 cm 0.1 0.01 0.001
+bandai_ds2_walk-turn-left_normal_001 cm 0.1 0.01 0.001
+cmu_01_01_jumps_fairmotion m 0.026 1 0.026
+cmu_05_20_cgspeed_daz cm 0.1 0.01 0.001
+cmu_12_01_walk_cgspeed m 0.025 1 0.025
+cmu_pirouette_threejs2018_daz cm 0.1 0.01 0.001
+dynamicus_pelvis_full_spine_100fps m 0.027 1 0.027
+pybvh_test3_mixed_orders_fingers in 0.03937 0.0254 0.001
+CLIPS
 elif [ -n "${KEYFIT_REQUIRE_MOCAP:-}" ]; then
-  echo "FAIL blender_world_cmu_05_20: ../shared/mocap is absent (KEYFIT_REQUIRE_MOCAP)"
+  echo "FAIL the mocap clients: ../shared/mocap is absent (KEYFIT_REQUIRE_MOCAP)"
   failed=$((failed + 1))
 fi
 
