@@ -10,12 +10,14 @@
 #include "fit/clip.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
+#include "fit/units.h"
 #include "io/asf.h"
 #include "io/atomic_file.h"
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/gltf.h"
+#include "io/gltf_fit.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -157,14 +159,56 @@ int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   return kExitOk;
 }
 
+// Samples (a source, or keys baked at `times`) on `skeleton` as a dense glTF: a LINEAR key on
+// every frame, exact at each (to float32): what glTF tools start from.
+int WriteDenseGltf(const BakeArgs& args, const Skeleton& skeleton, const Samples& samples,
+                   const std::string& source_name, const std::string& length_unit,
+                   std::ostream& out, std::ostream& err) {
+  try {
+    const Rig rig(skeleton, samples.infos);
+    const GltfMotion motion = ToGltfMotion(rig, samples);
+    PoseArray poses(samples.times_s, motion.samples.channels());
+    poses.values() = motion.samples.values;
+    LengthUnit unit = LengthUnit::kUnknown;
+    ParseLengthUnit(length_unit, &unit);
+    const double metres = unit == LengthUnit::kUnknown ? 1.0 : MillimetresPer(unit) / 1000;
+    GltfAnimation a = ToGltf(motion.skeleton, ToKeyframes(poses, motion.samples.infos),
+                             samples.times_s, GltfInterpolation::kLinear, metres);
+    a.source.file = source_name;
+    a.source.frame_time_s = samples.frame_time_s;
+    a.source.frame_count = samples.frames();
+    a.source.start_time_s = samples.times_s.empty() ? 0 : samples.times_s.front();
+    a.source.length_unit = unit == LengthUnit::kUnknown ? "" : length_unit;
+    GltfWriteOptions w;
+    w.binary = HasExtension(args.output, ".glb");
+    WriteGltf(args.output, &a, w, {args.input});
+    out << fmt::format(
+        "{}: {} frames, {} tracks (LINEAR, a key on every frame), animation {} bytes\n",
+        args.output, samples.frames(), a.tracks.size(), a.animation_bytes);
+    if (unit == LengthUnit::kUnknown)
+      out << "  note: the length unit is unknown: lengths written as they are, read as metres\n";
+  } catch (const InvalidArgument& e) {
+    err << args.input << ": " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const IoError& e) {
+    err << e.what() << "\n";
+    return kExitWriteFailed;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
-  cmd->add_option("KEYS", args->input, "The keyframe file (.json), or a glTF (.glb, .gltf)")
+  cmd->add_option("KEYS", args->input,
+                  "The keyframe file (.json), or a glTF (.glb, .gltf); or a BVH, to write it as a "
+                  "dense glTF")
       ->required();
-  cmd->add_option("-o,--output", args->output, "OUT.bvh or OUT.csv")->required();
+  cmd->add_option("-o,--output", args->output,
+                  "OUT.bvh, OUT.csv, OUT.amc, or OUT.glb / OUT.gltf (a LINEAR key on every frame)")
+      ->required();
   auto* ft = cmd->add_option("--frame-time", args->frame_time_s,
                              "Seconds between frames (default: the source's)")
                  ->check(kGreaterThanZero);
@@ -178,10 +222,26 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
 }
 
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
+  const bool to_gltf = IsGltfPath(args.output);
+  if (to_gltf && IsBvhPath(args.input)) {
+    // A source as a dense glTF (the BVH is its own exact keys).
+    SampledFile file;
+    try {
+      file = ReadSampled(args.input);
+    } catch (const Error& e) {
+      err << e.what() << "\n";
+      return kExitBadInput;
+    }
+    const UnitGuess g = InferLengthUnit(file.skeleton);
+    return WriteDenseGltf(
+        args, file.skeleton, file.samples, std::filesystem::path(args.input).filename().string(),
+        g.unit == LengthUnit::kUnknown ? "" : std::string(ToString(g.unit)), out, err);
+  }
   const bool to_bvh = HasExtension(args.output, ".bvh");
   const bool to_amc = HasExtension(args.output, ".amc");
-  if (!to_bvh && !to_amc && !HasExtension(args.output, ".csv")) {
-    err << "keyfit bake: -o " << args.output << ": the output must end in .bvh, .amc or .csv\n";
+  if (!to_bvh && !to_amc && !to_gltf && !HasExtension(args.output, ".csv")) {
+    err << "keyfit bake: -o " << args.output
+        << ": the output must end in .bvh, .amc, .csv, .glb or .gltf\n";
     return kExitUsage;
   }
   if (IsGltfPath(args.input)) {
@@ -245,6 +305,20 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   }
 
   if (to_amc) return BakeAmc(args, file, times, out, err);
+  if (to_gltf) {
+    if (src.skeleton.empty()) {
+      err << "keyfit bake: " << args.input << ": glTF needs the source's skeleton, which this "
+          << "keyframe file has not (its source was not a BVH or ASF/AMC)\n";
+      return kExitUsage;
+    }
+    const PoseArray poses = Bake(file.clip, times);
+    Samples samples;
+    samples.infos = file.clip.infos;
+    samples.times_s = times;
+    samples.frame_time_s = frame_time;
+    samples.values = poses.values();
+    return WriteDenseGltf(args, src.skeleton, samples, src.file, src.length_unit, out, err);
+  }
 
   // Channel order of the output: the skeleton's for BVH, the file's for CSV.
   std::vector<std::size_t> order;

@@ -25,33 +25,71 @@ Clip SampledAsClip(const GltfAnimation& animation, const Samples& samples) {
   return ToKeyframes(poses, infos);
 }
 
+namespace {
+
+std::size_t TrackBytes(const GltfTrack& t) {
+  return t.keys() * 4 * (1 + t.components() * t.elements());
+}
+
+// Whether every joint of `a` (as written, float32) meets the bounds.
+bool Within(GltfAnimation a, const GltfMotion& motion, const SkeletalBounds& bounds) {
+  RoundToFloat(&a);
+  const Clip clip = SampledAsClip(a, motion.samples);
+  for (const JointReport& r : MeasureJoints(clip, motion.samples, motion.rig,
+                                            bounds.joint_angle_deg, bounds.world_distance))
+    if (!r.within()) return false;
+  return true;
+}
+
+std::size_t Bytes(const GltfAnimation& a) {
+  std::size_t n = 0;
+  for (const GltfTrack& t : a.tracks) n += TrackBytes(t);
+  return n;
+}
+
+}  // namespace
+
 GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
   const Samples& s = motion.samples;
-  FitOptions fit = options.fit;
-  fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
-  if (options.interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
-  // A key on every frame, for the tracks where CUBICSPLINE would take more bytes than that.
+  // A key on every frame, for the tracks where a fit would take more bytes than that.
   PoseArray poses(s.times_s, s.channels());
   poses.values() = s.values;
   const GltfAnimation dense = ToGltf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
                                      GltfInterpolation::kLinear, options.metres_per_unit);
-  auto to_gltf = [&](const Clip& clip) {
-    GltfAnimation a =
-        ToGltf(motion.skeleton, clip, s.times_s, options.interpolation, options.metres_per_unit);
-    for (std::size_t k = 0; k < a.tracks.size(); ++k) {
-      const GltfTrack& t = a.tracks[k];
-      const std::size_t n = t.components();
-      if (t.keys() * (4 + 4 * n * t.elements()) > s.frames() * 4 * n) a.tracks[k] = dense.tracks[k];
-    }
-    return a;
+  auto fit_as = [&](GltfInterpolation interpolation) {
+    FitOptions fit = options.fit;
+    fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
+    if (interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
+    auto to_gltf = [&](const Clip& clip) {
+      GltfAnimation a =
+          ToGltf(motion.skeleton, clip, s.times_s, interpolation, options.metres_per_unit);
+      for (std::size_t k = 0; k < a.tracks.size(); ++k)
+        if (TrackBytes(a.tracks[k]) > TrackBytes(dense.tracks[k])) a.tracks[k] = dense.tracks[k];
+      return a;
+    };
+    const SkeletalFit result =
+        FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0, [&](const Clip& clip) {
+          GltfAnimation a = to_gltf(clip);
+          RoundToFloat(&a);
+          return SampledAsClip(a, s);
+        });
+    return to_gltf(result.clip);
   };
-  const SkeletalFit result =
-      FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0, [&](const Clip& clip) {
-        GltfAnimation a = to_gltf(clip);
-        RoundToFloat(&a);
-        return SampledAsClip(a, s);
-      });
-  GltfAnimation out = to_gltf(result.clip);
+  GltfAnimation out = fit_as(options.interpolation);
+  if (options.interpolation == GltfInterpolation::kCubicSpline && options.mix_linear) {
+    // Straight lines are cheaper per key (one value, no tangents): where a track fitted with
+    // them takes fewer bytes, use it, if the mix as written still meets every bound; else the
+    // smaller of the two whole fits.
+    const GltfAnimation linear = fit_as(GltfInterpolation::kLinear);
+    GltfAnimation mix = out;
+    for (std::size_t k = 0; k < mix.tracks.size(); ++k)
+      if (TrackBytes(linear.tracks[k]) < TrackBytes(mix.tracks[k]))
+        mix.tracks[k] = linear.tracks[k];
+    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds))
+      out = std::move(mix);
+    else if (Bytes(linear) < Bytes(out))
+      out = linear;
+  }
   out.source.metres_per_unit = options.metres_per_unit;
   return out;
 }

@@ -29,13 +29,17 @@ struct GltfFitOptions {
   SkeletalBounds bounds;     // joint_angle_deg > 0 always; world_distance optional (source units)
   std::vector<double> caps;  // per channel (FitSkeletal's), or empty
   GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
+  // CUBICSPLINE only: also fit straight lines, and take them for the tracks where they are
+  // smaller (a sampler's interpolation is its own), when the mix still meets the bounds.
+  bool mix_linear = true;
   double metres_per_unit = 1;
 };
 
 // Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
 // options.interpolation (LINEAR fits straight lines), every round measured on the animation as
-// the file will hold it. A CUBICSPLINE track that would take more bytes than a key on every
-// frame becomes that (LINEAR, exact at the samples). The source fields are left for the caller.
+// the file will hold it. A track that would take more bytes than a key on every frame becomes
+// that (LINEAR, exact at the samples); with mix_linear, CUBICSPLINE tracks where a straight-line
+// fit is smaller become LINEAR. The source fields are left for the caller.
 GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options);
 
 // The animation evaluated per Appendix C at the samples' times: a clip (a key on every sample)

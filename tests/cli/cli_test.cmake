@@ -84,7 +84,7 @@ run(length_with_unit_in_unknown_units 2 STDERR_EXACT
     "keyfit fit: csv/nonuniform.csv: --position-tolerance: the file's length unit is unknown: give --units (m, cm, mm or in) to use a length in mm"
     ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --position-tolerance 1mm)
 run(bake_bad_extension 2 STDERR_EXACT
-    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc or .csv"
+    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc, .csv, .glb or .gltf"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
 
 # --- bad input: exit 3, the file and line named, nothing written ------------------------------
@@ -226,6 +226,43 @@ run(fit_failure_keeps_output 3 STDERR "bad/ragged.csv:3:1"
     ARGS fit bad/ragged.csv -o ${WORK}/keep.keys.json)
 file(READ "${WORK}/keep.keys.json" kept)
 check(fit_failure_keeps_output_content kept STREQUAL "previous")
+
+# --- glTF ---------------------------------------------------------------------------------------
+run(fit_glb 0 STDOUT "within tolerance.*glTF: 16 tracks \\([0-9]+ CUBICSPLINE.*animation [0-9]+ bytes against 122880 dense"
+    ARGS fit walk.bvh -o ${WORK}/walk.glb --report ${WORK}/walk.glb.report.json)
+check(fit_glb_written EXISTS "${WORK}/walk.glb")
+file(READ "${WORK}/walk.glb.report.json" glb_report)
+check(fit_glb_report_bytes glb_report MATCHES "\"animation_bytes\": [0-9]+")
+run(fit_gltf_bin 0 STDOUT "glTF: 16 tracks \\([0-9]+ LINEAR\\)"
+    ARGS fit walk.bvh -o ${WORK}/walk.gltf --interpolation linear --world-tolerance 2mm)
+check(fit_gltf_bin_written EXISTS "${WORK}/walk.bin")
+run(fit_gltf_embedded 0 STDOUT "within tolerance" ARGS fit walk.bvh -o ${WORK}/embedded.gltf --embed)
+check(fit_gltf_embedded_no_bin NOT EXISTS "${WORK}/embedded.bin")
+file(READ "${WORK}/embedded.gltf" embedded)
+check(fit_gltf_embedded_data_uri embedded MATCHES "data:application/octet-stream.base64,")
+run(verify_glb 0 STDOUT "walk.glb: 63 channels, 480 frames.*within tolerance" ARGS verify walk.bvh ${WORK}/walk.glb)
+run(verify_gltf_world 0 STDOUT "world [0-9.]+ mm of 2 mm.*within tolerance"
+    ARGS verify walk.bvh ${WORK}/walk.gltf --world-tolerance 2mm)
+run(verify_gltf_tighter 1 STDERR "OUTSIDE tolerance" ARGS verify walk.bvh ${WORK}/walk.gltf --world-tolerance 0.2mm)
+run(info_glb 0 STDOUT "format: glTF 2.0\nnodes: 20 \\(1 root, 5 end sites\\)\ntracks: 16.*source: walk.bvh, 480 frames"
+    ARGS info ${WORK}/walk.glb)
+run(bake_glb_to_bvh 0 STDOUT "480 frames x 48 channels at 120 fps" ARGS bake ${WORK}/walk.glb -o ${WORK}/walk_glb.bvh)
+run(verify_baked_glb 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/walk_glb.bvh --rotation-error joint)
+run(bake_glb_to_csv 0 STDOUT "480 frames x 48 channels" ARGS bake ${WORK}/walk.glb -o ${WORK}/walk_glb.csv)
+run(bake_bvh_to_dense_glb 0 STDOUT "480 frames, 16 tracks \\(LINEAR, a key on every frame\\), animation 122880 bytes"
+    ARGS bake walk.bvh -o ${WORK}/dense.glb)
+run(verify_dense_glb 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/dense.glb --world-tolerance 0.01mm)
+run(fit_glb_csv_without_skeleton 2 STDERR_EXACT
+    "keyfit fit: csv/nonuniform.csv: glTF output needs a skeleton: give one with --skeleton FILE.bvh"
+    ARGS fit csv/nonuniform.csv -o ${WORK}/csv.glb)
+run(fit_glb_overrides 2 STDERR "--tolerance PATTERN=VALUE names Euler channels"
+    ARGS fit walk.bvh -o ${WORK}/o.glb --tolerance "Hips.*=1")
+check(fit_glb_overrides_nothing_written NOT EXISTS "${WORK}/o.glb")
+file(WRITE "${WORK}/truncated.glb" "glTF")
+run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)
+run(verify_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS verify walk.bvh ${WORK}/truncated.glb)
+run(bake_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS bake ${WORK}/truncated.glb -o ${WORK}/t.bvh)
+check(bake_truncated_glb_nothing_written NOT EXISTS "${WORK}/t.bvh")
 
 if(failures GREATER 0)
   message(FATAL_ERROR "${failures} CLI checks failed")

@@ -1,4 +1,7 @@
 // node gltf_world.mjs SOURCE.bvh FILE.glb|FILE.gltf METRES_PER_UNIT BOUND_M [REPORT.json]
+// node gltf_world.mjs SOURCE.bvh FILE.glb|FILE.gltf METRES_PER_UNIT measure
+//   (measure: print one JSON line with the worst distance, keys and animation bytes of any glTF,
+//   joints the file lacks left out and counted; for comparing glTF tools)
 // three.js (GLTFLoader + AnimationMixer) plays keyfit's glTF at every frame of its source BVH and
 // compares the world position of every joint and End Site with the source's forward kinematics,
 // computed here from the BVH text (an evaluator of the test's own, not keyfit's). Fails when any
@@ -15,6 +18,7 @@ globalThis.ProgressEvent ??= class extends Event {
 
 const [bvhPath, gltfPath, scaleArg, boundArg, reportPath] = process.argv.slice(2);
 const scale = Number(scaleArg), bound = Number(boundArg);
+const measure = boundArg === 'measure';
 
 // --- the source: BVH parsed and posed here ---
 function parseBvh(text) {
@@ -70,6 +74,30 @@ function sourcePositions(bvh, f) {
   return out;
 }
 
+// Keys (input elements of every channel's sampler) and bytes of the animation's accessors.
+function animationStats(json) {
+  const size = { 5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4 };
+  const n = { SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4 };
+  const seen = new Set();
+  let keys = 0, bytes = 0;
+  for (const a of json.animations || [])
+    for (const c of a.channels) {
+      const s = a.samplers[c.sampler];
+      keys += json.accessors[s.input].count;
+      for (const i of [s.input, s.output])
+        if (!seen.has(i)) {
+          seen.add(i);
+          const acc = json.accessors[i];
+          bytes += acc.count * n[acc.type] * size[acc.componentType];
+        }
+    }
+  return { keys, animation_bytes: bytes };
+}
+function glbJson(buffer) {
+  const length = buffer.readUInt32LE(12);
+  return JSON.parse(buffer.subarray(20, 20 + length).toString('utf8'));
+}
+
 // --- the client: three.js ---
 let data = fs.readFileSync(gltfPath);
 if (gltfPath.endsWith('.gltf')) {  // external buffers inlined: the loader then needs no fetch
@@ -93,7 +121,7 @@ new GLTFLoader().parse(data, '', (gltf) => {
   gltf.scene.traverse((o) => { if (o.userData.name || o.name) byName.set(o.userData.name || o.name, o); });
   const nodes = bvh.joints.map((j) => {
     const o = byName.get(j.name);
-    if (!o) { console.error(`three: no node '${j.name}' in ${gltfPath}`); process.exit(1); }
+    if (!o && !measure) { console.error(`three: no node '${j.name}' in ${gltfPath}`); process.exit(1); }
     return o;
   });
   let worst = 0, where = '';
@@ -103,10 +131,17 @@ new GLTFLoader().parse(data, '', (gltf) => {
     gltf.scene.updateMatrixWorld(true);
     const src = sourcePositions(bvh, f);
     nodes.forEach((o, k) => {
+      if (!o) return;
       o.getWorldPosition(v);
       const d = v.distanceTo(src[k]);
       if (d > worst) { worst = d; where = `${bvh.joints[k].name} at frame ${f}`; }
     });
+  }
+  if (measure) {
+    const json = gltfPath.endsWith('.glb') ? null : JSON.parse(fs.readFileSync(gltfPath, 'utf8'));
+    console.log(JSON.stringify({ file: gltfPath, worst_m: worst, where, missing: nodes.filter((o) => !o).length,
+                                 ...animationStats(json || glbJson(fs.readFileSync(gltfPath))) }));
+    process.exit(0);
   }
   console.log(`three: ${nodes.length} joints and End Sites, ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
