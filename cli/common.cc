@@ -10,6 +10,7 @@
 
 #include "fit/error.h"
 #include "io/asf.h"
+#include "io/gltf_fit.h"
 
 namespace keyfit::cli {
 
@@ -78,6 +79,7 @@ bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
 
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note) {
+  if (IsGltfPath(path)) return ReadGltfSamples(path, frame_time_s);
   if (!HasExtension(path, ".amc")) return ReadSampled(path, frame_time_s);
   if (asf.empty())
     throw UsageError(

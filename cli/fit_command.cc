@@ -15,6 +15,7 @@
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/gltf.h"
+#include "io/gltf_fit.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -51,6 +52,10 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
                const FitOptions& fit, const std::string& input, const std::string& output,
                FileReport* fr) {
   const GltfPrepared g = PrepareGltf(prepared, targs);
+  // A glTF input is written back with only its animation replaced.
+  GltfAnimation original;
+  if (HasExtension(input, ".glb") || HasExtension(input, ".gltf"))
+    ReadGltfSamples(input, args.frame_time_s, &original);
   const std::vector<double> promised = PromisedTolerances(g, prepared);
   GltfWriteOptions write;
   write.binary = HasExtension(output, ".glb");
@@ -67,6 +72,7 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
     for (double& c : o.caps) c *= margin;
     o.interpolation = args.linear ? GltfInterpolation::kLinear : GltfInterpolation::kCubicSpline;
     o.metres_per_unit = g.metres_per_unit;
+    if (original.original) o.original = &original;
     GltfAnimation animation = FitGltf(g.motion, o);
     GltfSourceInfo& src = animation.source;
     src.file = fs::path(input).filename().string();
@@ -217,6 +223,8 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
       options.progress = [&](std::size_t done, std::size_t total) {
         progress.Update(label, done, total);
       };
+      if (file.format == SampleFormat::kGltf && !IsGltfPath(outputs[i]))
+        throw UsageError("a glTF input is fitted to glTF: give -o OUT.glb or OUT.gltf");
       if (IsGltfPath(outputs[i])) {
         FileReport fr = DescribeFile(input, outputs[i], prepared);
         fr.input_note = input_note;

@@ -16,7 +16,10 @@ namespace keyfit::cli {
 namespace {
 
 const char* FormatName(SampleFormat f) {
-  return f == SampleFormat::kBvh ? "BVH" : f == SampleFormat::kAmc ? "ASF/AMC" : "CSV";
+  return f == SampleFormat::kBvh    ? "BVH"
+         : f == SampleFormat::kAmc  ? "ASF/AMC"
+         : f == SampleFormat::kGltf ? "glTF"
+                                    : "CSV";
 }
 
 std::string Rate(double frame_time) {

@@ -345,7 +345,9 @@ namespace {
 
 class ModelBuilder {
  public:
-  explicit ModelBuilder(tinygltf::Model* m) : m_(*m) { m_.buffers.emplace_back(); }
+  explicit ModelBuilder(tinygltf::Model* m, bool new_buffer = true) : m_(*m) {
+    if (new_buffer) m_.buffers.emplace_back();
+  }
 
   // An accessor over new data (one buffer view each, no stride).
   int Add(const std::vector<float>& data, int type, std::size_t count, bool min_max) {
@@ -403,6 +405,38 @@ tinygltf::Value Extras(const GltfSourceInfo& s) {
   return tinygltf::Value(std::move(root));
 }
 
+// Adds a sampler and a channel per track to `anim` (the target node: gltf_index when set, else
+// the track's node), key times shared by tracks that have the same.
+void AddTracks(const GltfAnimation& a, ModelBuilder& b, tinygltf::Animation* out,
+               const std::vector<GltfNode>& nodes) {
+  tinygltf::Animation& anim = *out;
+  std::map<std::vector<double>, int> inputs;  // shared by tracks with the same key times
+  for (const GltfTrack& t : a.tracks) {
+    if (t.keys() == 0) continue;
+    auto [it, fresh] = inputs.emplace(t.times, -1);
+    if (fresh) it->second = b.Add(Floats(t.times), TINYGLTF_TYPE_SCALAR, t.keys(), true);
+    tinygltf::AnimationSampler s;
+    s.input = it->second;
+    // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
+    const GltfInterpolation interpolation =
+        t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
+    std::vector<double> values = t.values;
+    if (interpolation != t.interpolation)
+      values.assign(t.values.begin() + static_cast<long>(t.components()),
+                    t.values.begin() + static_cast<long>(2 * t.components()));
+    s.output = b.Add(Floats(values), t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
+                     values.size() / t.components(), false);
+    s.interpolation = InterpolationName(interpolation);
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel c;
+    c.sampler = static_cast<int>(anim.samplers.size()) - 1;
+    c.target_node =
+        nodes[t.node].gltf_index >= 0 ? nodes[t.node].gltf_index : static_cast<int>(t.node);
+    c.target_path = t.path == GltfPath::kRotation ? "rotation" : "translation";
+    anim.channels.push_back(c);
+  }
+}
+
 tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes) {
   tinygltf::Model m;
   m.asset.version = "2.0";
@@ -447,30 +481,7 @@ tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes)
   const std::size_t before = m.buffers[0].data.size();
   tinygltf::Animation anim;
   anim.name = a.source.file.empty() ? "keyfit" : fs::path(a.source.file).stem().string();
-  std::map<std::vector<double>, int> inputs;  // shared by tracks with the same key times
-  for (const GltfTrack& t : a.tracks) {
-    if (t.keys() == 0) continue;
-    auto [it, fresh] = inputs.emplace(t.times, -1);
-    if (fresh) it->second = b.Add(Floats(t.times), TINYGLTF_TYPE_SCALAR, t.keys(), true);
-    tinygltf::AnimationSampler s;
-    s.input = it->second;
-    // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
-    const GltfInterpolation interpolation =
-        t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
-    std::vector<double> values = t.values;
-    if (interpolation != t.interpolation)
-      values.assign(t.values.begin() + static_cast<long>(t.components()),
-                    t.values.begin() + static_cast<long>(2 * t.components()));
-    s.output = b.Add(Floats(values), t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
-                     values.size() / t.components(), false);
-    s.interpolation = InterpolationName(interpolation);
-    anim.samplers.push_back(s);
-    tinygltf::AnimationChannel c;
-    c.sampler = static_cast<int>(anim.samplers.size()) - 1;
-    c.target_node = static_cast<int>(t.node);
-    c.target_path = t.path == GltfPath::kRotation ? "rotation" : "translation";
-    anim.channels.push_back(c);
-  }
+  AddTracks(a, b, &anim, a.nodes);
   anim.extras = Extras(a.source);
   *animation_bytes = m.buffers[0].data.size() - before;
   if (!anim.channels.empty()) m.animations.push_back(anim);
@@ -479,6 +490,126 @@ tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes)
   scene.nodes = roots;
   m.scenes.push_back(scene);
   m.defaultScene = 0;
+  return m;
+}
+
+// The original file with the first animation's rotation and translation channels that `a`
+// replaces taken out (and the samplers, accessors and buffer views only they used), every buffer
+// repacked into one, and `a`'s tracks added as new channels.
+tinygltf::Model BuildFromOriginal(const GltfAnimation& a, std::size_t* animation_bytes) {
+  tinygltf::Model m = *a.original;
+  std::map<std::pair<int, std::string>, bool> replaced;  // (node, path) that `a` writes
+  for (const GltfTrack& t : a.tracks)
+    replaced[{a.nodes[t.node].gltf_index,
+              t.path == GltfPath::kRotation ? "rotation" : "translation"}] = true;
+  if (m.animations.empty()) m.animations.emplace_back();
+  tinygltf::Animation& anim = m.animations.front();
+  // Channels and samplers that stay.
+  std::vector<tinygltf::AnimationChannel> channels;
+  std::vector<bool> sampler_kept(anim.samplers.size(), false);
+  for (const tinygltf::AnimationChannel& c : anim.channels)
+    if (!replaced.count({c.target_node, c.target_path})) {
+      channels.push_back(c);
+      if (c.sampler >= 0 && static_cast<std::size_t>(c.sampler) < sampler_kept.size())
+        sampler_kept[static_cast<std::size_t>(c.sampler)] = true;
+    }
+  std::vector<int> sampler_to(anim.samplers.size(), -1);
+  std::vector<tinygltf::AnimationSampler> samplers;
+  for (std::size_t i = 0; i < anim.samplers.size(); ++i)
+    if (sampler_kept[i]) {
+      sampler_to[i] = static_cast<int>(samplers.size());
+      samplers.push_back(anim.samplers[i]);
+    }
+  for (tinygltf::AnimationChannel& c : channels)
+    c.sampler = sampler_to[static_cast<std::size_t>(c.sampler)];
+  std::vector<bool> dropped_by_sampler(m.accessors.size(), false);
+  for (std::size_t i = 0; i < anim.samplers.size(); ++i)
+    if (!sampler_kept[i])
+      for (int acc : {anim.samplers[i].input, anim.samplers[i].output})
+        if (acc >= 0 && static_cast<std::size_t>(acc) < m.accessors.size())
+          dropped_by_sampler[static_cast<std::size_t>(acc)] = true;
+  anim.channels = channels;
+  anim.samplers = samplers;
+
+  // Every accessor reference that stays, to keep those accessors and renumber them.
+  std::vector<int*> accessor_refs;
+  for (tinygltf::Mesh& mesh : m.meshes)
+    for (tinygltf::Primitive& p : mesh.primitives) {
+      for (auto& [name, index] : p.attributes) accessor_refs.push_back(&index);
+      if (p.indices >= 0) accessor_refs.push_back(&p.indices);
+      for (auto& target : p.targets)
+        for (auto& [name, index] : target) accessor_refs.push_back(&index);
+    }
+  for (tinygltf::Skin& skin : m.skins)
+    if (skin.inverseBindMatrices >= 0) accessor_refs.push_back(&skin.inverseBindMatrices);
+  for (tinygltf::Animation& an : m.animations)
+    for (tinygltf::AnimationSampler& sm : an.samplers) {
+      accessor_refs.push_back(&sm.input);
+      accessor_refs.push_back(&sm.output);
+    }
+  std::vector<bool> used(m.accessors.size(), false);
+  for (int* r : accessor_refs)
+    if (*r >= 0 && static_cast<std::size_t>(*r) < used.size())
+      used[static_cast<std::size_t>(*r)] = true;
+  // An extension may refer to accessors or buffer views by index: then nothing is renumbered.
+  const bool extensions = !m.extensionsUsed.empty();
+  std::vector<int> accessor_to(m.accessors.size(), -1);
+  std::vector<tinygltf::Accessor> accessors;
+  for (std::size_t i = 0; i < m.accessors.size(); ++i)
+    if (used[i] || !dropped_by_sampler[i] || extensions) {
+      accessor_to[i] = static_cast<int>(accessors.size());
+      accessors.push_back(m.accessors[i]);
+    }
+  for (int* r : accessor_refs)
+    if (*r >= 0 && static_cast<std::size_t>(*r) < accessor_to.size())
+      *r = accessor_to[static_cast<std::size_t>(*r)];
+  m.accessors = accessors;
+
+  // Buffer views still referred to, repacked with their bytes into one buffer.
+  std::vector<int*> view_refs;
+  for (tinygltf::Accessor& acc : m.accessors) {
+    if (acc.bufferView >= 0) view_refs.push_back(&acc.bufferView);
+    if (acc.sparse.isSparse) {
+      view_refs.push_back(&acc.sparse.indices.bufferView);
+      view_refs.push_back(&acc.sparse.values.bufferView);
+    }
+  }
+  for (tinygltf::Image& image : m.images)
+    if (image.bufferView >= 0) view_refs.push_back(&image.bufferView);
+  std::vector<bool> view_used(m.bufferViews.size(), extensions);
+  for (int* r : view_refs)
+    if (*r >= 0 && static_cast<std::size_t>(*r) < view_used.size())
+      view_used[static_cast<std::size_t>(*r)] = true;
+  std::vector<unsigned char> data;
+  std::vector<int> view_to(m.bufferViews.size(), -1);
+  std::vector<tinygltf::BufferView> views;
+  for (std::size_t i = 0; i < m.bufferViews.size(); ++i) {
+    if (!view_used[i]) continue;
+    tinygltf::BufferView v = m.bufferViews[i];
+    const std::vector<unsigned char>& from = m.buffers[static_cast<std::size_t>(v.buffer)].data;
+    while (data.size() % 16) data.push_back(0);
+    const std::size_t at = data.size();
+    data.insert(data.end(), from.begin() + static_cast<long>(v.byteOffset),
+                from.begin() + static_cast<long>(v.byteOffset + v.byteLength));
+    v.buffer = 0;
+    v.byteOffset = at;
+    view_to[i] = static_cast<int>(views.size());
+    views.push_back(v);
+  }
+  for (int* r : view_refs)
+    if (*r >= 0 && static_cast<std::size_t>(*r) < view_to.size())
+      *r = view_to[static_cast<std::size_t>(*r)];
+  m.bufferViews = views;
+  m.buffers.assign(1, tinygltf::Buffer());
+  m.buffers[0].data = std::move(data);
+
+  // The new channels.
+  ModelBuilder b(&m, false);
+  const std::size_t before = m.buffers[0].data.size();
+  tinygltf::Animation& out = m.animations.front();
+  AddTracks(a, b, &out, a.nodes);
+  out.extras = Extras(a.source);
+  *animation_bytes = m.buffers[0].data.size() - before;
   return m;
 }
 
@@ -499,7 +630,9 @@ void WriteGltf(const std::string& path, GltfAnimation* animation, const GltfWrit
                const std::vector<std::string>& inputs,
                const std::function<void(const GltfAnimation&)>& check) {
   RoundToFloat(animation);
-  tinygltf::Model m = BuildModel(*animation, &animation->animation_bytes);
+  tinygltf::Model m = animation->original
+                          ? BuildFromOriginal(*animation, &animation->animation_bytes)
+                          : BuildModel(*animation, &animation->animation_bytes);
   CheckNotAnInput(path, inputs);
   if (options.binary || options.embedded) {
     const std::string bytes = Serialize(m, options.binary);
@@ -719,6 +852,7 @@ GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
     GltfNode n;
     n.name = node.name.empty() ? "node" + std::to_string(i) : node.name;
     n.parent = up;
+    n.gltf_index = i;
     if (!node.matrix.empty()) {
       if (node.matrix.size() != 16) reader.Fail(where, "matrix needs 16 numbers");
       Eigen::Matrix4d mat;
@@ -770,7 +904,17 @@ GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
   for (std::size_t ci = 0; ci < anim.channels.size(); ++ci) {
     const tinygltf::AnimationChannel& c = anim.channels[ci];
     const std::string where = "animations[0].channels[" + std::to_string(ci) + "]";
-    if (c.target_path != "rotation" && c.target_path != "translation") continue;  // scale, weights
+    if (c.target_path == "scale") {
+      // Passed through, but forward kinematics has no scale: only a scale of 1 is allowed.
+      if (c.sampler >= 0 && static_cast<std::size_t>(c.sampler) < anim.samplers.size()) {
+        std::size_t n = 0;
+        for (double v : reader.Read(anim.samplers[static_cast<std::size_t>(c.sampler)].output,
+                                    TINYGLTF_TYPE_VEC3, false, where + " (scale)", &n))
+          if (std::abs(v - 1) > 1e-6) reader.Fail(where, "a scale other than 1 is not supported");
+      }
+      continue;
+    }
+    if (c.target_path != "rotation" && c.target_path != "translation") continue;  // weights
     if (c.target_node < 0 || static_cast<std::size_t>(c.target_node) >= N)
       reader.Fail(where, "target node " + std::to_string(c.target_node) + " does not exist");
     if (order_of[static_cast<std::size_t>(c.target_node)] < 0) continue;  // not in the scene
@@ -840,7 +984,9 @@ GltfAnimation Parse(const std::string& bytes, const std::string& path,
     throw ParseError(path, 0, 0,
                      (binary ? "glb: " : "glTF: ") + (err.empty() ? "cannot be read" : err));
   }
-  return FromModel(model, path);
+  GltfAnimation out = FromModel(model, path);
+  out.original = std::make_shared<const tinygltf::Model>(std::move(model));
+  return out;
 }
 
 }  // namespace

@@ -8,11 +8,16 @@
 #include <array>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "fit/clip.h"
 #include "fit/skeleton.h"
+
+namespace tinygltf {
+class Model;
+}
 
 namespace keyfit {
 
@@ -46,6 +51,7 @@ struct GltfNode {
   std::array<double, 3> translation{0, 0, 0};
   std::array<double, 4> rotation{0, 0, 0, 1};  // x y z w
   bool end_site = false;                       // a leaf that keyfit wrote for a BVH End Site
+  int gltf_index = -1;                         // the node's index in the file it was read from
 };
 
 // What keyfit records about the source in the animation's extras (absent in other files).
@@ -63,6 +69,11 @@ struct GltfAnimation {
   std::vector<GltfTrack> tracks;
   GltfSourceInfo source;
   std::size_t animation_bytes = 0;  // of the animation's accessors, as read or written
+  // The whole file as read (ReadGltf). When set, WriteGltf writes it back with the first
+  // animation's rotation and translation channels replaced by `tracks` (the nodes by gltf_index):
+  // scenes, nodes, meshes, skins, materials and other channels pass through untouched, and the
+  // data of the replaced channels is dropped.
+  std::shared_ptr<const tinygltf::Model> original;
 
   std::size_t KeyCount() const noexcept;
 };

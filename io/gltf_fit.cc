@@ -1,7 +1,12 @@
 #include "io/gltf_fit.h"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
+#include <set>
 #include <utility>
+
+#include "io/error.h"
 
 namespace keyfit {
 
@@ -15,6 +20,41 @@ GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples) {
   m.samples.frame_time_s = samples.frame_time_s;
   m.rig = Rig(m.skeleton, m.samples.infos);
   return m;
+}
+
+SampledFile ReadGltfSamples(const std::string& path, double frame_time_s,
+                            GltfAnimation* animation) {
+  GltfAnimation a = ReadGltf(path);
+  SampledFile file;
+  file.path = path;
+  file.format = SampleFormat::kGltf;
+  file.skeleton = SkeletonOf(a, &file.samples.infos);
+  std::vector<double> times;
+  for (const GltfTrack& t : a.tracks) times.insert(times.end(), t.times.begin(), t.times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  if (times.empty())
+    throw ParseError(path, 0, 0, "the file has no rotation or translation animation");
+  if (frame_time_s > 0) {
+    const double n = std::floor((times.back() - times.front()) / frame_time_s + 1e-6) + 1;
+    if (n > 1e8) throw ParseError(path, 0, 0, "more than 100 million frames at that frame time");
+    std::vector<double> grid(static_cast<std::size_t>(n));
+    for (std::size_t f = 0; f < grid.size(); ++f)
+      grid[f] = times.front() + static_cast<double>(f) * frame_time_s;
+    times = std::move(grid);
+    file.samples.frame_time_s = frame_time_s;
+  } else if (times.size() > 1) {
+    // The key times' step, when they are uniform (to a float32's precision).
+    const double step = (times.back() - times.front()) / static_cast<double>(times.size() - 1);
+    bool uniform = true;
+    for (std::size_t k = 1; k < times.size() && uniform; ++k)
+      uniform = std::abs(times[k] - times[k - 1] - step) <= 1e-5 * step + 1e-6;
+    if (uniform) file.samples.frame_time_s = step;
+  }
+  file.samples.times_s = times;
+  file.samples.values = SampleGltf(a, times);
+  if (animation) *animation = std::move(a);
+  return file;
 }
 
 Clip SampledAsClip(const GltfAnimation& animation, const Samples& samples) {
@@ -41,6 +81,19 @@ bool Within(GltfAnimation a, const GltfMotion& motion, const SkeletalBounds& bou
   return true;
 }
 
+// Tracks only where the original file animated the node path; its node indices.
+void KeepOriginalPaths(const GltfAnimation& original, GltfAnimation* a) {
+  std::set<std::pair<std::size_t, GltfPath>> animated;
+  for (const GltfTrack& t : original.tracks) animated.insert({t.node, t.path});
+  std::vector<GltfTrack> kept;
+  for (GltfTrack& t : a->tracks)
+    if (animated.count({t.node, t.path})) kept.push_back(std::move(t));
+  a->tracks = std::move(kept);
+  for (std::size_t j = 0; j < a->nodes.size() && j < original.nodes.size(); ++j)
+    a->nodes[j].gltf_index = original.nodes[j].gltf_index;
+  a->original = original.original;
+}
+
 std::size_t Bytes(const GltfAnimation& a) {
   std::size_t n = 0;
   for (const GltfTrack& t : a.tracks) n += TrackBytes(t);
@@ -65,6 +118,7 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
           ToGltf(motion.skeleton, clip, s.times_s, interpolation, options.metres_per_unit);
       for (std::size_t k = 0; k < a.tracks.size(); ++k)
         if (TrackBytes(a.tracks[k]) > TrackBytes(dense.tracks[k])) a.tracks[k] = dense.tracks[k];
+      if (options.original) KeepOriginalPaths(*options.original, &a);
       return a;
     };
     const SkeletalFit result =

@@ -12,6 +12,7 @@
 #include "fit/samples.h"
 #include "fit/skeletal_fit.h"
 #include "io/gltf.h"
+#include "io/sampled.h"
 
 namespace keyfit {
 
@@ -33,6 +34,10 @@ struct GltfFitOptions {
   // smaller (a sampler's interpolation is its own), when the mix still meets the bounds.
   bool mix_linear = true;
   double metres_per_unit = 1;
+  // The glTF the motion was read from (ReadGltfSamples), to write back with its animation
+  // replaced: only its animated node paths get tracks (the rest keep their rest pose), and the
+  // result carries it (GltfAnimation::original).
+  const GltfAnimation* original = nullptr;
 };
 
 // Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
@@ -41,6 +46,12 @@ struct GltfFitOptions {
 // that (LINEAR, exact at the samples); with mix_linear, CUBICSPLINE tracks where a straight-line
 // fit is smaller become LINEAR. The source fields are left for the caller.
 GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options);
+
+// A glTF's node animation as samples (SkeletonOf's skeleton and channels, ReadGltf's errors): at
+// every key time of any track, or every frame_time_s from the first key to the last when
+// frame_time_s > 0. *animation (when not null) receives the file as read.
+SampledFile ReadGltfSamples(const std::string& path, double frame_time_s,
+                            GltfAnimation* animation = nullptr);
 
 // The animation evaluated per Appendix C at the samples' times: a clip (a key on every sample)
 // whose channels are named as the motion's.

@@ -16,7 +16,10 @@ namespace {
 using nlohmann::json;
 
 std::string_view FormatName(SampleFormat f) {
-  return f == SampleFormat::kBvh ? "bvh" : f == SampleFormat::kAmc ? "amc" : "csv";
+  return f == SampleFormat::kBvh    ? "bvh"
+         : f == SampleFormat::kAmc  ? "amc"
+         : f == SampleFormat::kGltf ? "gltf"
+                                    : "csv";
 }
 
 json SkeletonToJson(const Skeleton& skeleton) {
@@ -278,9 +281,10 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   const std::string format = r.String(src, "format", "source");
   if (format != "bvh" && format != "csv" && format != "amc")
     r.Fail("source.format", "expected \"bvh\", \"csv\" or \"amc\"");
-  s.format = format == "bvh"   ? SampleFormat::kBvh
-             : format == "amc" ? SampleFormat::kAmc
-                               : SampleFormat::kCsv;
+  s.format = format == "bvh"    ? SampleFormat::kBvh
+             : format == "amc"  ? SampleFormat::kAmc
+             : format == "gltf" ? SampleFormat::kGltf
+                                : SampleFormat::kCsv;
   s.frame_time_s = r.Number(src, "frame_time_s", "source");
   if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");
   const double count = r.Number(src, "frame_count", "source");

@@ -9,7 +9,7 @@
 
 namespace keyfit {
 
-enum class SampleFormat { kBvh, kCsv, kAmc };
+enum class SampleFormat { kBvh, kCsv, kAmc, kGltf };
 
 struct SampledFile {
   std::string path;  // where it was read from

@@ -76,7 +76,18 @@ gltf_clients() {
       "$bound" linear
 }
 
+# glTF in: a dense glTF of the clip (keyfit bake) refitted to a world bound, the animation replaced
+# in place; validated and played by three.js against the source BVH.
+gltf_refit() {
+  "$KEYFIT" bake testdata/walk.bvh -o "$WORK/walk.dense.glb" &&
+    "$KEYFIT" fit "$WORK/walk.dense.glb" -o "$WORK/walk.refit.glb" --world-tolerance 1mm \
+      --report "$WORK/walk.refit.json" -q &&
+    node "$NODE/gltf_validate.cjs" "$WORK/walk.dense.glb" "$WORK/walk.refit.glb" &&
+    node "$NODE/gltf_world.mjs" testdata/walk.bvh "$WORK/walk.refit.glb" 0.01 0.001
+}
+
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
+check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
 M=../shared/mocap
 if [ -d "$M" ]; then

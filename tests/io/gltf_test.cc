@@ -1,6 +1,7 @@
 #include "io/gltf.h"
 
 #include <gtest/gtest.h>
+#include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -492,6 +493,140 @@ TEST(GltfReadTest, LinearStepAndCubicSamplersWithFloatAndInt16Outputs) {
   c.tracks[0].Evaluate(0.25, q);  // the Hermite basis at u = 1/2 with flat tangents, normalized
   const std::vector<double> want = SpecEvaluate(c.tracks[0], 0.25);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(q[i], want[static_cast<std::size_t>(i)], 1e-12);
+}
+
+// A skinned triangle with a material, its joint animated (rotation, LINEAR) and a scale channel of
+// 1s: everything but the rotation channel must come out of a refit as it went in.
+std::string SkinnedTriangleGltf() {
+  const std::vector<float> positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const std::vector<std::uint16_t> indices = {0, 1, 2, 0};  // one padding index
+  const std::vector<float> times = {0, 0.5, 1, 1.5};
+  std::vector<float> rotations, scales;
+  for (int k = 0; k < 4; ++k) {
+    const double half = k * 0.2;
+    rotations.insert(rotations.end(), {0, static_cast<float>(std::sin(half)), 0,
+                                       static_cast<float>(std::cos(half))});
+    scales.insert(scales.end(), {1, 1, 1});
+  }
+  const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  std::string bin;
+  std::vector<std::pair<std::size_t, std::size_t>> views;  // offset, length
+  auto add = [&](const void* data, std::size_t bytes) {
+    views.push_back({bin.size(), bytes});
+    bin.append(static_cast<const char*>(data), bytes);
+    while (bin.size() % 4) bin += '\0';
+  };
+  add(positions.data(), positions.size() * 4);
+  add(indices.data(), 6);
+  add(ibm.data(), ibm.size() * 4);
+  add(times.data(), times.size() * 4);
+  add(rotations.data(), rotations.size() * 4);
+  add(scales.data(), scales.size() * 4);
+  std::string v;
+  for (const auto& [o, l] : views)
+    v += (v.empty() ? "" : ", ") + std::string("{\"buffer\": 0, \"byteOffset\": ") +
+         std::to_string(o) + ", \"byteLength\": " + std::to_string(l) + "}";
+  return "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, \"scenes\": [{\"nodes\": [0, 2]}],"
+         "\"nodes\": [{\"name\": \"Root\", \"children\": [1]}, {\"name\": \"Arm\", "
+         "\"translation\": [0, 1, 0]}, {\"name\": \"Body\", \"mesh\": 0, \"skin\": 0}],"
+         "\"meshes\": [{\"name\": \"Triangle\", \"primitives\": [{\"attributes\": "
+         "{\"POSITION\": 0}, \"indices\": 1, \"material\": 0}]}],"
+         "\"materials\": [{\"name\": \"Red\", \"pbrMetallicRoughness\": {\"baseColorFactor\": "
+         "[1, 0, 0, 1]}}],"
+         "\"skins\": [{\"joints\": [0, 1], \"inverseBindMatrices\": 2}],"
+         "\"buffers\": [{\"byteLength\": " +
+         std::to_string(bin.size()) + ", \"uri\": \"data:application/octet-stream;base64," +
+         Base64(bin) +
+         "\"}],"
+         "\"bufferViews\": [" +
+         v +
+         "],"
+         "\"accessors\": ["
+         "{\"bufferView\": 0, \"componentType\": 5126, \"count\": 3, \"type\": \"VEC3\", "
+         "\"min\": [0, 0, 0], \"max\": [1, 1, 0]},"
+         "{\"bufferView\": 1, \"componentType\": 5123, \"count\": 3, \"type\": \"SCALAR\"},"
+         "{\"bufferView\": 2, \"componentType\": 5126, \"count\": 1, \"type\": \"MAT4\"},"
+         "{\"bufferView\": 3, \"componentType\": 5126, \"count\": 4, \"type\": \"SCALAR\", "
+         "\"min\": [0], \"max\": [1.5]},"
+         "{\"bufferView\": 4, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC4\"},"
+         "{\"bufferView\": 5, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC3\"}],"
+         "\"animations\": [{\"samplers\": [{\"input\": 3, \"output\": 4}, {\"input\": 3, "
+         "\"output\": 5}], \"channels\": [{\"sampler\": 0, \"target\": {\"node\": 1, "
+         "\"path\": \"rotation\"}}, {\"sampler\": 1, \"target\": {\"node\": 1, \"path\": "
+         "\"scale\"}}]}]}";
+}
+
+TEST(GltfReadTest, ARefitReplacesOnlyTheAnimationAndPassesEverythingElseThrough) {
+  const TempDir dir;
+  testing::WriteText(dir.Path("in.gltf"), SkinnedTriangleGltf());
+  GltfAnimation original;
+  const SampledFile file = ReadGltfSamples(dir.Path("in.gltf"), 0, &original);
+  EXPECT_EQ(file.samples.frames(), 4u);  // at the key times
+  EXPECT_EQ(file.samples.frame_time_s, 0.5);
+  const Rig rig(file.skeleton, file.samples.infos);
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 0.01;
+  o.original = &original;
+  GltfAnimation fitted = FitGltf(ToGltfMotion(rig, file.samples), o);
+  WriteGltf(dir.Path("out.glb"), &fitted, GltfWriteOptions{});
+  const GltfAnimation back = ReadGltf(dir.Path("out.glb"));
+  ASSERT_TRUE(back.original);
+  const tinygltf::Model& in = *original.original;
+  const tinygltf::Model& out = *back.original;
+  // Scene, nodes, mesh, material, skin: as they were.
+  ASSERT_EQ(out.nodes.size(), in.nodes.size());
+  for (std::size_t i = 0; i < in.nodes.size(); ++i) {
+    EXPECT_EQ(out.nodes[i].name, in.nodes[i].name);
+    EXPECT_EQ(out.nodes[i].translation, in.nodes[i].translation);
+    EXPECT_EQ(out.nodes[i].children, in.nodes[i].children);
+    EXPECT_EQ(out.nodes[i].mesh, in.nodes[i].mesh);
+    EXPECT_EQ(out.nodes[i].skin, in.nodes[i].skin);
+  }
+  ASSERT_EQ(out.materials.size(), 1u);
+  EXPECT_EQ(out.materials[0].name, "Red");
+  EXPECT_EQ(out.materials[0].pbrMetallicRoughness.baseColorFactor,
+            in.materials[0].pbrMetallicRoughness.baseColorFactor);
+  EXPECT_EQ(out.skins[0].joints, in.skins[0].joints);
+  // The mesh's data, byte for byte, through whatever accessors it now has.
+  auto bytes = [](const tinygltf::Model& m, int accessor) {
+    const tinygltf::Accessor& a = m.accessors[static_cast<std::size_t>(accessor)];
+    const tinygltf::BufferView& v = m.bufferViews[static_cast<std::size_t>(a.bufferView)];
+    const auto& data = m.buffers[static_cast<std::size_t>(v.buffer)].data;
+    return std::vector<unsigned char>(
+        data.begin() + static_cast<long>(v.byteOffset + a.byteOffset),
+        data.begin() + static_cast<long>(v.byteOffset + v.byteLength));
+  };
+  const tinygltf::Primitive& pi = in.meshes[0].primitives[0];
+  const tinygltf::Primitive& po = out.meshes[0].primitives[0];
+  EXPECT_EQ(bytes(out, po.attributes.at("POSITION")), bytes(in, pi.attributes.at("POSITION")));
+  EXPECT_EQ(bytes(out, po.indices), bytes(in, pi.indices));
+  EXPECT_EQ(bytes(out, out.skins[0].inverseBindMatrices),
+            bytes(in, in.skins[0].inverseBindMatrices));
+  EXPECT_EQ(po.material, 0);
+  // The animation: the scale channel as it was, the rotation refitted on node Arm (index 1).
+  ASSERT_EQ(out.animations.size(), 1u);
+  bool scale = false, rotation = false;
+  for (const tinygltf::AnimationChannel& c : out.animations[0].channels) {
+    EXPECT_EQ(c.target_node, 1);
+    const tinygltf::AnimationSampler& s =
+        out.animations[0].samplers[static_cast<std::size_t>(c.sampler)];
+    if (c.target_path == "scale") {
+      scale = true;
+      EXPECT_EQ(bytes(out, s.output), bytes(in, in.animations[0].samplers[1].output));
+    }
+    rotation = rotation || c.target_path == "rotation";
+  }
+  EXPECT_TRUE(scale);
+  EXPECT_TRUE(rotation);
+  // And the refit is the motion: at the key times, within the bound.
+  const std::vector<double> got = SampleGltf(back, file.samples.times_s);
+  for (std::size_t f = 0; f < 4; ++f) {
+    const double* a = &got[f * file.samples.channels()];
+    const double* b = &file.samples.values[f * file.samples.channels()];
+    // Node Arm's quaternion (Root has no channels): w x y z.
+    const Eigen::Quaterniond qa(a[0], a[1], a[2], a[3]), qb(b[0], b[1], b[2], b[3]);
+    EXPECT_LT(AngleBetweenDeg(qa, qb), 0.01);
+  }
 }
 
 TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
