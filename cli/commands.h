@@ -25,8 +25,9 @@ struct FitArgs {
   bool quiet = false;
   bool no_polish = false;
   bool euler_filter = true;
-  bool embed = false;   // .gltf output: the buffer inside it, not in a .bin
-  bool linear = false;  // --interpolation linear: straight lines between keys (glTF LINEAR)
+  bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
+  bool linear = false;    // --interpolation linear: straight lines between keys (glTF LINEAR)
+  bool quantize = false;  // glTF: LINEAR rotations as normalized int16
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);

@@ -73,6 +73,7 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
     o.interpolation = args.linear ? GltfInterpolation::kLinear : GltfInterpolation::kCubicSpline;
     o.metres_per_unit = g.metres_per_unit;
     if (original.original) o.original = &original;
+    o.quantize = args.quantize;
     GltfAnimation animation = FitGltf(g.motion, o);
     GltfSourceInfo& src = animation.source;
     src.file = fs::path(input).filename().string();
@@ -135,6 +136,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                   "on: before fitting, replace each joint's Euler triple by the equivalent one "
                   "nearest the previous frame's (needs a skeleton); off: fit the values as they "
                   "are");
+  cmd->add_flag("--quantize", args->quantize,
+                "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
+                "rounding held within the tolerance with everything else");
   cmd->add_flag("--embed", args->embed,
                 "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");

@@ -259,6 +259,13 @@ GltfAnimation ToGltf(const Skeleton& skeleton, const Clip& clip,
   return out;
 }
 
+namespace {
+// The normalized int16 nearest x in [-1, 1].
+std::int16_t QuantizeShort(double x) {
+  return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
+}
+}  // namespace
+
 void RoundToFloat(GltfAnimation* animation) {
   auto f = [](double x) { return static_cast<double>(static_cast<float>(x)); };
   for (GltfNode& n : animation->nodes) {
@@ -266,7 +273,14 @@ void RoundToFloat(GltfAnimation* animation) {
     for (double& x : n.rotation) x = f(x);
   }
   for (GltfTrack& t : animation->tracks) {
-    for (double& x : t.values) x = f(x);
+    if (t.quantized) {
+      if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
+        throw InvalidArgument("node '" + animation->nodes[t.node].name +
+                              "': only LINEAR and STEP rotations are written as int16");
+      for (double& x : t.values) x = QuantizeShort(x) / 32767.0;
+    } else {
+      for (double& x : t.values) x = f(x);
+    }
     for (std::size_t k = 0; k < t.times.size(); ++k) {
       t.times[k] = f(t.times[k]);
       if (k > 0 && !(t.times[k] > t.times[k - 1]))
@@ -377,6 +391,30 @@ class ModelBuilder {
     return static_cast<int>(m_.accessors.size()) - 1;
   }
 
+  // An accessor of normalized int16 (values already in [-1, 1]).
+  int AddShorts(const std::vector<double>& data, int type, std::size_t count) {
+    std::vector<unsigned char>& buf = m_.buffers[0].data;
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = buf.size();
+    view.byteLength = data.size() * 2;
+    for (double x : data) {
+      const std::int16_t q = QuantizeShort(x);
+      const auto* b = reinterpret_cast<const unsigned char*>(&q);
+      buf.insert(buf.end(), b, b + 2);
+    }
+    while (buf.size() % 4) buf.push_back(0);
+    m_.bufferViews.push_back(view);
+    tinygltf::Accessor a;
+    a.bufferView = static_cast<int>(m_.bufferViews.size()) - 1;
+    a.componentType = TINYGLTF_COMPONENT_TYPE_SHORT;
+    a.normalized = true;
+    a.type = type;
+    a.count = count;
+    m_.accessors.push_back(a);
+    return static_cast<int>(m_.accessors.size()) - 1;
+  }
+
  private:
   tinygltf::Model& m_;
 };
@@ -424,8 +462,9 @@ void AddTracks(const GltfAnimation& a, ModelBuilder& b, tinygltf::Animation* out
     if (interpolation != t.interpolation)
       values.assign(t.values.begin() + static_cast<long>(t.components()),
                     t.values.begin() + static_cast<long>(2 * t.components()));
-    s.output = b.Add(Floats(values), t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
-                     values.size() / t.components(), false);
+    const int type = t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
+    s.output = t.quantized ? b.AddShorts(values, type, values.size() / t.components())
+                           : b.Add(Floats(values), type, values.size() / t.components(), false);
     s.interpolation = InterpolationName(interpolation);
     anim.samplers.push_back(s);
     tinygltf::AnimationChannel c;

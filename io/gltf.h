@@ -33,6 +33,9 @@ struct GltfTrack {
   GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
   std::vector<double> times;
   std::vector<double> values;
+  // Written as normalized int16 (rotations of LINEAR and STEP samplers only, as the core spec
+  // allows): RoundToFloat rounds the values to what the file then holds.
+  bool quantized = false;
 
   std::size_t components() const noexcept { return path == GltfPath::kRotation ? 4 : 3; }
   std::size_t elements() const noexcept {
@@ -89,8 +92,9 @@ GltfAnimation ToGltf(const Skeleton& skeleton, const Clip& clip,
                      const std::vector<double>& sample_times, GltfInterpolation interpolation,
                      double metres_per_unit);
 
-// Every value rounded to float32, as the file holds it. Throws InvalidArgument when two key
-// times of a track become equal.
+// Every value rounded to float32 (to int16 / 32767 where quantized), as the file holds it. Throws
+// InvalidArgument when two key times of a track become equal, or a quantized track is not a
+// LINEAR or STEP rotation.
 void RoundToFloat(GltfAnimation* animation);
 
 // The skeleton of an animation as keyfit's model (quaternion and position DOFs where tracks

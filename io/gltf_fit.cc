@@ -68,7 +68,14 @@ Clip SampledAsClip(const GltfAnimation& animation, const Samples& samples) {
 namespace {
 
 std::size_t TrackBytes(const GltfTrack& t) {
-  return t.keys() * 4 * (1 + t.components() * t.elements());
+  return t.keys() * (4 + (t.quantized ? 2 : 4) * t.components() * t.elements());
+}
+
+// Marks the LINEAR rotations to be written as int16.
+void Quantize(GltfAnimation* a) {
+  for (GltfTrack& t : a->tracks)
+    t.quantized =
+        t.path == GltfPath::kRotation && t.interpolation != GltfInterpolation::kCubicSpline;
 }
 
 // Whether every joint of `a` (as written, float32) meets the bounds.
@@ -107,8 +114,9 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
   // A key on every frame, for the tracks where a fit would take more bytes than that.
   PoseArray poses(s.times_s, s.channels());
   poses.values() = s.values;
-  const GltfAnimation dense = ToGltf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
-                                     GltfInterpolation::kLinear, options.metres_per_unit);
+  GltfAnimation dense = ToGltf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
+                               GltfInterpolation::kLinear, options.metres_per_unit);
+  if (options.quantize) Quantize(&dense);
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
@@ -116,6 +124,7 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
     auto to_gltf = [&](const Clip& clip) {
       GltfAnimation a =
           ToGltf(motion.skeleton, clip, s.times_s, interpolation, options.metres_per_unit);
+      if (options.quantize) Quantize(&a);
       for (std::size_t k = 0; k < a.tracks.size(); ++k)
         if (TrackBytes(a.tracks[k]) > TrackBytes(dense.tracks[k])) a.tracks[k] = dense.tracks[k];
       if (options.original) KeepOriginalPaths(*options.original, &a);

@@ -33,6 +33,9 @@ struct GltfFitOptions {
   // CUBICSPLINE only: also fit straight lines, and take them for the tracks where they are
   // smaller (a sampler's interpolation is its own), when the mix still meets the bounds.
   bool mix_linear = true;
+  // Rotations of LINEAR tracks written as normalized int16 (half the bytes); the quantization
+  // is measured with everything else.
+  bool quantize = false;
   double metres_per_unit = 1;
   // The glTF the motion was read from (ReadGltfSamples), to write back with its animation
   // replaced: only its animated node paths get tracks (the rest keep their rest pose), and the

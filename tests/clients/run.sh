@@ -54,8 +54,9 @@ blender_world() {
 }
 
 # CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
-# A CUBICSPLINE .glb and a LINEAR .gltf (+ .bin), both fitted to the world bound: validated, played
-# by three.js against the source, imported by Blender.
+# A CUBICSPLINE .glb, a LINEAR .gltf (+ .bin) and a --quantize .glb, fitted to the world bound:
+# validated and played by three.js against the source; an angle-only fit and the LINEAR one
+# imported by Blender.
 gltf_clients() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
@@ -64,8 +65,11 @@ gltf_clients() {
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.gltf" --units "$units" \
       --world-tolerance "$world" --interpolation linear --report "$WORK/$stem.linear.json" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.angle.gltf" --units "$units" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.q.glb" --units "$units" --world-tolerance "$world" \
+      --quantize --report "$WORK/$stem.q.json" -q &&
     node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" \
-      "$WORK/$stem.angle.gltf" &&
+      "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" &&
+    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.q.glb" "$scale" "$bound" "$WORK/$stem.q.json" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
       "$WORK/$stem.linear.json" &&

@@ -59,7 +59,8 @@ std::vector<double> SpecEvaluate(const GltfTrack& t, double time) {
   if (t.interpolation == GltfInterpolation::kLinear) {
     if (n == 4) {
       const Eigen::Quaterniond a(v0[3], v0[0], v0[1], v0[2]), b(v1[3], v1[0], v1[1], v1[2]);
-      const Eigen::Quaterniond q = a.slerp(u, b);
+      // (Normalized: keys quantized to int16 are unit only to 1e-4.)
+      const Eigen::Quaterniond q = a.slerp(u, b).normalized();
       return {q.x(), q.y(), q.z(), q.w()};
     }
     for (std::size_t i = 0; i < n; ++i) out[i] = v0[i] + u * (v1[i] - v0[i]);
@@ -346,6 +347,42 @@ TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
         EXPECT_LT(back.animation_bytes, dense / 4);
       }
     }
+}
+
+TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBounds) {
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const Rig rig(bvh.skeleton, bvh.samples.infos);
+  const GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 0.5;
+  o.bounds.world_distance = 0.1;
+  o.interpolation = GltfInterpolation::kLinear;
+  o.metres_per_unit = 0.01;
+  GltfAnimation plain = FitGltf(motion, o);
+  o.quantize = true;
+  GltfAnimation quantized = FitGltf(motion, o);
+  WriteGltf(dir.Path("p.glb"), &plain, GltfWriteOptions{});
+  WriteGltf(dir.Path("q.glb"), &quantized, GltfWriteOptions{});
+  const GltfAnimation back = ReadGltf(dir.Path("q.glb"));
+  const tinygltf::Model& m = *back.original;
+  std::size_t shorts = 0;
+  for (const tinygltf::AnimationChannel& c : m.animations[0].channels) {
+    const tinygltf::Accessor& out = m.accessors[static_cast<std::size_t>(
+        m.animations[0].samplers[static_cast<std::size_t>(c.sampler)].output)];
+    if (c.target_path == "rotation") {
+      EXPECT_EQ(out.componentType, TINYGLTF_COMPONENT_TYPE_SHORT);
+      EXPECT_TRUE(out.normalized);
+      ++shorts;
+    }
+  }
+  EXPECT_EQ(shorts, 15u);
+  // Values read back are those the writer rounded to: k / 32767 exactly.
+  for (const GltfTrack& t : back.tracks)
+    if (t.path == GltfPath::kRotation)
+      for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);
+  ExpectWithinBySpec(back, bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
+  EXPECT_LT(quantized.animation_bytes, 0.75 * static_cast<double>(plain.animation_bytes));
 }
 
 TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecification) {
