@@ -277,7 +277,24 @@ void RoundToFloat(GltfAnimation* animation) {
       if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
         throw InvalidArgument("node '" + animation->nodes[t.node].name +
                               "': only LINEAR and STEP rotations are written as int16");
-      for (double& x : t.values) x = QuantizeShort(x) / 32767.0;
+      // Each quaternion's int16 components rounded up or down, whichever of the 16 choices is
+      // nearest unit length: clients that do not normalize after slerp (three.js) then see the
+      // rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4.
+      for (std::size_t at = 0; at + 4 <= t.values.size(); at += 4) {
+        double best[4], best_error = std::numeric_limits<double>::infinity();
+        for (int choice = 0; choice < 16; ++choice) {
+          double q[4], norm = 0;
+          for (int c = 0; c < 4; ++c) {
+            const double x =
+                std::clamp(t.values[at + static_cast<std::size_t>(c)], -1.0, 1.0) * 32767;
+            q[c] = ((choice >> c) & 1 ? std::ceil(x) : std::floor(x)) / 32767.0;
+            norm += q[c] * q[c];
+          }
+          if (std::abs(norm - 1) < best_error)
+            best_error = std::abs(norm - 1), std::copy(q, q + 4, best);
+        }
+        std::copy(best, best + 4, t.values.begin() + static_cast<long>(at));
+      }
     } else {
       for (double& x : t.values) x = f(x);
     }
