@@ -117,7 +117,15 @@ std::vector<double> EvaluateAsSource(const Clip& clip, const Samples& source) {
 
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance) {
-  const std::vector<double> fitted = EvaluateAsSource(clip, source);
+  return MeasureJoints(EvaluateAsSource(clip, source), source, rig, angle_tolerance_deg,
+                       distance_tolerance);
+}
+
+std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
+                                       const Rig& rig, double angle_tolerance_deg,
+                                       double distance_tolerance) {
+  if (fitted.size() != source.values.size())
+    throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
   std::vector<JointReport> out(J);
   for (std::size_t j = 0; j < J; ++j) {

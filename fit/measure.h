@@ -80,6 +80,11 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
 // of 0 mean none. Throws InvalidArgument naming a source channel that the clip lacks.
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance);
+// The same with the fitted values given, frame-major in the source's channel order (as
+// source.values).
+std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
+                                       const Rig& rig, double angle_tolerance_deg,
+                                       double distance_tolerance);
 
 // Every sample channel against the clip's channel of the same name. Throws InvalidArgument naming
 // a sample channel that the clip lacks.

@@ -40,7 +40,7 @@ std::vector<double> BoneLengths(const Samples& samples, const Rig& rig) {
 
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps,
-                        double optimism, const std::function<Clip(const Clip&)>& as_written) {
+                        double optimism, const AsWritten& as_written) {
   samples.Validate();
   if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
   if (!caps.empty() && caps.size() != samples.channels())
@@ -154,8 +154,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
   };
   auto measure = [&] {
-    out.joints = MeasureJoints(as_written ? as_written(out.clip) : out.clip, samples, rig,
-                               bounds.joint_angle_deg, bounds.world_distance);
+    out.joints = as_written ? MeasureJoints(as_written(out.clip), samples, rig,
+                                            bounds.joint_angle_deg, bounds.world_distance)
+                            : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
+                                            bounds.world_distance);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.

@@ -46,11 +46,11 @@ struct SkeletalFit {
 // Quaternion joints (fit/kinematics.h) take the joint-angle bound on their four components: each
 // within sin(angle / 2) / 2 keeps the normalized rotation within the angle.
 // `as_written`, when given, maps a fitted clip to what a format will store of it (float32
-// rounding, say), evaluated at the sample times; the rounds measure that, so the file as written
-// meets the bounds.
+// rounding, say), evaluated at the sample times (frame-major, in the samples' channel order); the
+// rounds measure that, so the file as written meets the bounds.
+using AsWritten = std::function<std::vector<double>(const Clip&)>;
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
-                        double optimism = 3.0,
-                        const std::function<Clip(const Clip&)>& as_written = {});
+                        double optimism = 3.0, const AsWritten& as_written = {});
 
 }  // namespace keyfit

@@ -78,11 +78,28 @@ void Quantize(GltfAnimation* a) {
         t.path == GltfPath::kRotation && t.interpolation != GltfInterpolation::kCubicSpline;
 }
 
-// Whether every joint of `a` (as written, float32) meets the bounds.
-bool Within(GltfAnimation a, const GltfMotion& motion, const SkeletalBounds& bounds) {
+// The animation (as written, float32) at the motion's sample times, in the motion's channel
+// order: what the fit's rounds measure.
+std::vector<double> SampledAsMotion(GltfAnimation a, const GltfMotion& motion) {
   RoundToFloat(&a);
-  const Clip clip = SampledAsClip(a, motion.samples);
-  for (const JointReport& r : MeasureJoints(clip, motion.samples, motion.rig,
+  std::vector<ChannelInfo> infos;
+  SkeletonOf(a, &infos);
+  std::map<std::string, std::size_t> at;
+  for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
+  const Samples& s = motion.samples;
+  std::vector<std::size_t> from(s.channels());
+  for (std::size_t c = 0; c < s.channels(); ++c) from[c] = at.at(s.infos[c].name);
+  const std::vector<double> v = SampleGltf(a, s.times_s);
+  std::vector<double> out(s.values.size());
+  for (std::size_t f = 0; f < s.frames(); ++f)
+    for (std::size_t c = 0; c < s.channels(); ++c)
+      out[f * s.channels() + c] = v[f * infos.size() + from[c]];
+  return out;
+}
+
+// Whether every joint of `a` (as written, float32) meets the bounds.
+bool Within(const GltfAnimation& a, const GltfMotion& motion, const SkeletalBounds& bounds) {
+  for (const JointReport& r : MeasureJoints(SampledAsMotion(a, motion), motion.samples, motion.rig,
                                             bounds.joint_angle_deg, bounds.world_distance))
     if (!r.within()) return false;
   return true;
@@ -131,11 +148,8 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
       return a;
     };
     const SkeletalFit result =
-        FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0, [&](const Clip& clip) {
-          GltfAnimation a = to_gltf(clip);
-          RoundToFloat(&a);
-          return SampledAsClip(a, s);
-        });
+        FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0,
+                    [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion); });
     return to_gltf(result.clip);
   };
   GltfAnimation out = fit_as(options.interpolation);
