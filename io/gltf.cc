@@ -347,7 +347,7 @@ std::vector<double> SampleGltf(const GltfAnimation& animation, const std::vector
   const double scale = animation.source.metres_per_unit;
   std::vector<double> out(times.size() * N);
   for (std::size_t f = 0; f < times.size(); ++f) {
-    double* v = &out[f * N];
+    double* v = out.data() + f * N;
     std::size_t c = 0;
     for (std::size_t j = 0; j < J; ++j) {
       const GltfNode& n = animation.nodes[j];
@@ -1046,6 +1046,11 @@ GltfAnimation Parse(const std::string& bytes, const std::string& path,
 }
 
 }  // namespace
+
+GltfAnimation ParseGltf(const std::string& bytes, const std::string& path) {
+  const std::map<std::string, std::string> none;
+  return Parse(bytes, path, &none);
+}
 
 GltfAnimation ReadGltf(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

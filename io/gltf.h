@@ -123,6 +123,9 @@ void WriteGltf(const std::string& path, GltfAnimation* animation, const GltfWrit
 // Throws ParseError "path: where: what" for anything malformed (a truncated .glb, a missing
 // buffer, an accessor out of range, times not increasing, a wrong component type).
 GltfAnimation ReadGltf(const std::string& path);
+// The same from bytes in memory (`path` names them in errors); external buffers resolve to
+// nothing, which is an error.
+GltfAnimation ParseGltf(const std::string& bytes, const std::string& path);
 
 bool IsGltfPath(const std::string& path);  // ends in .gltf or .glb, any case
 

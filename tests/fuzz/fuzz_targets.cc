@@ -11,6 +11,7 @@
 #include "io/bvh.h"
 #include "io/csv.h"
 #include "io/error.h"
+#include "io/gltf.h"
 #include "io/keyfile.h"
 
 namespace {
@@ -102,10 +103,27 @@ void KeyFileReader(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+void Gltf(const std::uint8_t* data, std::size_t size) {
+  try {
+    const GltfAnimation a =
+        ParseGltf(std::string(reinterpret_cast<const char*>(data), size), "fuzz.glb");
+    // What the reader promises: every track has as many outputs as keys need, and evaluates.
+    for (const GltfTrack& t : a.tracks) {
+      if (t.values.size() != t.keys() * t.elements() * t.components()) __builtin_trap();
+      double out[4];
+      if (!t.times.empty()) t.Evaluate(0.5 * (t.times.front() + t.times.back()), out);
+    }
+    std::vector<ChannelInfo> infos;
+    (void)SkeletonOf(a, &infos);
+    (void)SampleGltf(a, {0.0, 0.25});
+  } catch (const ParseError&) {
+  }
+}
+
 }  // namespace keyfit::fuzz
 
 #if defined(KEYFIT_FUZZ_BVH) || defined(KEYFIT_FUZZ_CSV) || defined(KEYFIT_FUZZ_KEYFILE) || \
-    defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC)
+    defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC) || defined(KEYFIT_FUZZ_GLTF)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
 #if defined(KEYFIT_FUZZ_BVH)
   keyfit::fuzz::Bvh(data, size);
@@ -115,6 +133,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   keyfit::fuzz::Asf(data, size);
 #elif defined(KEYFIT_FUZZ_AMC)
   keyfit::fuzz::Amc(data, size);
+#elif defined(KEYFIT_FUZZ_GLTF)
+  keyfit::fuzz::Gltf(data, size);
 #else
   keyfit::fuzz::KeyFileReader(data, size);
 #endif

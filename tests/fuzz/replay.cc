@@ -1,6 +1,6 @@
 // Replays fuzzing inputs through the harnesses of fuzz_targets.cc, in the ordinary (and the
 // sanitizer) builds: the seeds, the corpus kept in tests/fuzz/corpus and every crash once found
-// (tests/fuzz/regressions). usage: keyfit_fuzz_replay bvh|csv|asf|amc|keyfile FILE_OR_DIR...
+// (tests/fuzz/regressions). usage: keyfit_fuzz_replay bvh|csv|asf|amc|keyfile|gltf FILE_OR_DIR...
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -15,20 +15,22 @@ void Csv(const std::uint8_t* data, std::size_t size);
 void KeyFileReader(const std::uint8_t* data, std::size_t size);
 void Asf(const std::uint8_t* data, std::size_t size);
 void Amc(const std::uint8_t* data, std::size_t size);
+void Gltf(const std::uint8_t* data, std::size_t size);
 }  // namespace keyfit::fuzz
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile FILE_OR_DIR...\n", argv[0]);
+    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile|gltf FILE_OR_DIR...\n", argv[0]);
     return 2;
   }
   const std::string reader = argv[1];
-  void (*run)(const std::uint8_t*, std::size_t) = reader == "bvh"   ? keyfit::fuzz::Bvh
-                                                  : reader == "csv" ? keyfit::fuzz::Csv
-                                                  : reader == "asf" ? keyfit::fuzz::Asf
-                                                  : reader == "amc" ? keyfit::fuzz::Amc
-                                                                    : keyfit::fuzz::KeyFileReader;
+  void (*run)(const std::uint8_t*, std::size_t) = reader == "bvh"    ? keyfit::fuzz::Bvh
+                                                  : reader == "csv"  ? keyfit::fuzz::Csv
+                                                  : reader == "asf"  ? keyfit::fuzz::Asf
+                                                  : reader == "amc"  ? keyfit::fuzz::Amc
+                                                  : reader == "gltf" ? keyfit::fuzz::Gltf
+                                                                     : keyfit::fuzz::KeyFileReader;
   std::vector<fs::path> files;
   for (int i = 2; i < argc; ++i) {
     if (fs::is_directory(argv[i])) {
