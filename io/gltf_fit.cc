@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <utility>
@@ -97,10 +98,16 @@ std::vector<double> SampledAsMotion(GltfAnimation a, const GltfMotion& motion) {
   return out;
 }
 
-// Whether every joint of `a` (as written, float32) meets the bounds.
-bool Within(const GltfAnimation& a, const GltfMotion& motion, const SkeletalBounds& bounds) {
-  for (const JointReport& r : MeasureJoints(SampledAsMotion(a, motion), motion.samples, motion.rig,
-                                            bounds.joint_angle_deg, bounds.world_distance))
+// Whether every joint of `a` (as written, float32) meets the bounds, and every channel its
+// tolerance in `held` (infinity: none).
+bool Within(const GltfAnimation& a, const GltfMotion& motion, const SkeletalBounds& bounds,
+            const std::vector<double>& held) {
+  const std::vector<double> v = SampledAsMotion(a, motion);
+  const Samples& s = motion.samples;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!(std::abs(v[i] - s.values[i]) <= held[i % s.channels()])) return false;
+  for (const JointReport& r :
+       MeasureJoints(v, s, motion.rig, bounds.joint_angle_deg, bounds.world_distance))
     if (!r.within()) return false;
   return true;
 }
@@ -128,6 +135,27 @@ std::size_t Bytes(const GltfAnimation& a) {
 
 GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
   const Samples& s = motion.samples;
+  // Position channels held to a tolerance (no world bound, or a cap) are fitted a little inside
+  // it: the file rounds values and key times to float32, which moves a channel by up to about
+  // 2^-24 of its largest value and of its largest step over the clip's last time.
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> held(s.channels(), inf), caps = options.caps;
+  if (caps.empty()) caps.assign(s.channels(), inf);
+  const double last = s.times_s.empty() ? 0 : std::abs(s.times_s.back());
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (QuaternionComponent(s.infos[c].dof) >= 0) continue;
+    if (options.bounds.world_distance > 0 && !std::isfinite(caps[c])) continue;
+    held[c] = std::isfinite(caps[c]) ? caps[c] : options.fit.tolerance.position;
+    double largest = 0, speed = 0;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      largest = std::max(largest, std::abs(s.at(f, c)));
+      if (f > 0)
+        speed = std::max(speed,
+                         std::abs(s.at(f, c) - s.at(f - 1, c)) / (s.times_s[f] - s.times_s[f - 1]));
+    }
+    const double rounding = 4 * (largest + speed * last) * std::ldexp(1.0, -24);
+    caps[c] = std::max(0.5 * held[c], held[c] - rounding);
+  }
   // A key on every frame, for the tracks where a fit would take more bytes than that.
   PoseArray poses(s.times_s, s.channels());
   poses.values() = s.values;
@@ -148,7 +176,7 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
       return a;
     };
     const SkeletalFit result =
-        FitSkeletal(s, motion.rig, fit, options.bounds, options.caps, 3.0,
+        FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
                     [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion); });
     return to_gltf(result.clip);
   };
@@ -162,7 +190,7 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
     for (std::size_t k = 0; k < mix.tracks.size(); ++k)
       if (TrackBytes(linear.tracks[k]) < TrackBytes(mix.tracks[k]))
         mix.tracks[k] = linear.tracks[k];
-    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds))
+    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds, held))
       out = std::move(mix);
     else if (Bytes(linear) < Bytes(out))
       out = linear;
