@@ -150,7 +150,12 @@ new GLTFLoader().parse(data, '', (gltf) => {
     const joints = report.files[0].joints || [];
     const reported = Math.max(...joints.map((j) => j.max_distance_mm)) / 1000;
     console.log(`three: keyfit reported ${(reported * 1000).toFixed(4)} mm`);
-    if (Math.abs(reported - worst) > 2e-5) { console.error('three: differs from keyfit\'s report'); ok = false; }
+    // float32 noise: 20 um, plus 1e-6 of the skeleton's size (int16 keys are unit to ~1e-6,
+    // and three.js does not normalize after slerp).
+    const first = sourcePositions(bvh, 0);
+    let size = 0;
+    for (const p of first) for (const q of first) size = Math.max(size, p.distanceTo(q));
+    if (Math.abs(reported - worst) > 2e-5 + 1e-6 * size) { console.error('three: differs from keyfit\'s report'); ok = false; }
   }
   process.exit(ok ? 0 : 1);
 }, (e) => { console.error('three: cannot load', gltfPath, e); process.exit(2); });
