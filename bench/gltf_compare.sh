@@ -48,10 +48,12 @@ while read -r clip scale; do
   row "$src" "gltfpack" "$d.gltfpack.glb" "$scale"
   at_resample=$(cat "$d.resample.glb.worst")
   tenth_pack=$(python3 -c "print(float('$(cat "$d.gltfpack.glb.worst")') / 10)")
-  "$KEYFIT" fit "$src" -o "$d.keyfit_r.glb" --world-tolerance "${at_resample}mm" -q
-  row "$src" "keyfit --world-tolerance ${at_resample}mm" "$d.keyfit_r.glb" "$scale"
-  "$KEYFIT" fit "$src" -o "$d.keyfit_p.glb" --world-tolerance "${tenth_pack}mm" -q
-  row "$src" "keyfit --world-tolerance ${tenth_pack}mm" "$d.keyfit_p.glb" "$scale"
+  for q in "" --quantize; do
+    "$KEYFIT" fit "$src" -o "$d.keyfit_r$q.glb" --world-tolerance "${at_resample}mm" $q -q
+    row "$src" "keyfit --world-tolerance ${at_resample}mm $q" "$d.keyfit_r$q.glb" "$scale"
+    "$KEYFIT" fit "$src" -o "$d.keyfit_p$q.glb" --world-tolerance "${tenth_pack}mm" $q -q
+    row "$src" "keyfit --world-tolerance ${tenth_pack}mm $q" "$d.keyfit_p$q.glb" "$scale"
+  done
 done <<'CLIPS'
 bandai_ds1_walk_happy_001 0.01
 bandai_ds2_walk-turn-left_normal_001 0.01

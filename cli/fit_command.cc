@@ -95,6 +95,8 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
     fr->world_bound = g.bounds.world_distance;
     fr->output_bytes = animation.animation_bytes;
     fr->dense_bytes = DenseGltfBytes(animation, g.motion.samples.frames());
+    if (!animation.note.empty())
+      fr->input_note += (fr->input_note.empty() ? "" : "; ") + animation.note;
     fr->output_note =
         fmt::format("glTF: {} tracks ({}), {} keys, animation {} bytes against {} dense ({:.1f}%)",
                     animation.tracks.size(), Describe(animation), animation.KeyCount(),

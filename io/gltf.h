@@ -77,6 +77,7 @@ struct GltfAnimation {
   // scenes, nodes, meshes, skins, materials and other channels pass through untouched, and the
   // data of the replaced channels is dropped.
   std::shared_ptr<const tinygltf::Model> original;
+  std::string note;  // what a fit had to decide (not written to the file)
 
   std::size_t KeyCount() const noexcept;
 };

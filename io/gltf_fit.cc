@@ -133,19 +133,52 @@ std::size_t Bytes(const GltfAnimation& a) {
 
 }  // namespace
 
-GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
+namespace {
+
+// The tolerance each position channel is held to (no world bound, or a cap); infinity for the
+// rest.
+std::vector<double> PositionsHeld(const GltfMotion& motion, const GltfFitOptions& options) {
   const Samples& s = motion.samples;
-  // Position channels held to a tolerance (no world bound, or a cap) are fitted a little inside
-  // it: the file rounds values and key times to float32, which moves a channel by up to about
-  // 2^-24 of its largest value and of its largest step over the clip's last time.
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> held(s.channels(), inf), caps = options.caps;
-  if (caps.empty()) caps.assign(s.channels(), inf);
-  const double last = s.times_s.empty() ? 0 : std::abs(s.times_s.back());
+  std::vector<double> held(s.channels(), inf);
   for (std::size_t c = 0; c < s.channels(); ++c) {
     if (QuaternionComponent(s.infos[c].dof) >= 0) continue;
-    if (options.bounds.world_distance > 0 && !std::isfinite(caps[c])) continue;
-    held[c] = std::isfinite(caps[c]) ? caps[c] : options.fit.tolerance.position;
+    const double cap = options.caps.empty() ? inf : options.caps[c];
+    if (options.bounds.world_distance > 0 && !std::isfinite(cap)) continue;
+    held[c] = std::isfinite(cap) ? cap : options.fit.tolerance.position;
+  }
+  return held;
+}
+
+GltfAnimation FitGltfOnce(const GltfMotion& motion, const GltfFitOptions& options);
+
+}  // namespace
+
+GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
+  GltfAnimation out = FitGltfOnce(motion, options);
+  if (options.quantize && !Within(out, motion, options.bounds, PositionsHeld(motion, options))) {
+    // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
+    GltfFitOptions plain = options;
+    plain.quantize = false;
+    out = FitGltfOnce(motion, plain);
+    out.note = "--quantize: int16 rotations cannot meet these bounds; written as float32";
+  }
+  return out;
+}
+
+namespace {
+
+GltfAnimation FitGltfOnce(const GltfMotion& motion, const GltfFitOptions& options) {
+  const Samples& s = motion.samples;
+  // Position channels held to a tolerance are fitted a little inside it (PositionsHeld).
+  const std::vector<double> held = PositionsHeld(motion, options);
+  std::vector<double> caps = options.caps;
+  if (caps.empty()) caps.assign(s.channels(), std::numeric_limits<double>::infinity());
+  const double last = s.times_s.empty() ? 0 : std::abs(s.times_s.back());
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (!std::isfinite(held[c])) continue;
+    // The file rounds values and key times to float32, which moves a channel by up to about
+    // 2^-24 of its largest value and of its largest step over the clip's last time.
     double largest = 0, speed = 0;
     for (std::size_t f = 0; f < s.frames(); ++f) {
       largest = std::max(largest, std::abs(s.at(f, c)));
@@ -198,6 +231,8 @@ GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options) {
   out.source.metres_per_unit = options.metres_per_unit;
   return out;
 }
+
+}  // namespace
 
 FitReport MeasureGltf(const GltfAnimation& animation, const GltfMotion& motion,
                       const std::vector<double>& tolerances, const SkeletalBounds& bounds) {

@@ -47,7 +47,8 @@ struct GltfFitOptions {
 // options.interpolation (LINEAR fits straight lines), every round measured on the animation as
 // the file will hold it. A track that would take more bytes than a key on every frame becomes
 // that (LINEAR, exact at the samples); with mix_linear, CUBICSPLINE tracks where a straight-line
-// fit is smaller become LINEAR. The source fields are left for the caller.
+// fit is smaller become LINEAR. With quantize, when int16 rotations cannot meet the bounds, the
+// fit is repeated without (and `note` says so). The source fields are left for the caller.
 GltfAnimation FitGltf(const GltfMotion& motion, const GltfFitOptions& options);
 
 // A glTF's node animation as samples (SkeletonOf's skeleton and channels, ReadGltf's errors): at
