@@ -64,7 +64,9 @@ demo: build
 	$(BUILD)/keyfit verify testdata/walk.bvh $(DEMO)/walk.keys.json
 	$(BUILD)/keyfit verify $(DEMO)/walk.baked.bvh $(DEMO)/walk.keys.json \
 	  --rotation-tolerance 1e-5 --position-tolerance 1e-5
-	@echo "demo: keyframes in $(DEMO)/walk.keys.json, baked BVH in $(DEMO)/walk.baked.bvh"
+	$(BUILD)/keyfit fit testdata/walk.bvh -o $(DEMO)/walk.glb --world-tolerance 1mm
+	$(BUILD)/keyfit verify testdata/walk.bvh $(DEMO)/walk.glb --world-tolerance 1mm
+	@echo "demo: keyframes in $(DEMO)/walk.keys.json, baked BVH in $(DEMO)/walk.baked.bvh, glTF in $(DEMO)/walk.glb"
 
 bench: build
 	$(BUILD)/bench/keyfit_bench
