@@ -28,6 +28,7 @@ struct FitArgs {
   bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
   bool linear = false;    // --interpolation linear: straight lines between keys (glTF LINEAR)
   bool quantize = false;  // glTF: LINEAR rotations as normalized int16
+  bool z_up = false;      // glTF: --up z, the source is Z-up
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);

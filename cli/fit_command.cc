@@ -80,6 +80,7 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
     src.frame_time_s = g.motion.samples.frame_time_s;
     src.frame_count = g.motion.samples.frames();
     src.start_time_s = g.motion.samples.times_s.empty() ? 0 : g.motion.samples.times_s.front();
+    if (!original.original) animation.z_up = args.z_up;
     if (prepared.unit != LengthUnit::kUnknown)
       src.length_unit = std::string(ToString(prepared.unit));
     try {
@@ -138,6 +139,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                   "on: before fitting, replace each joint's Euler triple by the equivalent one "
                   "nearest the previous frame's (needs a skeleton); off: fit the values as they "
                   "are");
+  AddChoice<bool>(cmd, "--up", &args->z_up, {{"y", false}, {"z", true}},
+                  "glTF: the source's up axis; z (some biomechanics exports) puts the skeleton "
+                  "under a node that turns it to glTF's Y-up");
   cmd->add_flag("--quantize", args->quantize,
                 "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
                 "rounding held within the tolerance with everything else");

@@ -23,6 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr char kEndSiteSuffix[] = "/End Site";
+constexpr char kUpNode[] = "keyfit_up";
+// -90 degrees about X (x y z w): Z-up to Y-up.
+const std::array<double, 4> kZUpToYUp{-0.70710678118654752, 0, 0, 0.70710678118654752};
 constexpr int kExtrasVersion = 1;
 
 // --- evaluation (Appendix C) -------------------------------------------------------------------
@@ -446,7 +449,7 @@ const char* InterpolationName(GltfInterpolation i) {
                                            : "CUBICSPLINE";
 }
 
-tinygltf::Value Extras(const GltfSourceInfo& s) {
+tinygltf::Value Extras(const GltfSourceInfo& s, bool z_up) {
   tinygltf::Value::Object o;
   o["version"] = tinygltf::Value(kExtrasVersion);
   o["source"] = tinygltf::Value(s.file);
@@ -455,6 +458,7 @@ tinygltf::Value Extras(const GltfSourceInfo& s) {
   o["start_time_s"] = tinygltf::Value(s.start_time_s);
   o["length_unit"] = tinygltf::Value(s.length_unit);
   o["metres_per_unit"] = tinygltf::Value(s.metres_per_unit);
+  if (z_up) o["up"] = tinygltf::Value(std::string("z"));
   tinygltf::Value::Object root;
   root["keyfit"] = tinygltf::Value(std::move(o));
   return tinygltf::Value(std::move(root));
@@ -516,12 +520,14 @@ tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes)
   // The rest pose's world transforms, inverted: the skin's inverse bind matrices.
   std::vector<Eigen::Affine3d> world(a.nodes.size());
   std::vector<float> ibm;
+  const Eigen::Affine3d up(a.z_up ? Eigen::Quaterniond(kZUpToYUp[3], kZUpToYUp[0], 0, 0)
+                                  : Eigen::Quaterniond::Identity());
   for (std::size_t j = 0; j < a.nodes.size(); ++j) {
     const GltfNode& n = a.nodes[j];
     Eigen::Affine3d local =
         Eigen::Translation3d(n.translation[0], n.translation[1], n.translation[2]) *
         Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
-    world[j] = n.parent < 0 ? local : world[static_cast<std::size_t>(n.parent)] * local;
+    world[j] = n.parent < 0 ? up * local : world[static_cast<std::size_t>(n.parent)] * local;
     const Eigen::Matrix4d inv = world[j].inverse().matrix();
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) ibm.push_back(static_cast<float>(inv(r, c)));  // column-major
@@ -538,12 +544,21 @@ tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes)
   tinygltf::Animation anim;
   anim.name = a.source.file.empty() ? "keyfit" : fs::path(a.source.file).stem().string();
   AddTracks(a, b, &anim, a.nodes);
-  anim.extras = Extras(a.source);
+  anim.extras = Extras(a.source, a.z_up);
   *animation_bytes = m.buffers[0].data.size() - before;
   if (!anim.channels.empty()) m.animations.push_back(anim);
   tinygltf::Scene scene;
   scene.name = "keyfit";
   scene.nodes = roots;
+  if (a.z_up) {
+    tinygltf::Node node;
+    node.name = kUpNode;
+    node.rotation.assign(kZUpToYUp.begin(), kZUpToYUp.end());
+    node.children = roots;
+    m.nodes.push_back(node);
+    scene.nodes = {static_cast<int>(m.nodes.size()) - 1};
+    if (!m.skins.empty()) m.skins[0].skeleton = scene.nodes[0];
+  }
   m.scenes.push_back(scene);
   m.defaultScene = 0;
   return m;
@@ -664,7 +679,7 @@ tinygltf::Model BuildFromOriginal(const GltfAnimation& a, std::size_t* animation
   const std::size_t before = m.buffers[0].data.size();
   tinygltf::Animation& out = m.animations.front();
   AddTracks(a, b, &out, a.nodes);
-  out.extras = Extras(a.source);
+  out.extras = Extras(a.source, a.z_up);
   *animation_bytes = m.buffers[0].data.size() - before;
   return m;
 }
@@ -880,6 +895,9 @@ GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
       parent[static_cast<std::size_t>(c)] = static_cast<int>(i);
     }
   std::vector<int> roots;
+  const bool z_up = !m.animations.empty() && m.animations[0].extras.IsObject() &&
+                    m.animations[0].extras.Has("keyfit") &&
+                    String(m.animations[0].extras.Get("keyfit"), "up") == "z";
   if (!m.scenes.empty()) {
     const std::size_t s =
         m.defaultScene >= 0 && static_cast<std::size_t>(m.defaultScene) < m.scenes.size()
@@ -890,6 +908,12 @@ GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
         reader.Fail("scenes[" + std::to_string(s) + "]",
                     "node " + std::to_string(r) + " is not a root");
       roots.push_back(r);
+    }
+    // keyfit's Z-up wrapper: its children are the skeleton's roots.
+    if (z_up && roots.size() == 1 && m.nodes[static_cast<std::size_t>(roots[0])].name == kUpNode) {
+      const int wrapper = roots[0];
+      roots = m.nodes[static_cast<std::size_t>(wrapper)].children;
+      for (int r : roots) parent[static_cast<std::size_t>(r)] = -1;
     }
   } else {
     for (std::size_t i = 0; i < N; ++i)
@@ -937,6 +961,7 @@ GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
     for (auto c = node.children.rbegin(); c != node.children.rend(); ++c)
       stack.push_back({*c, order_of[static_cast<std::size_t>(i)]});
   }
+  out.z_up = z_up;
   if (m.animations.empty()) return out;
   const tinygltf::Animation& anim = m.animations.front();
   const tinygltf::Value& extras = anim.extras.IsObject() && anim.extras.Has("keyfit")

@@ -78,6 +78,10 @@ struct GltfAnimation {
   // data of the replaced channels is dropped.
   std::shared_ptr<const tinygltf::Model> original;
   std::string note;  // what a fit had to decide (not written to the file)
+  // The source is Z-up (--up z): written under a node "keyfit_up" that turns Z-up into glTF's
+  // Y-up (-90 degrees about X), which ReadGltf leaves out again (the joints' own values are the
+  // source's).
+  bool z_up = false;
 
   std::size_t KeyCount() const noexcept;
 };

@@ -123,6 +123,7 @@ void KeepOriginalPaths(const GltfAnimation& original, GltfAnimation* a) {
   for (std::size_t j = 0; j < a->nodes.size() && j < original.nodes.size(); ++j)
     a->nodes[j].gltf_index = original.nodes[j].gltf_index;
   a->original = original.original;
+  a->z_up = original.z_up;
 }
 
 std::size_t Bytes(const GltfAnimation& a) {

@@ -258,6 +258,10 @@ run(fit_glb_csv_without_skeleton 2 STDERR_EXACT
 run(fit_glb_overrides 2 STDERR "--tolerance PATTERN=VALUE names Euler channels"
     ARGS fit walk.bvh -o ${WORK}/o.glb --tolerance "Hips.*=1")
 check(fit_glb_overrides_nothing_written NOT EXISTS "${WORK}/o.glb")
+run(fit_glb_up_z 0 STDOUT "within tolerance" ARGS fit walk.bvh -o ${WORK}/z.glb --up z)
+run(info_glb_up_z 0 STDOUT "nodes: 20 \\(1 root, 5 end sites\\)" ARGS info ${WORK}/z.glb)
+run(verify_glb_up_z 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/z.glb)
+run(fit_bad_up 2 STDERR "--up" ARGS fit walk.bvh -o ${WORK}/x.glb --up x)
 file(WRITE "${WORK}/truncated.glb" "glTF")
 run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)
 run(verify_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS verify walk.bvh ${WORK}/truncated.glb)

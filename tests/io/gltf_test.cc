@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -383,6 +384,40 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
       for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);
   ExpectWithinBySpec(back, bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
   EXPECT_LT(quantized.animation_bytes, 0.75 * static_cast<double>(plain.animation_bytes));
+}
+
+TEST(GltfFileTest, AZUpSourceGoesUnderANodeThatTurnsItToYUpAndComesBackWithout) {
+  const TempDir dir;
+  GltfAnimation a;
+  FitWalk(dir.Path("y.glb"), GltfInterpolation::kCubicSpline, 0, &a);
+  a.z_up = true;
+  WriteGltf(dir.Path("z.glb"), &a, GltfWriteOptions{});
+  const GltfAnimation back = ReadGltf(dir.Path("z.glb"));
+  EXPECT_TRUE(back.z_up);
+  ASSERT_EQ(back.nodes.size(), a.nodes.size());  // the wrapper is not a joint
+  EXPECT_EQ(back.nodes[0].parent, -1);
+  EXPECT_EQ(SampleGltf(back, {0.5, 1.5}), SampleGltf(a, {0.5, 1.5}));
+  const tinygltf::Model& m = *back.original;
+  ASSERT_EQ(m.scenes[0].nodes.size(), 1u);
+  const tinygltf::Node& up = m.nodes[static_cast<std::size_t>(m.scenes[0].nodes[0])];
+  EXPECT_EQ(up.name, "keyfit_up");
+  EXPECT_EQ(up.children, std::vector<int>{0});
+  // The wrapper maps +Z to +Y.
+  const Eigen::Quaterniond q(up.rotation[3], up.rotation[0], up.rotation[1], up.rotation[2]);
+  EXPECT_LT((q * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitY()).norm(), 1e-12);
+  // And the inverse bind matrices include it: Hips' rest world position is turned.
+  const tinygltf::Accessor& ibm =
+      m.accessors[static_cast<std::size_t>(m.skins[0].inverseBindMatrices)];
+  const tinygltf::BufferView& v = m.bufferViews[static_cast<std::size_t>(ibm.bufferView)];
+  float hips[16];
+  std::memcpy(hips, m.buffers[0].data.data() + v.byteOffset + ibm.byteOffset, sizeof hips);
+  Eigen::Matrix4d inv;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) inv(r, c) = hips[c * 4 + r];
+  const Eigen::Vector3d rest = inv.inverse().topRightCorner<3, 1>();
+  const Eigen::Vector3d offset(a.nodes[0].translation[0], a.nodes[0].translation[1],
+                               a.nodes[0].translation[2]);
+  EXPECT_LT((rest - q * offset).norm(), 1e-6);
 }
 
 TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecification) {
