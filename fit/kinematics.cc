@@ -128,9 +128,9 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
     for (int a = 0; a < 3; ++a)
       if (b.position[static_cast<std::size_t>(a)] >= 0)
         t[a] = values[b.position[static_cast<std::size_t>(a)]];
-    Eigen::Quaterniond local = b.has_quaternion()
-                                   ? QuaternionOf(b, values)
-                                   : Compose(b, &scratch.sin_[next], &scratch.cos_[next]);
+    Eigen::Quaterniond local =
+        b.has_quaternion() ? QuaternionOf(b, values)
+                           : Compose(b, scratch.sin_.data() + next, scratch.cos_.data() + next);
     if (has_axis_[j] && !b.has_quaternion()) local = axes_[j] * local * axes_[j].conjugate();
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;

@@ -90,12 +90,60 @@ gltf_refit() {
     node "$NODE/gltf_world.mjs" testdata/walk.bvh "$WORK/walk.refit.glb" 0.01 0.001
 }
 
+# The Blender add-on (io/blender): a fit imported headless must play, at every frame, as
+# keyfit's own evaluation (its baked BVH, by forward kinematics computed in Blender's Python).
+blender_import() {  # CLIP
+  local clip=$1 stem
+  stem=$(basename "$clip" .bvh)
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.keys.json" -q &&
+    "$KEYFIT" bake "$WORK/$stem.keys.json" -o "$WORK/$stem.keys.bvh" >/dev/null &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python io/blender/keyfit_import.py -- "$WORK/$stem.keys.json" "$WORK/$stem.blend" &&
+    [ -f "$WORK/$stem.blend" ] &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_import.py -- "$WORK/$stem.keys.json" "$WORK/$stem.keys.bvh"
+}
+# Every tangent rule, broken tangents, jumps, keys between frames, every extrapolation mode on
+# either side, 20 frames before and 3.4 s after: F-Curve by F-Curve and by forward kinematics.
+blender_synthetic() {
+  python3 tests/clients/make_synthetic_keys.py "$WORK/synthetic.keys.json" &&
+    "$KEYFIT" bake "$WORK/synthetic.keys.json" -o "$WORK/synthetic.bvh" --start -2 --end 5 >/dev/null &&
+    "$KEYFIT" bake "$WORK/synthetic.keys.json" -o "$WORK/synthetic.csv" --start -2 --end 5 >/dev/null &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_import.py -- "$WORK/synthetic.keys.json" \
+      "$WORK/synthetic.bvh" 20 "$WORK/synthetic.csv"
+}
+# A malformed or newer file, or one whose skeleton names a channel it lacks: exit 1, one line on
+# stderr naming the file and place, no .blend written.
+blender_errors() {
+  local f out status=0
+  printf '{"format": "keyfit", "version": 1, "source": ' >"$WORK/broken.keys.json"
+  sed 's/"version": 1/"version": 99/' "$WORK/synthetic.keys.json" >"$WORK/newer.keys.json"
+  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); d["channels"]=d["channels"][1:]; json.dump(d,open(sys.argv[2],"w"))' \
+    "$WORK/synthetic.keys.json" "$WORK/lacking.keys.json"
+  for f in broken:"not JSON" newer:"version 99" lacking:"no channel 'Root.Xposition'"; do
+    out=$(blender -b --factory-startup -noaudio --python-exit-code 3 --python io/blender/keyfit_import.py \
+      -- "$WORK/${f%%:*}.keys.json" "$WORK/${f%%:*}.blend" 2>&1 >/dev/null)
+    code=$?
+    echo "blender: ${f%%:*}: exit $code: $(echo "$out" | grep '^keyfit import:')"
+    if [ $code -ne 1 ] || ! echo "$out" | grep -q "^keyfit import: $WORK/${f%%:*}.keys.json: .*${f#*:}" ||
+      [ -e "$WORK/${f%%:*}.blend" ]; then status=1; fi
+  done
+  return $status
+}
+
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
+check blender_import_walk blender_import testdata/walk.bvh
+check blender_synthetic blender_synthetic
+check blender_errors blender_errors
 check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
 M=../shared/mocap
 if [ -d "$M" ]; then
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
+  for clip in "$M"/*.bvh; do
+    check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"
+  done
   # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
   while read -r clip units world scale bound; do
     check "gltf_$clip" gltf_clients "$M/$clip.bvh" "$units" "$world" "$scale" "$bound"
