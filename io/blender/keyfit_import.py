@@ -256,9 +256,9 @@ def import_keyfile(path, context=None):
     joints = source["skeleton"]["joints"]
     frame_time = source["frame_time_s"]
     start = source.get("start_time_s", 0.0)
-    by_name = {}
+    by_dof = {}  # (joint, BVH keyword) -> channel: an ASF's are named bone.rx, a BVH's Joint.Xrotation
     for i, c in enumerate(data["channels"]):
-        by_name[c.get("name")] = (i, c)
+        by_dof[(c.get("joint"), c.get("dof"))] = (i, c)
     # Check everything before creating anything.
     plan = []
     for ji, j in enumerate(joints):
@@ -271,10 +271,10 @@ def import_keyfile(path, context=None):
             raise KeyfitImportError(
                 f"{path}: joint '{j['name']}': position channels under an axis frame")
         for ch in j.get("channels", []):
-            name = f"{j['name']}.{ch}"
-            if name not in by_name:
-                raise KeyfitImportError(f"{path}: joint '{j['name']}': no channel '{name}'")
-            plan.append((ji, ch, by_name[name][1]))
+            if (j["name"], ch) not in by_dof:
+                raise KeyfitImportError(
+                    f"{path}: joint '{j['name']}': no channel '{j['name']}.{ch}' (its {ch})")
+            plan.append((ji, ch, by_dof[(j["name"], ch)][1]))
     name = os.path.splitext(os.path.splitext(os.path.basename(path))[0])[0]
     scene = bpy.context.scene
     fps = 1.0 / frame_time

@@ -144,6 +144,14 @@ if [ -d "$M" ]; then
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"
   done
+  # ASF/AMC: bones with axis frames (folded into each bone's rest).
+  blender_import_asf() {
+    "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/cmu_01_01_asf.keys.json" -q &&
+      "$KEYFIT" bake "$WORK/cmu_01_01_asf.keys.json" -o "$WORK/cmu_01_01_asf.bvh" >/dev/null &&
+      blender -b --factory-startup -noaudio --python-exit-code 3 \
+        --python tests/clients/blender_import.py -- "$WORK/cmu_01_01_asf.keys.json" "$WORK/cmu_01_01_asf.bvh"
+  }
+  check blender_import_cmu_01_01_asf blender_import_asf
   # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
   while read -r clip units world scale bound; do
     check "gltf_$clip" gltf_clients "$M/$clip.bvh" "$units" "$world" "$scale" "$bound"
