@@ -38,6 +38,11 @@ class KeyfitImportError(Exception):
 # --- reading ---------------------------------------------------------------------------------
 
 def read_keyfile(path):
+    """A keyframe file with a skeleton and uniform times, checked."""
+    return read_keyfile_any(path, require_skeleton=True)
+
+
+def read_keyfile_any(path, require_skeleton=False):
     try:
         with open(path, encoding="utf-8") as f:
             data = json.load(f)
@@ -54,11 +59,11 @@ def read_keyfile(path):
             f"{SUPPORTED_VERSION}; update it")
     source = data.get("source", {})
     joints = source.get("skeleton", {}).get("joints")
-    if not joints:
+    if require_skeleton and not joints:
         raise KeyfitImportError(
             f"{path}: source.skeleton: no skeleton (fit a BVH, an ASF/AMC or a CSV with "
             f"--skeleton); Blender needs one for an armature")
-    if not source.get("frame_time_s"):
+    if require_skeleton and not source.get("frame_time_s"):
         raise KeyfitImportError(f"{path}: source.frame_time_s: the source's times are not uniform")
     channels = data.get("channels")
     if not isinstance(channels, list):

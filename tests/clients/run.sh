@@ -132,7 +132,15 @@ blender_errors() {
   return $status
 }
 
+# The add-on's reduce on a dense action (the stock importer's): far fewer keys, every frame within
+# tolerance by Blender's own evaluation; a missing keyfit fails and changes nothing.
+blender_reduce() {  # CLIP POSITION_TOLERANCE
+  blender -b --factory-startup -noaudio --python-exit-code 3 \
+    --python tests/clients/blender_reduce.py -- "$1" "$PWD/$KEYFIT" "$2"
+}
+
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
+check blender_reduce_walk blender_reduce testdata/walk.bvh 0.1
 check blender_import_walk blender_import testdata/walk.bvh
 check blender_synthetic blender_synthetic
 check blender_errors blender_errors
@@ -152,6 +160,7 @@ if [ -d "$M" ]; then
         --python tests/clients/blender_import.py -- "$WORK/cmu_01_01_asf.keys.json" "$WORK/cmu_01_01_asf.bvh"
   }
   check blender_import_cmu_01_01_asf blender_import_asf
+  check blender_reduce_cmu_05_20 blender_reduce "$M/cmu_05_20_cgspeed_daz.bvh" 0.1
   # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
   while read -r clip units world scale bound; do
     check "gltf_$clip" gltf_clients "$M/$clip.bvh" "$units" "$world" "$scale" "$bound"
