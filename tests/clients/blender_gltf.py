@@ -7,7 +7,11 @@ forward kinematics, every bone head against the source's at every frame: Blender
 quaternion components linearly (not slerp), so this is the distance users see in Blender.
 
   blender -b --factory-startup -noaudio --python-exit-code 3 --python blender_gltf.py -- \
-      SOURCE.bvh FILE.gltf METRES_PER_UNIT BOUND_M [linear]
+      SOURCE.bvh FILE.gltf METRES_PER_UNIT BOUND_M [linear SLERP.bvh]
+
+SLERP.bvh (keyfit's bake of the LINEAR file: the specification's slerp, evaluated by keyfit) is
+also played, to measure how far Blender's linear interpolation of quaternion components is from
+slerp.
 """
 import builtins
 import json
@@ -23,6 +27,7 @@ import_bvh.open = lambda path, mode="r", *a, **k: builtins.open(path, mode.repla
 args = sys.argv[sys.argv.index("--") + 1:]
 source_path, gltf_path, scale, bound = args[0], args[1], float(args[2]), float(args[3])
 linear = len(args) > 4 and args[4] == "linear"
+slerp_path = args[5] if len(args) > 5 else None
 failures = []
 
 gltf = json.load(open(gltf_path))
@@ -80,6 +85,22 @@ if linear:
                 worst, where = d, f"{name}, source frame {k}"
     print(f"blender: LINEAR file, bone heads against the source: worst {worst * 1000:.4f} mm "
           f"({where}); keyfit's bound (slerp) {bound * 1000:.4f} mm")
+    if slerp_path:
+        before = set(bpy.data.objects)
+        bpy.ops.import_anim.bvh(filepath=slerp_path, rotate_mode="NATIVE", update_scene_fps=False,
+                                update_scene_duration=False, global_scale=scale)
+        slerp = [o for o in set(bpy.data.objects) - before if o.type == "ARMATURE"][0]
+        gap, gap_where = 0.0, ""
+        for k in range(frames):
+            scene.frame_set(1 + k)
+            ref = {b.name: slerp.matrix_world @ b.head for b in slerp.pose.bones}
+            scene.frame_set(int(round(first)) + k)
+            for name, a in ref.items():
+                d = (a - arm.matrix_world @ arm.pose.bones[name].head).length
+                if d > gap:
+                    gap, gap_where = d, f"{name}, source frame {k}"
+        print(f"blender: LINEAR file, Blender's component interpolation against slerp: worst "
+              f"{gap * 1000:.4f} mm ({gap_where})")
     if worst > bound + 0.5e-3:
         failures.append(f"worst {worst} m exceeds the bound by more than 0.5 mm")
 for f in failures:

@@ -75,9 +75,10 @@ gltf_clients() {
       "$WORK/$stem.linear.json" &&
     blender -b --factory-startup -noaudio --python-exit-code 3 \
       --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.angle.gltf" "$scale" "$bound" &&
+    "$KEYFIT" bake "$WORK/$stem.linear.gltf" -o "$WORK/$stem.slerp.bvh" >/dev/null &&
     blender -b --factory-startup -noaudio --python-exit-code 3 \
       --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.linear.gltf" "$scale" \
-      "$bound" linear
+      "$bound" linear "$WORK/$stem.slerp.bvh"
 }
 
 # glTF in: a dense glTF of the clip (keyfit bake) refitted to a world bound, the animation replaced
