@@ -4,6 +4,9 @@
 //     read from ../shared/mocap; the walk from testdata/ is always there.
 //   BM_FitClipNoPolish/<clip>: the same with `--no-polish` (step 5 skipped).
 //   BM_FitSynthetic/N: fitting alone on 8 smooth noisy channels of N frames (the scale test).
+//   BM_FitGltf/<clip>: the glTF path: parse, fit in glTF's curve space at 0.5 degrees a joint,
+//     write the .glb in memory's stead (serialize, parse back), measure every frame; items are the
+//     source's channel-samples (as for BM_FitClip).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -14,6 +17,7 @@
 #include "fit/fitter.h"
 #include "fit/measure.h"
 #include "io/bvh.h"
+#include "io/gltf_fit.h"
 #include "io/keyfile.h"
 #include "io/text.h"
 
@@ -41,6 +45,33 @@ void FitWholeProcess(benchmark::State& state, const std::string& path, bool poli
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));
   state.counters["keys"] = static_cast<double>(keys);
   state.counters["spans"] = static_cast<double>(spans);
+}
+
+void FitGltfWholeProcess(benchmark::State& state, const std::string& path) {
+  const std::string text = detail::ReadFile(path);
+  const std::string out = (std::filesystem::temp_directory_path() / "keyfit_bench.glb").string();
+  std::size_t samples = 0, keys = 0;
+  for (auto _ : state) {
+    const SampledFile s = ParseBvh(text, path);
+    const Rig rig(s.skeleton, s.samples.infos);
+    const GltfMotion motion = ToGltfMotion(rig, s.samples);
+    GltfFitOptions o;
+    o.fit.threads = 1;
+    o.bounds.joint_angle_deg = 0.5;
+    GltfAnimation a = FitGltf(motion, o);
+    bool within = true;
+    WriteGltf(out, &a, GltfWriteOptions{}, {}, [&](const GltfAnimation& back) {
+      const FitReport r = MeasureGltf(
+          back, motion, std::vector<double>(motion.samples.channels(), 1e300), o.bounds);
+      within = r.within();
+    });
+    if (!within) state.SkipWithError("outside tolerance");
+    samples += s.samples.values.size();
+    keys = a.KeyCount();
+  }
+  std::filesystem::remove(out);
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+  state.counters["gltf_keys"] = static_cast<double>(keys);
 }
 
 void BM_FitSynthetic(benchmark::State& state) {
@@ -91,6 +122,9 @@ const bool kRegistered = [] {
     const std::string stem = std::filesystem::path(path).stem().string();
     benchmark::RegisterBenchmark(("BM_FitClip/" + stem).c_str(), [path](benchmark::State& st) {
       FitWholeProcess(st, path, true);
+    })->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_FitGltf/" + stem).c_str(), [path](benchmark::State& st) {
+      FitGltfWholeProcess(st, path);
     })->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(("BM_FitClipNoPolish/" + stem).c_str(), [path](
                                                                              benchmark::State& st) {
