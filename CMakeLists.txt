@@ -44,6 +44,7 @@ add_library(keyfit_fit STATIC
   fit/clip.cc
   fit/fitter.cc
   fit/kinematics.cc
+  fit/lower_bound.cc
   fit/measure.cc
   fit/playback.cc
   fit/samples.cc
@@ -62,7 +63,8 @@ target_include_directories(keyfit_fit PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/keyfit>)
 target_compile_options(keyfit_fit PRIVATE -Wall -Wextra -Wpedantic)
-target_link_libraries(keyfit_fit PRIVATE Ceres::ceres TBB::tbb PUBLIC Eigen3::Eigen)
+find_library(KEYFIT_GLPK glpk REQUIRED)
+target_link_libraries(keyfit_fit PRIVATE Ceres::ceres TBB::tbb ${KEYFIT_GLPK} PUBLIC Eigen3::Eigen)
 
 add_library(keyfit_io STATIC
   io/asf.cc

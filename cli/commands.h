@@ -29,6 +29,7 @@ struct FitArgs {
   bool linear = false;    // --interpolation linear: straight lines between keys (glTF LINEAR)
   bool quantize = false;  // glTF: LINEAR rotations as normalized int16
   bool z_up = false;      // glTF: --up z, the source is Z-up
+  bool bound = false;     // --bound: each channel's lower bound of spans
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
@@ -50,6 +51,7 @@ struct VerifyArgs {
   ToleranceArgs tolerance;
   std::string report;
   bool quiet = false;
+  bool bound = false;
 };
 CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args);
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err);

@@ -3,12 +3,14 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
 
 #include "fit/error.h"
+#include "fit/lower_bound.h"
 #include "io/asf.h"
 #include "io/gltf_fit.h"
 
@@ -156,6 +158,13 @@ void PrintSummary(std::ostream& out, const std::string& name, const FileReport& 
 void PrintNotes(std::ostream& out, const FileReport& f) {
   if (!f.input_note.empty()) out << "  note: " << f.input_note << "\n";
   if (!f.output_note.empty()) out << "  " << f.output_note << "\n";
+  if (const std::size_t b = f.report.TotalLowerBound(); b > 0)
+    out << fmt::format(
+        "  optimality: {} spans against a lower bound of {} ({:.3f}x: no piecewise cubic within "
+        "these tolerances has fewer), computed in {:.3g} s\n",
+        f.report.TotalSpans(), b,
+        static_cast<double>(f.report.TotalSpans()) / static_cast<double>(b),
+        f.report.bound_seconds);
   if (f.length_unit.empty() && f.position_note != "given")
     out << "  note: length unit " << f.unit_reason << "; position tolerance " << f.position_note
         << "\n";
@@ -168,17 +177,31 @@ void PrintNotes(std::ostream& out, const FileReport& f) {
   }
 }
 
+void AddLowerBounds(FitReport* report, const Samples& samples) {
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t c = 0; c < report->channels.size() && c < samples.channels(); ++c) {
+    ChannelReport& r = report->channels[c];
+    if (std::isfinite(r.tolerance) && r.tolerance > 0)
+      r.lower_bound_spans = LowerBoundSpans(samples, c, r.tolerance);
+  }
+  report->bound_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 void PrintWorstChannels(std::ostream& out, const FitReport& r, std::size_t count) {
   const std::vector<std::size_t> order = r.WorstFirst();
   if (order.empty()) return;
-  out << fmt::format("  {:<36} {:>6} {:>11} {:>11} {:>9} {:>9}\n", "worst channels", "keys",
-                     "max error", "rms error", "tolerance", "at (s)");
+  const bool bound = r.TotalLowerBound() > 0;
+  out << fmt::format("  {:<36} {:>6} {:>11} {:>11} {:>9} {:>9}{}\n", "worst channels", "keys",
+                     "max error", "rms error", "tolerance", "at (s)",
+                     bound ? fmt::format(" {:>6} {:>6}", "spans", "bound") : "");
   for (std::size_t i = 0; i < order.size() && i < count; ++i) {
     const ChannelReport& c = r.channels[order[i]];
-    out << fmt::format("  {:<36} {:>6} {:>11.4g} {:>11.4g} {:>9} {:>9.4g}{}\n", c.name, c.keys,
-                       c.max_error, c.rms_error,
-                       std::isfinite(c.tolerance) ? fmt::format("{:g}", c.tolerance) : "-",
-                       c.max_error_time_s, c.within() ? "" : "  OUTSIDE");
+    out << fmt::format(
+        "  {:<36} {:>6} {:>11.4g} {:>11.4g} {:>9} {:>9.4g}{}{}\n", c.name, c.keys, c.max_error,
+        c.rms_error, std::isfinite(c.tolerance) ? fmt::format("{:g}", c.tolerance) : "-",
+        c.max_error_time_s, bound ? fmt::format(" {:>6} {:>6}", c.spans, c.lower_bound_spans) : "",
+        c.within() ? "" : "  OUTSIDE");
   }
 }
 
@@ -202,7 +225,9 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                           {"max_error_time_s", c.max_error_time_s},
                           {"rms_error", c.rms_error},
                           {"tolerance", c.tolerance},
+                          {"spans", c.spans},
                           {"within", c.within()}});
+      if (c.lower_bound_spans > 0) channels.back()["lower_bound_spans"] = c.lower_bound_spans;
     }
     json totals = {{"channels", r.channels.size()},
                    {"frames", r.frames},
@@ -215,6 +240,13 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                    {"channels_outside", r.ChannelsOutside()},
                    {"within", r.within()}};
     if (command == "fit") totals["fit_seconds"] = r.fit_seconds;
+    totals["spans"] = r.TotalSpans();
+    if (const std::size_t b = r.TotalLowerBound(); b > 0) {
+      totals["lower_bound_spans"] = b;
+      totals["spans_over_lower_bound"] =
+          static_cast<double>(r.TotalSpans()) / static_cast<double>(b);
+      totals["bound_seconds"] = r.bound_seconds;
+    }
     json joints = json::array();
     for (const JointReport& j : r.joints) {
       json o = {{"name", j.name},

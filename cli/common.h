@@ -100,7 +100,11 @@ void PrintSummary(std::ostream& out, const std::string& name, const FileReport& 
 // Notes a reader of the summary needs: an unknown length unit (and what the position tolerance
 // became), the Euler filter's flips. Nothing when there is nothing to say.
 void PrintNotes(std::ostream& out, const FileReport& file);
-// The `count` worst channels, worst first (by error / tolerance).
+// Fills each channel's lower bound of spans at its tolerance (fit/lower_bound.h) for channel c of
+// `samples` (the report's channels in the samples' order), and the time it took.
+void AddLowerBounds(FitReport* report, const Samples& samples);
+// The `count` worst channels, worst first (by error / tolerance); with lower bounds, their spans
+// and bound.
 void PrintWorstChannels(std::ostream& out, const FitReport& report, std::size_t count);
 
 // The --report JSON (format in README.md, "The report file").

@@ -142,6 +142,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   AddChoice<bool>(cmd, "--up", &args->z_up, {{"y", false}, {"z", true}},
                   "glTF: the source's up axis; z (some biomechanics exports) puts the skeleton "
                   "under a node that turns it to glTF's Y-up");
+  cmd->add_flag("--bound", args->bound,
+                "Also compute each channel's lower bound: the fewest spans any piecewise cubic "
+                "within its tolerance needs (keyframe-file fits; costs more than the fit)");
   cmd->add_flag("--quantize", args->quantize,
                 "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
                 "rounding held within the tolerance with everything else");
@@ -235,6 +238,8 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
       };
       if (file.format == SampleFormat::kGltf && !IsGltfPath(outputs[i]))
         throw UsageError("a glTF input is fitted to glTF: give -o OUT.glb or OUT.gltf");
+      if (IsGltfPath(outputs[i]) && args.bound)
+        throw UsageError("--bound is for keyframe-file fits (its channels are the source's)");
       if (IsGltfPath(outputs[i])) {
         FileReport fr = DescribeFile(input, outputs[i], prepared);
         fr.input_note = input_note;
@@ -322,6 +327,7 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
     }
     fr.report.fit_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (args.bound) AddLowerBounds(&fr.report, prepared.samples);
     if (!args.quiet) {
       PrintSummary(out, input, fr, fr.report.fit_seconds);
       PrintNotes(out, fr);

@@ -27,6 +27,9 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
   cmd->add_flag("-q,--quiet", args->quiet, "Print only errors and channels outside tolerance");
+  cmd->add_flag(
+      "--bound", args->bound,
+      "Also compute each channel's lower bound of spans at its tolerance (keyframe files)");
   return cmd;
 }
 
@@ -88,6 +91,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       fr = DescribeFile(args.input, "", prepared);
       fr.input_note = input_note;
       fr.report = MeasureAll(keys.clip, prepared, tolerances);
+      if (args.bound) AddLowerBounds(&fr.report, prepared.samples);
     }
   } catch (const UsageError& e) {
     err << "keyfit verify: " << e.what() << "\n";

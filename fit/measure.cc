@@ -16,6 +16,21 @@ std::size_t FitReport::TotalSamples() const noexcept {
   return n;
 }
 
+std::size_t FitReport::TotalSpans() const noexcept {
+  std::size_t n = 0;
+  for (const ChannelReport& c : channels) n += c.spans;
+  return n;
+}
+
+std::size_t FitReport::TotalLowerBound() const noexcept {
+  std::size_t n = 0;
+  for (const ChannelReport& c : channels) {
+    if (c.lower_bound_spans == 0) return 0;
+    n += c.lower_bound_spans;
+  }
+  return n;
+}
+
 std::size_t FitReport::TotalKeys() const noexcept {
   std::size_t n = 0;
   for (const ChannelReport& c : channels) n += c.keys;
@@ -72,6 +87,7 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
   r.name = info.name;
   r.samples = samples.frames();
   r.keys = channel.size();
+  r.spans = channel.size() > 1 ? channel.size() - 1 : 1;
   r.tolerance = tolerance;
   r.rotation = info.is_angle();
   ChannelCursor cursor;

@@ -23,6 +23,10 @@ struct ChannelReport {
   double rms_error = 0;
   double tolerance = 0;
   bool rotation = false;  // an angle in degrees (ChannelInfo::is_angle)
+  std::size_t spans = 0;  // of the fitted channel (keys - 1, at least 1)
+  // The fewest spans any piecewise cubic needs at `tolerance` (fit/lower_bound.h); 0: not
+  // computed.
+  std::size_t lower_bound_spans = 0;
   bool within() const noexcept { return max_error <= tolerance; }
 };
 
@@ -48,11 +52,14 @@ struct FitReport {
   std::vector<ChannelReport> channels;  // in clip order
   std::vector<JointReport> joints;      // in skeleton order; empty without a skeleton
   std::size_t frames = 0;
-  double duration_s = 0;   // of the motion: last sample time - first
-  double fit_seconds = 0;  // filled by the caller that timed the fit
+  double duration_s = 0;     // of the motion: last sample time - first
+  double fit_seconds = 0;    // filled by the caller that timed the fit
+  double bound_seconds = 0;  // the lower bound's time, when computed
 
   std::size_t TotalSamples() const noexcept;
   std::size_t TotalKeys() const noexcept;
+  std::size_t TotalSpans() const noexcept;
+  std::size_t TotalLowerBound() const noexcept;  // 0 unless computed for every channel
   std::size_t SampleBytes() const noexcept { return TotalSamples() * 4; }  // float32 samples
   std::size_t KeyBytes() const noexcept { return TotalKeys() * 16; }       // float32 t, v, in, out
   double KeysPerSecond() const noexcept;

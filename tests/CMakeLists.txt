@@ -8,6 +8,7 @@ add_executable(keyfit_tests
   fit/fitter_test.cc
   fit/kinematics_test.cc
   fit/least_squares_oracle.cc
+  fit/lower_bound_test.cc
   fit/measure_test.cc
   fit/window_solver_test.cc
   fit/playback_test.cc
@@ -38,6 +39,12 @@ add_test(NAME cli COMMAND ${CMAKE_COMMAND}
   -DTESTDATA=${PROJECT_SOURCE_DIR}/testdata
   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_work
   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.cmake)
+
+# The lower bound (fit --bound) against ../shared/tools/lower_bound.py, channel by channel.
+add_test(NAME lower_bound_equals_lower_bound_py
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/lower_bound_check.sh $<TARGET_FILE:keyfit_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/lower_bound_work)
+set_tests_properties(lower_bound_equals_lower_bound_py PROPERTIES SKIP_RETURN_CODE 77)
 
 # The layering check itself: a tree whose fit/ includes io/ must fail it.
 set(layering_tree ${CMAKE_CURRENT_BINARY_DIR}/layering_tree)
