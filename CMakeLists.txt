@@ -93,7 +93,7 @@ add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
   cli/main.cc cli/common.cc cli/tolerances.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
-  cli/info_command.cc cli/gltf_output.cc)
+  cli/info_command.cc cli/gltf_output.cc cli/html_report.cc)
 set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -45,7 +45,7 @@ test-sanitize: deps
 
 # The clients: Debian's Blender 3.4 (headless, -b), without its recommends.
 test-clients: build
-	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES=blender
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="blender chromium"
 	tests/clients/run.sh $(BUILD)
 
 FUZZ_SECONDS ?= 60

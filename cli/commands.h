@@ -30,6 +30,7 @@ struct FitArgs {
   bool quantize = false;  // glTF: LINEAR rotations as normalized int16
   bool z_up = false;      // glTF: --up z, the source is Z-up
   bool bound = false;     // --bound: each channel's lower bound of spans
+  std::string html;       // --html FILE.html
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
@@ -52,8 +53,11 @@ struct VerifyArgs {
   std::string report;
   bool quiet = false;
   bool bound = false;
+  std::string html;  // --html FILE.html
 };
 CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args);
+// keyfit report KEYS SOURCE -o FILE.html: verify's measures, as the HTML report only.
+CLI::App* RegisterReport(CLI::App& app, VerifyArgs* args);
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err);
 
 struct InfoArgs {

@@ -9,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/gltf_output.h"
+#include "cli/html_report.h"
 #include "cli/tolerances.h"
 #include "fit/error.h"
 #include "fit/skeletal_fit.h"
@@ -142,6 +143,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   AddChoice<bool>(cmd, "--up", &args->z_up, {{"y", false}, {"z", true}},
                   "glTF: the source's up axis; z (some biomechanics exports) puts the skeleton "
                   "under a node that turns it to glTF's Y-up");
+  cmd->add_option("--html", args->html,
+                  "Also write the report as one self-contained HTML page with a plot per channel "
+                  "(keyframe-file fits; with several inputs, a directory for NAME.html)");
   cmd->add_flag("--bound", args->bound,
                 "Also compute each channel's lower bound: the fewest spans any piecewise cubic "
                 "within its tolerance needs (keyframe-file fits; costs more than the fit)");
@@ -238,8 +242,9 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
       };
       if (file.format == SampleFormat::kGltf && !IsGltfPath(outputs[i]))
         throw UsageError("a glTF input is fitted to glTF: give -o OUT.glb or OUT.gltf");
-      if (IsGltfPath(outputs[i]) && args.bound)
-        throw UsageError("--bound is for keyframe-file fits (its channels are the source's)");
+      if (IsGltfPath(outputs[i]) && (args.bound || !args.html.empty()))
+        throw UsageError(std::string(args.bound ? "--bound" : "--html") +
+                         " is for keyframe-file fits (a glTF's channels are quaternions)");
       if (IsGltfPath(outputs[i])) {
         FileReport fr = DescribeFile(input, outputs[i], prepared);
         fr.input_note = input_note;
@@ -304,11 +309,13 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
       keys.source.euler_filtered_joints.push_back(j.name);
     FileReport fr = DescribeFile(input, outputs[i], prepared);
     fr.input_note = input_note;
+    Clip written;
     try {
       // The promise is checked on the file as written, read back, before it replaces OUT.
       WriteKeyFile(outputs[i], keys, args.inputs, [&](const std::string& temporary) {
-        const KeyFile back = ReadKeyFile(temporary);
+        KeyFile back = ReadKeyFile(temporary);
         fr.report = MeasureAll(back.clip, prepared, tolerances);
+        written = std::move(back.clip);
         if (!fr.report.within()) throw OutsideTolerance(fr.report);
       });
     } catch (const OutsideTolerance& e) {
@@ -328,6 +335,20 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
     fr.report.fit_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (args.bound) AddLowerBounds(&fr.report, prepared.samples);
+    if (!args.html.empty()) {
+      const std::string html =
+          args.inputs.size() == 1 && !fs::is_directory(args.html)
+              ? args.html
+              : (fs::path(args.html) / (fs::path(input).stem().string() + ".html")).string();
+      try {
+        if (html != args.html) fs::create_directories(args.html);
+        WriteFileAtomically(html, FormatHtmlReport(fr, prepared.samples, written, "fit"),
+                            args.inputs);
+      } catch (const IoError& e) {
+        err << e.what() << "\n";
+        code = std::max<int>(code, kExitWriteFailed);
+      }
+    }
     if (!args.quiet) {
       PrintSummary(out, input, fr, fr.report.fit_seconds);
       PrintNotes(out, fr);

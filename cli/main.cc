@@ -19,10 +19,12 @@ int main(int argc, char** argv) {
   BakeArgs bake;
   VerifyArgs verify;
   InfoArgs info;
+  VerifyArgs report;
   CLI::App* fit_cmd = RegisterFit(app, &fit);
   CLI::App* bake_cmd = RegisterBake(app, &bake);
   CLI::App* verify_cmd = RegisterVerify(app, &verify);
   CLI::App* info_cmd = RegisterInfo(app, &info);
+  CLI::App* report_cmd = RegisterReport(app, &report);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -32,5 +34,6 @@ int main(int argc, char** argv) {
   if (bake_cmd->parsed()) return RunBake(bake, std::cout, std::cerr);
   if (verify_cmd->parsed()) return RunVerify(verify, std::cout, std::cerr);
   if (info_cmd->parsed()) return RunInfo(info, std::cout, std::cerr);
+  if (report_cmd->parsed()) return RunVerify(report, std::cout, std::cerr);
   return kExitUsage;
 }

@@ -3,6 +3,7 @@
 
 #include "cli/commands.h"
 #include "cli/gltf_output.h"
+#include "cli/html_report.h"
 #include "cli/tolerances.h"
 #include "fit/error.h"
 #include "io/atomic_file.h"
@@ -12,6 +13,19 @@
 #include "io/sampled.h"
 
 namespace keyfit::cli {
+
+CLI::App* RegisterReport(CLI::App& app, VerifyArgs* args) {
+  CLI::App* cmd = app.add_subcommand(
+      "report", "Write the HTML report of a keyframe file against its source (as verify measures)");
+  cmd->add_option("KEYS", args->keys, "The keyframe file (.json)")->required();
+  cmd->add_option("SOURCE", args->input, "The sampled source (BVH, CSV, AMC)")->required();
+  cmd->add_option("-o,--output", args->html, "FILE.html")->required();
+  AddFrameTimeOption(cmd, &args->frame_time_s);
+  AddToleranceOptions(cmd, &args->tolerance);
+  cmd->add_flag("--bound", args->bound, "Also compute each channel's lower bound of spans");
+  args->quiet = true;
+  return cmd;
+}
 
 CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
   CLI::App* cmd = app.add_subcommand(
@@ -47,6 +61,8 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         ReadInput(args.input, args.frame_time_s,
                   IsAsfPath(args.tolerance.skeleton) ? args.tolerance.skeleton : "", &input_note);
     KeyFile keys;
+    if (IsGltfPath(args.keys) && !args.html.empty())
+      throw UsageError("--html is for keyframe files (a glTF's channels are quaternions)");
     if (IsGltfPath(args.keys)) {
       // A glTF: evaluated per Appendix C at every source frame, in its own curve space.
       const GltfAnimation gltf = ReadGltf(args.keys);
@@ -92,6 +108,9 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
       fr.input_note = input_note;
       fr.report = MeasureAll(keys.clip, prepared, tolerances);
       if (args.bound) AddLowerBounds(&fr.report, prepared.samples);
+      if (!args.html.empty())
+        WriteFileAtomically(args.html, FormatHtmlReport(fr, prepared.samples, keys.clip, "verify"),
+                            {args.input, args.keys});
     }
   } catch (const UsageError& e) {
     err << "keyfit verify: " << e.what() << "\n";

@@ -262,6 +262,15 @@ run(fit_glb_up_z 0 STDOUT "within tolerance" ARGS fit walk.bvh -o ${WORK}/z.glb 
 run(info_glb_up_z 0 STDOUT "nodes: 20 \\(1 root, 5 end sites\\)" ARGS info ${WORK}/z.glb)
 run(verify_glb_up_z 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/z.glb)
 run(fit_bad_up 2 STDERR "--up" ARGS fit walk.bvh -o ${WORK}/x.glb --up x)
+# The HTML report and the lower bound.
+run(fit_html_bound 0 STDOUT "optimality: [0-9]+ spans against a lower bound of [0-9]+"
+    ARGS fit walk.bvh -o ${WORK}/h.keys.json --html ${WORK}/h.html --bound)
+file(READ "${WORK}/h.html" html)
+check(fit_html_written html MATCHES "<!DOCTYPE html>.*keyfit report: walk.bvh.*\"channels\":")
+run(report_html 0 ARGS report ${WORK}/h.keys.json walk.bvh -o ${WORK}/r.html)
+check(report_html_written EXISTS "${WORK}/r.html")
+run(fit_html_glb 2 STDERR "--html is for keyframe-file fits" ARGS fit walk.bvh -o ${WORK}/h.glb --html ${WORK}/x.html)
+check(fit_html_glb_nothing NOT EXISTS "${WORK}/x.html")
 file(WRITE "${WORK}/truncated.glb" "glTF")
 run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)
 run(verify_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS verify walk.bvh ${WORK}/truncated.glb)

@@ -33,7 +33,7 @@ check() {  # NAME COMMAND...
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
     echo "ok   $name"
-    grep -h '^blender:\|^three:' "$WORK/$name.log" | sed 's/^/       /'
+    grep -h '^blender:\|^three:\|^chromium:' "$WORK/$name.log" | sed 's/^/       /'
   else
     failed=$((failed + 1))
     echo "FAIL $name"
@@ -140,6 +140,22 @@ blender_reduce() {  # CLIP POSITION_TOLERANCE
     --python tests/clients/blender_reduce.py -- "$1" "$PWD/$KEYFIT" "$2"
 }
 
+# The HTML report: valid HTML (html-validate), and rendered by headless Chromium with its plots
+# drawn, no script error, and the JSON report's numbers.
+html_report() {
+  "$KEYFIT" fit testdata/walk.bvh -o "$WORK/walk.html.keys.json" --bound --html "$WORK/walk.html" \
+    --report "$WORK/walk.html.json" -q &&
+    "$NODE/node_modules/.bin/html-validate" "$WORK/walk.html" &&
+    timeout 120 chromium --headless --no-sandbox --disable-gpu --window-size=1200,2000 \
+      --virtual-time-budget=5000 --dump-dom "file://$PWD/$WORK/walk.html" \
+      >"$WORK/walk.dom.html" 2>/dev/null &&
+    timeout 120 chromium --headless --no-sandbox --disable-gpu --window-size=1200,1600 \
+      --virtual-time-budget=5000 --screenshot="$PWD/$WORK/walk.html.png" \
+      "file://$PWD/$WORK/walk.html" >/dev/null 2>&1 &&
+    python3 tests/clients/html_check.py "$WORK/walk.dom.html" "$WORK/walk.html.json"
+}
+
+check html_report html_report
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
 check blender_reduce_walk blender_reduce testdata/walk.bvh 0.1
 check blender_import_walk blender_import testdata/walk.bvh
