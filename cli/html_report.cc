@@ -232,6 +232,17 @@ function render() {
 }
 summary();
 for (const c of D.channels) { c.ratio = c.tol > 0 ? c.max / c.tol : 0; c.nkeys = c.keys.length; }
+// #only=NAME[&from=S&to=S]: that channel alone, without the summary, optionally zoomed to a time
+// range (for pictures of one channel).
+const hash = new URLSearchParams(location.hash.slice(1));
+const only = hash.get("only") || "";
+if (hash.get("from") !== null) view.t0 = Math.max(full.t0, Number(hash.get("from")));
+if (hash.get("to") !== null) view.t1 = Math.min(full.t1, Number(hash.get("to")));
+if (only) {
+  D.channels = D.channels.filter((c) => c.name === only);
+  for (const id of ["summary", "controls"]) document.getElementById(id).style.display = "none";
+  document.querySelector("h1").style.display = "none";
+}
 document.getElementById("search").addEventListener("input", render);
 document.getElementById("sort").addEventListener("change", render);
 render();
