@@ -95,12 +95,27 @@ function summary() {
 function prepare(c) {
   if (!c.S) { c.S = floats(c.samples); c.E = floats(c.error); }
 }
+// [pixel x, min, max] of v over the samples i0..i1 that fall in each pixel column.
+function columns(v, i0, i1, x) {
+  const out = [];
+  for (let i = i0; i <= i1; i++) {
+    const px = Math.round(x(T[i]));
+    const last = out[out.length - 1];
+    if (last && last[0] === px) { last[1] = Math.min(last[1], v[i]); last[2] = Math.max(last[2], v[i]); }
+    else out.push([px, v[i], v[i]]);
+  }
+  return out;
+}
+let width = 0;
+window.addEventListener("resize", () => { width = document.getElementById("list").clientWidth; redraw(); });
 function draw(card) {
   const c = card.channel;
   prepare(c);
   const dpr = window.devicePixelRatio || 1;
   for (const [canvas, kind] of [[card.plot, "plot"], [card.err, "error"]]) {
-    const w = canvas.clientWidth || 800, h = canvas.clientHeight || (kind === "plot" ? 150 : 60);
+    // Sizes from the list's width, read once a layout (reading a canvas's own would force a
+    // layout of every card after each resize of a canvas).
+    const w = width || 800, h = kind === "plot" ? 150 : 60;
     canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
     const g = canvas.getContext("2d");
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
@@ -121,10 +136,13 @@ function draw(card) {
     g.fillText(hi.toPrecision(4), 2, top + 8); g.fillText(lo.toPrecision(4), 2, h - bottom);
     if (kind === "plot") {
       // The tolerance band around the samples, the samples, the curve, the keys and handles.
+      // (Per pixel column: the band's and the error's extent there, so that a drawing costs the
+      // plot's width, not the clip's length.)
+      const cols = columns(c.S, i0, i1, x);
       g.fillStyle = "rgba(80,140,255,0.15)";
       g.beginPath();
-      for (let i = i0; i <= i1; i++) g.lineTo(x(T[i]), y(c.S[i] + c.tol));
-      for (let i = i1; i >= i0; i--) g.lineTo(x(T[i]), y(c.S[i] - c.tol));
+      for (const [px, lo_, hi_] of cols) g.lineTo(px, y(hi_ + c.tol));
+      for (let k = cols.length - 1; k >= 0; k--) g.lineTo(cols[k][0], y(cols[k][1] - c.tol));
       g.fill();
       g.fillStyle = "#333";
       const step = Math.max(1, Math.floor((i1 - i0) / (w - L - R)));
@@ -152,12 +170,14 @@ function draw(card) {
       g.moveTo(L, y(c.tol)); g.lineTo(w - R, y(c.tol)); g.moveTo(L, y(-c.tol)); g.lineTo(w - R, y(-c.tol));
       g.stroke(); g.setLineDash([]);
       g.strokeStyle = "#333"; g.beginPath();
-      for (let i = i0; i <= i1; i++) g.lineTo(x(T[i]), y(c.E[i]));
+      for (const [px, lo_, hi_] of columns(c.E, i0, i1, x)) { g.lineTo(px, y(lo_)); g.lineTo(px, y(hi_)); }
       g.stroke();
     }
   }
+  if (card.plot.dataset.drawn) return;
   card.plot.dataset.drawn = "1";
-  // How much was drawn (pixels not blank), for tests that must tell a plot from an empty page.
+  // How much was drawn at first (pixels not blank), for tests that must tell a plot from an
+  // empty page.
   const img = card.plot.getContext("2d").getImageData(0, 0, card.plot.width, card.plot.height).data;
   let ink = 0;
   for (let i = 3; i < img.length; i += 4) if (img[i] > 0) ink++;
@@ -229,6 +249,7 @@ function render() {
     }
   }
   document.getElementById("count").textContent = `${shown.length} of ${D.channels.length} channels`;
+  width = list.clientWidth;
 }
 summary();
 for (const c of D.channels) { c.ratio = c.tol > 0 ? c.max / c.tol : 0; c.nkeys = c.keys.length; }
@@ -247,7 +268,19 @@ document.getElementById("search").addEventListener("input", render);
 document.getElementById("sort").addEventListener("change", render);
 render();
 document.body.dataset.loadms = String(Math.round(performance.now()));
-document.body.dataset.ready = "1";
+// Responsiveness, measured on the page itself: one zoom step redrawing every visible plot.
+{
+  // Responsiveness, measured on the page itself: a zoom step redrawing the first three plots (a
+  // screenful), in and out again.
+  const first = [...document.querySelectorAll(".card")].slice(0, 3);
+  const t = performance.now(), mid = 0.5 * (view.t0 + view.t1), saved = { ...view };
+  view.t0 = mid - 0.4 * (saved.t1 - saved.t0); view.t1 = mid + 0.4 * (saved.t1 - saved.t0);
+  for (const card of first) draw(card);
+  Object.assign(view, saved);
+  for (const card of first) draw(card);
+  document.body.dataset.zoomms = ((performance.now() - t) / 2).toFixed(1);
+  document.body.dataset.ready = "1";
+}
 </script>
 </body>
 </html>
@@ -282,6 +315,12 @@ std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const 
   row("input", f.input);
   if (!f.output.empty()) row("output", f.output);
   row("command", command);
+  if (!r.joints.empty()) {
+    std::size_t end_sites = 0;
+    for (const JointReport& j : r.joints) end_sites += j.end_site;
+    row("skeleton",
+        fmt::format("{} joints and {} End Sites", r.joints.size() - end_sites, end_sites));
+  }
   row("clip",
       fmt::format("{} frames, {} channels, {}", r.frames, r.channels.size(),
                   samples.frame_time_s > 0 ? fmt::format("{:.6g} fps", 1.0 / samples.frame_time_s)
@@ -295,6 +334,23 @@ std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const 
   if (const std::size_t b = r.TotalLowerBound(); b > 0)
     row("optimality", fmt::format("{} spans against a lower bound of {} ({:.3f}x)", r.TotalSpans(),
                                   b, static_cast<double>(r.TotalSpans()) / static_cast<double>(b)));
+  {
+    // The tolerances: per channel kind as the report holds them, and the bounds.
+    double rotation = 0, position = 0;
+    for (const ChannelReport& c : r.channels)
+      if (std::isfinite(c.tolerance)) (c.rotation ? rotation : position) = c.tolerance;
+    std::string t;
+    if (rotation > 0) t += fmt::format("rotation channels {:g} deg", rotation);
+    if (position > 0)
+      t += fmt::format("{}other channels {:g} units", t.empty() ? "" : ", ", position);
+    if (!f.position_note.empty()) t += fmt::format(" ({})", f.position_note);
+    if (f.joint_angle_bound_deg > 0)
+      t += fmt::format("; joint angle {:g} deg", f.joint_angle_bound_deg);
+    if (f.world_bound > 0) t += fmt::format("; world distance {:g} units", f.world_bound);
+    row("tolerances", t.empty() ? "none" : t);
+    if (!f.length_unit.empty())
+      row("length unit", fmt::format("{} ({})", f.length_unit, f.unit_reason));
+  }
   if (r.fit_seconds > 0) row("time", fmt::format("{:.3g} s", r.fit_seconds));
   const std::vector<std::size_t> worst = r.WorstFirst();
   if (!worst.empty()) {

@@ -30,9 +30,10 @@ if "lower_bound_spans" in totals and f"lower bound of {totals['lower_bound_spans
     failures.append(f"the page does not say the lower bound {totals['lower_bound_spans']}")
 cards = dom.count('class="card"')
 load = re.search(r'data-loadms="(\d+)"', attrs)
+zoom = re.search(r'data-zoomms="([0-9.]+)"', attrs)
 print(f"chromium: ready, {cards} channel cards, {len(inks)} plots drawn (most ink {max(inks or [0])} "
       f"pixels), {totals['keys']} keys and {n} channels as the JSON report says; loaded in "
-      f"{load.group(1) if load else '?'} ms")
+      f"{load.group(1) if load else '?'} ms, a zoom redrawn in {zoom.group(1) if zoom else '?'} ms")
 for f in failures:
     print("FAIL " + f)
 sys.exit(1 if failures else 0)
