@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # keyfit's lower bound (fit --bound) against ../shared/tools/lower_bound.py, channel by channel,
-# on testdata/walk.bvh and three ../shared/mocap clips, at 0.5 degrees and 0.1 units with the
+# on testdata/walk.bvh and every ../shared/mocap clip, at 0.5 degrees and 0.1 units with the
 # Euler filter off (the tool bounds the file's own values).
 #   tests/cli/lower_bound_check.sh KEYFIT WORK
 # Exit 77 (skipped) when the tool or Python's numpy and scipy are missing, unless
@@ -17,8 +17,8 @@ if [ ! -f "$TOOL" ] || ! /usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null; 
   exit 77
 fi
 clips="testdata/walk.bvh"
-for c in pybvh_test3_mixed_orders_fingers bandai_ds2_walk-turn-left_normal_001 cmu_12_01_walk_cgspeed; do
-  [ -f "../shared/mocap/$c.bvh" ] && clips="$clips ../shared/mocap/$c.bvh"
+for c in ../shared/mocap/*.bvh; do
+  [ -f "$c" ] && clips="$clips $c"
 done
 status=0
 for clip in $clips; do
