@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <ostream>
 #include <unordered_map>
 
@@ -24,18 +25,27 @@
 namespace keyfit::cli {
 namespace {
 
-// An ASF source's skeleton has axis frames, which BVH cannot hold: each joint's local rotation
-// goes to BVH as Zrotation Xrotation Yrotation (continuous by the Euler filter).
-int BakeAxesToBvh(const BakeArgs& args, const KeyFile& file, const std::vector<double>& times,
-                  double frame_time, std::ostream& out, std::ostream& err) {
+// Writes a motion whose rotations BVH cannot hold as they are (axis frames, quaternions) to
+// args.output (.bvh, else .csv): each joint's local rotation as Zrotation Xrotation Yrotation
+// (continuous by the Euler filter). `make` gives the rig and its values at `times`; `note` says
+// what was converted.
+int WriteAsEuler(const BakeArgs& args, const std::vector<double>& times, double frame_time,
+                 const std::function<Rig(std::vector<double>*)>& make, const char* note,
+                 std::ostream& out, std::ostream& err) {
   Skeleton skeleton;
   std::vector<double> values;
   try {
-    const Rig rig(file.source.skeleton, file.clip.infos);
-    const PoseArray poses = Bake(file.clip, times);
-    ToEulerSkeleton(rig, poses.values().data(), poses.frames(), poses.channels(), &skeleton,
-                    &values);
-    WriteBvh(args.output, skeleton, frame_time, values.data(), times.size(), {args.input});
+    std::vector<double> sampled;
+    const Rig rig = make(&sampled);
+    const std::size_t channels = times.empty() ? 0 : sampled.size() / times.size();
+    ToEulerSkeleton(rig, sampled.data(), times.size(), channels, &skeleton, &values);
+    if (HasExtension(args.output, ".bvh")) {
+      WriteBvh(args.output, skeleton, frame_time, values.data(), times.size(), {args.input});
+    } else {
+      std::vector<std::string> names;
+      for (const ChannelInfo& i : BvhChannelInfos(skeleton)) names.push_back(i.name);
+      WriteCsv(args.output, names, times, values.data(), {args.input});
+    }
   } catch (const InvalidArgument& e) {
     err << args.input << ": " << e.what() << "\n";
     return kExitBadInput;
@@ -47,9 +57,20 @@ int BakeAxesToBvh(const BakeArgs& args, const KeyFile& file, const std::vector<d
   for (const Joint& j : skeleton.joints) channels += j.channels.size();
   out << fmt::format("{}: {} frames x {} channels at {:g} fps\n", args.output, times.size(),
                      channels, 1.0 / frame_time);
-  out << "  note: the source's axis frames (ASF) are folded into each joint's rotation, written as "
-         "Zrotation Xrotation Yrotation\n";
+  out << "  note: " << note << ", written as Zrotation Xrotation Yrotation\n";
   return kExitOk;
+}
+
+// An ASF source's skeleton has axis frames, which BVH cannot hold.
+int BakeAxesToBvh(const BakeArgs& args, const KeyFile& file, const std::vector<double>& times,
+                  double frame_time, std::ostream& out, std::ostream& err) {
+  return WriteAsEuler(
+      args, times, frame_time,
+      [&](std::vector<double>* values) {
+        *values = Bake(file.clip, times).values();
+        return Rig(file.source.skeleton, file.clip.infos);
+      },
+      "the source's axis frames (ASF) are folded into each joint's rotation", out, err);
 }
 
 // An ASF/AMC fit back to AMC, with its ASF next to it (OUT.asf): the skeleton as the fit kept it.
@@ -128,35 +149,15 @@ int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   }
   std::vector<double> times(frames);
   for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
-  Skeleton skeleton;
-  std::vector<double> values;
-  try {
-    std::vector<ChannelInfo> infos;
-    const Skeleton q = SkeletonOf(gltf, &infos);
-    const Rig rig(q, infos);
-    const std::vector<double> sampled = SampleGltf(gltf, times);
-    ToEulerSkeleton(rig, sampled.data(), frames, infos.size(), &skeleton, &values);
-    if (HasExtension(args.output, ".bvh")) {
-      WriteBvh(args.output, skeleton, frame_time, values.data(), frames, {args.input});
-    } else {
-      const std::vector<ChannelInfo> euler = BvhChannelInfos(skeleton);
-      std::vector<std::string> names;
-      for (const ChannelInfo& i : euler) names.push_back(i.name);
-      WriteCsv(args.output, names, times, values.data(), {args.input});
-    }
-  } catch (const InvalidArgument& e) {
-    err << args.input << ": " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const IoError& e) {
-    err << e.what() << "\n";
-    return kExitWriteFailed;
-  }
-  std::size_t channels = 0;
-  for (const Joint& j : skeleton.joints) channels += j.channels.size();
-  out << fmt::format("{}: {} frames x {} channels at {:g} fps\n", args.output, frames, channels,
-                     1.0 / frame_time);
-  out << "  note: glTF rotations (quaternions) written as Zrotation Xrotation Yrotation\n";
-  return kExitOk;
+  return WriteAsEuler(
+      args, times, frame_time,
+      [&](std::vector<double>* values) {
+        std::vector<ChannelInfo> infos;
+        const Skeleton q = SkeletonOf(gltf, &infos);
+        *values = SampleGltf(gltf, times);
+        return Rig(q, infos);
+      },
+      "glTF rotations (quaternions)", out, err);
 }
 
 // Samples (a source, or keys baked at `times`) on `skeleton` as a dense glTF: a LINEAR key on
