@@ -71,7 +71,8 @@ class IMPORT_OT_keyfit(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         try:
-            obj = keyfit_import.import_keyfile(self.filepath, context)
+            obj = keyfit_import.import_keyfile(
+                self.filepath, context, warn=lambda m: self.report({"WARNING"}, m))
         except keyfit_import.KeyfitImportError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}

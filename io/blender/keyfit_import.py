@@ -254,9 +254,23 @@ def fill_fcurve(fc, bkeys, sign, offset, pre, post):
         mod.mode_after = modes.get(post, "NONE")
 
 
-def import_keyfile(path, context=None):
-    """Imports path; returns the armature object. Raises KeyfitImportError, leaving nothing."""
+def open_cycles(channels):
+    """The channels that cycle after their keys with different first and last values. keyfit's
+    cycle is its first value at each period boundary after the keys (t = last + k * period); Blender's
+    Cycles modifier evaluates a boundary at the last key, and nothing in Blender moves it (the
+    Cycles modifier must be first in the stack, and every later modifier sees the cycled time, so
+    it cannot tell a boundary from the last key itself). Those frames, and only those, differ."""
+    return [c["name"] for c in channels if c.get("post") == "cycle" and len(c["keys"]) > 1
+            and c["keys"][0]["v"] != c["keys"][-1]["v"]]
+
+
+def import_keyfile(path, context=None, warn=None):
+    """Imports path; returns the armature object. Raises KeyfitImportError, leaving nothing.
+    warn(message) hears what Blender will play differently (open cycles); default: stderr."""
     data = read_keyfile(path)
+    if warn is None:
+        def warn(message):
+            print(f"keyfit import: warning: {message}", file=sys.stderr)
     source = data["source"]
     joints = source["skeleton"]["joints"]
     frame_time = source["frame_time_s"]
@@ -336,6 +350,14 @@ def import_keyfile(path, context=None):
         obj["keyfit_source"] = source.get("file", "")
         # Channel name -> F-Curve (data path, index) and the map value = sign * (keyfit - offset).
         obj["keyfit_channels"] = json.dumps(mapping)
+        opened = open_cycles(data["channels"])
+        obj["keyfit_open_cycles"] = json.dumps(opened)
+        if opened:
+            shown = ", ".join(opened[:5]) + (f" and {len(opened) - 5} more" if len(opened) > 5 else "")
+            warn(f"{path}: {len(opened)} channel(s) cycle after their keys with different first and "
+                 f"last values ({shown}): at each period boundary Blender plays the last value, "
+                 f"keyfit the first (Blender's Cycles modifier cannot be told otherwise); every "
+                 f"other frame is exact")
     except Exception:
         bpy.data.objects.remove(obj)
         raise

@@ -9,8 +9,9 @@ evaluation, against forward kinematics of the baked BVH computed here.
 FRAMES_BEFORE: BAKED.bvh starts that many frames before the source (extrapolation before and,
 baked far enough, after). BAKED.csv (the same frames as a CSV of every channel): every F-Curve is
 also compared with its channel at every frame. One difference is known and allowed there: at an
-exact period boundary outside the keys, a `cycle` channel whose first and last values differ is
-its first value in keyfit and its last in Blender (the Cycles modifier's REPEAT).
+exact period boundary after the keys, a `cycle` channel whose first and last values differ is
+its first value in keyfit and its last in Blender (the Cycles modifier's REPEAT); the import must
+have warned of each such channel.
 """
 import csv
 import json
@@ -92,6 +93,7 @@ if len(args) > 3:
     mapping = json.loads(obj["keyfit_channels"])
     action = obj.animation_data.action
     boundaries = 0
+    boundary_channels = set()
     for c in data["channels"]:
         path, index, sign, offset = mapping[c["name"]]
         fc = action.fcurves.find(path, index=index)
@@ -104,15 +106,22 @@ if len(args) > 3:
             if abs(got - want) <= 1e-4 * max(1.0, abs(want)):
                 continue
             k = (t - first["t"]) / period
-            at_boundary = abs(k - round(k)) < 1e-6 and (k > 1 or k < 0)
-            cyclic = (k > 1 and c.get("post") == "cycle") or (k < 0 and c.get("pre") == "cycle")
-            if at_boundary and cyclic and first["v"] != last.get("v"):
+            # After the keys only: before them both give the first value at a boundary.
+            at_boundary = abs(k - round(k)) < 1e-6 and k > 1
+            if at_boundary and c.get("post") == "cycle" and first["v"] != last.get("v"):
                 boundaries += 1
+                boundary_channels.add(c["name"])
                 skip.add(round(t / ft))
                 continue
             channel_failures.append(f"{c['name']} at {t:.3g} s: Blender {got:.6g}, keyfit {want:.6g}")
+    warned = set(json.loads(obj["keyfit_open_cycles"]))
     print(f"blender: {len(data['channels'])} F-Curves x {len(rows)} frames against keyfit's "
-          f"channels: {len(channel_failures)} differ ({boundaries} at cycle boundaries, allowed)")
+          f"channels: {len(channel_failures)} differ ({boundaries} at cycle boundaries of "
+          f"{len(boundary_channels)} open cycles, all of them warned of: {sorted(warned)})")
+    if boundary_channels - warned:
+        channel_failures.append(f"not warned of: {sorted(boundary_channels - warned)}")
+    if not boundary_channels:
+        channel_failures.append("the synthetic file has no open cycle boundary on a frame")
     for f in channel_failures[:10]:
         print("FAIL " + f)
 

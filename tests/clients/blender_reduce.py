@@ -6,10 +6,13 @@ within the position tolerance. With a missing keyfit executable it must fail and
   blender -b --factory-startup -noaudio --python-exit-code 3 --python blender_reduce.py -- \
       SOURCE.bvh KEYFIT POSITION_TOLERANCE
 """
+import addon_utils
 import builtins
 import math
 import os
+import shutil
 import sys
+import tempfile
 
 import bpy
 import io_anim_bvh.import_bvh as import_bvh
@@ -30,6 +33,50 @@ original = {(fc.data_path, fc.array_index): [fc.evaluate(f) for f in range(first
             for fc in action.fcurves}
 keys_before = sum(len(fc.keyframe_points) for fc in action.fcurves)
 failures = []
+
+# The add-on's operator, as a user runs it, then Edit > Undo and Redo: undo must restore the
+# original action (every F-Curve at every frame), redo the reduced one.
+addons = tempfile.mkdtemp()
+shutil.copytree(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "io", "blender"),
+                os.path.join(addons, "keyfit_addon"))
+sys.path.insert(0, addons)
+addon_utils.enable("keyfit_addon", default_set=True)
+bpy.context.preferences.addons["keyfit_addon"].preferences.keyfit_path = keyfit
+for menu in (bpy.types.TOPBAR_MT_file_import, bpy.types.GRAPH_MT_key, bpy.types.DOPESHEET_MT_key):
+    if not any(f.__module__ == "keyfit_addon" for f in getattr(menu.draw, "_draw_funcs", [])):
+        failures.append(f"the add-on is not in {menu.__name__}")
+name = obj.name
+
+
+def curves():
+    act = bpy.data.objects[name].animation_data.action
+    return (sum(len(fc.keyframe_points) for fc in act.fcurves),
+            {(fc.data_path, fc.array_index): [fc.evaluate(f) for f in range(first, last + 1)]
+             for fc in act.fcurves})
+
+
+bpy.ops.ed.undo_push(message="imported")
+# undo=True: push the operator's undo step as a click in Blender's UI does (bpy.ops leaves it
+# out by default).
+result = bpy.ops.anim.keyfit_reduce("EXEC_DEFAULT", True, rotation_tolerance=0.5,
+                                    position_tolerance=position)
+reduced_keys, reduced = curves()
+bpy.ops.ed.undo()
+undone_keys, undone = curves()
+bpy.ops.ed.redo()
+redone_keys, redone = curves()
+bpy.ops.ed.undo()
+print(f"blender: operator {sorted(result)}: {keys_before} keys, {reduced_keys} reduced, "
+      f"{undone_keys} after undo, {redone_keys} after redo")
+if result != {"FINISHED"} or reduced_keys >= keys_before / 5:
+    failures.append(f"the operator: {sorted(result)}, {keys_before} -> {reduced_keys} keys")
+if undone_keys != keys_before or undone != original:
+    failures.append("undo did not restore the original action")
+if redone_keys != reduced_keys or redone != reduced:
+    failures.append("redo did not restore the reduced action")
+obj = bpy.data.objects[name]
+action = obj.animation_data.action
+
 try:
     keyfit_reduce.reduce_action(obj, "/nonexistent/keyfit")
     failures.append("a missing keyfit did not fail")
