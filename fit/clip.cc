@@ -3,10 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <utility>
 
 namespace keyfit {
+
+bool ChannelInfo::InGap(double t) const noexcept {
+  const auto it = std::upper_bound(gaps.begin(), gaps.end(), t,
+                                   [](double x, const Gap& g) { return x < g.from_s; });
+  return it != gaps.begin() && std::prev(it)->Holds(t);
+}
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();

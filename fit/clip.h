@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fit/channel.h"
@@ -40,11 +41,32 @@ inline int QuaternionComponent(Dof dof) noexcept {
                               : -1;
 }
 
+// A run of missing source samples (a marker out of sight): the times of its first and last
+// missing sample. Keys may bridge it; nothing inside it is measured, and a bake writes it back
+// as missing.
+struct Gap {
+  double from_s = 0, to_s = 0;
+  bool Holds(double t) const noexcept { return t >= from_s && t <= to_s; }
+};
+
 struct ChannelInfo {
+  ChannelInfo() = default;
+  ChannelInfo(std::string name_, std::string joint_, Dof dof_ = Dof::kOther, std::string unit_ = "",
+              std::vector<Gap> gaps_ = {})
+      : name(std::move(name_)),
+        joint(std::move(joint_)),
+        dof(dof_),
+        unit(std::move(unit_)),
+        gaps(std::move(gaps_)) {}
+
   std::string name;   // "JOINT.CHANNEL" for BVH channels, e.g. "Hips.Zrotation"
   std::string joint;  // the joint it belongs to ("" when unknown)
   Dof dof = Dof::kOther;
-  std::string unit;  // "deg" for angles, "units" (the file's length unit) otherwise
+  std::string unit;       // "deg" for angles, "units" (the file's length unit) otherwise
+  std::vector<Gap> gaps;  // of the source, in time order; set by FitClip, kept by the key file
+
+  // Whether t falls in one of the gaps (binary search).
+  bool InGap(double t) const noexcept;
 
   bool is_rotation() const noexcept { return IsRotation(dof); }
   // An angle in degrees: compared modulo 360 and held to the rotation tolerance. A rotation DOF,

@@ -24,6 +24,8 @@
 //     within tolerance. (detail/ceres_polish.cc)
 // With TangentMode::kLinear, steps 2-5 are instead a greedy placement of keys on samples joined by
 // straight lines (FitLinear).
+// Missing samples (NaN: gaps): a group with gaps is fitted on the samples it has, so keys bridge
+// its gaps, and its gaps are kept in the channels' infos.
 //  6. Check: evaluate each finished Channel at every sample (MeasureChannel); a group with a
 //     channel outside tolerance (which only rounding could cause) is fitted again with a key on
 //     every sample, which reproduces the samples exactly.
@@ -227,6 +229,54 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
   return out;
 }
 
+// Channels of one group must miss the same samples (the x, y, z of a marker do): a group whose
+// channels' gaps differ is split into one group per channel.
+std::vector<Group> SplitByGaps(const Samples& samples, std::vector<Group> groups) {
+  std::vector<Group> out;
+  for (Group& g : groups) {
+    bool same = true;
+    for (std::size_t f = 0; f < samples.frames() && same; ++f)
+      for (std::size_t c : g.channels)
+        same = same && std::isnan(samples.at(f, c)) == std::isnan(samples.at(f, g.channels[0]));
+    if (same) {
+      out.push_back(std::move(g));
+    } else {
+      for (std::size_t c : g.channels) out.push_back({{c}});
+    }
+  }
+  return out;
+}
+
+// A group with gaps, fitted on the frames it has (their times are then not uniform): keys may
+// bridge a gap. A group never seen gets one key of value 0 (the whole clip is its gap).
+std::vector<Channel> FitSeen(const Samples& samples, const std::vector<std::size_t>& channels,
+                             const FitOptions& options) {
+  Samples seen;
+  FitOptions sub = options;
+  sub.progress = nullptr;
+  sub.channel_tolerances.clear();
+  for (std::size_t c : channels) {
+    seen.infos.push_back(samples.infos[c]);
+    sub.channel_tolerances.push_back(options.ToleranceFor(samples, c));
+  }
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    if (std::isnan(samples.at(f, channels[0]))) continue;
+    seen.times_s.push_back(samples.times_s[f]);
+    for (std::size_t c : channels) seen.values.push_back(samples.at(f, c));
+  }
+  if (seen.frames() == 0) {
+    Keyframe key;
+    key.time_s = samples.times_s[0];
+    return std::vector<Channel>(channels.size(), Channel({key}));
+  }
+  std::vector<std::size_t> all(channels.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  const detail::ChannelCheck within = [&](std::size_t c, const Channel& channel) {
+    return MeasureChannel(channel, seen, c, sub.channel_tolerances[c]).within();
+  };
+  return detail::FitGroupChecked(seen, all, sub, within);
+}
+
 }  // namespace
 
 std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
@@ -273,14 +323,19 @@ Clip FitClip(const Samples& samples, const FitOptions& options) {
                           " channel tolerances for " + std::to_string(samples.channels()) +
                           " channels");
 
-  const std::vector<Group> groups = MakeGroups(samples, options.keys);
+  const bool gaps = samples.HasGaps();
+  const std::vector<Group> groups = gaps ? SplitByGaps(samples, MakeGroups(samples, options.keys))
+                                         : MakeGroups(samples, options.keys);
   std::vector<std::vector<Channel>> fitted(groups.size());
   std::atomic<std::size_t> done{0};
   const detail::ChannelCheck within = [&](std::size_t c, const Channel& channel) {
     return MeasureChannel(channel, samples, c, options.ToleranceFor(samples, c)).within();
   };
   auto fit_one = [&](std::size_t gi) {
-    fitted[gi] = detail::FitGroupChecked(samples, groups[gi].channels, options, within);
+    const std::vector<std::size_t>& channels = groups[gi].channels;
+    fitted[gi] = gaps && samples.Missing(channels[0]) > 0
+                     ? FitSeen(samples, channels, options)
+                     : detail::FitGroupChecked(samples, channels, options, within);
     if (options.progress) options.progress(++done, groups.size());
   };
   const int threads =
@@ -294,6 +349,8 @@ Clip FitClip(const Samples& samples, const FitOptions& options) {
 
   Clip clip;
   clip.infos = samples.infos;
+  if (gaps)
+    for (std::size_t c = 0; c < samples.channels(); ++c) clip.infos[c].gaps = samples.Gaps(c);
   clip.channels.resize(samples.channels());
   for (std::size_t gi = 0; gi < groups.size(); ++gi)
     for (std::size_t k = 0; k < groups[gi].channels.size(); ++k)

@@ -86,12 +86,17 @@ std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, dou
 }
 
 std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol) {
-  std::vector<double> y = samples.ChannelValues(c);
+  std::vector<double> y, t;  // the samples the channel has (a missing one, NaN, bounds nothing)
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    if (std::isnan(samples.at(f, c))) continue;
+    y.push_back(samples.at(f, c));
+    t.push_back(samples.times_s[f]);
+  }
   if (samples.infos[c].is_angle()) y = UnwrapDegrees(y);
   if (y.empty()) return 0;
   const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
   if (*hi - *lo <= 2 * tol) return 1;
-  return LowerBoundSpans(samples.times_s.data(), y.data(), y.size(), tol);
+  return LowerBoundSpans(t.data(), y.data(), y.size(), tol);
 }
 
 }  // namespace keyfit

@@ -18,8 +18,8 @@ namespace keyfit {
 // The fewest spans for samples (t[i], y[i]), i < n, each within tol. n >= 1, t increasing.
 std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, double tol);
 
-// The same for channel c of `samples` (an angle unwrapped first), 1 when every sample lies in a
-// band of 2 tol (one flat key).
+// The same for channel c of `samples` (an angle unwrapped first; missing samples left out), 1
+// when every sample lies in a band of 2 tol (one flat key), 0 when it has none.
 std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol);
 
 }  // namespace keyfit

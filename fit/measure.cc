@@ -85,7 +85,6 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
   const ChannelInfo& info = samples.infos[c];
   ChannelReport r;
   r.name = info.name;
-  r.samples = samples.frames();
   r.keys = channel.size();
   r.spans = channel.size() > 1 ? channel.size() - 1 : 1;
   r.tolerance = tolerance;
@@ -94,8 +93,13 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
   double sum_sq = 0;
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     const double t = samples.times_s[f];
-    const double fitted = channel.Evaluate(t, cursor);
     const double sample = samples.at(f, c);
+    if (std::isnan(sample)) {  // missing: never measured
+      ++r.missing;
+      continue;
+    }
+    ++r.samples;
+    const double fitted = channel.Evaluate(t, cursor);
     const double e =
         std::fabs(r.rotation ? RotationDifferenceDeg(fitted, sample) : fitted - sample);
     if (!(e <= r.max_error)) {  // NaN counts as the worst
@@ -104,7 +108,7 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
     }
     sum_sq += e * e;
   }
-  r.rms_error = samples.frames() ? std::sqrt(sum_sq / static_cast<double>(samples.frames())) : 0;
+  r.rms_error = r.samples ? std::sqrt(sum_sq / static_cast<double>(r.samples)) : 0;
   return r;
 }
 

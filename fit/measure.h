@@ -16,7 +16,8 @@ namespace keyfit {
 
 struct ChannelReport {
   std::string name;
-  std::size_t samples = 0;
+  std::size_t samples = 0;  // measured: the source's samples less the missing ones
+  std::size_t missing = 0;  // samples missing from the source (gaps), not measured
   std::size_t keys = 0;
   double max_error = 0;         // in the channel's unit (angles modulo 360 degrees); inf for NaN
   double max_error_time_s = 0;  // time of the worst sample
@@ -78,7 +79,8 @@ double RotationDifferenceDeg(double fitted, double sample) noexcept;
 
 // Evaluates `channel` at times_s[f] for every frame f of `samples` and compares with the sample
 // of channel `c`: the largest and RMS error, and when the largest happened. Fills name, samples,
-// keys, the errors, `tolerance` and `rotation` (from samples.infos[c]).
+// keys, the errors, `tolerance` and `rotation` (from samples.infos[c]). A missing sample (NaN) is
+// counted in `missing` and not measured.
 ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
                              double tolerance);
 

@@ -14,6 +14,30 @@ std::vector<double> Samples::ChannelValues(std::size_t channel) const {
   return out;
 }
 
+bool Samples::HasGaps() const noexcept {
+  for (double v : values)
+    if (std::isnan(v)) return true;
+  return false;
+}
+
+std::size_t Samples::Missing(std::size_t channel) const noexcept {
+  std::size_t missing = 0;
+  for (std::size_t f = 0; f < frames(); ++f) missing += std::isnan(at(f, channel)) ? 1 : 0;
+  return missing;
+}
+
+std::vector<Gap> Samples::Gaps(std::size_t channel) const {
+  std::vector<Gap> gaps;
+  for (std::size_t f = 0; f < frames(); ++f) {
+    if (!std::isnan(at(f, channel))) continue;
+    if (f > 0 && std::isnan(at(f - 1, channel)))
+      gaps.back().to_s = times_s[f];
+    else
+      gaps.push_back({times_s[f], times_s[f]});
+  }
+  return gaps;
+}
+
 void Samples::Validate() const {
   if (frames() == 0) throw InvalidArgument("no frames to fit");
   if (channels() == 0) throw InvalidArgument("no channels to fit");
@@ -27,9 +51,9 @@ void Samples::Validate() const {
                             ": sample times must be finite and increase strictly");
   }
   for (std::size_t i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i]))
+    if (std::isinf(values[i]))
       throw InvalidArgument("frame " + std::to_string(i / channels()) + ", channel '" +
-                            infos[i % channels()].name + "': the sample is not a finite number");
+                            infos[i % channels()].name + "': the sample is infinite");
   }
   if (!std::isfinite(frame_time_s) || frame_time_s < 0)
     throw InvalidArgument("the frame time must be a finite number of seconds, 0 or more");

@@ -14,6 +14,7 @@ struct Samples {
   std::vector<double> times_s;  // one per frame
   double frame_time_s = 0;      // the uniform step, as the source gave it; 0 when not uniform
   std::vector<double> values;   // frame-major: values[frame * channels() + channel]
+                                // NaN: a missing sample (a gap, e.g. a marker out of sight)
 
   std::size_t frames() const noexcept { return times_s.size(); }
   std::size_t channels() const noexcept { return infos.size(); }
@@ -22,12 +23,16 @@ struct Samples {
   }
   // The samples of one channel, in frame order.
   std::vector<double> ChannelValues(std::size_t channel) const;
+  // Whether any sample is missing (NaN); the missing samples of one channel; its runs of them.
+  bool HasGaps() const noexcept;
+  std::size_t Missing(std::size_t channel) const noexcept;
+  std::vector<Gap> Gaps(std::size_t channel) const;
 
   // The rules, checked in this order; throws InvalidArgument naming the frame and channel:
   //  1. at least one frame and one channel;
   //  2. values holds frames() x channels() numbers;
   //  3. times are finite and increase strictly;
-  //  4. every value is finite;
+  //  4. every value is finite or NaN (missing), not infinite;
   //  5. frame_time_s is finite and not negative.
   void Validate() const;
 };

@@ -118,6 +118,7 @@ double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
     const bool rotation = samples.infos[c].unit == "deg";
     const double tol = rotation ? rotation_tol : position_tol;
     for (std::size_t f = 0; f < samples.frames(); ++f) {
+      if (std::isnan(samples.at(f, c))) continue;  // missing: not measured
       double e = clip.channels[c].Evaluate(samples.times_s[f]) - samples.at(f, c);
       if (rotation) e = e - 360.0 * std::round(e / 360.0);
       const double r = std::fabs(e) / tol;

@@ -83,7 +83,8 @@ Samples MakeClip(const std::vector<std::string>& names,
                  double frame_time_s);
 
 // The largest |error| / tolerance over every sample, computed here by plain evaluation: an
-// independent check of the fitter's promise. Rotations compare modulo 360.
+// independent check of the fitter's promise. Rotations compare modulo 360; a missing sample
+// (NaN) is skipped.
 double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
                   double position_tol);
 

@@ -55,9 +55,9 @@ TEST(FitterTest, RejectsEmptyInputAndBadOptions) {
 
 TEST(FitterTest, RejectsSamplesItCannotFitNamingFrameAndChannel) {
   Samples s = MakeClip({"a", "b"}, {{0, 1, 2}, {0, 1, 2}}, {0, 0.1, 0.2}, 0.1);
-  s.values[3] = NAN;  // frame 1, channel b
-  ExpectThrowsWithMessage<InvalidArgument>(
-      [&] { FitClip(s, Options()); }, "frame 1, channel 'b': the sample is not a finite number");
+  s.values[3] = INFINITY;  // frame 1, channel b (NaN would be a missing sample)
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(s, Options()); },
+                                           "frame 1, channel 'b': the sample is infinite");
   const Samples back = MakeClip({"a"}, {{0, 1, 2}}, {0, 0.2, 0.1}, 0);
   ExpectThrowsWithMessage<InvalidArgument>(
       [&] { FitClip(back, Options()); },
@@ -459,6 +459,53 @@ TEST(FitterTest, OptionalPassesKeepThePromise) {
       EXPECT_LE(WorstRatio(FitClip(s, o), s, 0.5, 0.1), 1.0);
     }
   }
+}
+
+// --- gaps (missing samples) -----------------------------------------------------------------
+
+// A marker out of sight for 50 frames: fitted around the gap (keys bridge it), every seen sample
+// within tolerance, the gap kept in the channels' infos, and nothing measured inside it. Its
+// x, y, z share key times per joint; a channel beside it without gaps is fitted as before.
+TEST(FitterTest, AMarkerHiddenFor50FramesIsFittedAroundTheGap) {
+  std::mt19937_64 rng(13);
+  const auto t = UniformTimes(300, 1.0 / 100);
+  std::vector<std::vector<double>> v;
+  for (int c = 0; c < 4; ++c) v.push_back(SmoothSignal(t, rng, 200, 1.5));
+  Samples s = MakeClip({"M.x", "M.y", "M.z", "other"}, v, t, 1.0 / 100);
+  for (int c = 0; c < 3; ++c) s.infos[c].joint = "M";
+  for (std::size_t f = 120; f < 170; ++f)
+    for (int c = 0; c < 3; ++c) s.values[f * 4 + c] = NAN;
+  for (const KeyMode mode : {KeyMode::kPerChannel, KeyMode::kPerJoint}) {
+    FitOptions o = Options();
+    o.keys = mode;
+    const Clip clip = FitClip(s, o);
+    EXPECT_LE(WorstRatio(clip, s, 0.5, 0.1), 1.0);
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_EQ(clip.infos[c].gaps.size(), 1u);
+      EXPECT_EQ(clip.infos[c].gaps[0].from_s, t[120]);
+      EXPECT_EQ(clip.infos[c].gaps[0].to_s, t[169]);
+      EXPECT_TRUE(clip.infos[c].InGap(t[140]));
+      EXPECT_FALSE(clip.infos[c].InGap(t[119]));
+      EXPECT_FALSE(clip.infos[c].InGap(t[170]));
+      // No key inside the gap: nothing there to place one on.
+      for (const Keyframe& k : clip.channels[c].keys())
+        EXPECT_FALSE(k.time_s > t[119] && k.time_s < t[170]) << k.time_s;
+      const ChannelReport r = MeasureChannel(clip.channels[c], s, c, 0.1);
+      EXPECT_EQ(r.missing, 50u);
+      EXPECT_EQ(r.samples, 250u);
+      EXPECT_TRUE(r.within());
+    }
+    EXPECT_TRUE(clip.infos[3].gaps.empty());
+    if (mode == KeyMode::kPerJoint)
+      for (int c = 1; c < 3; ++c) EXPECT_EQ(clip.channels[c].size(), clip.channels[0].size());
+  }
+  // A channel never seen: one key, the whole clip its gap.
+  Samples unseen = MakeClip({"a", "b"}, {{NAN, NAN, NAN}, {1, 2, 3}}, {0, 0.1, 0.2}, 0.1);
+  const Clip u = FitClip(unseen, Options());
+  EXPECT_EQ(u.channels[0].size(), 1u);
+  ASSERT_EQ(u.infos[0].gaps.size(), 1u);
+  EXPECT_EQ(u.infos[0].gaps[0].to_s, 0.2);
+  EXPECT_EQ(MeasureChannel(u.channels[0], unseen, 0, 0.1).samples, 0u);
 }
 
 }  // namespace

@@ -40,13 +40,16 @@ TEST(MeasureTest, AnglesCompareModulo360AndOtherChannelsDoNot) {
   EXPECT_EQ(RotationDifferenceDeg(10, 350), 20);
 }
 
-TEST(MeasureTest, ANotANumberIsTheWorstError) {
-  Samples s = testing::MakeClip({"a"}, {{0, 1, 2}}, {0, 1, 2}, 1);
-  s.values[1] = NAN;
-  const ChannelReport r = MeasureChannel(Constant(0), s, 0, 1e9);
-  EXPECT_EQ(r.max_error, INFINITY);
-  EXPECT_EQ(r.max_error_time_s, 1);
-  EXPECT_FALSE(r.within());
+TEST(MeasureTest, AMissingSampleIsCountedAndNeverMeasured) {
+  Samples s = testing::MakeClip({"a"}, {{0, 5, 2}}, {0, 1, 2}, 1);
+  s.values[1] = NAN;  // the 5 is out of sight
+  const ChannelReport r = MeasureChannel(Constant(0), s, 0, 2);
+  EXPECT_EQ(r.samples, 2u);
+  EXPECT_EQ(r.missing, 1u);
+  EXPECT_EQ(r.max_error, 2);
+  EXPECT_EQ(r.max_error_time_s, 2);
+  EXPECT_DOUBLE_EQ(r.rms_error, std::sqrt(2.0));
+  EXPECT_TRUE(r.within());
 }
 
 TEST(MeasureTest, FitMatchesChannelsByNameAndNamesAMissingOne) {
