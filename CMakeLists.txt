@@ -70,6 +70,7 @@ add_library(keyfit_io STATIC
   io/asf.cc
   io/atomic_file.cc
   io/bvh.cc
+  io/c3d.cc
   io/csv.cc
   io/gltf.cc
   io/gltf_fit.cc

@@ -15,6 +15,7 @@
 #include "io/asf.h"
 #include "io/atomic_file.h"
 #include "io/bvh.h"
+#include "io/c3d.h"
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/gltf.h"
@@ -202,13 +203,15 @@ int WriteDenseGltf(const BakeArgs& args, const Skeleton& skeleton, const Samples
 
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   CLI::App* cmd = app.add_subcommand(
-      "bake", "Evaluate a keyframe file into samples: BVH (with the source's skeleton) or CSV");
+      "bake",
+      "Evaluate a keyframe file into samples: BVH (with the source's skeleton), CSV or C3D");
   cmd->add_option("KEYS", args->input,
                   "The keyframe file (.json), or a glTF (.glb, .gltf); or a BVH, to write it as a "
                   "dense glTF")
       ->required();
   cmd->add_option("-o,--output", args->output,
-                  "OUT.bvh, OUT.csv, OUT.amc, or OUT.glb / OUT.gltf (a LINEAR key on every frame)")
+                  "OUT.bvh, OUT.csv, OUT.amc, OUT.c3d (points LABEL.x/.y/.z, float), or OUT.glb / "
+                  "OUT.gltf (a LINEAR key on every frame)")
       ->required();
   auto* ft = cmd->add_option("--frame-time", args->frame_time_s,
                              "Seconds between frames (default: the source's)")
@@ -240,9 +243,10 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   }
   const bool to_bvh = HasExtension(args.output, ".bvh");
   const bool to_amc = HasExtension(args.output, ".amc");
-  if (!to_bvh && !to_amc && !to_gltf && !HasExtension(args.output, ".csv")) {
+  const bool to_c3d = HasExtension(args.output, ".c3d");
+  if (!to_bvh && !to_amc && !to_gltf && !to_c3d && !HasExtension(args.output, ".csv")) {
     err << "keyfit bake: -o " << args.output
-        << ": the output must end in .bvh, .amc, .csv, .glb or .gltf\n";
+        << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
     return kExitUsage;
   }
   if (IsGltfPath(args.input)) {
@@ -347,14 +351,46 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
     for (std::size_t c = 0; c < file.clip.size(); ++c) order.push_back(c);
   }
 
-  // Bake at the times, then lay the values out in the output's channel order.
+  // Bake at the times, then lay the values out in the output's channel order; the source's gaps
+  // are missing again (NaN: an empty CSV cell, a C3D residual of -1).
   const PoseArray poses = Bake(file.clip, times);
   std::vector<double> values(times.size() * order.size());
+  std::size_t missing = 0;
   for (std::size_t f = 0; f < times.size(); ++f)
-    for (std::size_t c = 0; c < order.size(); ++c)
-      values[f * order.size() + c] = poses.at(f, order[c]);
+    for (std::size_t c = 0; c < order.size(); ++c) {
+      const ChannelInfo& info = file.clip.infos[order[c]];
+      const bool gap = !info.gaps.empty() && info.InGap(times[f]);
+      missing += gap;
+      values[f * order.size() + c] = gap ? std::nan("") : poses.at(f, order[c]);
+    }
   try {
-    if (to_bvh) {
+    if (to_c3d) {
+      std::vector<std::string> names;
+      for (std::size_t c : order) names.push_back(file.clip.infos[c].name);
+      std::vector<std::string> labels;
+      try {
+        labels = C3dLabels(names);
+      } catch (const InvalidArgument& e) {
+        err << "keyfit bake: " << args.input << ": " << e.what() << "\n";
+        return kExitUsage;
+      }
+      const double first = times.empty() ? 0 : times[0] / frame_time;
+      if (!(frame_time > 0) || times.empty() || !(first > -0.5) ||
+          std::fabs(first - std::round(first)) > 1e-6) {
+        err << "keyfit bake: " << args.input
+            << ": C3D frames are numbered from 1 at a uniform rate: the first frame's time must "
+               "be a whole number of frames, 0 or more (--start)\n";
+        return kExitUsage;
+      }
+      try {
+        WriteC3d(args.output, labels, src.length_unit.empty() ? "mm" : src.length_unit,
+                 1.0 / frame_time, static_cast<std::size_t>(std::llround(first)) + 1, times.size(),
+                 values.data(), {args.input});
+      } catch (const InvalidArgument& e) {
+        err << "keyfit bake: " << args.output << ": " << e.what() << "\n";
+        return kExitUsage;
+      }
+    } else if (to_bvh) {
       WriteBvh(args.output, src.skeleton, frame_time, values.data(), times.size(), {args.input});
     } else {
       std::vector<std::string> names;
@@ -369,6 +405,8 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
   if (frame_time > 0 && (resample || src.frame_time_s > 0))
     out << fmt::format(" at {:g} fps", 1.0 / frame_time);
   out << "\n";
+  if (missing > 0)
+    out << fmt::format("  note: {} samples in the source's gaps written as missing\n", missing);
   if (!src.euler_filtered_joints.empty()) {
     std::string joints;
     for (const std::string& j : src.euler_filtered_joints)

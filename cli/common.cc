@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <set>
 
 #include "fit/error.h"
 #include "fit/lower_bound.h"
@@ -82,7 +83,12 @@ bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note) {
   if (IsGltfPath(path)) return ReadGltfSamples(path, frame_time_s);
-  if (!HasExtension(path, ".amc")) return ReadSampled(path, frame_time_s);
+  if (!HasExtension(path, ".amc")) {
+    SampledFile file = ReadSampled(path, frame_time_s);
+    if (note)
+      for (const std::string& n : file.notes) *note += (note->empty() ? "" : "; ") + n;
+    return file;
+  }
   if (asf.empty())
     throw UsageError(
         "an AMC needs its ASF: give it before the AMC (keyfit fit subject.asf "
@@ -165,6 +171,27 @@ void PrintNotes(std::ostream& out, const FileReport& f) {
         f.report.TotalSpans(), b,
         static_cast<double>(f.report.TotalSpans()) / static_cast<double>(b),
         f.report.bound_seconds);
+  std::size_t missing = 0, gapped = 0;
+  for (const ChannelReport& c : f.report.channels) missing += c.missing, gapped += c.missing > 0;
+  if (missing > 0) {
+    // Per marker (a joint's channels miss the same samples), the most first.
+    std::vector<std::pair<std::size_t, std::string>> by;
+    std::set<std::string> joints;
+    for (const ChannelReport& c : f.report.channels) {
+      const std::string joint = c.name.substr(0, c.name.rfind('.'));
+      if (c.missing > 0 && joints.insert(joint).second) by.emplace_back(c.missing, joint);
+    }
+    std::stable_sort(by.begin(), by.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::string list;
+    for (std::size_t i = 0; i < by.size() && i < 5; ++i)
+      list += fmt::format("{}{} {}", i ? ", " : "", by[i].second, by[i].first);
+    if (by.size() > 5) list += fmt::format(" and {} more", by.size() - 5);
+    out << fmt::format(
+        "  gaps: {} samples missing in {} channels, never measured (keys bridge "
+        "them); missing per marker: {}\n",
+        missing, gapped, list);
+  }
   if (f.length_unit.empty() && f.position_note != "given")
     out << "  note: length unit " << f.unit_reason << "; position tolerance " << f.position_note
         << "\n";
@@ -228,8 +255,12 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                           {"spans", c.spans},
                           {"within", c.within()}});
       if (c.lower_bound_spans > 0) channels.back()["lower_bound_spans"] = c.lower_bound_spans;
+      if (c.missing > 0) channels.back()["missing"] = c.missing;
     }
+    std::size_t missing = 0;
+    for (const ChannelReport& c : r.channels) missing += c.missing;
     json totals = {{"channels", r.channels.size()},
+                   {"missing_samples", missing},
                    {"frames", r.frames},
                    {"duration_s", r.duration_s},
                    {"samples", r.TotalSamples()},

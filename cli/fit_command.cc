@@ -278,9 +278,22 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
         clip = std::move(fit.clip);
         tolerances = std::move(fit.channel_tolerances);
       } else {
-        clip = FitClip(prepared.samples, options);
         for (const ChannelInfo& info : prepared.samples.infos)
           tolerances.push_back(prepared.tolerance.For(info));
+        FitOptions o = options;
+        if (file.format == SampleFormat::kC3d) {
+          // Room for C3D's float32, so that a bake back to C3D stays within tolerance too: half
+          // a float's step at the channel's largest value.
+          o.channel_tolerances = tolerances;
+          for (std::size_t c = 0; c < tolerances.size(); ++c) {
+            double largest = 0;
+            for (std::size_t f = 0; f < prepared.samples.frames(); ++f)
+              if (const double v = std::fabs(prepared.samples.at(f, c)); v > largest) largest = v;
+            o.channel_tolerances[c] =
+                std::max(0.5 * tolerances[c], tolerances[c] - largest * 0x1p-24 * 1.01);
+          }
+        }
+        clip = FitClip(prepared.samples, o);
       }
     } catch (const UsageError& e) {
       progress.Clear();

@@ -95,10 +95,12 @@ function summary() {
 function prepare(c) {
   if (!c.S) { c.S = floats(c.samples); c.E = floats(c.error); }
 }
-// [pixel x, min, max] of v over the samples i0..i1 that fall in each pixel column.
+// [pixel x, min, max] of v over the samples i0..i1 that fall in each pixel column; a missing
+// sample (NaN: a gap) is left out.
 function columns(v, i0, i1, x) {
   const out = [];
   for (let i = i0; i <= i1; i++) {
+    if (v[i] !== v[i]) continue;
     const px = Math.round(x(T[i]));
     const last = out[out.length - 1];
     if (last && last[0] === px) { last[1] = Math.min(last[1], v[i]); last[2] = Math.max(last[2], v[i]); }
@@ -127,7 +129,9 @@ function draw(card) {
     const x = (t) => L + (t - view.t0) / (view.t1 - view.t0) * (w - L - R);
     let lo = Infinity, hi = -Infinity;
     if (kind === "plot") {
-      for (let i = i0; i <= i1; i++) { lo = Math.min(lo, c.S[i] - c.tol); hi = Math.max(hi, c.S[i] + c.tol); }
+      for (let i = i0; i <= i1; i++) {
+        if (c.S[i] === c.S[i]) { lo = Math.min(lo, c.S[i] - c.tol); hi = Math.max(hi, c.S[i] + c.tol); }
+      }
     } else { lo = -1.2 * Math.max(c.tol, c.max); hi = -lo; }
     if (!(hi > lo)) { lo -= 1; hi += 1; }
     const y = (v) => top + (hi - v) / (hi - lo) * (h - top - bottom);

@@ -19,6 +19,7 @@ const char* FormatName(SampleFormat f) {
   return f == SampleFormat::kBvh    ? "BVH"
          : f == SampleFormat::kAmc  ? "ASF/AMC"
          : f == SampleFormat::kGltf ? "glTF"
+         : f == SampleFormat::kC3d  ? "C3D"
                                     : "CSV";
 }
 
@@ -63,6 +64,17 @@ void PrintSampled(std::ostream& out, const SampledFile& file) {
   out << fmt::format("channels: {} ({} rotation, {} other)\n", s.channels(), rotations,
                      s.channels() - rotations);
   out << fmt::format("frames: {}\n", s.frames());
+  if (!file.length_unit.empty()) out << "length unit: " << file.length_unit << " (the file's)\n";
+  if (s.HasGaps()) {
+    std::size_t missing = 0, channels = 0;
+    for (std::size_t c = 0; c < s.channels(); ++c) {
+      const std::size_t m = s.Missing(c);
+      missing += m;
+      channels += m > 0;
+    }
+    out << fmt::format("missing samples: {} in {} channels (gaps: fitted around, never measured)\n",
+                       missing, channels);
+  }
   out << "frame time: " << Rate(s.frame_time_s) << "\n";
   if (s.frames() > 0)
     out << fmt::format("time: {:g} to {:g} s ({:g} s)\n", s.times_s.front(), s.times_s.back(),

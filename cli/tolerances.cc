@@ -86,6 +86,9 @@ PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, boo
   if (!args.skeleton.empty() && file.format != SampleFormat::kAmc)
     p.skeleton = HasExtension(args.skeleton, ".asf") ? ReadAsf(args.skeleton).skeleton
                                                      : ReadBvh(args.skeleton).skeleton;
+  if (!p.skeleton.empty() && p.samples.HasGaps())
+    throw UsageError(file.path + ": missing samples (empty cells) in a motion with a skeleton: " +
+                     "joints are measured at every frame, so every sample is needed");
   if (!p.skeleton.empty()) {
     try {
       p.rig.emplace(p.skeleton, p.samples.infos);
@@ -100,6 +103,9 @@ PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, boo
     ParseLengthUnit(args.units, &p.unit);
     p.unit_given = true;
     p.unit_reason = "given (--units " + args.units + ")";
+  } else if (!file.length_unit.empty()) {
+    ParseLengthUnit(file.length_unit, &p.unit);
+    p.unit_reason = "from the file (" + file.length_unit + ")";
   } else if (!p.skeleton.empty()) {
     const UnitGuess g = InferLengthUnit(p.skeleton);
     p.unit = g.unit;

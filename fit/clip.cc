@@ -206,12 +206,24 @@ Clip ToKeyframes(const PoseArray& poses, const std::vector<ChannelInfo>& infos) 
   clip.infos = infos;
   clip.channels.reserve(poses.channels());
   for (std::size_t c = 0; c < poses.channels(); ++c) {
-    std::vector<Keyframe> keys(poses.frames());
+    std::vector<Keyframe> keys;
+    keys.reserve(poses.frames());
     for (std::size_t f = 0; f < poses.frames(); ++f) {
-      keys[f].time_s = poses.FrameTime(f);
-      keys[f].value = poses.at(f, c);
-      keys[f].in_rule = keys[f].out_rule = TangentRule::kLinear;
+      const double v = poses.at(f, c);
+      if (std::isnan(v)) {  // missing: part of a gap
+        std::vector<Gap>& gaps = clip.infos[c].gaps;
+        if (f > 0 && std::isnan(poses.at(f - 1, c)))
+          gaps.back().to_s = poses.FrameTime(f);
+        else
+          gaps.push_back({poses.FrameTime(f), poses.FrameTime(f)});
+        continue;
+      }
+      Keyframe& k = keys.emplace_back();
+      k.time_s = poses.FrameTime(f);
+      k.value = v;
+      k.in_rule = k.out_rule = TangentRule::kLinear;
     }
+    if (keys.empty()) keys.emplace_back().time_s = poses.frames() ? poses.FrameTime(0) : 0.0;
     clip.channels.emplace_back(std::move(keys));
   }
   return clip;

@@ -184,8 +184,9 @@ PoseArray Bake(const Clip& clip, double frame_time_s, std::size_t frame_count,
 // Evaluates the clip at the given times (increasing; uniform or not).
 PoseArray Bake(const Clip& clip, std::vector<double> times_s);
 
-// The lossless way back from poses to channels: a key on every frame, linear in between.
-// (The compact way is the fitter's.)
+// The lossless way back from poses to channels: a key on every frame, linear in between; a
+// missing value (NaN) gets no key and joins the channel's gaps (a channel with none: one key of
+// 0). (The compact way is the fitter's.)
 Clip ToKeyframes(const PoseArray& poses, const std::vector<ChannelInfo>& infos);
 
 }  // namespace keyfit

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <unordered_set>
 
 #include "io/atomic_file.h"
@@ -172,6 +173,10 @@ SampledFile ParseCsv(std::string_view text, const std::string& path, double fram
     double t = static_cast<double>(frame) * frame_time_s;
     for (std::size_t c = 0; c < row.size(); ++c) {
       double v;
+      if (row[c].text.empty() && static_cast<int>(c) != time_col) {
+        clip.values.push_back(std::numeric_limits<double>::quiet_NaN());  // missing: a gap
+        continue;
+      }
       if (!detail::ParseDouble(row[c].text, &v))
         throw ParseError(path, line_no, row[c].column,
                          "'" + row[c].text.substr(0, 64) + "' is not a finite number");
@@ -215,7 +220,8 @@ std::string FormatCsv(const std::vector<std::string>& names, const std::vector<d
     detail::AppendShortest(out, times_s[f]);
     for (std::size_t c = 0; c < channels; ++c) {
       out += ',';
-      detail::AppendShortest(out, values[f * channels + c]);
+      const double v = values[f * channels + c];
+      if (!std::isnan(v)) detail::AppendShortest(out, v);  // missing: an empty cell
     }
     out += '\n';
   }

@@ -15,11 +15,13 @@ namespace keyfit {
 ChannelInfo CsvChannelInfo(std::string name);
 
 // A column named "time" (any case) gives the sample times; without one, frame_time_s (> 0) must
-// be given. Comma separators, quoted or bare names, CRLF or LF. Throws ParseError / IoError.
+// be given. Comma separators, quoted or bare names, CRLF or LF. An empty cell is a missing
+// sample (NaN: a gap). Throws ParseError / IoError.
 SampledFile ReadCsv(const std::string& path, double frame_time_s = 0);
 SampledFile ParseCsv(std::string_view text, const std::string& path, double frame_time_s = 0);
 
-// A "time" column first, then one column per channel; numbers in shortest round-trip form.
+// A "time" column first, then one column per channel; numbers in shortest round-trip form, a
+// missing sample (NaN) as an empty cell.
 std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,
                       const double* values);
 void WriteCsv(const std::string& path, const std::vector<std::string>& names,

@@ -19,6 +19,7 @@ std::string_view FormatName(SampleFormat f) {
   return f == SampleFormat::kBvh    ? "bvh"
          : f == SampleFormat::kAmc  ? "amc"
          : f == SampleFormat::kGltf ? "gltf"
+         : f == SampleFormat::kC3d  ? "c3d"
                                     : "csv";
 }
 
@@ -188,6 +189,11 @@ std::string FormatKeyFile(const KeyFile& file) {
     head["unit"] = info.unit;
     head["pre"] = std::string(ToString(ch.pre()));
     head["post"] = std::string(ToString(ch.post()));
+    if (!info.gaps.empty()) {
+      json gaps = json::array();
+      for (const Gap& g : info.gaps) gaps.push_back({g.from_s, g.to_s});
+      head["gaps"] = gaps;
+    }
     std::string h = head.dump();
     h.pop_back();  // reopen the object to append the keys
     out += c ? ",\n    " : "\n    ";
@@ -279,11 +285,12 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   SourceInfo& s = file.source;
   s.file = r.String(src, "file", "source");
   const std::string format = r.String(src, "format", "source");
-  if (format != "bvh" && format != "csv" && format != "amc")
-    r.Fail("source.format", "expected \"bvh\", \"csv\" or \"amc\"");
+  if (format != "bvh" && format != "csv" && format != "amc" && format != "c3d")
+    r.Fail("source.format", "expected \"bvh\", \"csv\", \"amc\" or \"c3d\"");
   s.format = format == "bvh"    ? SampleFormat::kBvh
              : format == "amc"  ? SampleFormat::kAmc
              : format == "gltf" ? SampleFormat::kGltf
+             : format == "c3d"  ? SampleFormat::kC3d
                                 : SampleFormat::kCsv;
   s.frame_time_s = r.Number(src, "frame_time_s", "source");
   if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");
@@ -339,6 +346,21 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
       r.Fail(w + ".pre", "unknown extrapolation " + o["pre"].dump());
     if (o.contains("post") && !ParseExtrapolation(r.String(o, "post", w), &post))
       r.Fail(w + ".post", "unknown extrapolation " + o["post"].dump());
+    if (o.contains("gaps")) {
+      const json& gaps = o["gaps"];
+      if (!gaps.is_array()) r.Fail(w + ".gaps", "expected an array of [from, to] times");
+      for (std::size_t g = 0; g < gaps.size(); ++g) {
+        const std::string gw = Reader::Index(w + ".gaps", g);
+        const json& pair = gaps[g];
+        if (!pair.is_array() || pair.size() != 2 || !pair[0].is_number() || !pair[1].is_number())
+          r.Fail(gw, "expected [from, to]: two times in seconds");
+        const Gap gap{pair[0].get<double>(), pair[1].get<double>()};
+        if (!std::isfinite(gap.from_s) || !std::isfinite(gap.to_s) || gap.to_s < gap.from_s ||
+            (!info.gaps.empty() && !(gap.from_s > info.gaps.back().to_s)))
+          r.Fail(gw, "gaps must be finite, from <= to, in time order and apart");
+        info.gaps.push_back(gap);
+      }
+    }
     const json& keys = r.Member(o, "keys", w);
     if (!keys.is_array()) r.Fail(w + ".keys", "expected an array");
     std::vector<Keyframe> out(keys.size());

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "io/bvh.h"
+#include "io/c3d.h"
 #include "io/csv.h"
 
 namespace keyfit {
@@ -20,6 +21,7 @@ bool IsBvhPath(const std::string& path) { return HasExtension(path, ".bvh"); }
 
 SampledFile ReadSampled(const std::string& path, double frame_time_s) {
   if (IsBvhPath(path)) return ReadBvh(path);
+  if (HasExtension(path, ".c3d")) return ReadC3d(path);
   return ReadCsv(path, frame_time_s);
 }
 

@@ -496,8 +496,9 @@ TEST(FitterTest, AMarkerHiddenFor50FramesIsFittedAroundTheGap) {
       EXPECT_TRUE(r.within());
     }
     EXPECT_TRUE(clip.infos[3].gaps.empty());
-    if (mode == KeyMode::kPerJoint)
+    if (mode == KeyMode::kPerJoint) {
       for (int c = 1; c < 3; ++c) EXPECT_EQ(clip.channels[c].size(), clip.channels[0].size());
+    }
   }
   // A channel never seen: one key, the whole clip its gap.
   Samples unseen = MakeClip({"a", "b"}, {{NAN, NAN, NAN}, {1, 2, 3}}, {0, 0.1, 0.2}, 0.1);
