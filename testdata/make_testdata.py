@@ -313,8 +313,122 @@ def asf_amc():
     write("bad/dof_count.amc", "\n".join(l if not l.startswith("neck") else l + " 1" for l in amc))
 
 
+# --- markers: C3D and CSV with gaps -------------------------------------------------------------
+# Three markers at 100 Hz for 3 s, in mm, moving smoothly; LHEE is out of sight for frames
+# 100..149 (50 frames). The C3D is written here from the C3D User Guide's layout: Intel int16 with
+# a scale and 2 analog channels (skipped by keyfit), SGI float, and DEC int16.
+MARKERS = ["LHEE", "RHEE", "C7"]
+
+
+def marker_frames():
+    rows = []
+    for f in range(300):
+        t = f / 100.0
+        row = []
+        for m in range(3):
+            x = 200 * math.sin(1.3 * t + m) + 100 * m
+            y = 150 * math.cos(0.7 * t + 2 * m) + 800
+            z = 50 * math.sin(2.1 * t + m * m) + 900 + 10 * m
+            hidden = m == 0 and 100 <= f < 150
+            row.append(None if hidden else (round(x * 8) / 8, round(y * 8) / 8, round(z * 8) / 8))
+        rows.append(row)
+    return rows
+
+
+def c3d_bytes(processor, floats, analog=0, first_frame=1, zero_blocks=False):
+    import struct
+    big = processor == 86
+    e = ">" if big else "<"
+
+    def word(v):
+        return struct.pack(e + "h", v)
+
+    def real(v):
+        if processor == 85:  # DEC: times 4, 16-bit words swapped
+            b = struct.pack("<f", v * 4)
+            return b[2:4] + b[0:2]
+        return struct.pack(e + "f", v)
+
+    scale = 0.125
+    rows = marker_frames()
+    records = []
+
+    def record(gid, name, body):
+        records.append((gid, name.encode(), body))
+
+    def param(gid, name, kind, dims, data):
+        record(gid, name, struct.pack("bB", kind, len(dims)) + bytes(dims) + data + b"\0")
+
+    record(-1, "POINT", b"\0")
+    param(1, "USED", 2, [], word(3))
+    param(1, "SCALE", 4, [], real(-1.0 if floats else scale))
+    param(1, "RATE", 4, [], real(100.0))
+    param(1, "DATA_START", 2, [], word(3))
+    param(1, "FRAMES", 2, [], word(len(rows)))
+    param(1, "LABELS", -1, [4, 3], b"".join(m.ljust(4).encode() for m in MARKERS))
+    param(1, "UNITS", -1, [2], b"mm")
+    record(-2, "ANALOG", b"\0")
+    param(2, "USED", 2, [], word(analog))
+    param(2, "RATE", 4, [], real(200.0))
+    section = b""
+    for i, (gid, name, body) in enumerate(records):
+        last = i == len(records) - 1
+        section += struct.pack("bb", len(name), gid) + name
+        section += word(0 if last else 2 + len(body)) + body
+    params = bytes([1, 0x50, 0 if zero_blocks else 1, processor]) + section
+    assert len(params) <= 512
+    header = bytearray(512)
+    header[0:2] = bytes([2, 0x50])
+    header[2:4] = word(3)
+    header[4:6] = word(analog * 2)
+    header[6:8] = word(first_frame)
+    header[8:10] = word(first_frame + len(rows) - 1)
+    header[12:16] = real(-1.0 if floats else scale)
+    header[16:18] = word(3)
+    header[18:20] = word(2 if analog else 0)
+    header[20:24] = real(100.0)
+    data = b""
+    for row in rows:
+        for p in row:
+            if floats:
+                data += b"".join(real(v) for v in (p or (0, 0, 0))) + real(-1.0 if p is None else 1.0)
+            else:
+                data += b"".join(word(round(v / scale)) for v in (p or (0, 0, 0))) + word(-1 if p is None else 4)
+        for a in range(analog * 2):
+            data += real(0.5) if floats else word(100 + a)
+    out = bytes(header) + params.ljust(512, b"\0") + data
+    return out + bytes(-len(out) % 512)
+
+
+def write_bytes(rel, data):
+    path = os.path.join(HERE, rel)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "wb") as f:
+        f.write(data)
+
+
+def markers():
+    lines = ["time," + ",".join(f"{m}.{a}" for m in MARKERS for a in "xyz")]
+    for f, row in enumerate(marker_frames()):
+        cells = []
+        for p in row:
+            cells += ["", "", ""] if p is None else [fmt(v) for v in p]
+        lines.append(fmt(f / 100.0) + "," + ",".join(cells))
+    write("csv/markers_gap.csv", "\n".join(lines) + "\n")
+    write_bytes("c3d/markers_intel_int16.c3d", c3d_bytes(84, False, analog=2))
+    write_bytes("c3d/markers_sgi_float.c3d", c3d_bytes(86, True))
+    write_bytes("c3d/markers_dec_int16.c3d", c3d_bytes(85, False, zero_blocks=True))
+    good = c3d_bytes(84, True)
+    write_bytes("bad/truncated_header.c3d", good[:300])
+    write_bytes("bad/params_past_end.c3d", bytes([40]) + good[1:])
+    lying = bytearray(good)
+    lying[8:10] = (60000).to_bytes(2, "little")
+    write_bytes("bad/lying_frames.c3d", bytes(lying))
+
+
 if __name__ == "__main__":
     walk()
     quirks()
     bad()
     asf_amc()
+    markers()

@@ -19,6 +19,7 @@ add_executable(keyfit_tests
   fit/units_test.cc
   io/asf_test.cc
   io/bvh_test.cc
+  io/c3d_test.cc
   io/csv_test.cc
   io/gltf_test.cc
   io/keyfile_test.cc

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "io/error.h"
@@ -35,6 +36,21 @@ TEST(CsvTest, EveryErrorHasItsExactMessage) {
   EXPECT_THROW(ParseCsv("", "e.csv"), ParseError);
   EXPECT_THROW(ParseCsv("time,a,a\n0,1,2\n", "dup.csv"), ParseError);
   EXPECT_THROW(ParseCsv("time,\"a\n0,1\n", "quote.csv"), ParseError);
+}
+
+// An empty cell is a missing sample (a gap), and a missing sample is written as an empty cell;
+// the time column is never empty.
+TEST(CsvTest, EmptyCellsAreMissingSamplesBothWays) {
+  const SampledFile f = ParseCsv("time,a,b\n0,1,\n0.1,,2\n0.2,3,4\n", "g.csv");
+  ASSERT_EQ(f.samples.values.size(), 6u);
+  EXPECT_TRUE(std::isnan(f.samples.at(0, 1)));
+  EXPECT_TRUE(std::isnan(f.samples.at(1, 0)));
+  EXPECT_EQ(f.samples.at(2, 1), 4);
+  EXPECT_EQ(f.samples.Missing(0), 1u);
+  EXPECT_EQ(FormatCsv({"a", "b"}, f.samples.times_s, f.samples.values.data()),
+            "time,a,b\n0,1,\n0.1,,2\n0.2,3,4\n");
+  testing::ExpectThrowsWithMessage<ParseError>([] { ParseCsv("time,a\n0,1\n,2\n", "t.csv"); },
+                                               "t.csv:3:1: '' is not a finite number");
 }
 
 TEST(CsvTest, QuotedNamesCrlfAndATimeColumn) {

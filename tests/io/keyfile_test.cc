@@ -40,6 +40,8 @@ KeyFile RandomKeyFile(std::uint64_t seed) {
       }
     }
     f.clip.infos.push_back(CsvChannelInfo("joint" + std::to_string(c) + ".Zrotation"));
+    if (c % 3 == 1)  // some channels with gaps in the source
+      f.clip.infos.back().gaps = {{0.125, 0.25}, {1.0 / 3, 1.0 / 3}, {2, 7.25}};
     f.clip.channels.emplace_back(keys, static_cast<Extrapolation>(mode(rng)),
                                  static_cast<Extrapolation>(mode(rng)));
   }
@@ -57,6 +59,11 @@ TEST(KeyFileTest, WriteThenReadIsTheIdentity) {
       const auto& a = f.clip.channels[c];
       const auto& b = back.clip.channels[c];
       EXPECT_EQ(back.clip.infos[c].name, f.clip.infos[c].name);
+      ASSERT_EQ(back.clip.infos[c].gaps.size(), f.clip.infos[c].gaps.size());
+      for (std::size_t g = 0; g < f.clip.infos[c].gaps.size(); ++g) {
+        EXPECT_EQ(back.clip.infos[c].gaps[g].from_s, f.clip.infos[c].gaps[g].from_s);
+        EXPECT_EQ(back.clip.infos[c].gaps[g].to_s, f.clip.infos[c].gaps[g].to_s);
+      }
       EXPECT_EQ(b.pre(), a.pre());
       EXPECT_EQ(b.post(), a.post());
       ASSERT_EQ(b.size(), a.size());
@@ -113,6 +120,26 @@ TEST(KeyFileTest, UnknownMembersAreIgnored) {
   const KeyFile f = ParseKeyFile(text, "x.json");
   ASSERT_EQ(f.clip.size(), 1u);
   EXPECT_EQ(f.clip.channels[0].Evaluate(3), 1);
+}
+
+TEST(KeyFileTest, GapsMustBeOrderedPairs) {
+  const std::string head =
+      R"({"format":"keyfit","version":1,"source":{"file":"m.c3d","format":"c3d",)"
+      R"("frame_time_s":0.01,"frame_count":3},"channels":[{"name":"M.x","keys":[)"
+      R"({"t":0,"v":1,"in":0,"out":0,"in_rule":"fixed","out_rule":"fixed"}],"gaps":)";
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseKeyFile(head + "[[0.5, 0.2]]}]}", "g.json"); },
+      "g.json: channels[0].gaps[0]: gaps must be finite, from <= to, in time order and apart");
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseKeyFile(head + "[[0.1, 0.2], [0.2, 0.3]]}]}", "g.json"); },
+      "g.json: channels[0].gaps[1]: gaps must be finite, from <= to, in time order and apart");
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseKeyFile(head + "[0.5]}]}", "g.json"); },
+      "g.json: channels[0].gaps[0]: expected [from, to]: two times in seconds");
+  const KeyFile ok = ParseKeyFile(head + "[[0.01, 0.02]]}]}", "g.json");
+  EXPECT_EQ(ok.source.format, SampleFormat::kC3d);
+  EXPECT_TRUE(ok.clip.infos[0].InGap(0.015));
+  EXPECT_FALSE(ok.clip.infos[0].InGap(0.025));
 }
 
 TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
