@@ -54,7 +54,7 @@ fuzz: deps
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DKEYFIT_FUZZ=ON -DKEYFIT_BUILD_TESTS=OFF -DKEYFIT_BUILD_BENCH=OFF
 	cmake --build $(BUILD)-fuzz -j $(JOBS) --target keyfit_fuzz_bvh keyfit_fuzz_csv \
-	  keyfit_fuzz_asf keyfit_fuzz_amc keyfit_fuzz_keyfile keyfit_fuzz_gltf
+	  keyfit_fuzz_asf keyfit_fuzz_amc keyfit_fuzz_keyfile keyfit_fuzz_gltf keyfit_fuzz_c3d
 	tests/fuzz/run.sh $(BUILD)-fuzz $(FUZZ_SECONDS)
 
 demo: build

@@ -64,7 +64,7 @@ add_test(NAME layering_check_passes_on_the_project COMMAND ${CMAKE_COMMAND}
 # make test-sanitize.
 add_executable(keyfit_fuzz_replay fuzz/fuzz_targets.cc fuzz/replay.cc)
 target_link_libraries(keyfit_fuzz_replay PRIVATE keyfit)
-foreach(reader bvh csv asf amc keyfile gltf)
+foreach(reader bvh csv asf amc keyfile gltf c3d)
   add_test(NAME fuzz_replay_${reader} COMMAND keyfit_fuzz_replay ${reader}
     ${PROJECT_SOURCE_DIR}/testdata ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader}
     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${reader})

@@ -84,7 +84,7 @@ run(length_with_unit_in_unknown_units 2 STDERR_EXACT
     "keyfit fit: csv/nonuniform.csv: --position-tolerance: the file's length unit is unknown: give --units (m, cm, mm or in) to use a length in mm"
     ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --position-tolerance 1mm)
 run(bake_bad_extension 2 STDERR_EXACT
-    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc, .csv, .glb or .gltf"
+    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
 
 # --- bad input: exit 3, the file and line named, nothing written ------------------------------
@@ -276,6 +276,34 @@ run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncat
 run(verify_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS verify walk.bvh ${WORK}/truncated.glb)
 run(bake_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS bake ${WORK}/truncated.glb -o ${WORK}/t.bvh)
 check(bake_truncated_glb_nothing_written NOT EXISTS "${WORK}/t.bvh")
+
+# C3D and gaps: LHEE is out of sight for 50 frames (c3d/ and csv/markers_gap.csv hold the same).
+run(fit_c3d 0 STDOUT "markers_intel_int16.c3d: 9 channels, 300 frames.*within tolerance.*note: analog data \\(4 samples per frame, 200 Hz\\) skipped\n  gaps: 150 samples missing in 3 channels, never measured \\(keys bridge them\\); missing per marker: LHEE 50\n"
+    ARGS fit c3d/markers_intel_int16.c3d -o ${WORK}/m.keys.json --position-tolerance 0.5mm --report ${WORK}/m.report.json)
+file(READ "${WORK}/m.report.json" report)
+check(fit_c3d_report_counts_missing report MATCHES "\"missing\": 50,.*\"name\": \"LHEE.x\".*\"missing_samples\": 150")
+check(fit_c3d_unit_from_the_file report MATCHES "\"length_unit\": \"mm\"")
+file(READ "${WORK}/m.keys.json" keys)
+check(fit_c3d_keys_hold_the_gap keys MATCHES "\"gaps\":\\[\\[1.0,1.49\\]\\]")
+run(bake_c3d 0 STDOUT "m.c3d: 300 frames x 9 channels at 100 fps\n  note: 150 samples in the source's gaps written as missing"
+    ARGS bake ${WORK}/m.keys.json -o ${WORK}/m.c3d)
+run(info_baked_c3d 0 STDOUT "format: C3D.*length unit: mm.*missing samples: 150 in 3 channels" ARGS info ${WORK}/m.c3d)
+run(verify_baked_c3d 0 STDOUT "within tolerance" ARGS verify c3d/markers_sgi_float.c3d ${WORK}/m.c3d --position-tolerance 0.5mm)
+run(bake_c3d_to_csv 0 ARGS bake ${WORK}/m.keys.json -o ${WORK}/m.csv)
+file(READ "${WORK}/m.csv" baked)
+check(bake_csv_gaps_are_empty_cells baked MATCHES "\n1,,,,[-0-9.]+,.*\n1.49,,,,[-0-9.]+,.*\n1.5,[-0-9.]+,")
+run(verify_csv_with_gaps 0 STDOUT "within tolerance.*missing per marker: LHEE 50" ARGS verify csv/markers_gap.csv ${WORK}/m.keys.json --position-tolerance 0.5)
+run(fit_c3d_bound 0 STDOUT "optimality:" ARGS fit c3d/markers_dec_int16.c3d -o ${WORK}/md.keys.json --bound)
+run(bake_bvh_fit_to_c3d 2 STDERR_EXACT "keyfit bake: ${WORK}/walk.keys.json: channel 'Hips.Xposition': C3D holds points, channels LABEL.x, LABEL.y, LABEL.z in that order"
+    ARGS bake ${WORK}/walk.keys.json -o ${WORK}/walk.c3d)
+check(bake_bvh_fit_to_c3d_nothing_written NOT EXISTS "${WORK}/walk.c3d")
+run(c3d_truncated_header 3 STDERR_EXACT "bad/truncated_header.c3d: byte 300: the header needs 512 bytes, the file has 300"
+    ARGS fit bad/truncated_header.c3d -o ${WORK}/x.keys.json)
+run(c3d_params_past_end 3 STDERR_EXACT "bad/params_past_end.c3d: byte 19968: the parameter section (block 40) (4 bytes) runs past the end of the file (15872 bytes)"
+    ARGS info bad/params_past_end.c3d)
+run(c3d_lying_frames 3 STDERR_EXACT "bad/lying_frames.c3d: byte 1024: 60000 frames of 48 bytes need 2880000 bytes from here, the file has 14848"
+    ARGS verify bad/lying_frames.c3d ${WORK}/m.keys.json)
+check(c3d_errors_nothing_written NOT EXISTS "${WORK}/x.keys.json")
 
 if(failures GREATER 0)
   message(FATAL_ERROR "${failures} CLI checks failed")

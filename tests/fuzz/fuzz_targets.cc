@@ -9,6 +9,7 @@
 
 #include "io/asf.h"
 #include "io/bvh.h"
+#include "io/c3d.h"
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/gltf.h"
@@ -120,10 +121,24 @@ void Gltf(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+// C3D: bytes to points; the frame count can lie (checked against the size before allocating).
+void C3d(const std::uint8_t* data, std::size_t size) {
+  try {
+    const C3dFile c = ParseC3d(Text(data, size), "fuzz.c3d");
+    if (c.xyz.size() != c.frames * c.points() * 3) __builtin_trap();
+    if (c.xyz.size() > size) __builtin_trap();  // every point holds at least 8 bytes of the file
+    const SampledFile f = C3dSamples(c, "fuzz.c3d");
+    f.samples.Validate();
+  } catch (const ParseError&) {
+  } catch (const InvalidArgument&) {  // Validate: e.g. a rate that makes times not increase
+  }
+}
+
 }  // namespace keyfit::fuzz
 
 #if defined(KEYFIT_FUZZ_BVH) || defined(KEYFIT_FUZZ_CSV) || defined(KEYFIT_FUZZ_KEYFILE) || \
-    defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC) || defined(KEYFIT_FUZZ_GLTF)
+    defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC) || defined(KEYFIT_FUZZ_GLTF) ||    \
+    defined(KEYFIT_FUZZ_C3D)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
 #if defined(KEYFIT_FUZZ_BVH)
   keyfit::fuzz::Bvh(data, size);
@@ -135,6 +150,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   keyfit::fuzz::Amc(data, size);
 #elif defined(KEYFIT_FUZZ_GLTF)
   keyfit::fuzz::Gltf(data, size);
+#elif defined(KEYFIT_FUZZ_C3D)
+  keyfit::fuzz::C3d(data, size);
 #else
   keyfit::fuzz::KeyFileReader(data, size);
 #endif

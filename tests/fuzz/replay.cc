@@ -1,6 +1,7 @@
 // Replays fuzzing inputs through the harnesses of fuzz_targets.cc, in the ordinary (and the
 // sanitizer) builds: the seeds, the corpus kept in tests/fuzz/corpus and every crash once found
-// (tests/fuzz/regressions). usage: keyfit_fuzz_replay bvh|csv|asf|amc|keyfile|gltf FILE_OR_DIR...
+// (tests/fuzz/regressions). usage: keyfit_fuzz_replay bvh|csv|asf|amc|keyfile|gltf|c3d
+// FILE_OR_DIR...
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -16,12 +17,13 @@ void KeyFileReader(const std::uint8_t* data, std::size_t size);
 void Asf(const std::uint8_t* data, std::size_t size);
 void Amc(const std::uint8_t* data, std::size_t size);
 void Gltf(const std::uint8_t* data, std::size_t size);
+void C3d(const std::uint8_t* data, std::size_t size);
 }  // namespace keyfit::fuzz
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile|gltf FILE_OR_DIR...\n", argv[0]);
+    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile|gltf|c3d FILE_OR_DIR...\n", argv[0]);
     return 2;
   }
   const std::string reader = argv[1];
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
                                                   : reader == "asf"  ? keyfit::fuzz::Asf
                                                   : reader == "amc"  ? keyfit::fuzz::Amc
                                                   : reader == "gltf" ? keyfit::fuzz::Gltf
+                                                  : reader == "c3d"  ? keyfit::fuzz::C3d
                                                                      : keyfit::fuzz::KeyFileReader;
   std::vector<fs::path> files;
   for (int i = 2; i < argc; ++i) {
