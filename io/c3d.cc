@@ -259,6 +259,20 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
     frames = static_cast<std::size_t>(v);  // more frames than the header's word holds
   c3d.frames = frames;
 
+  // The data: checked against the file's size before anything is allocated for it (the labels
+  // too: a point count the data cannot hold is refused here).
+  const std::size_t word = c3d.float_points ? 4 : 2;
+  const std::size_t frame_bytes = points * 4 * word + c3d.analog_per_frame * word;
+  const std::size_t data_at = (data_start - 1) * kBlock;
+  if (data_at > bytes.size())
+    b.Fail(16, fmt::format("the data start (block {}, byte {}) is past the end of the file ({} "
+                           "bytes)",
+                           data_start, data_at, bytes.size()));
+  if (frame_bytes > 0 && frames > (bytes.size() - data_at) / frame_bytes)
+    b.Fail(data_at, fmt::format("{} frames of {} bytes need {} bytes from here, the file has {}",
+                                frames, frame_bytes, frames * frame_bytes, bytes.size() - data_at));
+  if (frames == 0) b.Fail(8, "no frames of point data (the last frame is before the first)");
+  if (points == 0) b.Fail(2, "no points (markers) in the file");
   // Labels, in POINT:LABELS then LABELS2, LABELS3...; unique.
   std::vector<std::string> labels = Strings(b, params.Find("POINT:LABELS"));
   for (int k = 2; labels.size() < points; ++k) {
@@ -286,17 +300,6 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   const auto units = Strings(b, params.Find("POINT:UNITS"));
   if (!units.empty()) c3d.units = units[0];
 
-  // The data: checked against the file's size before anything is allocated for it.
-  const std::size_t word = c3d.float_points ? 4 : 2;
-  const std::size_t frame_bytes = points * 4 * word + c3d.analog_per_frame * word;
-  const std::size_t data_at = (data_start - 1) * kBlock;
-  if (data_at > bytes.size())
-    b.Fail(16, fmt::format("the data start (block {}, byte {}) is past the end of the file ({} "
-                           "bytes)",
-                           data_start, data_at, bytes.size()));
-  if (frame_bytes > 0 && frames > (bytes.size() - data_at) / frame_bytes)
-    b.Fail(data_at, fmt::format("{} frames of {} bytes need {} bytes from here, the file has {}",
-                                frames, frame_bytes, frames * frame_bytes, bytes.size() - data_at));
   if (c3d.analog_per_frame > 0) {
     double analog_rate = 0;
     Number(b, params.Find("ANALOG:RATE"), &analog_rate);

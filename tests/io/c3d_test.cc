@@ -312,6 +312,18 @@ TEST(C3dTest, MalformedFilesGetTheirPlaceAndNeverAnAllocationTheyDoNotHold) {
   ExpectThrowsWithMessage<ParseError>(
       [&] { ParseC3d(good.substr(0, 1536 + 100), "t.c3d"); },
       "t.c3d: byte 1536: 40 frames of 48 bytes need 1920 bytes from here, the file has 100");
+  // No points, or no frames: refused before any label or point is made (a point count of 65535
+  // with no frames would otherwise cost 65535 labels for a few bytes).
+  std::string none = good;
+  none[2] = 0, none[3] = 0;
+  ExpectThrowsWithMessage<ParseError>([&] { ParseC3d(none, "t.c3d"); },
+                                      "t.c3d: byte 2: no points (markers) in the file");
+  std::string empty = good;
+  empty[8] = 6, empty[9] = 0;  // the last frame 6, before the first (7)
+  empty[2] = static_cast<char>(0xff), empty[3] = static_cast<char>(0xff);
+  ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseC3d(empty, "t.c3d"); },
+      "t.c3d: byte 8: no frames of point data (the last frame is before the first)");
   std::string type = good;
   type[516 + 2 + 5 + 2 + 1 + 2 + 4 + 2] = 3;  // USED's data type
   ExpectThrowsWithMessage<ParseError>([&] { ParseC3d(type, "t.c3d"); },
