@@ -119,6 +119,15 @@ bool Number(const Bytes& b, const Parameter* p, double* out, bool unsigned16 = f
   }
 }
 
+// The first number of a count parameter (USED, DATA_START, FRAMES: int16 read unsigned, or a
+// float), when it is a whole number from 0 to 2^31 (any other float is as if absent).
+bool Count(const Bytes& b, const Parameter* p, std::size_t* out) {
+  double v;
+  if (!Number(b, p, &v, true) || !(v >= 0 && v <= 2147483648.0) || v != std::floor(v)) return false;
+  *out = static_cast<std::size_t>(v);
+  return true;
+}
+
 // A char parameter as strings: dims [length, count] (one string for one dimension).
 std::vector<std::string> Strings(const Bytes& b, const Parameter* p) {
   std::vector<std::string> out;
@@ -225,11 +234,12 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   double scale = b.F32(12);
   double rate = b.F32(20);
   double v;
-  if (Number(b, params.Find("POINT:USED"), &v, true) && static_cast<std::size_t>(v) != points)
+  std::size_t n;
+  if (Count(b, params.Find("POINT:USED"), &n) && n != points)
     c3d.repairs.push_back(
         fmt::format("POINT:USED is {}, the header's point count {}: used the "
                     "header's",
-                    v, points));
+                    n, points));
   if (Number(b, params.Find("POINT:SCALE"), &v) && std::isfinite(v) && v != 0) scale = v;
   if (Number(b, params.Find("POINT:RATE"), &v) && v > 0 && std::isfinite(v)) rate = v;
   if (!(rate > 0) || !std::isfinite(rate)) b.Fail(20, "the frame rate is not a positive number");
@@ -238,25 +248,25 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   c3d.scale = scale;
   c3d.float_points = scale < 0;
   std::size_t data_start = header_data_start;
-  if (Number(b, params.Find("POINT:DATA_START"), &v, true)) {
-    if (v == 0)
+  if (Count(b, params.Find("POINT:DATA_START"), &n)) {
+    if (n == 0)
       c3d.repairs.push_back(
           fmt::format("POINT:DATA_START is 0: used the header's block {}", header_data_start));
-    else if (static_cast<std::size_t>(v) != header_data_start && header_data_start != 0)
+    else if (n != header_data_start && header_data_start != 0)
       c3d.repairs.push_back(
           fmt::format("POINT:DATA_START {} and the header's {} differ: used the "
                       "header's",
-                      v, header_data_start));
+                      n, header_data_start));
     else if (header_data_start == 0)
-      data_start = static_cast<std::size_t>(v);
+      data_start = n;
   }
   if (data_start == 0) b.Fail(16, "no data start block (header and POINT:DATA_START are 0)");
   if (data_start <= param_block)
     b.Fail(16, fmt::format("the data starts at block {}, not after the parameters (block {})",
                            data_start, param_block));
   std::size_t frames = last_frame >= c3d.first_frame ? last_frame - c3d.first_frame + 1 : 0;
-  if (Number(b, params.Find("POINT:FRAMES"), &v, true) && v > frames && last_frame == 65535)
-    frames = static_cast<std::size_t>(v);  // more frames than the header's word holds
+  if (Count(b, params.Find("POINT:FRAMES"), &n) && n > frames && last_frame == 65535)
+    frames = n;  // more frames than the header's word holds
   c3d.frames = frames;
 
   // The data: checked against the file's size before anything is allocated for it (the labels
