@@ -124,10 +124,12 @@ BENCHMARK(BM_DenseCopyToPoseArray);
 
 // The playback form, each frame into one caller-owned Pose, forwards (like with like for
 // BM_DensePosePlayback) or backwards.
-void ClipPlayback(benchmark::State& state, bool forwards) {
+void ClipPlayback(benchmark::State& state, bool forwards,
+                  PlaybackPrecision precision = PlaybackPrecision::kExact) {
   const PlaybackFixture fx;
   const PlaybackClip form(fx.clip);
-  PlaybackContext ctx(form);
+  PlaybackContext ctx(form, precision);
+  if (ctx.precision() != precision) state.SkipWithError("not the precision asked for");
   Pose pose;
   pose.values.resize(fx.clip.size());
   std::size_t samples = 0;
@@ -147,6 +149,11 @@ void BM_ClipPlaybackSequential(benchmark::State& state) { ClipPlayback(state, tr
 BENCHMARK(BM_ClipPlaybackSequential);
 void BM_ClipPlaybackBackward(benchmark::State& state) { ClipPlayback(state, false); }
 BENCHMARK(BM_ClipPlaybackBackward);
+// The float32 path (PlaybackPrecision::kFloat), into the same Pose of doubles.
+void BM_ClipPlaybackSequentialFloat(benchmark::State& state) {
+  ClipPlayback(state, true, PlaybackPrecision::kFloat);
+}
+BENCHMARK(BM_ClipPlaybackSequentialFloat);
 
 // Random times: every frame a seek (items: channel-samples).
 void BM_ClipPlaybackSeek(benchmark::State& state) {

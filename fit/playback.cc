@@ -1,6 +1,7 @@
 #include "fit/playback.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace keyfit {
@@ -60,6 +61,9 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
     // value at the key too; a cycling end hands the instant to Channel::Evaluate, which gives it).
     records_.push_back(End(ch, false, ch.end_time_s(), id));
   }
+  for (const Record& r : records_)
+    for (double v : {r.t0, r.inv_dt, r.a, r.b, r.c, r.d})
+      float_ok_ = float_ok_ && std::fabs(v) <= 1e30;
   std::stable_sort(records_.begin(), records_.end(), [](const Record& x, const Record& y) {
     return x.start < y.start || (x.start == y.start && x.channel < y.channel);
   });
@@ -72,10 +76,16 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
     channel_records_[fill[records_[i].channel]++] = static_cast<std::uint32_t>(i);
 }
 
-void PlaybackContext::Bind(const PlaybackClip& clip) {
+void PlaybackContext::Bind(const PlaybackClip& clip, PlaybackPrecision precision) {
   clip_ = &clip;
   const std::size_t n = clip.channels();
-  for (auto* v : {&t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->assign(n, 0.0);
+  precision_ = precision == PlaybackPrecision::kFloat && clip.float_ok()
+                   ? PlaybackPrecision::kFloat
+                   : PlaybackPrecision::kExact;
+  const bool f = precision_ == PlaybackPrecision::kFloat;
+  for (auto* v : {&t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->assign(f ? 0 : n, 0.0);
+  for (auto* v : {&ft0_, &finv_dt_, &fa_, &fb_, &fc_, &fd_}) v->assign(f ? n : 0, 0.0f);
+  base_ = 0;
   fallback_.assign(n, 0);
   position_.assign(n, 0);
   cursors_.assign(n, {});
@@ -87,6 +97,7 @@ void PlaybackContext::Bind(const PlaybackClip& clip) {
 void PlaybackContext::Unbind() noexcept {
   clip_ = nullptr;
   for (auto* v : {&t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->clear();
+  for (auto* v : {&ft0_, &finv_dt_, &fa_, &fb_, &fc_, &fd_}) v->clear();
   fallback_.clear();
   position_.clear();
   cursors_.clear();
@@ -96,7 +107,13 @@ void PlaybackContext::Unbind() noexcept {
 
 void PlaybackContext::Load(const PlaybackClip::Record& r) noexcept {
   const std::size_t c = r.channel;
-  t0_[c] = r.t0, inv_dt_[c] = r.inv_dt, a_[c] = r.a, b_[c] = r.b, c_[c] = r.c, d_[c] = r.d;
+  if (precision_ == PlaybackPrecision::kFloat) {
+    ft0_[c] = static_cast<float>(r.t0 - base_), finv_dt_[c] = static_cast<float>(r.inv_dt);
+    fa_[c] = static_cast<float>(r.a), fb_[c] = static_cast<float>(r.b);
+    fc_[c] = static_cast<float>(r.c), fd_[c] = static_cast<float>(r.d);
+  } else {
+    t0_[c] = r.t0, inv_dt_[c] = r.inv_dt, a_[c] = r.a, b_[c] = r.b, c_[c] = r.c, d_[c] = r.d;
+  }
   if (__builtin_expect(r.fallback != fallback_[c], 0)) {
     fallback_[c] = static_cast<std::uint8_t>(r.fallback);
     fallbacks_ += r.fallback ? 1 : std::size_t(-1);
@@ -123,6 +140,14 @@ void PlaybackContext::Seek(double t) noexcept {
       records.begin());
   last_t_ = t;
   positioned_ = t == t;  // a NaN leaves the context to seek again
+}
+
+void PlaybackContext::Rebase(double t) noexcept {
+  base_ = t;
+  const auto& records = clip_->records_;
+  const std::uint32_t* index = clip_->channel_records_.data();
+  for (std::size_t c = 0; c < position_.size(); ++c)
+    ft0_[c] = static_cast<float>(records[index[clip_->channel_begin_[c] + position_[c]]].t0 - t);
 }
 
 void PlaybackContext::StepBack(double t) noexcept {
@@ -163,6 +188,17 @@ __attribute__((target_clones("avx2", "default"))) void EvaluateAll(
   }
 }
 
+// The same in float32 (t relative to the base), written as doubles; FMA where the CPU has it.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void EvaluateAllFloat(
+    float t, std::size_t n, const float* __restrict t0, const float* __restrict inv_dt,
+    const float* __restrict a, const float* __restrict b, const float* __restrict c,
+    const float* __restrict d, double* __restrict out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const float u = (t - t0[i]) * inv_dt[i];
+    out[i] = ((a[i] * u + b[i]) * u + c[i]) * u + d[i];
+  }
+}
+
 }  // namespace
 
 bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept {
@@ -172,6 +208,25 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     Seek(t);
   } else if (t < last_t_) {
     StepBack(t);
+  } else if (precision_ == PlaybackPrecision::kFloat) {
+    const PlaybackClip::Record* records = clip_->records_.data();
+    const std::size_t end = clip_->records_.size();
+    std::size_t next = next_;
+    float *t0 = ft0_.data(), *inv_dt = finv_dt_.data(), *a = fa_.data(), *b = fb_.data(),
+          *c = fc_.data(), *d = fd_.data();
+    std::uint32_t* position = position_.data();
+    const double base = base_;
+    for (; next < end && records[next].start <= t; ++next) {
+      const PlaybackClip::Record& r = records[next];
+      const std::size_t k = r.channel;
+      t0[k] = static_cast<float>(r.t0 - base), inv_dt[k] = static_cast<float>(r.inv_dt);
+      a[k] = static_cast<float>(r.a), b[k] = static_cast<float>(r.b);
+      c[k] = static_cast<float>(r.c), d[k] = static_cast<float>(r.d);
+      ++position[k];
+      if (__builtin_expect(r.fallback != fallback_[k], 0)) Load(r);
+    }
+    next_ = next;
+    last_t_ = t;
   } else {
     const PlaybackClip::Record* records = clip_->records_.data();
     const std::size_t end = clip_->records_.size();
@@ -191,7 +246,13 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     next_ = next;
     last_t_ = t;
   }
-  EvaluateAll(t, n, t0_.data(), inv_dt_.data(), a_.data(), b_.data(), c_.data(), d_.data(), out);
+  if (precision_ == PlaybackPrecision::kFloat) {
+    if (!(t >= base_ && t - base_ <= 1.0)) Rebase(t);  // |t - base| <= 1 s keeps float times fine
+    EvaluateAllFloat(static_cast<float>(t - base_), n, ft0_.data(), finv_dt_.data(), fa_.data(),
+                     fb_.data(), fc_.data(), fd_.data(), out);
+  } else {
+    EvaluateAll(t, n, t0_.data(), inv_dt_.data(), a_.data(), b_.data(), c_.data(), d_.data(), out);
+  }
   if (fallbacks_) {
     for (std::size_t c = 0; c < n; ++c)
       if (fallback_[c])
@@ -200,6 +261,15 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
                 t, cursors_[c]);
   }
   return true;
+}
+
+double FloatPlaybackBound(double a, double b, double c, double d, double length) noexcept {
+  a = std::fabs(a), b = std::fabs(b), c = std::fabs(c), d = std::fabs(d);
+  return 0x1p-24 * (8 * (a + b + c + d) + (3 * a + 2 * b + c) * (4 + 2 / length));
+}
+
+double FloatPlaybackBoundLinear(double value, double slope, double seconds_past) noexcept {
+  return 0x1p-24 * (3 * std::fabs(value) + std::fabs(slope) * (5 * std::fabs(seconds_past) + 4));
 }
 
 }  // namespace keyfit

@@ -28,6 +28,9 @@ class PlaybackClip {
   }
   std::size_t records() const noexcept { return records_.size(); }
 
+  // Whether every record's numbers fit a float (what PlaybackPrecision::kFloat needs).
+  bool float_ok() const noexcept { return float_ok_; }
+
   struct alignas(64) Record {
     double start;  // the record applies from this time (-inf for the part before the first key)
     double t0, inv_dt, a, b, c, d;
@@ -44,7 +47,14 @@ class PlaybackClip {
   // Channels that may fall back, by channel (-1: never), into fallback_channels_.
   std::vector<int> fallback_index_;
   std::vector<Channel> fallback_channels_;
+  bool float_ok_ = true;
 };
+
+// How a PlaybackContext computes: kExact, in double, equal to Channel::Evaluate bit for bit; or
+// kFloat, the state and the cubics in float32 (times relative to a base that follows playback,
+// rebased every second), for engines that keep float poses: about 1.4 times faster, within the
+// bound FloatPlaybackBound gives (about 2.4e-7 of the values' magnitude).
+enum class PlaybackPrecision { kExact, kFloat };
 
 // A sampling context for a PlaybackClip, in the manner of ozz-animation's: the caller owns it,
 // binds it to a playback clip that outlives it, and reuses it frame after frame. Forward playback
@@ -52,16 +62,21 @@ class PlaybackClip {
 // their channels' slots of a structure-of-arrays state, then evaluates every channel in one
 // branch-free loop the compiler vectorizes. Going backwards, each channel steps back through its
 // own records; the first frame (or Seek) positions by binary search. Exact: every value equals
-// Channel::Evaluate bit for bit (no FMA). (A float32 state was tried and measured: 1 to 10% faster
-// on the benchmark's clip, not worth a second path.)
+// Channel::Evaluate bit for bit (no FMA), or with PlaybackPrecision::kFloat in float32.
 class PlaybackContext {
  public:
   PlaybackContext() = default;
   explicit PlaybackContext(const PlaybackClip& clip) { Bind(clip); }
   explicit PlaybackContext(const PlaybackClip&&) = delete;
 
-  void Bind(const PlaybackClip& clip);  // allocates the state
-  void Bind(const PlaybackClip&&) = delete;
+  PlaybackContext(const PlaybackClip& clip, PlaybackPrecision precision) { Bind(clip, precision); }
+  PlaybackContext(const PlaybackClip&&, PlaybackPrecision) = delete;
+
+  // Allocates the state. kFloat on a clip whose numbers do not fit a float (float_ok() false)
+  // plays exactly instead: precision() says which.
+  void Bind(const PlaybackClip& clip, PlaybackPrecision precision = PlaybackPrecision::kExact);
+  void Bind(const PlaybackClip&&, PlaybackPrecision = PlaybackPrecision::kExact) = delete;
+  PlaybackPrecision precision() const noexcept { return precision_; }
   void Unbind() noexcept;
   bool is_bound_to(const PlaybackClip& clip) const noexcept { return clip_ == &clip; }
   std::size_t channels() const noexcept { return fallback_.size(); }
@@ -76,16 +91,30 @@ class PlaybackContext {
   void Load(const PlaybackClip::Record& r) noexcept;
   // Going backwards: each channel steps back through its own records (usually none or one).
   void StepBack(double t) noexcept;
+  // kFloat: times relative to a new base (every channel's t0 again from its record).
+  void Rebase(double t) noexcept;
 
   const PlaybackClip* clip_ = nullptr;
   std::size_t next_ = 0;  // the first record not yet loaded
   double last_t_ = 0;
   bool positioned_ = false;
+  PlaybackPrecision precision_ = PlaybackPrecision::kExact;
   std::vector<double> t0_, inv_dt_, a_, b_, c_, d_;
+  // kFloat: the same state in float, t0 as t0 - base_ (the last rebase's time).
+  std::vector<float> ft0_, finv_dt_, fa_, fb_, fc_, fd_;
+  double base_ = 0;
   std::vector<std::uint32_t> position_;  // per channel, its loaded record in its own list
   std::vector<std::uint8_t> fallback_;
   std::size_t fallbacks_ = 0;  // channels in fallback now
   std::vector<ChannelCursor> cursors_;
 };
+
+// The bound on |kFloat - Channel::Evaluate| for a span whose cubic is a u^3 + b u^2 + c u + d
+// in u = (t - t0) / length, u in [0, 1] (length in seconds):
+//   2^-24 (8 (|a| + |b| + |c| + |d|) + (3|a| + 2|b| + |c|) (4 + 2 / length)),
+// and outside the keys, on a linear end of value v and slope m per second at time s past it,
+// 2^-24 (3 |v| + |m| (5 s + 4)) (a held end: 2^-24 |v|).
+double FloatPlaybackBound(double a, double b, double c, double d, double length) noexcept;
+double FloatPlaybackBoundLinear(double value, double slope, double seconds_past) noexcept;
 
 }  // namespace keyfit
