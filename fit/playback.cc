@@ -67,6 +67,19 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
   std::stable_sort(records_.begin(), records_.end(), [](const Record& x, const Record& y) {
     return x.start < y.start || (x.start == y.start && x.channel < y.channel);
   });
+  starts_.reserve(records_.size());
+  for (const Record& r : records_) starts_.push_back(r.start);
+  if (float_ok_) {
+    std::vector<std::uint32_t> previous_fallback(n, 0);
+    float_records_.reserve(records_.size());
+    for (const Record& r : records_) {
+      const bool flip = r.fallback != previous_fallback[r.channel];
+      previous_fallback[r.channel] = r.fallback;
+      float_records_.push_back({r.t0, static_cast<float>(r.inv_dt), static_cast<float>(r.a),
+                                static_cast<float>(r.b), static_cast<float>(r.c),
+                                static_cast<float>(r.d), r.channel | (flip ? kFlip : 0)});
+    }
+  }
   channel_begin_.assign(n + 1, 0);
   for (const Record& r : records_) ++channel_begin_[r.channel + 1];
   for (std::size_t c = 0; c < n; ++c) channel_begin_[c + 1] += channel_begin_[c];
@@ -209,25 +222,32 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
   } else if (t < last_t_) {
     StepBack(t);
   } else if (precision_ == PlaybackPrecision::kFloat) {
-    const PlaybackClip::Record* records = clip_->records_.data();
-    const std::size_t end = clip_->records_.size();
+    // The float records: half the bytes, no conversion but t0's; a record that changes the
+    // channel's fallback (rare) is loaded whole.
+    const double* starts = clip_->starts_.data();
+    const PlaybackClip::FloatRecord* records = clip_->float_records_.data();
+    const std::size_t end = clip_->float_records_.size();
     std::size_t next = next_;
     float *t0 = ft0_.data(), *inv_dt = finv_dt_.data(), *a = fa_.data(), *b = fb_.data(),
           *c = fc_.data(), *d = fd_.data();
     std::uint32_t* position = position_.data();
     const double base = base_;
-    for (; next < end && records[next].start <= t; ++next) {
-      const PlaybackClip::Record& r = records[next];
+    for (; next < end && starts[next] <= t; ++next) {
+      const PlaybackClip::FloatRecord& r = records[next];
+      if (__builtin_expect(r.channel & PlaybackClip::kFlip, 0)) {
+        ++position[r.channel & ~PlaybackClip::kFlip];
+        Load(clip_->records_[next]);
+        continue;
+      }
       const std::size_t k = r.channel;
-      t0[k] = static_cast<float>(r.t0 - base), inv_dt[k] = static_cast<float>(r.inv_dt);
-      a[k] = static_cast<float>(r.a), b[k] = static_cast<float>(r.b);
-      c[k] = static_cast<float>(r.c), d[k] = static_cast<float>(r.d);
+      t0[k] = static_cast<float>(r.t0 - base), inv_dt[k] = r.inv_dt;
+      a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;
       ++position[k];
-      if (__builtin_expect(r.fallback != fallback_[k], 0)) Load(r);
     }
     next_ = next;
     last_t_ = t;
   } else {
+    const double* starts = clip_->starts_.data();
     const PlaybackClip::Record* records = clip_->records_.data();
     const std::size_t end = clip_->records_.size();
     std::size_t next = next_;
@@ -236,7 +256,7 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     double *t0 = t0_.data(), *inv_dt = inv_dt_.data(), *a = a_.data(), *b = b_.data(),
            *c = c_.data(), *d = d_.data();
     std::uint32_t* position = position_.data();
-    for (; next < end && records[next].start <= t; ++next) {
+    for (; next < end && starts[next] <= t; ++next) {
       const PlaybackClip::Record& r = records[next];
       const std::size_t k = r.channel;
       t0[k] = r.t0, inv_dt[k] = r.inv_dt, a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;

@@ -31,6 +31,16 @@ class PlaybackClip {
   // Whether every record's numbers fit a float (what PlaybackPrecision::kFloat needs).
   bool float_ok() const noexcept { return float_ok_; }
 
+  // The float32 path's copy of a record (half its size; its start is in starts_). The channel's
+  // top bit (kFlip) says that loading it changes whether the channel falls back, against the
+  // channel's record before it (what forward playback has loaded).
+  struct alignas(32) FloatRecord {
+    double t0;
+    float inv_dt, a, b, c, d;
+    std::uint32_t channel;
+  };
+  static constexpr std::uint32_t kFlip = 1u << 31;
+
   struct alignas(64) Record {
     double start;  // the record applies from this time (-inf for the part before the first key)
     double t0, inv_dt, a, b, c, d;
@@ -41,6 +51,8 @@ class PlaybackClip {
  private:
   friend class PlaybackContext;
   std::vector<Record> records_;
+  std::vector<double> starts_;              // records_[i].start, contiguous for the forward loop
+  std::vector<FloatRecord> float_records_;  // when float_ok_
   // Per channel, the indices of its records in start order (channel c: [begin[c], begin[c+1])).
   std::vector<std::uint32_t> channel_records_;
   std::vector<std::size_t> channel_begin_;
