@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 
+#include <cstring>
 #include <random>
 
 #include "fit/clip.h"
@@ -104,6 +105,26 @@ void BM_DensePosePlayback(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));
 }
 BENCHMARK(BM_DensePosePlayback);
+
+// The same copy from float32 poses into a float32 pose (what an engine keeping float poses
+// copies): half the bytes of BM_DensePosePlayback.
+void BM_DensePosePlaybackFloat(benchmark::State& state) {
+  const PlaybackFixture fx;
+  const PoseArray poses = Bake(fx.clip, fx.frame_time, fx.frames);
+  const std::vector<float> dense(poses.values().begin(), poses.values().end());
+  std::vector<float> pose(poses.channels());
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    for (std::size_t f = 0; f < poses.frames(); ++f) {
+      std::memcpy(pose.data(), dense.data() + f * pose.size(), pose.size() * sizeof(float));
+      benchmark::DoNotOptimize(pose.data());
+      benchmark::ClobberMemory();
+    }
+    samples += poses.frames() * poses.channels();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+}
+BENCHMARK(BM_DensePosePlaybackFloat);
 
 // The dense copy into a PoseArray: like with like for BM_ClipBakeSequential.
 void BM_DenseCopyToPoseArray(benchmark::State& state) {
