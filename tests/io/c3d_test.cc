@@ -376,7 +376,7 @@ TEST(C3dTest, TheThreeProcessorTypesOfTestdataGiveThePointsOfItsCsv) {
 // --- the real files --------------------------------------------------------------------------
 
 TEST(C3dTest, TheSampleFilesReadFitWithinToleranceAndBakeBack) {
-  if (!testing::HaveMocap()) GTEST_SKIP() << "no ../shared/mocap";
+  KEYFIT_NEEDS_MOCAP();
   struct Known {
     const char* file;
     std::size_t points, frames;
