@@ -62,7 +62,8 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
     records_.push_back(End(ch, false, ch.end_time_s(), id));
   }
   for (const Record& r : records_)
-    for (double v : {r.t0, r.inv_dt, r.a, r.b, r.c, r.d})
+    for (double v : {r.t0, r.a * r.inv_dt * r.inv_dt * r.inv_dt, r.b * r.inv_dt * r.inv_dt,
+                     r.c * r.inv_dt, r.d})
       float_ok_ = float_ok_ && std::fabs(v) <= 1e30;
   std::stable_sort(records_.begin(), records_.end(), [](const Record& x, const Record& y) {
     return x.start < y.start || (x.start == y.start && x.channel < y.channel);
@@ -75,9 +76,10 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
     for (const Record& r : records_) {
       const bool flip = r.fallback != previous_fallback[r.channel];
       previous_fallback[r.channel] = r.fallback;
-      float_records_.push_back({r.t0, static_cast<float>(r.inv_dt), static_cast<float>(r.a),
-                                static_cast<float>(r.b), static_cast<float>(r.c),
-                                static_cast<float>(r.d), r.channel | (flip ? kFlip : 0)});
+      float_records_.push_back({r.t0, static_cast<float>(r.a * r.inv_dt * r.inv_dt * r.inv_dt),
+                                static_cast<float>(r.b * r.inv_dt * r.inv_dt),
+                                static_cast<float>(r.c * r.inv_dt), static_cast<float>(r.d),
+                                r.channel | (flip ? kFlip : 0)});
     }
   }
   channel_begin_.assign(n + 1, 0);
@@ -97,7 +99,7 @@ void PlaybackContext::Bind(const PlaybackClip& clip, PlaybackPrecision precision
                    : PlaybackPrecision::kExact;
   const bool f = precision_ == PlaybackPrecision::kFloat;
   for (auto* v : {&t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->assign(f ? 0 : n, 0.0);
-  for (auto* v : {&ft0_, &finv_dt_, &fa_, &fb_, &fc_, &fd_}) v->assign(f ? n : 0, 0.0f);
+  for (auto* v : {&ft0_, &fa_, &fb_, &fc_, &fd_}) v->assign(f ? n : 0, 0.0f);
   base_ = 0;
   fallback_.assign(n, 0);
   position_.assign(n, 0);
@@ -110,7 +112,7 @@ void PlaybackContext::Bind(const PlaybackClip& clip, PlaybackPrecision precision
 void PlaybackContext::Unbind() noexcept {
   clip_ = nullptr;
   for (auto* v : {&t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->clear();
-  for (auto* v : {&ft0_, &finv_dt_, &fa_, &fb_, &fc_, &fd_}) v->clear();
+  for (auto* v : {&ft0_, &fa_, &fb_, &fc_, &fd_}) v->clear();
   fallback_.clear();
   position_.clear();
   cursors_.clear();
@@ -118,12 +120,13 @@ void PlaybackContext::Unbind() noexcept {
   positioned_ = false;
 }
 
-void PlaybackContext::Load(const PlaybackClip::Record& r) noexcept {
+void PlaybackContext::Load(std::size_t i) noexcept {
+  const PlaybackClip::Record& r = clip_->records_[i];
   const std::size_t c = r.channel;
   if (precision_ == PlaybackPrecision::kFloat) {
-    ft0_[c] = static_cast<float>(r.t0 - base_), finv_dt_[c] = static_cast<float>(r.inv_dt);
-    fa_[c] = static_cast<float>(r.a), fb_[c] = static_cast<float>(r.b);
-    fc_[c] = static_cast<float>(r.c), fd_[c] = static_cast<float>(r.d);
+    const PlaybackClip::FloatRecord& f = clip_->float_records_[i];
+    ft0_[c] = static_cast<float>(f.t0 - base_);
+    fa_[c] = f.a, fb_[c] = f.b, fc_[c] = f.c, fd_[c] = f.d;
   } else {
     t0_[c] = r.t0, inv_dt_[c] = r.inv_dt, a_[c] = r.a, b_[c] = r.b, c_[c] = r.c, d_[c] = r.d;
   }
@@ -145,7 +148,7 @@ void PlaybackContext::Seek(double t) noexcept {
         first, last, t, [&](double x, std::uint32_t i) { return x < records[i].start; });
     const auto* at = it == first ? first : it - 1;
     position_[c] = static_cast<std::uint32_t>(at - first);
-    Load(records[*at]);
+    Load(*at);
   }
   next_ = static_cast<std::size_t>(
       std::upper_bound(records.begin(), records.end(), t,
@@ -178,7 +181,7 @@ void PlaybackContext::StepBack(double t) noexcept {
       p = it == list ? 0 : static_cast<std::uint32_t>(it - 1 - list);
     }
     position_[c] = p;
-    Load(records[list[p]]);
+    Load(list[p]);
   }
   next_ = static_cast<std::size_t>(
       std::upper_bound(records.begin(), records.end(), t,
@@ -203,12 +206,12 @@ __attribute__((target_clones("avx2", "default"))) void EvaluateAll(
 
 // The same in float32 (t relative to the base), written as doubles; FMA where the CPU has it.
 __attribute__((target_clones("arch=x86-64-v3", "default"))) void EvaluateAllFloat(
-    float t, std::size_t n, const float* __restrict t0, const float* __restrict inv_dt,
-    const float* __restrict a, const float* __restrict b, const float* __restrict c,
-    const float* __restrict d, double* __restrict out) {
+    float t, std::size_t n, const float* __restrict t0, const float* __restrict a,
+    const float* __restrict b, const float* __restrict c, const float* __restrict d,
+    double* __restrict out) {
   for (std::size_t i = 0; i < n; ++i) {
-    const float u = (t - t0[i]) * inv_dt[i];
-    out[i] = ((a[i] * u + b[i]) * u + c[i]) * u + d[i];
+    const float s = t - t0[i];
+    out[i] = ((a[i] * s + b[i]) * s + c[i]) * s + d[i];
   }
 }
 
@@ -228,20 +231,18 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     const PlaybackClip::FloatRecord* records = clip_->float_records_.data();
     const std::size_t end = clip_->float_records_.size();
     std::size_t next = next_;
-    float *t0 = ft0_.data(), *inv_dt = finv_dt_.data(), *a = fa_.data(), *b = fb_.data(),
-          *c = fc_.data(), *d = fd_.data();
+    float *t0 = ft0_.data(), *a = fa_.data(), *b = fb_.data(), *c = fc_.data(), *d = fd_.data();
     std::uint32_t* position = position_.data();
     const double base = base_;
     for (; next < end && starts[next] <= t; ++next) {
       const PlaybackClip::FloatRecord& r = records[next];
       if (__builtin_expect(r.channel & PlaybackClip::kFlip, 0)) {
         ++position[r.channel & ~PlaybackClip::kFlip];
-        Load(clip_->records_[next]);
+        Load(next);
         continue;
       }
       const std::size_t k = r.channel;
-      t0[k] = static_cast<float>(r.t0 - base), inv_dt[k] = r.inv_dt;
-      a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;
+      t0[k] = static_cast<float>(r.t0 - base), a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;
       ++position[k];
     }
     next_ = next;
@@ -261,15 +262,15 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
       const std::size_t k = r.channel;
       t0[k] = r.t0, inv_dt[k] = r.inv_dt, a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;
       ++position[k];
-      if (__builtin_expect(r.fallback != fallback_[k], 0)) Load(r);
+      if (__builtin_expect(r.fallback != fallback_[k], 0)) Load(next);
     }
     next_ = next;
     last_t_ = t;
   }
   if (precision_ == PlaybackPrecision::kFloat) {
     if (!(t >= base_ && t - base_ <= 1.0)) Rebase(t);  // |t - base| <= 1 s keeps float times fine
-    EvaluateAllFloat(static_cast<float>(t - base_), n, ft0_.data(), finv_dt_.data(), fa_.data(),
-                     fb_.data(), fc_.data(), fd_.data(), out);
+    EvaluateAllFloat(static_cast<float>(t - base_), n, ft0_.data(), fa_.data(), fb_.data(),
+                     fc_.data(), fd_.data(), out);
   } else {
     EvaluateAll(t, n, t0_.data(), inv_dt_.data(), a_.data(), b_.data(), c_.data(), d_.data(), out);
   }

@@ -34,9 +34,11 @@ class PlaybackClip {
   // The float32 path's copy of a record (half its size; its start is in starts_). The channel's
   // top bit (kFlip) says that loading it changes whether the channel falls back, against the
   // channel's record before it (what forward playback has loaded).
+  // Its cubic is in s = t - t0 seconds (the record's a, b, c times inv_dt^3, ^2, ^1): one
+  // multiply and one stream fewer.
   struct alignas(32) FloatRecord {
     double t0;
-    float inv_dt, a, b, c, d;
+    float a, b, c, d;
     std::uint32_t channel;
   };
   static constexpr std::uint32_t kFlip = 1u << 31;
@@ -100,7 +102,7 @@ class PlaybackContext {
   void Seek(double t) noexcept;
 
  private:
-  void Load(const PlaybackClip::Record& r) noexcept;
+  void Load(std::size_t record) noexcept;  // records_[record] into its channel's slot
   // Going backwards: each channel steps back through its own records (usually none or one).
   void StepBack(double t) noexcept;
   // kFloat: times relative to a new base (every channel's t0 again from its record).
@@ -113,7 +115,7 @@ class PlaybackContext {
   PlaybackPrecision precision_ = PlaybackPrecision::kExact;
   std::vector<double> t0_, inv_dt_, a_, b_, c_, d_;
   // kFloat: the same state in float, t0 as t0 - base_ (the last rebase's time).
-  std::vector<float> ft0_, finv_dt_, fa_, fb_, fc_, fd_;
+  std::vector<float> ft0_, fa_, fb_, fc_, fd_;  // the cubic in s = t - t0 (FloatRecord's)
   double base_ = 0;
   std::vector<std::uint32_t> position_;  // per channel, its loaded record in its own list
   std::vector<std::uint8_t> fallback_;
