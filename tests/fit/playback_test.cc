@@ -201,6 +201,13 @@ TEST(PlaybackTest, OneChannelAndAThousand) {
     PlaybackContext ctx(form);
     std::vector<double> out(n);
     for (double t = -2; t < 20; t += 0.0173) ExpectExact(clip, ctx, t, out);
+    // The float path on the same clip, forwards then backwards.
+    PlaybackContext fctx(form, PlaybackPrecision::kFloat);
+    ASSERT_EQ(fctx.precision(), PlaybackPrecision::kFloat);
+    std::vector<double> times;
+    for (double t = -2; t < 20; t += 0.0173) times.push_back(t);
+    for (double t = 20; t > -2; t -= 0.031) times.push_back(t);
+    EXPECT_LE(ExpectWithinFloatBound(clip, fctx, times), 1.0);
   }
 }
 
