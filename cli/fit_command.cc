@@ -48,14 +48,11 @@ std::string Describe(const GltfAnimation& a) {
 // Fits a prepared file in glTF's curve space and writes it; fills fr. The fit is measured as the
 // file holds it (float32, Appendix C); should the check of the written bytes still find a measure
 // over its bound, the fit is repeated with bounds 2% tighter (at most three times).
+// `original`: a glTF input as read (written back with only its animation replaced), else empty.
 void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const FitArgs& args,
                const FitOptions& fit, const std::string& input, const std::string& output,
-               FileReport* fr) {
+               const GltfAnimation& original, FileReport* fr) {
   const GltfPrepared g = PrepareGltf(prepared, targs);
-  // A glTF input is written back with only its animation replaced.
-  GltfAnimation original;
-  if (HasExtension(input, ".glb") || HasExtension(input, ".gltf"))
-    ReadGltfSamples(input, args.frame_time_s, &original);
   const std::vector<double> promised = PromisedTolerances(g, prepared);
   GltfWriteOptions write;
   write.binary = HasExtension(output, ".glb");
@@ -228,12 +225,15 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
                                   : input;
     const auto start = std::chrono::steady_clock::now();
     SampledFile file;
+    GltfAnimation gltf_input;
     std::string input_note;
     PreparedFile prepared;
     Clip clip;
     std::vector<double> tolerances;  // per channel, what the fit promises
     try {
-      file = ReadInput(input, args.frame_time_s, asf_of[i], &input_note);
+      // A glTF input is read once: its samples, and the file to write back.
+      file = IsGltfPath(input) ? ReadGltfSamples(input, args.frame_time_s, &gltf_input)
+                               : ReadInput(input, args.frame_time_s, asf_of[i], &input_note);
       prepared = PrepareFile(args.tolerance, file, args.euler_filter);
       options.tolerance = prepared.tolerance;
       options.progress = [&](std::size_t done, std::size_t total) {
@@ -248,7 +248,7 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
         FileReport fr = DescribeFile(input, outputs[i], prepared);
         fr.input_note = input_note;
         try {
-          FitToGltf(prepared, args.tolerance, args, options, input, outputs[i], &fr);
+          FitToGltf(prepared, args.tolerance, args, options, input, outputs[i], gltf_input, &fr);
         } catch (const OutsideTolerance& e) {
           progress.Clear();
           err << outputs[i] << ": not written: the fit is outside tolerance\n";
