@@ -48,6 +48,18 @@ std::string Describe(const GltfAnimation& a) {
 // Fits a prepared file in glTF's curve space and writes it; fills fr. The fit is measured as the
 // file holds it (float32, Appendix C); should the check of the written bytes still find a measure
 // over its bound, the fit is repeated with bounds 2% tighter (at most three times).
+// The tolerances less room for float32 (half a float's step at each channel's largest value,
+// at most half the tolerance), so that a bake back to a float format (C3D) stays within them.
+std::vector<double> WithFloat32Room(const Samples& samples, std::vector<double> tolerances) {
+  for (std::size_t c = 0; c < tolerances.size(); ++c) {
+    double largest = 0;
+    for (std::size_t f = 0; f < samples.frames(); ++f)
+      largest = std::max(largest, std::fabs(samples.at(f, c)));  // a NaN (missing) is passed over
+    tolerances[c] = std::max(0.5 * tolerances[c], tolerances[c] - largest * 0x1p-24 * 1.01);
+  }
+  return tolerances;
+}
+
 // `original`: a glTF input as read (written back with only its animation replaced), else empty.
 void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const FitArgs& args,
                const FitOptions& fit, const std::string& input, const std::string& output,
@@ -110,7 +122,9 @@ void FitToGltf(const PreparedFile& prepared, const ToleranceArgs& targs, const F
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   CLI::App* cmd = app.add_subcommand(
       "fit", "Fit keyframe channels to sampled data (BVH or CSV) within tolerance");
-  cmd->add_option("INPUT", args->inputs, "BVH or CSV files to fit")->required();
+  cmd->add_option("INPUT", args->inputs,
+                  "Files to fit: BVH, CSV, C3D, glTF (.glb, .gltf), or an ASF then its AMCs")
+      ->required();
   cmd->add_option("-o,--output", args->output,
                   "The keyframe file (one input; .gltf or .glb writes glTF 2.0), or a directory "
                   "for NAME.keys.json (several)")
@@ -281,18 +295,8 @@ int RunFit(const FitArgs& given, std::ostream& out, std::ostream& err) {
         for (const ChannelInfo& info : prepared.samples.infos)
           tolerances.push_back(prepared.tolerance.For(info));
         FitOptions o = options;
-        if (file.format == SampleFormat::kC3d) {
-          // Room for C3D's float32, so that a bake back to C3D stays within tolerance too: half
-          // a float's step at the channel's largest value.
-          o.channel_tolerances = tolerances;
-          for (std::size_t c = 0; c < tolerances.size(); ++c) {
-            double largest = 0;
-            for (std::size_t f = 0; f < prepared.samples.frames(); ++f)
-              if (const double v = std::fabs(prepared.samples.at(f, c)); v > largest) largest = v;
-            o.channel_tolerances[c] =
-                std::max(0.5 * tolerances[c], tolerances[c] - largest * 0x1p-24 * 1.01);
-          }
-        }
+        if (file.format == SampleFormat::kC3d)  // a bake back to C3D stays within tolerance too
+          o.channel_tolerances = WithFloat32Room(prepared.samples, tolerances);
         clip = FitClip(prepared.samples, o);
       }
     } catch (const UsageError& e) {

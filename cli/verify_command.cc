@@ -32,10 +32,12 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
       "verify",
       "Evaluate a keyframe file at every sample of INPUT and compare with the tolerance. Exit 0: "
       "every sample within tolerance; 1: some outside; 2: usage; 3: unreadable or malformed input");
-  cmd->add_option("INPUT", args->input, "The sampled source (BVH or CSV)")->required();
+  cmd->add_option("INPUT", args->input,
+                  "The sampled source (BVH, CSV, C3D, AMC with --skeleton, or glTF)")
+      ->required();
   cmd->add_option("KEYS", args->keys,
                   "The keyframe file (.json), a glTF keyfit wrote (.glb, .gltf), or a sampled "
-                  "file (a baked .bvh or .csv) to compare frame by frame")
+                  "file (a baked .bvh, .csv or .c3d) to compare frame by frame")
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);

@@ -208,16 +208,12 @@ Clip ToKeyframes(const PoseArray& poses, const std::vector<ChannelInfo>& infos) 
   for (std::size_t c = 0; c < poses.channels(); ++c) {
     std::vector<Keyframe> keys;
     keys.reserve(poses.frames());
+    const auto missing = [&](std::size_t f) { return std::isnan(poses.at(f, c)); };
+    clip.infos[c].gaps =
+        GapsOf(poses.frames(), missing, [&](std::size_t f) { return poses.FrameTime(f); });
     for (std::size_t f = 0; f < poses.frames(); ++f) {
       const double v = poses.at(f, c);
-      if (std::isnan(v)) {  // missing: part of a gap
-        std::vector<Gap>& gaps = clip.infos[c].gaps;
-        if (f > 0 && std::isnan(poses.at(f - 1, c)))
-          gaps.back().to_s = poses.FrameTime(f);
-        else
-          gaps.push_back({poses.FrameTime(f), poses.FrameTime(f)});
-        continue;
-      }
+      if (missing(f)) continue;  // part of a gap
       Keyframe& k = keys.emplace_back();
       k.time_s = poses.FrameTime(f);
       k.value = v;

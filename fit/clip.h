@@ -49,6 +49,20 @@ struct Gap {
   bool Holds(double t) const noexcept { return t >= from_s && t <= to_s; }
 };
 
+// The gaps of n values in time order: runs of NaN (missing(i) true), with their times time(i).
+template <typename Missing, typename Time>
+std::vector<Gap> GapsOf(std::size_t n, Missing missing, Time time) {
+  std::vector<Gap> gaps;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!missing(i)) continue;
+    if (i > 0 && missing(i - 1))
+      gaps.back().to_s = time(i);
+    else
+      gaps.push_back({time(i), time(i)});
+  }
+  return gaps;
+}
+
 struct ChannelInfo {
   ChannelInfo() = default;
   ChannelInfo(std::string name_, std::string joint_, Dof dof_ = Dof::kOther, std::string unit_ = "",

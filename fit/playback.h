@@ -66,8 +66,9 @@ class PlaybackClip {
 
 // How a PlaybackContext computes: kExact, in double, equal to Channel::Evaluate bit for bit; or
 // kFloat, the state and the cubics in float32 (times relative to a base that follows playback,
-// rebased every second), for engines that keep float poses: about 1.4 times faster, within the
-// bound FloatPlaybackBound gives (about 2.4e-7 of the values' magnitude).
+// rebased every second), for engines that keep float poses: about 1.4 times faster (measured on
+// the benchmark's clip), within the bound FloatPlaybackBound gives (a few times 2^-24 of the
+// values' magnitude).
 enum class PlaybackPrecision { kExact, kFloat };
 
 // A sampling context for a PlaybackClip, in the manner of ozz-animation's: the caller owns it,

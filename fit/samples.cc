@@ -27,15 +27,9 @@ std::size_t Samples::Missing(std::size_t channel) const noexcept {
 }
 
 std::vector<Gap> Samples::Gaps(std::size_t channel) const {
-  std::vector<Gap> gaps;
-  for (std::size_t f = 0; f < frames(); ++f) {
-    if (!std::isnan(at(f, channel))) continue;
-    if (f > 0 && std::isnan(at(f - 1, channel)))
-      gaps.back().to_s = times_s[f];
-    else
-      gaps.push_back({times_s[f], times_s[f]});
-  }
-  return gaps;
+  return GapsOf(
+      frames(), [&](std::size_t f) { return std::isnan(at(f, channel)); },
+      [&](std::size_t f) { return times_s[f]; });
 }
 
 void Samples::Validate() const {

@@ -72,17 +72,24 @@ if linear:
     scene = bpy.context.scene
     frames = int(round(source.animation_data.action.frame_range[1]))
     first = min(fc.keyframe_points[0].co.x for fc in action.fcurves if len(fc.keyframe_points))
-    worst, where = 0.0, ""
-    for k in range(frames):
-        # The BVH importer puts source frame k at Blender frame 1 + k; the glTF importer puts
-        # time t at frame first + t * fps.
-        scene.frame_set(1 + k)
-        src = {b.name: source.matrix_world @ b.head for b in source.pose.bones}
-        scene.frame_set(int(round(first)) + k)
-        for name, a in src.items():
-            d = (a - arm.matrix_world @ arm.pose.bones[name].head).length
-            if d > worst:
-                worst, where = d, f"{name}, source frame {k}"
+
+    def farthest_head(reference):
+        """The largest distance between a bone head of `reference` (a BVH import) and the glTF
+        armature's, over the source frames, and where."""
+        far, at = 0.0, ""
+        for k in range(frames):
+            # The BVH importer puts source frame k at Blender frame 1 + k; the glTF importer puts
+            # time t at frame first + t * fps.
+            scene.frame_set(1 + k)
+            ref = {b.name: reference.matrix_world @ b.head for b in reference.pose.bones}
+            scene.frame_set(int(round(first)) + k)
+            for name, a in ref.items():
+                d = (a - arm.matrix_world @ arm.pose.bones[name].head).length
+                if d > far:
+                    far, at = d, f"{name}, source frame {k}"
+        return far, at
+
+    worst, where = farthest_head(source)
     print(f"blender: LINEAR file, bone heads against the source: worst {worst * 1000:.4f} mm "
           f"({where}); keyfit's bound (slerp) {bound * 1000:.4f} mm")
     if slerp_path:
@@ -90,15 +97,7 @@ if linear:
         bpy.ops.import_anim.bvh(filepath=slerp_path, rotate_mode="NATIVE", update_scene_fps=False,
                                 update_scene_duration=False, global_scale=scale)
         slerp = [o for o in set(bpy.data.objects) - before if o.type == "ARMATURE"][0]
-        gap, gap_where = 0.0, ""
-        for k in range(frames):
-            scene.frame_set(1 + k)
-            ref = {b.name: slerp.matrix_world @ b.head for b in slerp.pose.bones}
-            scene.frame_set(int(round(first)) + k)
-            for name, a in ref.items():
-                d = (a - arm.matrix_world @ arm.pose.bones[name].head).length
-                if d > gap:
-                    gap, gap_where = d, f"{name}, source frame {k}"
+        gap, gap_where = farthest_head(slerp)
         print(f"blender: LINEAR file, Blender's component interpolation against slerp: worst "
               f"{gap * 1000:.4f} mm ({gap_where})")
     if worst > bound + 0.5e-3:
