@@ -199,6 +199,37 @@ int WriteDenseGltf(const BakeArgs& args, const Skeleton& skeleton, const Samples
   return kExitOk;
 }
 
+// Baked points as a float, Intel C3D: channels LABEL.x, .y, .z, frames numbered from 1 at the
+// rate (the first frame's number from its time), NaN written missing. Usage errors: 2.
+int WriteBakedC3d(const BakeArgs& args, const std::vector<std::string>& names,
+                  const std::string& length_unit, const std::vector<double>& times,
+                  double frame_time, const std::vector<double>& values, std::ostream& err) {
+  std::vector<std::string> labels;
+  try {
+    labels = C3dLabels(names);
+  } catch (const InvalidArgument& e) {
+    err << "keyfit bake: " << args.input << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const double first = times.empty() ? 0 : times[0] / frame_time;
+  if (!(frame_time > 0) || times.empty() || !(first > -0.5) ||
+      std::fabs(first - std::round(first)) > 1e-6) {
+    err << "keyfit bake: " << args.input
+        << ": C3D frames are numbered from 1 at a uniform rate: the first frame's time must be a "
+           "whole number of frames, 0 or more (--start)\n";
+    return kExitUsage;
+  }
+  try {
+    WriteC3d(args.output, labels, length_unit, 1.0 / frame_time,
+             static_cast<std::size_t>(std::llround(first)) + 1, times.size(), values.data(),
+             {args.input});
+  } catch (const InvalidArgument& e) {
+    err << "keyfit bake: " << args.output << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
@@ -367,29 +398,10 @@ int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
     if (to_c3d) {
       std::vector<std::string> names;
       for (std::size_t c : order) names.push_back(file.clip.infos[c].name);
-      std::vector<std::string> labels;
-      try {
-        labels = C3dLabels(names);
-      } catch (const InvalidArgument& e) {
-        err << "keyfit bake: " << args.input << ": " << e.what() << "\n";
-        return kExitUsage;
-      }
-      const double first = times.empty() ? 0 : times[0] / frame_time;
-      if (!(frame_time > 0) || times.empty() || !(first > -0.5) ||
-          std::fabs(first - std::round(first)) > 1e-6) {
-        err << "keyfit bake: " << args.input
-            << ": C3D frames are numbered from 1 at a uniform rate: the first frame's time must "
-               "be a whole number of frames, 0 or more (--start)\n";
-        return kExitUsage;
-      }
-      try {
-        WriteC3d(args.output, labels, src.length_unit.empty() ? "mm" : src.length_unit,
-                 1.0 / frame_time, static_cast<std::size_t>(std::llround(first)) + 1, times.size(),
-                 values.data(), {args.input});
-      } catch (const InvalidArgument& e) {
-        err << "keyfit bake: " << args.output << ": " << e.what() << "\n";
-        return kExitUsage;
-      }
+      if (const int code =
+              WriteBakedC3d(args, names, src.length_unit, times, frame_time, values, err);
+          code != kExitOk)
+        return code;
     } else if (to_bvh) {
       WriteBvh(args.output, src.skeleton, frame_time, values.data(), times.size(), {args.input});
     } else {

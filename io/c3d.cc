@@ -505,7 +505,7 @@ std::string FormatC3d(const std::vector<std::string>& labels, const std::string&
     std::vector<std::string> none(part.size(), "");
     w.Strings(1, k == 1 ? "DESCRIPTIONS" : "DESCRIPTIONS" + std::to_string(k), none);
   }
-  w.Strings(1, "UNITS", {units.empty() ? std::string("mm") : units});
+  if (!units.empty()) w.Strings(1, "UNITS", {units});  // an unknown unit is not written
   w.Group(2, "ANALOG");
   w.Int(2, "USED", 0);
   w.Float(2, "RATE", static_cast<float>(rate_hz));

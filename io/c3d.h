@@ -47,7 +47,8 @@ SampledFile ReadC3d(const std::string& path);
 std::vector<std::string> C3dLabels(const std::vector<std::string>& channel_names);
 
 // A float, Intel C3D of points: values frames x (3 x labels), frame-major, NaN for missing
-// (written as residual -1); times uniform at rate_hz starting at frame first_frame (1-based).
+// (written as residual -1); times uniform at rate_hz starting at frame first_frame (1-based);
+// POINT:UNITS `units`, left out when empty (unknown).
 std::string FormatC3d(const std::vector<std::string>& labels, const std::string& units,
                       double rate_hz, std::size_t first_frame, std::size_t frames,
                       const double* values);

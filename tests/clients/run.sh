@@ -33,7 +33,7 @@ check() {  # NAME COMMAND...
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
     echo "ok   $name"
-    grep -h '^blender:\|^three:\|^chromium:' "$WORK/$name.log" | sed 's/^/       /'
+    grep -h '^blender:\|^three:\|^chromium:\|^c3d:' "$WORK/$name.log" | sed 's/^/       /'
   else
     failed=$((failed + 1))
     echo "FAIL $name"
@@ -140,6 +140,17 @@ blender_reduce() {  # CLIP POSITION_TOLERANCE
     --python tests/clients/blender_reduce.py -- "$1" "$PWD/$KEYFIT" "$2"
 }
 
+# A baked C3D, read by a reader of the test's own (no C3D client is installable here) against
+# keyfit's CSV bake of the same keys: a C3D of testdata and, when there, the PhaseSpace sample.
+c3d_bake() {  # C3D
+  local stem
+  stem=$(basename "$1" .c3d)
+  "$KEYFIT" fit "$1" -o "$WORK/$stem.keys.json" -q &&
+    "$KEYFIT" bake "$WORK/$stem.keys.json" -o "$WORK/$stem.baked.c3d" >/dev/null &&
+    "$KEYFIT" bake "$WORK/$stem.keys.json" -o "$WORK/$stem.baked.csv" >/dev/null &&
+    python3 tests/clients/c3d_check.py "$WORK/$stem.baked.c3d" "$WORK/$stem.baked.csv"
+}
+
 # The HTML report: valid HTML (html-validate), and rendered by headless Chromium with its plots
 # drawn, no script error, and the JSON report's numbers.
 html_report() {
@@ -163,8 +174,10 @@ check blender_synthetic blender_synthetic
 check blender_errors blender_errors
 check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
+check c3d_bake_markers c3d_bake testdata/c3d/markers_intel_int16.c3d
 M=../shared/mocap
 if [ -d "$M" ]; then
+  check c3d_bake_phasespace c3d_bake "$M/other/c3dorg_phasespace_30hz.c3d"
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"
