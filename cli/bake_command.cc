@@ -253,10 +253,12 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   cmd->add_option("--start", args->start_s, "Time of the first frame, s (default: the source's)");
   cmd->add_option("--end", args->end_s,
                   "Time of the last frame, s (default: the source's last sample)");
+  AddQuietFlag(cmd, &args->quiet);
   return cmd;
 }
 
-int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err) {
+int RunBake(const BakeArgs& args, std::ostream& given_out, std::ostream& err) {
+  std::ostream& out = args.quiet ? NullStream() : given_out;
   const bool to_gltf = IsGltfPath(args.output);
   if (to_gltf && IsBvhPath(args.input)) {
     // A source as a dense glTF (the BVH is its own exact keys).

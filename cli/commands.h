@@ -41,6 +41,7 @@ struct BakeArgs {
   double frame_time_s = 0;
   double fps = 0;
   std::optional<double> start_s, end_s;
+  bool quiet = false;
 };
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args);
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err);
@@ -64,6 +65,7 @@ struct InfoArgs {
   std::string input;
   double frame_time_s = 0;
   std::string skeleton;  // the ASF of an AMC
+  bool quiet = false;     // print nothing: the exit code says whether the file reads
 };
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
 int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);

@@ -26,6 +26,20 @@ const CLI::Validator kGreaterThanZero(
     },
     "> 0");
 
+const char kExitCodesHelp[] =
+    "Exit codes: 0 done (every sample within tolerance); 1 outside tolerance; 2 usage error;\n"
+    "3 an input unreadable or malformed; 4 an output not written, or an internal error;\n"
+    "5 a valid input that uses something keyfit cannot carry (\"unsupported: ...\").";
+
+void AddQuietFlag(CLI::App* app, bool* quiet) {
+  app->add_flag("-q,--quiet", *quiet, "Print only errors (and, for verify, what is outside)");
+}
+
+std::ostream& NullStream() {
+  static std::ostream null(nullptr);  // no buffer: every write fails silently
+  return null;
+}
+
 void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
   app->add_option_function<double>(
          "--rotation-tolerance",

@@ -16,14 +16,21 @@
 
 namespace keyfit::cli {
 
-// Documented in README.md ("Exit codes").
+// Documented in docs/command-line.md ("Exit codes") and in every --help (kExitCodesHelp).
 enum ExitCode : int {
   kExitOk = 0,
   kExitOutsideTolerance = 1,  // verify (or a fit check) found a sample outside tolerance
   kExitUsage = 2,             // bad command line
   kExitBadInput = 3,          // an input that cannot be read or is malformed
-  kExitWriteFailed = 4,       // an output that cannot be written
+  kExitWriteFailed = 4,       // an output that cannot be written, or an internal error
+  kExitUnsupported = 5,       // a valid input that uses something keyfit cannot carry
 };
+// The table above as --help prints it.
+extern const char kExitCodesHelp[];
+// -q, --quiet: every subcommand takes it (print only errors).
+void AddQuietFlag(CLI::App* app, bool* quiet);
+// A stream that discards what is written to it (what -q silences).
+std::ostream& NullStream();
 
 // A usage error found after parsing (an inconsistent combination of options).
 class UsageError : public std::runtime_error {

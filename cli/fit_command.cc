@@ -164,7 +164,7 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                 "rounding held within the tolerance with everything else");
   cmd->add_flag("--embed", args->embed,
                 "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
-  cmd->add_flag("-q,--quiet", args->quiet, "Print only errors");
+  AddQuietFlag(cmd, &args->quiet);
   cmd->add_flag("--no-polish", args->no_polish,
                 "Skip the joint least-squares pass (step 5): a little faster, same keys");
   return cmd;

@@ -153,10 +153,12 @@ CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
       ->required();
   AddFrameTimeOption(cmd, &args->frame_time_s);
   cmd->add_option("--skeleton", args->skeleton, "The ASF of an AMC")->type_name("FILE.asf");
+  AddQuietFlag(cmd, &args->quiet);
   return cmd;
 }
 
-int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err) {
+int RunInfo(const InfoArgs& args, std::ostream& given_out, std::ostream& err) {
+  std::ostream& out = args.quiet ? NullStream() : given_out;
   try {
     if (IsKeyFilePath(args.input)) {
       PrintKeyFile(out, ReadKeyFile(args.input));

@@ -1,15 +1,22 @@
 // keyfit: fit sampled motion to keyframe curves within a tolerance, bake them back, verify.
 #include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <iostream>
+#include <stdexcept>
 
 #include "cli/commands.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int Run(int argc, char** argv) {
   using namespace keyfit::cli;
   CLI::App app{
-      "keyfit: compress motion-capture samples (BVH, CSV) into keyframe curves that stay within "
-      "a tolerance, verify them, and bake them back into samples."};
+      "keyfit: compress motion-capture samples (BVH, CSV, ASF/AMC, C3D, glTF) into keyframe "
+      "curves that stay within a tolerance, verify them, and bake them back into samples."};
   app.require_subcommand(1);
+  app.footer(kExitCodesHelp);
   // A usage error is one line: what is wrong, and where to look.
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return "keyfit: " + std::string(e.what()) + " (see --help)\n";
@@ -25,15 +32,34 @@ int main(int argc, char** argv) {
   CLI::App* verify_cmd = RegisterVerify(app, &verify);
   CLI::App* info_cmd = RegisterInfo(app, &info);
   CLI::App* report_cmd = RegisterReport(app, &report);
+  for (CLI::App* cmd : {fit_cmd, bake_cmd, verify_cmd, info_cmd, report_cmd})
+    cmd->footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
+  // A fault injected by the tests of the last net below (no command lets an exception out).
+  if (const char* fault = std::getenv("KEYFIT_FAULT"); fault && std::strcmp(fault, "throw") == 0)
+    throw std::logic_error("fault injected (KEYFIT_FAULT=throw)");
   if (fit_cmd->parsed()) return RunFit(fit, std::cout, std::cerr);
   if (bake_cmd->parsed()) return RunBake(bake, std::cout, std::cerr);
   if (verify_cmd->parsed()) return RunVerify(verify, std::cout, std::cerr);
   if (info_cmd->parsed()) return RunInfo(info, std::cout, std::cerr);
   if (report_cmd->parsed()) return RunVerify(report, std::cout, std::cerr);
   return kExitUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // The last net: whatever a command did not catch is reported, never an abort.
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "keyfit: internal error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "keyfit: internal error: an unknown exception\n";
+  }
+  return keyfit::cli::kExitWriteFailed;
 }

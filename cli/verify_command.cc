@@ -23,7 +23,8 @@ CLI::App* RegisterReport(CLI::App& app, VerifyArgs* args) {
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_flag("--bound", args->bound, "Also compute each channel's lower bound of spans");
-  args->quiet = true;
+  AddQuietFlag(cmd, &args->quiet);
+  args->quiet = true;  // report writes the page; its summary is verify's
   return cmd;
 }
 
@@ -42,7 +43,7 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
   AddFrameTimeOption(cmd, &args->frame_time_s);
   AddToleranceOptions(cmd, &args->tolerance);
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
-  cmd->add_flag("-q,--quiet", args->quiet, "Print only errors and channels outside tolerance");
+  AddQuietFlag(cmd, &args->quiet);
   cmd->add_flag(
       "--bound", args->bound,
       "Also compute each channel's lower bound of spans at its tolerance (keyframe files)");

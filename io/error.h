@@ -23,6 +23,13 @@ class ParseError : public Error {
   std::string message_;
 };
 
+// A valid file that uses something keyfit cannot carry (a feature of the format it does not read
+// or cannot write back). Reads "path: where: unsupported: what"; the command's exit code 5.
+class UnsupportedError : public Error {
+ public:
+  using Error::Error;
+};
+
 // A file that cannot be opened, read or written, or a write that would replace an input.
 class IoError : public Error {
  public:

@@ -49,6 +49,15 @@ endfunction()
 # --- usage ------------------------------------------------------------------------------------
 run(help 0 STDOUT "fit.*bake.*verify.*info" ARGS --help)
 run(fit_help 0 STDOUT "--rotation-tolerance DEG:> 0=0.5.*--world-tolerance LENGTH.*--keys per-channel\\|per-joint=per-channel.*--euler-filter on\\|off=on" ARGS fit --help)
+run(help_exit_codes 0 STDOUT "Exit codes: 0 done.*5 a valid input that uses something keyfit cannot carry" ARGS bake --help)
+# Every subcommand takes -q.
+run(bake_quiet 0 STDOUT "^$" ARGS bake walk.bvh -o ${WORK}/quiet.glb -q)
+run(info_quiet 0 STDOUT "^$" ARGS info walk.bvh -q)
+run(info_quiet_bad 3 STDOUT "^$" STDERR "no_such.bvh" ARGS info no_such.bvh -q)
+# The last net: an exception no command caught is reported, exit 4, never an abort.
+execute_process(COMMAND ${CMAKE_COMMAND} -E env KEYFIT_FAULT=throw "${KEYFIT}" info walk.bvh
+                WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code ERROR_VARIABLE err OUTPUT_QUIET)
+check(last_net code EQUAL 4 AND err STREQUAL "keyfit: internal error: fault injected (KEYFIT_FAULT=throw)\n")
 run(no_subcommand 2 STDERR "A subcommand is required" ARGS)
 run(fit_needs_output 2 STDERR "--output is required" ARGS fit walk.bvh)
 run(bad_keys_mode 2 STDERR "--keys" ARGS fit walk.bvh -o ${WORK}/x.json --keys per-bone)
