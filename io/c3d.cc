@@ -139,9 +139,12 @@ std::vector<std::string> Strings(const Bytes& b, const Parameter* p) {
   return out;
 }
 
+// The records from `start` up to the end marker, none past `end`; *reached: the end of the last
+// byte read.
 Parameters ReadParameters(const Bytes& b, std::size_t start, std::size_t end,
-                          std::vector<std::string>* repairs) {
+                          std::vector<std::string>* repairs, std::size_t* reached) {
   Parameters params;
+  *reached = start + 4;
   std::map<int, std::string> groups;
   std::vector<std::pair<int, std::pair<std::string, Parameter>>> pending;
   std::size_t at = start + 4;
@@ -179,7 +182,9 @@ Parameters ReadParameters(const Bytes& b, std::size_t start, std::size_t end,
                                    "section",
                                    name, bytes));
       pending.push_back({id, {name, p}});
+      *reached = std::max(*reached, p.data + bytes);
     }
+    *reached = std::max(*reached, body);
     if (offset == 0) break;  // the last record
     if (offset < 0)
       b.Fail(offset_at,
@@ -215,22 +220,39 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   b.dec = processor == 85;
   b.sgi = processor == 86;
 
-  // The parameter section: its stated size, or (0 blocks, a known-broken writer) up to the data.
+  // The parameter section: read up to its end marker, as BTK and ezc3d do, anywhere before the
+  // data (or the end of the file). Its stated block count is only checked: 0 (a known-broken
+  // writer) or fewer blocks than its records fill (Phoenix Technologies' files) are noted.
   const std::size_t header_data_start = b.U16(16);
-  std::size_t blocks = b.U8(param_start + 2);
-  if (blocks == 0) {
-    blocks = header_data_start > param_block ? header_data_start - param_block : 1;
+  const std::size_t blocks = b.U8(param_start + 2);
+  const std::size_t before_data = header_data_start > param_block
+                                      ? (header_data_start - 1) * kBlock
+                                      : bytes.size();
+  const std::size_t param_end = std::min(before_data, bytes.size());
+  std::size_t reached = 0;
+  const Parameters params = ReadParameters(b, param_start, param_end, &c3d.repairs, &reached);
+  const std::size_t filled = (reached - param_start + kBlock - 1) / kBlock;
+  if (blocks == 0)
+    c3d.repairs.push_back(fmt::format(
+        "the parameter section says 0 blocks: read {} (up to its end marker)", filled));
+  else if (filled > blocks)
     c3d.repairs.push_back(
-        fmt::format("the parameter section says 0 blocks: read {} (up to the data)", blocks));
-  }
-  const std::size_t param_end = std::min(param_start + blocks * kBlock, bytes.size());
-  const Parameters params = ReadParameters(b, param_start, param_end, &c3d.repairs);
+        fmt::format("the parameter section says {} blocks, its parameters fill {}: read them all "
+                    "(up to the data at block {})",
+                    blocks, filled, header_data_start));
 
   // The header, with the parameters' word where they have one.
   std::size_t points = b.U16(2);
   c3d.analog_per_frame = b.U16(4);
   c3d.first_frame = b.U16(6);
   const std::size_t last_frame = b.U16(8);
+  std::size_t frames = last_frame >= c3d.first_frame ? last_frame - c3d.first_frame + 1 : 0;
+  if (c3d.first_frame == 0) {
+    // C3D numbers frames from 1; some DEC writers start at 0. The frames are what the header
+    // counts; the first is read as frame 1 (time 0).
+    c3d.first_frame = 1;
+    c3d.repairs.push_back("the header's first frame is 0 (C3D counts from 1): read as frame 1");
+  }
   double scale = b.F32(12);
   double rate = b.F32(20);
   double v;
@@ -264,7 +286,6 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   if (data_start <= param_block)
     b.Fail(16, fmt::format("the data starts at block {}, not after the parameters (block {})",
                            data_start, param_block));
-  std::size_t frames = last_frame >= c3d.first_frame ? last_frame - c3d.first_frame + 1 : 0;
   if (Count(b, params.Find("POINT:FRAMES"), &n) && n > frames && last_frame == 65535)
     frames = n;  // more frames than the header's word holds
   c3d.frames = frames;

@@ -36,6 +36,7 @@ struct Layout {
   double scale = 0.5;            // int16 points: value = word * scale
   bool zero_blocks = false;      // the parameter section's block count 0 (a known-broken writer)
   bool zero_data_start = false;  // POINT:DATA_START 0 (likewise)
+  int declared_blocks = 2;       // the parameter section's block count as the header states it
 };
 
 class Writer {
@@ -125,7 +126,7 @@ std::string Build(const Motion& m, const Layout& l) {
   w.F32(out, 20, static_cast<float>(m.rate));
   out[512] = 1;
   out[513] = 0x50;
-  out[514] = l.zero_blocks ? 0 : 2;
+  out[514] = static_cast<char>(l.zero_blocks ? 0 : l.declared_blocks);
   out[515] = static_cast<char>(static_cast<int>(l.processor));
   std::memcpy(&out[516], params.data(), params.size());
   for (std::size_t f = 0; f < m.frames; ++f) {
@@ -236,8 +237,51 @@ TEST(C3dTest, KnownBrokenFilesAreReadAndTheRepairSaid) {
   const C3dFile c = ParseC3d(Build(m, l), "m.c3d");
   ExpectMotion(m, c);
   ASSERT_EQ(c.repairs.size(), 2u);
-  EXPECT_EQ(c.repairs[0], "the parameter section says 0 blocks: read 2 (up to the data)");
+  EXPECT_EQ(c.repairs[0], "the parameter section says 0 blocks: read 1 (up to its end marker)");
   EXPECT_EQ(c.repairs[1], "POINT:DATA_START is 0: used the header's block 4");
+}
+
+// Phoenix Technologies' writer (c3d.org sample 13): a parameter section that states fewer blocks
+// than its records fill, the data where the header says. Read as BTK and ezc3d read it.
+TEST(C3dTest, AParameterSectionLongerThanItsStatedBlocksIsReadToItsEndMarker) {
+  Motion m = Sample();
+  m.labels.clear();
+  for (int i = 0; i < 80; ++i) m.labels.push_back("M" + std::to_string(i));  // 640 label bytes
+  m.xyz.clear();
+  m.missing.assign(m.frames * m.labels.size(), false);
+  for (std::size_t i = 0; i < m.frames * m.labels.size() * 3; ++i)
+    m.xyz.push_back(0.5 * static_cast<double>(i % 997));
+  for (const C3dProcessor p : {C3dProcessor::kIntel, C3dProcessor::kDec, C3dProcessor::kSgi}) {
+    Layout l;
+    l.processor = p;
+    l.declared_blocks = 1;
+    const C3dFile c = ParseC3d(Build(m, l), "phoenix.c3d");
+    ExpectMotion(m, c);
+    ASSERT_EQ(c.repairs.size(), 1u);
+    EXPECT_EQ(c.repairs[0],
+              "the parameter section says 1 blocks, its parameters fill 2: read them all (up to "
+              "the data at block 4)");
+  }
+  // Stated right, nothing is said.
+  EXPECT_TRUE(ParseC3d(Build(m, Layout()), "m.c3d").repairs.empty());
+}
+
+// A header whose first frame is 0 (C3D counts from 1): read as frame 1, at time 0, said.
+TEST(C3dTest, AFirstFrameOfZeroIsReadAsFrameOneAtTimeZero) {
+  Motion m = Sample();
+  m.first_frame = 0;
+  Layout l;
+  l.processor = C3dProcessor::kDec;
+  const std::string bytes = Build(m, l);
+  const C3dFile c = ParseC3d(bytes, "dec.c3d");
+  EXPECT_EQ(c.first_frame, 1u);
+  EXPECT_EQ(c.frames, m.frames);
+  ASSERT_EQ(c.repairs.size(), 1u);
+  EXPECT_EQ(c.repairs[0], "the header's first frame is 0 (C3D counts from 1): read as frame 1");
+  const SampledFile s = C3dSamples(c, "dec.c3d");
+  EXPECT_EQ(s.samples.times_s.front(), 0.0);
+  EXPECT_DOUBLE_EQ(s.samples.times_s.back(), (m.frames - 1) / m.rate);
+  s.samples.Validate();
 }
 
 TEST(C3dTest, AllZeroCoordinatesAreMissing) {
