@@ -1,4 +1,5 @@
 #include <cmath>
+#include <map>
 #include <ostream>
 
 #include "cli/commands.h"
@@ -6,6 +7,7 @@
 #include "cli/html_report.h"
 #include "cli/tolerances.h"
 #include "fit/error.h"
+#include "fit/euler_filter.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 #include "io/gltf.h"
@@ -13,6 +15,29 @@
 #include "io/sampled.h"
 
 namespace keyfit::cli {
+namespace {
+
+// `clip` at the source's sample times, each joint's Euler triples replaced by the equivalent ones
+// nearest the source's (AlignEulerTo), as a clip with a key on every sample. Throws
+// InvalidArgument naming a source channel the clip lacks.
+Clip AlignedToSource(const Clip& clip, const PreparedFile& source) {
+  const Samples& s = source.samples;
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
+  PoseArray poses(s.times_s, s.channels());
+  std::vector<double>& v = poses.values();
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const auto it = by_name.find(s.infos[c].name);
+    if (it == by_name.end())
+      throw InvalidArgument("the keyframes have no channel '" + s.infos[c].name + "'");
+    for (std::size_t f = 0; f < s.frames(); ++f)
+      v[f * s.channels() + c] = clip.channels[it->second].Evaluate(s.times_s[f]);
+  }
+  AlignEulerTo(*source.rig, s, &v);
+  return ToKeyframes(poses, s.infos);
+}
+
+}  // namespace
 
 CLI::App* RegisterReport(CLI::App& app, VerifyArgs* args) {
   CLI::App* cmd = app.add_subcommand(
@@ -64,6 +89,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         ReadInput(args.input, args.frame_time_s,
                   IsAsfPath(args.tolerance.skeleton) ? args.tolerance.skeleton : "", &input_note);
     KeyFile keys;
+    bool sampled = false;  // KEYS is a sampled file
     if (IsGltfPath(args.keys) && !args.html.empty())
       throw UsageError("--html is for keyframe files (a glTF's channels are quaternions)");
     if (IsGltfPath(args.keys)) {
@@ -85,14 +111,21 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
     } else if (IsKeyFilePath(args.keys)) {
       keys = ReadKeyFile(args.keys);
     } else {
-      // A sampled file (a baked BVH or CSV): its frames, joined linearly, against the source, as
-      // fit would have seen the source (Euler-filtered where there is a skeleton).
-      const SampledFile other = ReadSampled(args.keys, args.frame_time_s);
-      PoseArray poses(other.samples.times_s, other.samples.channels());
-      poses.values() = other.samples.values;
-      keys.clip = ToKeyframes(poses, other.samples.infos);
+      // A sampled file (a baked BVH or CSV, another export of the motion): its frames, each
+      // joint's triples made continuous and joined linearly, against the source as it is, with
+      // rotations compared as rotations (AlignedToSource): the same motion written with other
+      // Euler triples is the same motion.
+      const SampledFile other =
+          ReadInput(args.keys, args.frame_time_s,
+                    IsAsfPath(args.tolerance.skeleton) ? args.tolerance.skeleton : "", nullptr);
+      Samples frames = other.samples;
+      if (!other.skeleton.empty()) ApplyEulerFilter(Rig(other.skeleton, frames.infos), &frames);
+      PoseArray poses(frames.times_s, frames.channels());
+      poses.values() = frames.values;
+      keys.clip = ToKeyframes(poses, frames.infos);
       keys.source.skeleton = other.skeleton;
-      keys.source.euler_filter = true;
+      keys.source.euler_filter = false;
+      sampled = true;
     }
     if (!IsGltfPath(args.keys)) {
       // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether the
@@ -107,6 +140,7 @@ int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
         tolerances.push_back(prepared.bounds.any()
                                  ? prepared.caps[c]
                                  : prepared.tolerance.For(prepared.samples.infos[c]));
+      if (sampled && prepared.rig) keys.clip = AlignedToSource(keys.clip, prepared);
       fr = DescribeFile(args.input, "", prepared);
       fr.input_note = input_note;
       fr.report = MeasureAll(keys.clip, prepared, tolerances);

@@ -28,4 +28,11 @@ struct EulerFilterReport {
 // lose 360-degree wraps (as the fitter's unwrapping does). `rig` must be bound to samples->infos.
 EulerFilterReport ApplyEulerFilter(const Rig& rig, Samples* samples);
 
+// Rotations compared as rotations: for every joint of `rig` (bound to `reference`'s channels),
+// replaces each frame's triple in `values` (frames x channels, in the reference's layout) by the
+// equivalent triple nearest, by the same rule, to the reference's triple of that frame. What each
+// frame's values rotate by is unchanged; a channel's difference from the reference is then that
+// of the rotations, not of how two files happen to write them.
+void AlignEulerTo(const Rig& rig, const Samples& reference, std::vector<double>* values);
+
 }  // namespace keyfit

@@ -47,6 +47,12 @@ add_test(NAME lower_bound_equals_lower_bound_py
           ${CMAKE_CURRENT_BINARY_DIR}/lower_bound_work)
 set_tests_properties(lower_bound_equals_lower_bound_py PROPERTIES SKIP_RETURN_CODE 77)
 
+# verify X X on every mocap file, and against the bake of an unfiltered fit.
+add_test(NAME verify_every_mocap_file_against_itself
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/verify_self.sh $<TARGET_FILE:keyfit_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/verify_self_work)
+set_tests_properties(verify_every_mocap_file_against_itself PROPERTIES SKIP_RETURN_CODE 77)
+
 # The layering check itself: a tree whose fit/ includes io/ must fail it.
 set(layering_tree ${CMAKE_CURRENT_BINARY_DIR}/layering_tree)
 file(MAKE_DIRECTORY ${layering_tree}/fit ${layering_tree}/io)

@@ -130,5 +130,33 @@ TEST(EulerFilterTest, OneOrTwoRotationChannelsOnlyLoseWraps) {
   EXPECT_EQ(s.ChannelValues(1), (std::vector<double>{10, 20, 30, 40}));
 }
 
+// Two writings of the same motion (one flipping families and wrapping at random frames, one
+// filtered) align frame by frame to the same triples: the channel differences of the same
+// rotations vanish, while the rotations stay what each frame wrote.
+TEST(EulerFilterTest, AlignedTriplesOfTheSameRotationsEqualTheReference) {
+  for (const std::string order : {"XYZ", "ZXY", "YZX", "ZYX"}) {
+    FlippyClip c = MakeFlippy(order, 3);
+    const Rig rig(c.skeleton, c.samples.infos);
+    Samples reference = c.samples;
+    ApplyEulerFilter(rig, &reference);
+    std::vector<double> other = c.samples.values;  // the flippy writing
+    double before = 0, after = 0, worst_angle = 0;
+    for (std::size_t i = 0; i < other.size(); ++i)
+      before = std::max(before, std::fabs(other[i] - reference.values[i]));
+    AlignEulerTo(rig, reference, &other);
+    for (std::size_t f = 0; f < reference.frames(); ++f) {
+      for (int k = 0; k < 3; ++k)
+        after = std::max(after, std::fabs(other[f * 3 + k] - reference.values[f * 3 + k]));
+      const testing::TestPose aligned =
+          testing::TestSideFk(c.skeleton, c.samples.infos, other.data() + 3 * f);
+      worst_angle = std::max(worst_angle, testing::TestSideAngleDeg(aligned.local[0], c.truth[f]));
+    }
+    SCOPED_TRACE(order);
+    EXPECT_GT(before, 170);
+    EXPECT_LT(after, 1e-9);
+    EXPECT_LT(worst_angle, 1e-5);
+  }
+}
+
 }  // namespace
 }  // namespace keyfit
