@@ -73,28 +73,37 @@ add_library(keyfit_io STATIC
   io/c3d.cc
   io/csv.cc
   io/gltf.cc
-  io/gltf_fit.cc
   io/keyfile.cc
   io/sampled.cc
   io/text.cc
-  io/tiny_gltf_impl.cc)
+  io/detail/gltf_document.cc)
 target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
-# tinygltf (Debian's libtinygltf-dev, header only here): no image codecs, JSON by nlohmann.
-find_file(KEYFIT_TINYGLTF_HEADER tiny_gltf.h REQUIRED)
-target_compile_definitions(keyfit_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE
-                           TINYGLTF_NO_EXTERNAL_IMAGE)
-set_source_files_properties(io/tiny_gltf_impl.cc PROPERTIES COMPILE_OPTIONS "-w")
 target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
   PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json)
 
+# keyfit_convert: the conversion layer between the command and fit/ + io/: what a request
+# (inputs, tolerances, options) becomes, the glTF fitting policy, reports.
+add_library(keyfit_convert STATIC
+  convert/fit.cc
+  convert/formats.cc
+  convert/gltf_fit.cc
+  convert/html_report.cc
+  convert/report.cc
+  convert/tolerances.cc
+  convert/verify.cc)
+target_compile_options(keyfit_convert PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(keyfit_convert
+  PUBLIC keyfit_io
+  PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
+
 add_library(keyfit INTERFACE)
-target_link_libraries(keyfit INTERFACE keyfit_fit keyfit_io)
+target_link_libraries(keyfit INTERFACE keyfit_fit keyfit_io keyfit_convert)
 add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
-  cli/main.cc cli/common.cc cli/tolerances.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
-  cli/info_command.cc cli/gltf_output.cc cli/html_report.cc)
+  cli/main.cc cli/common.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
+  cli/info_command.cc)
 set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
@@ -118,11 +127,11 @@ endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS keyfit keyfit_fit keyfit_io EXPORT keyfitTargets
+install(TARGETS keyfit keyfit_fit keyfit_io keyfit_convert EXPORT keyfitTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS keyfit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY fit io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit
+install(DIRECTORY fit io convert DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit
   FILES_MATCHING PATTERN "*.h")
 install(EXPORT keyfitTargets NAMESPACE keyfit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)
 configure_package_config_file(cmake/keyfitConfig.cmake.in

@@ -9,7 +9,7 @@
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
-DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libtinygltf-dev libeigen3-dev libcli11-dev libgtest-dev \
+DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libeigen3-dev libcli11-dev libgtest-dev \
   libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev python3-numpy \
   python3-scipy
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)

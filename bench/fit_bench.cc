@@ -14,10 +14,10 @@
 #include <random>
 #include <sstream>
 
+#include "convert/gltf_fit.h"
 #include "fit/fitter.h"
 #include "fit/measure.h"
 #include "io/bvh.h"
-#include "io/gltf_fit.h"
 #include "io/keyfile.h"
 #include "io/text.h"
 
@@ -54,20 +54,24 @@ void FitGltfWholeProcess(benchmark::State& state, const std::string& path) {
   for (auto _ : state) {
     const SampledFile s = ParseBvh(text, path);
     const Rig rig(s.skeleton, s.samples.infos);
-    const GltfMotion motion = ToGltfMotion(rig, s.samples);
+    const GltfMotion motion = ToGltfMotion(rig, s.samples, 1.0);
     GltfFitOptions o;
     o.fit.threads = 1;
     o.bounds.joint_angle_deg = 0.5;
-    GltfAnimation a = FitGltf(motion, o);
+    GltfScene scene;
+    scene.nodes = motion.scene.nodes;
+    scene.animations.emplace_back();
+    scene.animations[0].tracks = FitGltf(motion, o, nullptr);
     bool within = true;
-    WriteGltf(out, &a, GltfWriteOptions{}, {}, [&](const GltfAnimation& back) {
-      const FitReport r = MeasureGltf(
-          back, motion, std::vector<double>(motion.samples.channels(), 1e300), o.bounds);
+    WriteGltf(out, &scene, GltfWriteOptions{}, {}, [&](const GltfScene& back) {
+      const FitReport r =
+          MeasureGltf(back.animations[0], back, motion,
+                      std::vector<double>(motion.samples.channels(), 1e300), o.bounds);
       within = r.within();
     });
     if (!within) state.SkipWithError("outside tolerance");
     samples += s.samples.values.size();
-    keys = a.KeyCount();
+    keys = scene.KeyCount();
   }
   std::filesystem::remove(out);
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));

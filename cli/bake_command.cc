@@ -8,6 +8,8 @@
 #include <unordered_map>
 
 #include "cli/commands.h"
+#include "convert/formats.h"
+#include "convert/gltf_fit.h"
 #include "fit/clip.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
@@ -19,7 +21,6 @@
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/gltf.h"
-#include "io/gltf_fit.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
 
@@ -108,17 +109,38 @@ int BakeAmc(const BakeArgs& args, const KeyFile& file, const std::vector<double>
   return kExitOk;
 }
 
-// A glTF: evaluated per Appendix C at the times, each rotation written as Zrotation Xrotation
-// Yrotation (continuous by the Euler filter), lengths back in the source's unit.
+// A glTF: its first animation (or --animation's) evaluated per Appendix C at the times, each
+// rotation written as Zrotation Xrotation Yrotation (continuous by the Euler filter), lengths back
+// in the source's unit. A scale (BVH holds none) is unsupported.
 int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
-  GltfAnimation gltf;
+  GltfScene gltf;
+  std::size_t index = 0;
   try {
     gltf = ReadGltf(args.input);
+    index = args.animation.empty() ? 0 : gltf.FindAnimation(args.animation);
+    if (gltf.animations.empty() || index >= gltf.animations.size())
+      throw UnsupportedError(args.input + ": unsupported: " +
+                             (gltf.animations.empty() ? std::string("the file has no animation")
+                                                      : "no animation '" + args.animation + "'"));
+    for (const GltfNode& n : gltf.nodes)
+      if (n.scale != std::array<double, 3>{1, 1, 1})
+        throw UnsupportedError(args.input + ": node '" + n.name +
+                               "': unsupported: a scale (BVH and keyfit's CSV hold none)");
+    for (const GltfTrack& t : gltf.animations[index].tracks)
+      if (t.path == GltfPath::kScale || t.path == GltfPath::kWeights)
+        throw UnsupportedError(args.input + ": node '" + gltf.nodes[t.node].name +
+                               "': unsupported: an animated " +
+                               (t.path == GltfPath::kScale ? "scale" : "morph weights") +
+                               " (BVH and keyfit's CSV hold none)");
+  } catch (const UnsupportedError& e) {
+    err << e.what() << "\n";
+    return kExitUnsupported;
   } catch (const Error& e) {
     err << e.what() << "\n";
     return kExitBadInput;
   }
-  const GltfSourceInfo& src = gltf.source;
+  const GltfAnimation& anim = gltf.animations[index];
+  const GltfSourceInfo& src = anim.source;
   const double frame_time = args.frame_time_s > 0 ? args.frame_time_s
                             : args.fps > 0        ? 1.0 / args.fps
                                                   : src.frame_time_s;
@@ -127,12 +149,11 @@ int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
         << ": the glTF does not say its source's frame time; give --fps or --frame-time\n";
     return kExitUsage;
   }
-  double last = 0;
-  for (const GltfTrack& t : gltf.tracks)
-    if (!t.times.empty()) last = std::max(last, t.times.back());
   const bool resample = args.frame_time_s > 0 || args.fps > 0 || args.start_s || args.end_s;
-  const double start = args.start_s ? *args.start_s : src.start_time_s;
-  const double end = args.end_s ? *args.end_s : last;
+  const double start = args.start_s         ? *args.start_s
+                       : anim.keyfit_extras ? src.start_time_s
+                                            : anim.StartTime();
+  const double end = args.end_s ? *args.end_s : anim.EndTime();
   if (!(end >= start) || !std::isfinite(start) || !std::isfinite(end)) {
     err << "keyfit bake: --end " << end << " is before --start " << start << "\n";
     return kExitUsage;
@@ -154,41 +175,54 @@ int BakeGltf(const BakeArgs& args, std::ostream& out, std::ostream& err) {
       args, times, frame_time,
       [&](std::vector<double>* values) {
         std::vector<ChannelInfo> infos;
-        const Skeleton q = SkeletonOf(gltf, &infos);
-        *values = SampleGltf(gltf, times);
+        const Skeleton q = SkeletonOf(gltf, anim, &infos);
+        *values = SampleGltf(gltf, anim, times);
         return Rig(q, infos);
       },
       "glTF rotations (quaternions)", out, err);
 }
 
 // Samples (a source, or keys baked at `times`) on `skeleton` as a dense glTF: a LINEAR key on
-// every frame, exact at each (to float32): what glTF tools start from.
+// every frame, exact at each (to float32): what glTF tools start from. Lengths in metres: the
+// unit (given or inferred) or --scale; an unknown unit is a usage error.
 int WriteDenseGltf(const BakeArgs& args, const Skeleton& skeleton, const Samples& samples,
                    const std::string& source_name, const std::string& length_unit,
                    std::ostream& out, std::ostream& err) {
+  LengthUnit unit = LengthUnit::kUnknown;
+  ParseLengthUnit(args.units.empty() ? length_unit : args.units, &unit);
+  const double metres = args.scale > 0                 ? args.scale
+                        : unit != LengthUnit::kUnknown ? MillimetresPer(unit) / 1000
+                                                       : 0;
+  if (!(metres > 0)) {
+    err << "keyfit bake: " << args.input
+        << ": the length unit is unknown: glTF's unit is the metre, so give the file's unit "
+           "(--units m|cm|mm|in) or the metres per unit (--scale M)\n";
+    return kExitUsage;
+  }
   try {
     const Rig rig(skeleton, samples.infos);
-    const GltfMotion motion = ToGltfMotion(rig, samples);
+    const GltfMotion motion = ToGltfMotion(rig, samples, metres);
     PoseArray poses(samples.times_s, motion.samples.channels());
     poses.values() = motion.samples.values;
-    LengthUnit unit = LengthUnit::kUnknown;
-    ParseLengthUnit(length_unit, &unit);
-    const double metres = unit == LengthUnit::kUnknown ? 1.0 : MillimetresPer(unit) / 1000;
-    GltfAnimation a = ToGltf(motion.skeleton, ToKeyframes(poses, motion.samples.infos),
-                             samples.times_s, GltfInterpolation::kLinear, metres);
+    GltfScene scene;
+    scene.nodes = motion.scene.nodes;
+    GltfAnimation a;
+    a.tracks = TracksOf(motion.skeleton, ToKeyframes(poses, motion.samples.infos), samples.times_s,
+                        GltfInterpolation::kLinear, metres);
     a.source.file = source_name;
     a.source.frame_time_s = samples.frame_time_s;
     a.source.frame_count = samples.frames();
     a.source.start_time_s = samples.times_s.empty() ? 0 : samples.times_s.front();
-    a.source.length_unit = unit == LengthUnit::kUnknown ? "" : length_unit;
+    a.source.length_unit = unit == LengthUnit::kUnknown ? "" : std::string(ToString(unit));
+    a.source.metres_per_unit = metres;
+    scene.animations.push_back(std::move(a));
     GltfWriteOptions w;
     w.binary = HasExtension(args.output, ".glb");
-    WriteGltf(args.output, &a, w, {args.input});
+    WriteGltf(args.output, &scene, w, {args.input});
     out << fmt::format(
         "{}: {} frames, {} tracks (LINEAR, a key on every frame), animation {} bytes\n",
-        args.output, samples.frames(), a.tracks.size(), a.animation_bytes);
-    if (unit == LengthUnit::kUnknown)
-      out << "  note: the length unit is unknown: lengths written as they are, read as metres\n";
+        args.output, samples.frames(), scene.animations[0].tracks.size(),
+        scene.animations[0].animation_bytes);
   } catch (const InvalidArgument& e) {
     err << args.input << ": " << e.what() << "\n";
     return kExitBadInput;
@@ -253,6 +287,17 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
   cmd->add_option("--start", args->start_s, "Time of the first frame, s (default: the source's)");
   cmd->add_option("--end", args->end_s,
                   "Time of the last frame, s (default: the source's last sample)");
+  cmd->add_option("--animation", args->animation,
+                  "A glTF input: the animation to bake (default: the first)")
+      ->type_name("NAME");
+  cmd->add_option("--units", args->units,
+                  "glTF output: the source's length unit (m, cm, mm, in), where it is not known")
+      ->check(CLI::IsMember({"m", "cm", "mm", "in"}).description(""))
+      ->type_name("m|cm|mm|in");
+  cmd->add_option("--scale", args->scale,
+                  "glTF output: metres per source unit (instead of --units)")
+      ->check(kGreaterThanZero)
+      ->type_name("M");
   AddQuietFlag(cmd, &args->quiet);
   return cmd;
 }

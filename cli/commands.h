@@ -9,28 +9,17 @@
 #include <vector>
 
 #include "cli/common.h"
+#include "convert/fit.h"
+#include "convert/verify.h"
 #include "fit/fitter.h"
 
 namespace keyfit::cli {
 
 struct FitArgs {
-  std::vector<std::string> inputs;
-  std::string output;
-  double frame_time_s = 0;  // for a CSV without a time column
-  ToleranceArgs tolerance;
-  KeyMode keys = KeyMode::kPerChannel;
-  TangentMode tangents = TangentMode::kBroken;
-  int threads = 0;
-  std::string report;
+  FitRequest request;  // what the library fits (convert/fit.h)
+  std::string report;  // --report FILE.json
   bool quiet = false;
   bool no_polish = false;
-  bool euler_filter = true;
-  bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
-  bool linear = false;    // --interpolation linear: straight lines between keys (glTF LINEAR)
-  bool quantize = false;  // glTF: LINEAR rotations as normalized int16
-  bool z_up = false;      // glTF: --up z, the source is Z-up
-  bool bound = false;     // --bound: each channel's lower bound of spans
-  std::string html;       // --html FILE.html
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
@@ -42,19 +31,17 @@ struct BakeArgs {
   double fps = 0;
   std::optional<double> start_s, end_s;
   bool quiet = false;
+  std::string animation;  // a glTF input's animation ("" the first)
+  std::string units;      // glTF output of a source of unknown unit
+  double scale = 0;       // glTF output: metres per source unit
 };
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args);
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err);
 
 struct VerifyArgs {
-  std::string input;
-  std::string keys;
-  double frame_time_s = 0;
-  ToleranceArgs tolerance;
-  std::string report;
+  VerifyRequest request;  // what the library verifies (convert/verify.h)
+  std::string report;     // --report FILE.json
   bool quiet = false;
-  bool bound = false;
-  std::string html;  // --html FILE.html
 };
 CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args);
 // keyfit report KEYS SOURCE -o FILE.html: verify's measures, as the HTML report only.
@@ -65,7 +52,7 @@ struct InfoArgs {
   std::string input;
   double frame_time_s = 0;
   std::string skeleton;  // the ASF of an AMC
-  bool quiet = false;     // print nothing: the exit code says whether the file reads
+  bool quiet = false;    // print nothing: the exit code says whether the file reads
 };
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
 int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);

@@ -110,36 +110,46 @@ void PrintKeyFile(std::ostream& out, const KeyFile& f) {
   }
 }
 
-void PrintGltf(std::ostream& out, const GltfAnimation& a) {
-  std::size_t end_sites = 0, roots = 0;
-  for (const GltfNode& n : a.nodes) end_sites += n.end_site, roots += n.parent < 0;
-  out << "format: glTF 2.0\n";
-  out << fmt::format("nodes: {} ({} root{}, {} end site{})\n", a.nodes.size(), roots,
-                     roots == 1 ? "" : "s", end_sites, end_sites == 1 ? "" : "s");
-  std::map<std::string, std::size_t> kinds;
-  double start = 0, end = 0;
-  for (const GltfTrack& t : a.tracks) {
-    const char* interpolation = t.interpolation == GltfInterpolation::kCubicSpline ? "CUBICSPLINE"
-                                : t.interpolation == GltfInterpolation::kLinear    ? "LINEAR"
-                                                                                   : "STEP";
-    ++kinds[fmt::format("{} {}", t.path == GltfPath::kRotation ? "rotation" : "translation",
-                        interpolation)];
-    if (!t.times.empty()) {
-      start = &t == &a.tracks.front() ? t.times.front() : std::min(start, t.times.front());
-      end = std::max(end, t.times.back());
-    }
+void PrintGltf(std::ostream& out, const GltfScene& scene) {
+  std::size_t end_sites = 0, roots = 0, meshes = 0, morphs = 0, scaled = 0;
+  for (const GltfNode& n : scene.nodes) {
+    end_sites += n.end_site, roots += n.parent < 0, meshes += !n.mesh_bounds.empty();
+    morphs += n.morph_targets > 0, scaled += n.scale != std::array<double, 3>{1, 1, 1};
   }
-  std::string text;
-  for (const auto& [kind, count] : kinds)
-    text += fmt::format("{}{} {}", text.empty() ? "" : ", ", count, kind);
-  out << fmt::format("tracks: {} ({})\n", a.tracks.size(), text.empty() ? "none" : text);
-  out << fmt::format("keys: {}, from {:g} s to {:g} s\n", a.KeyCount(), start, end);
-  out << fmt::format("animation bytes: {}\n", a.animation_bytes);
-  const GltfSourceInfo& s = a.source;
-  if (!s.file.empty())
-    out << fmt::format("source: {}, {} frames, frame time {}, length unit {} ({:g} m per unit)\n",
-                       s.file, s.frame_count, Rate(s.frame_time_s),
-                       s.length_unit.empty() ? "unknown" : s.length_unit, s.metres_per_unit);
+  out << "format: glTF 2.0\n";
+  out << fmt::format(
+      "nodes: {} ({} root{}, {} end site{}, {} with a mesh, {} with morph targets, "
+      "{} scaled)\n",
+      scene.nodes.size(), roots, roots == 1 ? "" : "s", end_sites, end_sites == 1 ? "" : "s",
+      meshes, morphs, scaled);
+  out << "length unit: m (glTF's)\n";
+  out << fmt::format("animations: {}\n", scene.animations.size());
+  for (std::size_t i = 0; i < scene.animations.size(); ++i) {
+    const GltfAnimation& a = scene.animations[i];
+    std::map<std::string, std::size_t> kinds;
+    static const char* kPaths[] = {"translation", "rotation", "scale", "weights"};
+    for (const GltfTrack& t : a.tracks) {
+      const char* interpolation = t.interpolation == GltfInterpolation::kCubicSpline ? "CUBICSPLINE"
+                                  : t.interpolation == GltfInterpolation::kLinear    ? "LINEAR"
+                                                                                     : "STEP";
+      ++kinds[fmt::format("{} {}", kPaths[static_cast<int>(t.path)], interpolation)];
+    }
+    std::string text;
+    for (const auto& [kind, count] : kinds)
+      text += fmt::format("{}{} {}", text.empty() ? "" : ", ", count, kind);
+    if (a.passed_channels)
+      text += fmt::format("{}{} of other targets", text.empty() ? "" : ", ", a.passed_channels);
+    out << fmt::format("  [{}] '{}': {} tracks ({}), {} keys, {:g} to {:g} s, {} bytes\n", i,
+                       a.name, a.tracks.size(), text.empty() ? "none" : text, a.KeyCount(),
+                       a.StartTime(), a.EndTime(), a.animation_bytes);
+    const GltfSourceInfo& s = a.source;
+    if (a.keyfit_extras && !s.file.empty())
+      out << fmt::format(
+          "      source: {}, {} frames, frame time {}, length unit {} ({:g} m per unit)\n", s.file,
+          s.frame_count, Rate(s.frame_time_s), s.length_unit.empty() ? "unknown" : s.length_unit,
+          s.metres_per_unit);
+  }
+  for (const std::string& n : scene.notes) out << "note: " << n << "\n";
 }
 
 }  // namespace
@@ -178,6 +188,9 @@ int RunInfo(const InfoArgs& args, std::ostream& given_out, std::ostream& err) {
   } catch (const UsageError& e) {
     err << "keyfit info: " << args.input << ": " << e.what() << "\n";
     return kExitUsage;
+  } catch (const UnsupportedError& e) {
+    err << e.what() << "\n";
+    return kExitUnsupported;
   } catch (const Error& e) {  // ParseError, IoError: they name the file
     err << e.what() << "\n";
     return kExitBadInput;

@@ -1,4 +1,5 @@
-# Fails when a dependency points the wrong way: fit/ may include only fit/; io/ only fit/ and io/.
+# Fails when a dependency points the wrong way: fit/ may include only fit/; io/ only fit/ and io/;
+# convert/ only fit/, io/ and convert/; cli/ anything.
 # Run at build time (target keyfit_layering): cmake -DROOT=<source dir> -P check_layering.cmake
 set(bad "")
 # Appends to `bad` each line of a file under ROOT/layer that includes a folder of `forbidden`.
@@ -14,9 +15,10 @@ function(check_layer layer forbidden)
   endforeach()
   set(bad "${found}" PARENT_SCOPE)
 endfunction()
-check_layer(fit "io|cli")
-check_layer(io "cli")
+check_layer(fit "io|convert|cli")
+check_layer(io "convert|cli")
+check_layer(convert "cli")
 if(bad)
   message(FATAL_ERROR
-    "keyfit layering: fit/ must not include io/ or cli/, io/ must not include cli/:\n${bad}")
+    "keyfit layering: fit/ includes only fit/, io/ only fit/ and io/, convert/ no cli/:\n${bad}")
 endif()

@@ -27,10 +27,17 @@ enum class Dof {
   kQuatX,
   kQuatY,
   kQuatZ,
+  kXScale,  // a node's scale along its own axes (glTF's scale); unitless
+  kYScale,
+  kZScale,
 };
 
 inline bool IsRotation(Dof dof) noexcept {
   return dof == Dof::kXRotation || dof == Dof::kYRotation || dof == Dof::kZRotation;
+}
+// Axis 0 (X) to 2 (Z) of a scale DOF; -1 for any other.
+inline int ScaleAxis(Dof dof) noexcept {
+  return dof == Dof::kXScale ? 0 : dof == Dof::kYScale ? 1 : dof == Dof::kZScale ? 2 : -1;
 }
 // Component 0 (w) to 3 (z) of a quaternion DOF; -1 for any other.
 inline int QuaternionComponent(Dof dof) noexcept {

@@ -14,8 +14,7 @@ namespace {
 
 // The triple equivalent to cur (b.rotations angles, in listed order) nearest `near`, into best;
 // true when it is of the other family (a + 180, 180 - b, c + 180).
-bool NearestEquivalent(const JointBinding& b, const double* cur, const double* near,
-                       double* best) {
+bool NearestEquivalent(const JointBinding& b, const double* cur, const double* near, double* best) {
   const bool distinct = b.rotations == 3 && b.axis[0] != b.axis[1] && b.axis[1] != b.axis[2] &&
                         b.axis[0] != b.axis[2];
   double cost = 0;

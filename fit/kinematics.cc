@@ -49,15 +49,22 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
       throw InvalidArgument("channel '" + channels[c].name + "' drives the same DOF as '" +
                             channels[static_cast<std::size_t>(it->second)].name + "'");
   }
-  bindings_.resize(skeleton.joints.size());
-  offsets_.resize(skeleton.joints.size());
-  axes_.resize(skeleton.joints.size());
-  has_axis_.resize(skeleton.joints.size());
-  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+  const std::size_t J = skeleton.joints.size();
+  bindings_.resize(J);
+  offsets_.resize(J);
+  axes_.resize(J);
+  has_axis_.resize(J);
+  rest_rotation_.resize(J);
+  rest_scale_.resize(J);
+  for (std::size_t j = 0; j < J; ++j) {
     const Joint& joint = skeleton.joints[j];
     offsets_[j] = Eigen::Vector3d(joint.offset[0], joint.offset[1], joint.offset[2]);
     axes_[j] = Eigen::Quaterniond(joint.axis[0], joint.axis[1], joint.axis[2], joint.axis[3]);
     has_axis_[j] = joint.has_axis();
+    rest_rotation_[j] = Eigen::Quaterniond(joint.rotation[0], joint.rotation[1], joint.rotation[2],
+                                           joint.rotation[3]);
+    rest_scale_[j] = Eigen::Vector3d(joint.scale[0], joint.scale[1], joint.scale[2]);
+    scaled_ = scaled_ || joint.has_scale();
     JointBinding& b = bindings_[j];
     for (Dof d : joint.channels) {
       const auto it = index.find({joint.name, d});
@@ -65,6 +72,10 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
         throw InvalidArgument("joint '" + joint.name + "' has a DOF that no channel drives");
       if (const int a = PositionAxis(d); a >= 0)
         b.position[static_cast<std::size_t>(a)] = it->second;
+      if (const int a = ScaleAxis(d); a >= 0) {
+        b.scale[static_cast<std::size_t>(a)] = it->second;
+        scaled_ = true;
+      }
       if (const int q = QuaternionComponent(d); q >= 0) {
         b.quaternion[static_cast<std::size_t>(q)] = it->second;
         continue;
@@ -89,7 +100,8 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
 PoseScratch::PoseScratch(const Rig& rig)
     : degrees_(rig.rotation_channels()),
       sin_(rig.rotation_channels()),
-      cos_(rig.rotation_channels()) {}
+      cos_(rig.rotation_channels()),
+      linear_(rig.scaled() ? rig.joints() : 0) {}
 
 namespace {
 
@@ -108,6 +120,7 @@ Eigen::Quaterniond QuaternionOf(const JointBinding& b, const double* values) noe
 Eigen::Quaterniond Rig::LocalRotation(std::size_t j, const double* values) const noexcept {
   const JointBinding& b = bindings_[j];
   if (b.has_quaternion()) return QuaternionOf(b, values);
+  if (b.rotations == 0) return rest_rotation_[j];
   double deg[3], sin[3], cos[3];
   for (int r = 0; r < b.rotations; ++r) deg[r] = values[b.rotation[static_cast<std::size_t>(r)]];
   detail::SinCosHalfDegrees(deg, sin, cos, static_cast<std::size_t>(b.rotations));
@@ -130,16 +143,30 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
         t[a] = values[b.position[static_cast<std::size_t>(a)]];
     Eigen::Quaterniond local =
         b.has_quaternion() ? QuaternionOf(b, values)
+        : b.rotations == 0 ? rest_rotation_[j]
                            : Compose(b, scratch.sin_.data() + next, scratch.cos_.data() + next);
-    if (has_axis_[j] && !b.has_quaternion()) local = axes_[j] * local * axes_[j].conjugate();
+    if (has_axis_[j] && !b.has_quaternion() && b.rotations > 0)
+      local = axes_[j] * local * axes_[j].conjugate();
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;
     const int p = skeleton_.joints[j].parent;
+    const std::size_t up = static_cast<std::size_t>(p);
+    if (scaled_) {
+      // T R S: the world's linear part carries every ancestor's scale.
+      Eigen::Vector3d s = rest_scale_[j];
+      for (int a = 0; a < 3; ++a)
+        if (b.scale[static_cast<std::size_t>(a)] >= 0)
+          s[a] = values[b.scale[static_cast<std::size_t>(a)]];
+      const Eigen::Matrix3d linear = local.toRotationMatrix() * s.asDiagonal();
+      scratch.linear_[j] = p < 0 ? linear : scratch.linear_[up] * linear;
+      world_position[j] = p < 0 ? t : Eigen::Vector3d(world_position[up] + scratch.linear_[up] * t);
+      world_rotation[j] = p < 0 ? local : world_rotation[up] * local;
+      continue;
+    }
     if (p < 0) {
       world_rotation[j] = local;
       world_position[j] = t;
     } else {
-      const std::size_t up = static_cast<std::size_t>(p);
       world_position[j] = world_position[up] + world_rotation[up] * t;
       world_rotation[j] = world_rotation[up] * local;
     }

@@ -8,7 +8,10 @@
 // the normalized quaternion, as glTF's Appendix C says. The translation is the
 // joint's OFFSET, except along an axis where the joint has a position channel, which replaces it.
 // End Sites have their OFFSET and no rotation. World: R_j = R_parent R_local, p_j = p_parent +
-// R_parent t_j.
+// R_parent t_j. A joint that no channel rotates has its rest rotation (Joint::rotation: glTF's).
+// With scale (glTF: scale channels or a rest scale other than 1) the local transform is
+// T R S, as glTF's, and the world's linear part L_j = L_parent R_local S_j carries the scale:
+// p_j = p_parent + L_parent t_j.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -32,8 +35,13 @@ struct JointBinding {
   // Channels of the w, x, y, z components of a quaternion rotation (glTF's form); -1 where
   // none. A joint has Euler rotation channels or a quaternion, not both.
   std::array<int, 4> quaternion{-1, -1, -1, -1};
+  std::array<int, 3> scale{-1, -1, -1};  // channels of the X, Y, Z scale; -1 where none
   bool has_quaternion() const noexcept { return quaternion[0] >= 0; }
   bool rotates() const noexcept { return rotations > 0 || has_quaternion(); }
+  bool scales() const noexcept { return scale[0] >= 0 || scale[1] >= 0 || scale[2] >= 0; }
+  bool translates() const noexcept {
+    return position[0] >= 0 || position[1] >= 0 || position[2] >= 0;
+  }
 };
 
 class Rig;
@@ -46,6 +54,7 @@ class PoseScratch {
  private:
   friend class Rig;
   std::vector<double> degrees_, sin_, cos_;
+  std::vector<Eigen::Matrix3d> linear_;  // world linear parts, for rigs with scale
 };
 
 // A skeleton bound to a channel list: which channel drives which DOF of which joint.
@@ -67,11 +76,14 @@ class Rig {
   Eigen::Quaterniond LocalRotation(std::size_t joint, const double* values) const noexcept;
   // Every joint's and End Site's world rotation and position, and (when local_rotation is not
   // null) local rotation, for one frame of channel values in the order of the channel list the
-  // rig was bound to. `scratch` must be made for this rig. No allocation.
+  // rig was bound to. `scratch` must be made for this rig. No allocation. With scale, positions
+  // are exact and world_rotation is the product of the rotations alone.
   void Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
             Eigen::Vector3d* world_position,
             Eigen::Quaterniond* local_rotation = nullptr) const noexcept;
   std::size_t rotation_channels() const noexcept { return rotation_channels_.size(); }
+  // Whether any joint scales (a scale channel, or a rest scale other than 1).
+  bool scaled() const noexcept { return scaled_; }
 
  private:
   Skeleton skeleton_;
@@ -80,6 +92,9 @@ class Rig {
   std::vector<int> rotation_channels_;    // every joint's, in joint order then listed order
   std::vector<Eigen::Quaterniond> axes_;  // per joint, its axis frame
   std::vector<std::uint8_t> has_axis_;
+  std::vector<Eigen::Quaterniond> rest_rotation_;  // per joint, where no channel rotates it
+  std::vector<Eigen::Vector3d> rest_scale_;        // per joint, where no channel scales it
+  bool scaled_ = false;
 };
 
 // The same motion on a skeleton without axis frames (what BVH can hold): each joint that rotates

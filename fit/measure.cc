@@ -135,15 +135,22 @@ std::vector<double> EvaluateAsSource(const Clip& clip, const Samples& source) {
 
 }  // namespace
 
+bool HasChild(const Rig& rig, std::size_t joint) noexcept {
+  for (std::size_t k = joint + 1; k < rig.joints(); ++k)
+    if (rig.parent(k) == static_cast<int>(joint)) return true;
+  return false;
+}
+
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
-                                       double angle_tolerance_deg, double distance_tolerance) {
+                                       double angle_tolerance_deg, double distance_tolerance,
+                                       double leaf_angle_deg) {
   return MeasureJoints(EvaluateAsSource(clip, source), source, rig, angle_tolerance_deg,
-                       distance_tolerance);
+                       distance_tolerance, leaf_angle_deg);
 }
 
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
-                                       double distance_tolerance) {
+                                       double distance_tolerance, double leaf_angle_deg) {
   if (fitted.size() != source.values.size())
     throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
@@ -152,11 +159,15 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
     const Joint& joint = rig.skeleton().joints[j];
     JointReport& r = out[j];
     r.end_site = joint.end_site;
-    r.name = joint.end_site && joint.parent >= 0
-                 ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/End Site"
-                 : joint.name;
+    // An End Site goes by its joint's name ("Hand/End Site"); a named one too ("Cube/corner 3").
+    r.name =
+        joint.end_site && joint.parent >= 0
+            ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/" + joint.name
+            : joint.name;
     r.rotates = rig.binding(j).rotates();
     r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
+    if (r.rotates && !(angle_tolerance_deg > 0) && leaf_angle_deg > 0 && !HasChild(rig, j))
+      r.angle_tolerance_deg = leaf_angle_deg;
     r.distance_tolerance = distance_tolerance;
   }
   std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), local_a(J), local_b(J);

@@ -86,14 +86,19 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
 
 // Every joint and End Site of `rig` (bound to source.infos): fitted channels (matched by name,
 // evaluated at the source's times) against the source, through forward kinematics. Tolerances
-// of 0 mean none. Throws InvalidArgument naming a source channel that the clip lacks.
+// of 0 mean none. leaf_angle_deg > 0 (with no angle tolerance): the joints whose rotation moves
+// no point (no child) are held to it, as no distance can see them. Throws InvalidArgument naming
+// a source channel that the clip lacks.
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
-                                       double angle_tolerance_deg, double distance_tolerance);
+                                       double angle_tolerance_deg, double distance_tolerance,
+                                       double leaf_angle_deg = 0);
 // The same with the fitted values given, frame-major in the source's channel order (as
 // source.values).
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
-                                       double distance_tolerance);
+                                       double distance_tolerance, double leaf_angle_deg = 0);
+// Whether any joint of `rig` has `joint` as its parent.
+bool HasChild(const Rig& rig, std::size_t joint) noexcept;
 
 // Every sample channel against the clip's channel of the same name. Throws InvalidArgument naming
 // a sample channel that the clip lacks.

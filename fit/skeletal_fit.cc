@@ -14,10 +14,25 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
 
 // Each joint's largest translation from its parent over the frames (its OFFSET, or its position
-// channels where it has them).
+// channels where it has them), in world space: through forward kinematics where the rig scales.
 std::vector<double> BoneLengths(const Samples& samples, const Rig& rig) {
   std::vector<double> length(rig.joints(), 0.0);
   const std::size_t n = samples.channels();
+  if (rig.scaled()) {
+    PoseScratch scratch(rig);
+    std::vector<Eigen::Quaterniond> rotation(rig.joints());
+    std::vector<Eigen::Vector3d> position(rig.joints());
+    for (std::size_t f = 0; f < samples.frames(); ++f) {
+      rig.Pose(samples.values.data() + f * n, scratch, rotation.data(), position.data());
+      for (std::size_t j = 0; j < rig.joints(); ++j)
+        length[j] = std::max(
+            length[j],
+            rig.parent(j) < 0
+                ? position[j].norm()
+                : (position[j] - position[static_cast<std::size_t>(rig.parent(j))]).norm());
+    }
+    return length;
+  }
   for (std::size_t j = 0; j < rig.joints(); ++j) {
     const Joint& joint = rig.skeleton().joints[j];
     const JointBinding& b = rig.binding(j);
@@ -57,17 +72,52 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       const std::size_t p = static_cast<std::size_t>(parent(j));
       reach[p] = std::max(reach[p], bone[j] + reach[j]);
     }
-  auto translates = [&](std::size_t j) {
-    const JointBinding& b = rig.binding(j);
-    return b.position[0] >= 0 || b.position[1] >= 0 || b.position[2] >= 0;
-  };
+  auto translates = [&](std::size_t j) { return rig.binding(j).translates(); };
   std::vector<int> sources(J, 0);  // on the path to each point
   for (std::size_t j = 0; j < J; ++j) {
     const int up = parent(j);
-    sources[j] = (up >= 0 ? sources[static_cast<std::size_t>(up)] +
-                                rig.binding(static_cast<std::size_t>(up)).rotates()
-                          : 0) +
-                 (translates(j) ? 1 : 0);
+    const JointBinding* above = up >= 0 ? &rig.binding(static_cast<std::size_t>(up)) : nullptr;
+    sources[j] =
+        (above ? sources[static_cast<std::size_t>(up)] + above->rotates() + above->scales() : 0) +
+        (translates(j) ? 1 : 0);
+  }
+  // Each joint's smallest scale over the frames (1 where nothing scales).
+  std::vector<double> smallest_scale(J, 1.0);
+  for (std::size_t j = 0; j < J; ++j) {
+    const Joint& joint = rig.skeleton().joints[j];
+    const JointBinding& b = rig.binding(j);
+    double lo = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      const int c = b.scale[static_cast<std::size_t>(a)];
+      if (c < 0) {
+        lo = std::min(lo, std::fabs(joint.scale[static_cast<std::size_t>(a)]));
+        continue;
+      }
+      for (std::size_t f = 0; f < samples.frames(); ++f)
+        lo = std::min(lo, std::fabs(samples.at(f, static_cast<std::size_t>(c))));
+    }
+    smallest_scale[j] = lo;
+  }
+  // How much the ancestors' scales can stretch a joint's translation into world space: the
+  // product of their largest scales (1 where nothing scales).
+  std::vector<double> stretch_above(J, 1.0);
+  for (std::size_t j = 0; j < J; ++j) {
+    const int up = parent(j);
+    if (up < 0) continue;
+    const std::size_t p = static_cast<std::size_t>(up);
+    const Joint& joint = rig.skeleton().joints[p];
+    const JointBinding& b = rig.binding(p);
+    double hi = 0;
+    for (int a = 0; a < 3; ++a) {
+      const int c = b.scale[static_cast<std::size_t>(a)];
+      if (c < 0) {
+        hi = std::max(hi, std::fabs(joint.scale[static_cast<std::size_t>(a)]));
+        continue;
+      }
+      for (std::size_t f = 0; f < samples.frames(); ++f)
+        hi = std::max(hi, std::fabs(samples.at(f, static_cast<std::size_t>(c))));
+    }
+    stretch_above[j] = stretch_above[p] * hi;
   }
   // The most sources on any path through a joint's rotation (points strictly below) and through
   // its translation (its subtree).
@@ -87,6 +137,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     const JointBinding& b = rig.binding(j);
     double angle = kInf;  // the joint's rotation bound, degrees
     if (bounds.joint_angle_deg > 0) angle = bounds.joint_angle_deg;
+    if (!(bounds.joint_angle_deg > 0) && bounds.leaf_angle_deg > 0 && b.rotates() &&
+        !HasChild(rig, j))
+      angle = bounds.leaf_angle_deg;
     if (bounds.world_distance > 0 && reach[j] > 0 && through_rotation[j] > 0)
       angle = std::min(
           angle, bounds.world_distance / (through_rotation[j] * reach[j]) * kDegreesPerRadian);
@@ -106,7 +159,15 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (c < 0) continue;
       if (bounds.world_distance > 0)
         guaranteed[static_cast<std::size_t>(c)] =
-            bounds.world_distance / (std::max(1, through_translation[j]) * std::sqrt(3.0));
+            bounds.world_distance / (std::max(1, through_translation[j]) * std::sqrt(3.0) *
+                                     std::max(stretch_above[j], 1e-300));
+    }
+    for (int a = 0; a < 3; ++a) {
+      const int c = b.scale[static_cast<std::size_t>(a)];
+      if (c < 0 || !(bounds.world_distance > 0) || !(reach[j] > 0) || through_rotation[j] == 0)
+        continue;
+      guaranteed[static_cast<std::size_t>(c)] = bounds.world_distance * smallest_scale[j] /
+                                                (through_rotation[j] * reach[j] * std::sqrt(3.0));
     }
   }
   std::vector<double> cap(C);
@@ -154,10 +215,11 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
   };
   auto measure = [&] {
-    out.joints = as_written ? MeasureJoints(as_written(out.clip), samples, rig,
-                                            bounds.joint_angle_deg, bounds.world_distance)
-                            : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
-                                            bounds.world_distance);
+    out.joints = as_written
+                     ? MeasureJoints(as_written(out.clip), samples, rig, bounds.joint_angle_deg,
+                                     bounds.world_distance, bounds.leaf_angle_deg)
+                     : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
+                                     bounds.world_distance, bounds.leaf_angle_deg);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
@@ -174,9 +236,11 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (b.has_quaternion()) rotation.assign(b.quaternion.begin(), b.quaternion.end());
       if (ja == p) {
         for (int c : rotation) angle_of[static_cast<std::size_t>(c)] = static_cast<int>(p);
-        continue;  // a point's own rotation does not move it
+        continue;  // a point's own rotation and scale do not move it
       }
       for (int c : rotation) moves[static_cast<std::size_t>(c)].push_back(p);
+      for (int c : b.scale)
+        if (c >= 0) moves[static_cast<std::size_t>(c)].push_back(p);
     }
   }
   // How far each point (angle) is from its bound: bound / error, > 1 within.
@@ -186,9 +250,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       for (std::size_t p : moves[c])
         s = std::min(
             s, out.joints[p].distance_tolerance / std::max(out.joints[p].max_distance, 1e-300));
-    if (angle_of[c] >= 0 && bounds.joint_angle_deg > 0) {
+    if (angle_of[c] >= 0) {
       const JointReport& r = out.joints[static_cast<std::size_t>(angle_of[c])];
-      s = std::min(s, r.angle_tolerance_deg / std::max(r.max_angle_deg, 1e-300));
+      if (r.angle_tolerance_deg > 0)
+        s = std::min(s, r.angle_tolerance_deg / std::max(r.max_angle_deg, 1e-300));
     }
     return s;
   };

@@ -17,7 +17,10 @@ namespace keyfit {
 struct SkeletalBounds {
   double joint_angle_deg = 0;  // > 0: each joint's local rotation within this angle, degrees
   double world_distance = 0;   // > 0: each joint and End Site within this distance, file units
-  int max_rounds = 8;          // fit-and-measure rounds before the guaranteed split
+  // > 0 with a world bound and no joint angle: each joint whose rotation moves no point (no
+  // child: no distance can see it) within this angle, degrees.
+  double leaf_angle_deg = 0;
+  int max_rounds = 8;  // fit-and-measure rounds before the guaranteed split
 
   bool any() const noexcept { return joint_angle_deg > 0 || world_distance > 0; }
 };
@@ -44,7 +47,11 @@ struct SkeletalFit {
 // --rotation-tolerance. Channels that no bound reaches (a leaf joint's rotation in world mode)
 // are held to their cap, or to options.tolerance when there is none.
 // Quaternion joints (fit/kinematics.h) take the joint-angle bound on their four components: each
-// within sin(angle / 2) / 2 keeps the normalized rotation within the angle.
+// within sin(angle / 2) / 2 keeps the normalized rotation within the angle. A scale channel
+// (glTF) moves the points below its joint as a rotation does: it gets world_distance times the
+// joint's smallest scale / (n * reach * sqrt 3), exact where the ancestors scale uniformly (the
+// rounds measure what holds either way); a translation's share is divided by the product of its
+// ancestors' largest scales. Lengths (reach, bones) are in world space.
 // `as_written`, when given, maps a fitted clip to what a format will store of it (float32
 // rounding, say), evaluated at the sample times (frame-major, in the samples' channel order); the
 // rounds measure that, so the file as written meets the bounds.

@@ -21,6 +21,13 @@ struct Joint {
   // product of its rotation channels. Identity for BVH; an ASF bone's `axis`.
   std::array<double, 4> axis{1, 0, 0, 0};
   bool has_axis() const noexcept { return axis != std::array<double, 4>{1, 0, 0, 0}; }
+  // The joint's rotation (a unit quaternion w, x, y, z) where no channel rotates it, and its scale
+  // along its own axes where no channel scales it: a glTF node's rest rotation and scale.
+  // Identity and 1 for BVH and ASF.
+  std::array<double, 4> rotation{1, 0, 0, 0};
+  std::array<double, 3> scale{1, 1, 1};
+  bool has_rest_rotation() const noexcept { return rotation != std::array<double, 4>{1, 0, 0, 0}; }
+  bool has_scale() const noexcept { return scale != std::array<double, 3>{1, 1, 1}; }
 };
 
 struct Skeleton {

@@ -225,16 +225,15 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
   // writer) or fewer blocks than its records fill (Phoenix Technologies' files) are noted.
   const std::size_t header_data_start = b.U16(16);
   const std::size_t blocks = b.U8(param_start + 2);
-  const std::size_t before_data = header_data_start > param_block
-                                      ? (header_data_start - 1) * kBlock
-                                      : bytes.size();
+  const std::size_t before_data =
+      header_data_start > param_block ? (header_data_start - 1) * kBlock : bytes.size();
   const std::size_t param_end = std::min(before_data, bytes.size());
   std::size_t reached = 0;
   const Parameters params = ReadParameters(b, param_start, param_end, &c3d.repairs, &reached);
   const std::size_t filled = (reached - param_start + kBlock - 1) / kBlock;
   if (blocks == 0)
-    c3d.repairs.push_back(fmt::format(
-        "the parameter section says 0 blocks: read {} (up to its end marker)", filled));
+    c3d.repairs.push_back(
+        fmt::format("the parameter section says 0 blocks: read {} (up to its end marker)", filled));
   else if (filled > blocks)
     c3d.repairs.push_back(
         fmt::format("the parameter section says {} blocks, its parameters fill {}: read them all "

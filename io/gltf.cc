@@ -1,25 +1,27 @@
 #include "io/gltf.h"
 
-#include <tiny_gltf.h>
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
-#include <sstream>
+#include <nlohmann/json.hpp>
+#include <set>
 
 #include "fit/kinematics.h"
 #include "io/atomic_file.h"
+#include "io/detail/gltf_document.h"
 #include "io/error.h"
 #include "io/sampled.h"
 
 namespace keyfit {
 namespace {
 
+using detail::GltfDocument;
+using nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr char kEndSiteSuffix[] = "/End Site";
@@ -27,6 +29,18 @@ constexpr char kUpNode[] = "keyfit_up";
 // -90 degrees about X (x y z w): Z-up to Y-up.
 const std::array<double, 4> kZUpToYUp{-0.70710678118654752, 0, 0, 0.70710678118654752};
 constexpr int kExtrasVersion = 1;
+
+const char* PathName(GltfPath p) {
+  return p == GltfPath::kTranslation ? "translation"
+         : p == GltfPath::kRotation  ? "rotation"
+         : p == GltfPath::kScale     ? "scale"
+                                     : "weights";
+}
+const char* InterpolationName(GltfInterpolation i) {
+  return i == GltfInterpolation::kStep     ? "STEP"
+         : i == GltfInterpolation::kLinear ? "LINEAR"
+                                           : "CUBICSPLINE";
+}
 
 // --- evaluation (Appendix C) -------------------------------------------------------------------
 
@@ -56,16 +70,17 @@ void Slerp(const double* a, const double* b, double u, double* out) noexcept {
 
 void GltfTrack::Evaluate(double t, double* out) const noexcept {
   const std::size_t n = components(), e = elements(), K = keys();
+  const bool rotation = path == GltfPath::kRotation;
   const std::size_t value_at = e == 3 ? 1 : 0;  // the value's element within a key
   auto value = [&](std::size_t k) { return &values[(k * e + value_at) * n]; };
   if (K == 0) {
-    for (std::size_t i = 0; i < n; ++i) out[i] = i == 3 ? 1 : 0;
+    for (std::size_t i = 0; i < n; ++i) out[i] = rotation && i == 3 ? 1 : path == GltfPath::kScale;
     return;
   }
   if (K == 1 || t <= times.front() || t >= times.back()) {
     const double* v = value(K == 1 || t <= times.front() ? 0 : K - 1);
     std::copy(v, v + n, out);
-    if (path == GltfPath::kRotation) Normalize4(out);
+    if (rotation) Normalize4(out);
     return;
   }
   const std::size_t k =
@@ -76,10 +91,10 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
   switch (interpolation) {
     case GltfInterpolation::kStep:
       std::copy(v0, v0 + n, out);
-      if (path == GltfPath::kRotation) Normalize4(out);
+      if (rotation) Normalize4(out);
       return;
     case GltfInterpolation::kLinear:
-      if (path == GltfPath::kRotation) {
+      if (rotation) {
         Slerp(v0, v1, u, out);
       } else {
         for (std::size_t i = 0; i < n; ++i) out[i] = (1 - u) * v0[i] + u * v1[i];
@@ -92,16 +107,43 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
       for (std::size_t i = 0; i < n; ++i)
         out[i] = (2 * u3 - 3 * u2 + 1) * v0[i] + td * (u3 - 2 * u2 + u) * b0[i] +
                  (-2 * u3 + 3 * u2) * v1[i] + td * (u3 - u2) * a1[i];
-      if (path == GltfPath::kRotation) Normalize4(out);
+      if (rotation) Normalize4(out);
       return;
     }
   }
+}
+
+std::size_t TrackBytes(const GltfTrack& t) {
+  return t.keys() * (4 + (t.quantized ? 2 : 4) * t.components() * t.elements());
 }
 
 std::size_t GltfAnimation::KeyCount() const noexcept {
   std::size_t n = 0;
   for (const GltfTrack& t : tracks) n += t.keys();
   return n;
+}
+double GltfAnimation::StartTime() const noexcept {
+  double s = std::numeric_limits<double>::infinity();
+  for (const GltfTrack& t : tracks)
+    if (!t.times.empty()) s = std::min(s, t.times.front());
+  return std::isfinite(s) ? s : 0;
+}
+double GltfAnimation::EndTime() const noexcept {
+  double e = -std::numeric_limits<double>::infinity();
+  for (const GltfTrack& t : tracks)
+    if (!t.times.empty()) e = std::max(e, t.times.back());
+  return std::isfinite(e) ? e : 0;
+}
+
+std::size_t GltfScene::KeyCount() const noexcept {
+  std::size_t n = 0;
+  for (const GltfAnimation& a : animations) n += a.KeyCount();
+  return n;
+}
+std::size_t GltfScene::FindAnimation(const std::string& name) const noexcept {
+  for (std::size_t i = 0; i < animations.size(); ++i)
+    if (animations[i].name == name) return i;
+  return animations.size();
 }
 
 bool IsGltfPath(const std::string& path) {
@@ -139,9 +181,10 @@ bool JumpsAt(const Channel& c, double t) {
 }
 
 // One track's keys from its channels (nullptr: a constant component `fixed`), exact at every
-// sample time.
+// sample time. `slot[i]`: where channel i goes among the track's components.
 void FillTrack(const std::vector<const Channel*>& channels, const std::vector<double>& fixed,
-               const std::vector<double>& sample_times, double scale, GltfTrack* track) {
+               const std::vector<std::size_t>& slot, const std::vector<double>& sample_times,
+               double scale, GltfTrack* track) {
   std::vector<double> times;
   for (const Channel* c : channels)
     if (c) times.insert(times.end(), c->times().begin(), c->times().end());
@@ -169,14 +212,12 @@ void FillTrack(const std::vector<const Channel*>& channels, const std::vector<do
   const std::size_t K = with_bridges.size(), n = track->components(), e = track->elements();
   track->times = with_bridges;
   track->values.assign(K * e * n, 0.0);
-  // glTF's component order: rotations x y z w, from channels w x y z.
-  auto slot = [&](std::size_t i) { return track->path == GltfPath::kRotation ? (i + 3) % 4 : i; };
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < channels.size(); ++i) {
     const Channel* c = channels[i];
+    const std::size_t o = slot[i];
     for (std::size_t k = 0; k < K; ++k) {
       const double t = with_bridges[k];
       double* key = &track->values[k * e * n];
-      const std::size_t o = slot(i);
       if (!c) {
         key[(e == 3 ? n : 0) + o] = fixed[i] * scale;
         continue;
@@ -201,16 +242,87 @@ void FillTrack(const std::vector<const Channel*>& channels, const std::vector<do
   }
 }
 
+std::string WeightsJoint(const std::string& joint) { return joint + ".weights"; }
+std::string WeightName(const std::string& joint, std::size_t k) {
+  return WeightsJoint(joint) + "[" + std::to_string(k) + "]";
+}
+
+std::string ScaleSuffix(Dof d) {
+  return d == Dof::kXScale ? "Xscale" : d == Dof::kYScale ? "Yscale" : "Zscale";
+}
+
 }  // namespace
 
-GltfAnimation ToGltf(const Skeleton& skeleton, const Clip& clip,
-                     const std::vector<double>& sample_times, GltfInterpolation interpolation,
-                     double metres_per_unit) {
+std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
+                                const std::vector<double>& sample_times,
+                                GltfInterpolation interpolation, double metres_per_unit,
+                                const std::vector<std::size_t>& node_of) {
   std::map<std::pair<std::string, Dof>, std::size_t> index;
-  for (std::size_t c = 0; c < clip.size(); ++c)
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t c = 0; c < clip.size(); ++c) {
     index.emplace(std::make_pair(clip.infos[c].joint, clip.infos[c].dof), c);
-  GltfAnimation out;
-  out.source.metres_per_unit = metres_per_unit;
+    by_name.emplace(clip.infos[c].name, c);
+  }
+  std::vector<GltfTrack> tracks;
+  for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
+    const Joint& joint = skeleton.joints[j];
+    auto channel = [&](Dof d) -> const Channel* {
+      const auto it = index.find({joint.name, d});
+      return it == index.end() ? nullptr : &clip.channels[it->second];
+    };
+    bool positions = false, quaternion = false, scale = false;
+    for (Dof d : joint.channels) {
+      if (d == Dof::kXPosition || d == Dof::kYPosition || d == Dof::kZPosition)
+        positions = true;
+      else if (QuaternionComponent(d) >= 0)
+        quaternion = true;
+      else if (ScaleAxis(d) >= 0)
+        scale = true;
+      else
+        throw InvalidArgument("joint '" + joint.name + "': glTF takes quaternion rotations");
+      if (!channel(d))
+        throw InvalidArgument("joint '" + joint.name + "' has a DOF that no channel drives");
+    }
+    auto add = [&](GltfPath path, const std::vector<const Channel*>& channels,
+                   const std::vector<double>& fixed, const std::vector<std::size_t>& slot,
+                   double unit) {
+      GltfTrack t;
+      t.node = node_of.empty() ? j : node_of[j];
+      t.path = path;
+      t.interpolation = interpolation;
+      t.width = channels.size();
+      FillTrack(channels, fixed, slot, sample_times, unit, &t);
+      tracks.push_back(std::move(t));
+    };
+    if (positions)
+      add(GltfPath::kTranslation,
+          {channel(Dof::kXPosition), channel(Dof::kYPosition), channel(Dof::kZPosition)},
+          {joint.offset[0], joint.offset[1], joint.offset[2]}, {0, 1, 2}, metres_per_unit);
+    // glTF's component order: rotations x y z w, from channels w x y z.
+    if (quaternion)
+      add(GltfPath::kRotation,
+          {channel(Dof::kQuatW), channel(Dof::kQuatX), channel(Dof::kQuatY), channel(Dof::kQuatZ)},
+          {1, 0, 0, 0}, {3, 0, 1, 2}, 1.0);
+    if (scale)
+      add(GltfPath::kScale, {channel(Dof::kXScale), channel(Dof::kYScale), channel(Dof::kZScale)},
+          {joint.scale[0], joint.scale[1], joint.scale[2]}, {0, 1, 2}, 1.0);
+    // Morph weights: channels "JOINT.weights[k]", k from 0 while they exist.
+    std::vector<const Channel*> weights;
+    std::vector<std::size_t> slots;
+    for (std::size_t k = 0;; ++k) {
+      const auto it = by_name.find(WeightName(joint.name, k));
+      if (it == by_name.end()) break;
+      weights.push_back(&clip.channels[it->second]);
+      slots.push_back(k);
+    }
+    if (!weights.empty())
+      add(GltfPath::kWeights, weights, std::vector<double>(weights.size(), 0.0), slots, 1.0);
+  }
+  return tracks;
+}
+
+std::vector<GltfNode> GltfNodesOf(const Skeleton& skeleton, double metres_per_unit) {
+  std::vector<GltfNode> nodes;
   for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
     GltfNode node;
@@ -222,43 +334,22 @@ GltfAnimation ToGltf(const Skeleton& skeleton, const Clip& clip,
     for (int a = 0; a < 3; ++a)
       node.translation[static_cast<std::size_t>(a)] =
           joint.offset[static_cast<std::size_t>(a)] * metres_per_unit;
-    out.nodes.push_back(node);
-    auto channel = [&](Dof d) -> const Channel* {
-      const auto it = index.find({joint.name, d});
-      return it == index.end() ? nullptr : &clip.channels[it->second];
-    };
-    bool positions = false, quaternion = false;
-    for (Dof d : joint.channels) {
-      if (d == Dof::kXPosition || d == Dof::kYPosition || d == Dof::kZPosition)
-        positions = true;
-      else if (QuaternionComponent(d) >= 0)
-        quaternion = true;
-      else
-        throw InvalidArgument("joint '" + joint.name + "': glTF takes quaternion rotations");
-      if (!channel(d))
-        throw InvalidArgument("joint '" + joint.name + "' has a DOF that no channel drives");
-    }
-    if (positions) {
-      GltfTrack track;
-      track.node = j;
-      track.path = GltfPath::kTranslation;
-      track.interpolation = interpolation;
-      FillTrack({channel(Dof::kXPosition), channel(Dof::kYPosition), channel(Dof::kZPosition)},
-                {joint.offset[0], joint.offset[1], joint.offset[2]}, sample_times, metres_per_unit,
-                &track);
-      out.tracks.push_back(std::move(track));
-    }
-    if (quaternion) {
-      GltfTrack track;
-      track.node = j;
-      track.path = GltfPath::kRotation;
-      track.interpolation = interpolation;
-      FillTrack(
-          {channel(Dof::kQuatW), channel(Dof::kQuatX), channel(Dof::kQuatY), channel(Dof::kQuatZ)},
-          {1, 0, 0, 0}, sample_times, 1.0, &track);
-      out.tracks.push_back(std::move(track));
-    }
+    node.rotation = {joint.rotation[1], joint.rotation[2], joint.rotation[3], joint.rotation[0]};
+    node.scale = joint.scale;
+    nodes.push_back(node);
   }
+  return nodes;
+}
+
+GltfScene ToGltf(const Skeleton& skeleton, const Clip& clip,
+                 const std::vector<double>& sample_times, GltfInterpolation interpolation,
+                 double metres_per_unit) {
+  GltfScene out;
+  out.nodes = GltfNodesOf(skeleton, metres_per_unit);
+  GltfAnimation a;
+  a.source.metres_per_unit = metres_per_unit;
+  a.tracks = TracksOf(skeleton, clip, sample_times, interpolation, metres_per_unit);
+  out.animations.push_back(std::move(a));
   return out;
 }
 
@@ -267,18 +358,15 @@ namespace {
 std::int16_t QuantizeShort(double x) {
   return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
 }
+double F32(double x) { return static_cast<double>(static_cast<float>(x)); }
 }  // namespace
 
-void RoundToFloat(GltfAnimation* animation) {
-  auto f = [](double x) { return static_cast<double>(static_cast<float>(x)); };
-  for (GltfNode& n : animation->nodes) {
-    for (double& x : n.translation) x = f(x);
-    for (double& x : n.rotation) x = f(x);
-  }
-  for (GltfTrack& t : animation->tracks) {
+void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes) {
+  for (GltfTrack& t : *tracks) {
+    const std::string node = t.node < nodes.size() ? nodes[t.node].name : std::to_string(t.node);
     if (t.quantized) {
       if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
-        throw InvalidArgument("node '" + animation->nodes[t.node].name +
+        throw InvalidArgument("node '" + node +
                               "': only LINEAR and STEP rotations are written as int16");
       // Each quaternion's int16 components rounded up or down, whichever of the 16 choices is
       // nearest unit length: clients that do not normalize after slerp (three.js) then see the
@@ -299,790 +387,964 @@ void RoundToFloat(GltfAnimation* animation) {
         std::copy(best, best + 4, t.values.begin() + static_cast<long>(at));
       }
     } else {
-      for (double& x : t.values) x = f(x);
+      for (double& x : t.values) x = F32(x);
     }
     for (std::size_t k = 0; k < t.times.size(); ++k) {
-      t.times[k] = f(t.times[k]);
+      t.times[k] = F32(t.times[k]);
       if (k > 0 && !(t.times[k] > t.times[k - 1]))
-        throw InvalidArgument("node '" + animation->nodes[t.node].name +
-                              "': two key times equal in float32 (" + std::to_string(t.times[k]) +
-                              " s)");
+        throw InvalidArgument("node '" + node + "': two key times equal in float32 (" +
+                              std::to_string(t.times[k]) + " s)");
     }
   }
 }
 
-Skeleton SkeletonOf(const GltfAnimation& animation, std::vector<ChannelInfo>* infos) {
+void RoundToFloat(GltfScene* scene) {
+  if (!scene->original)
+    for (GltfNode& n : scene->nodes) {
+      for (double& x : n.translation) x = F32(x);
+      for (double& x : n.rotation) x = F32(x);
+      for (double& x : n.scale) x = F32(x);
+    }
+  for (GltfAnimation& a : scene->animations)
+    if (!a.pass_through) RoundToFloat(&a.tracks, scene->nodes);
+}
+
+// --- the scene as keyfit's model ---------------------------------------------------------------
+
+std::vector<std::string> JointNames(const GltfScene& scene) {
+  std::vector<std::string> names(scene.nodes.size());
+  std::set<std::string> seen;
+  for (std::size_t j = 0; j < scene.nodes.size(); ++j) {
+    const GltfNode& n = scene.nodes[j];
+    const int index = n.gltf_index >= 0 ? n.gltf_index : static_cast<int>(j);
+    if (n.end_site) {
+      names[j] = "End Site";
+      continue;
+    }
+    std::string name = n.name.empty() ? "node" + std::to_string(index) : n.name;
+    if (!seen.insert(name).second) name += "#" + std::to_string(index);
+    seen.insert(name);
+    names[j] = name;
+  }
+  return names;
+}
+
+Skeleton SkeletonOf(const GltfScene& scene, const GltfAnimation& animation,
+                    std::vector<ChannelInfo>* infos, bool corners, bool every_path) {
   Skeleton s;
   infos->clear();
   const double scale = animation.source.metres_per_unit;
-  std::vector<bool> translated(animation.nodes.size()), rotated(animation.nodes.size());
-  for (const GltfTrack& t : animation.tracks)
-    (t.path == GltfPath::kRotation ? rotated : translated)[t.node] = true;
-  for (std::size_t j = 0; j < animation.nodes.size(); ++j) {
-    const GltfNode& n = animation.nodes[j];
+  const std::size_t N = scene.nodes.size();
+  std::vector<std::array<bool, 4>> animated(N, {every_path, every_path, every_path, false});
+  std::vector<std::size_t> morphs(N, 0);
+  for (std::size_t j = 0; j < N && every_path; ++j) morphs[j] = scene.nodes[j].morph_targets;
+  for (const GltfTrack& t : animation.tracks) {
+    animated[t.node][static_cast<std::size_t>(t.path)] = true;
+    if (t.path == GltfPath::kWeights) morphs[t.node] = t.components();
+  }
+  const std::vector<std::string> names = JointNames(scene);
+  for (std::size_t j = 0; j < N; ++j) {
+    const GltfNode& n = scene.nodes[j];
     Joint joint;
-    joint.name = n.end_site ? "End Site" : n.name;
+    joint.name = names[j];
     joint.end_site = n.end_site;
     joint.parent = n.parent;
-    for (int a = 0; a < 3; ++a)
-      joint.offset[static_cast<std::size_t>(a)] =
-          n.translation[static_cast<std::size_t>(a)] / scale;
-    const bool rest_rotation = n.rotation != std::array<double, 4>{0, 0, 0, 1};
-    if (translated[j]) joint.channels = {Dof::kXPosition, Dof::kYPosition, Dof::kZPosition};
-    if (rotated[j] || rest_rotation)
+    for (std::size_t a = 0; a < 3; ++a) joint.offset[a] = n.translation[a] / scale;
+    joint.rotation = {n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]};
+    joint.scale = n.scale;
+    const auto& on = animated[j];
+    if (on[static_cast<std::size_t>(GltfPath::kTranslation)])
+      joint.channels = {Dof::kXPosition, Dof::kYPosition, Dof::kZPosition};
+    if (on[static_cast<std::size_t>(GltfPath::kRotation)])
       joint.channels.insert(joint.channels.end(),
                             {Dof::kQuatW, Dof::kQuatX, Dof::kQuatY, Dof::kQuatZ});
+    if (on[static_cast<std::size_t>(GltfPath::kScale)])
+      joint.channels.insert(joint.channels.end(), {Dof::kXScale, Dof::kYScale, Dof::kZScale});
     for (Dof d : joint.channels)
-      infos->push_back({joint.name + "." + QuaternionChannelSuffix(d), joint.name, d,
-                        QuaternionComponent(d) >= 0 ? "" : "units"});
+      infos->push_back(
+          {joint.name + "." + (ScaleAxis(d) >= 0 ? ScaleSuffix(d) : QuaternionChannelSuffix(d)),
+           joint.name, d, QuaternionComponent(d) >= 0 || ScaleAxis(d) >= 0 ? "" : "units"});
+    for (std::size_t k = 0; k < morphs[j]; ++k)
+      infos->push_back({WeightName(joint.name, k), WeightsJoint(joint.name), Dof::kOther, ""});
     s.joints.push_back(std::move(joint));
   }
+  if (corners)
+    for (std::size_t j = 0; j < N; ++j) {
+      const std::vector<double>& b = scene.nodes[j].mesh_bounds;
+      if (b.size() != 6) continue;
+      for (int k = 0; k < 8; ++k) {
+        Joint c;
+        c.name = "corner " + std::to_string(k);
+        c.end_site = true;
+        c.parent = static_cast<int>(j);
+        for (int a = 0; a < 3; ++a)
+          c.offset[static_cast<std::size_t>(a)] =
+              b[static_cast<std::size_t>(((k >> a) & 1) ? 3 + a : a)] / scale;
+        s.joints.push_back(std::move(c));
+      }
+    }
   return s;
 }
 
-std::vector<double> SampleGltf(const GltfAnimation& animation, const std::vector<double>& times) {
+std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
+                               const std::vector<double>& times, bool every_path) {
   std::vector<ChannelInfo> infos;
-  const Skeleton s = SkeletonOf(animation, &infos);
-  const std::size_t N = infos.size(), J = animation.nodes.size();
-  std::vector<const GltfTrack*> translation(J, nullptr), rotation(J, nullptr);
-  for (const GltfTrack& t : animation.tracks)
-    (t.path == GltfPath::kRotation ? rotation : translation)[t.node] = &t;
+  SkeletonOf(scene, animation, &infos, false, every_path);
+  const std::size_t N = infos.size(), J = scene.nodes.size();
+  std::vector<std::array<const GltfTrack*, 4>> track(J, {nullptr, nullptr, nullptr, nullptr});
+  for (const GltfTrack& t : animation.tracks) track[t.node][static_cast<std::size_t>(t.path)] = &t;
+  // With every_path, what no track drives holds the node's rest value: a one-key track of it.
+  std::vector<GltfTrack> rest;
+  if (every_path) {
+    rest.reserve(J * 4);
+    for (std::size_t j = 0; j < J; ++j) {
+      const GltfNode& n = scene.nodes[j];
+      auto hold = [&](GltfPath p, const double* v, std::size_t width) {
+        if (track[j][static_cast<std::size_t>(p)] || width == 0) return;
+        GltfTrack t;
+        t.node = j;
+        t.path = p;
+        t.interpolation = GltfInterpolation::kStep;
+        t.width = width;
+        t.times = {0};
+        t.values.assign(v, v + width);
+        rest.push_back(std::move(t));
+        track[j][static_cast<std::size_t>(p)] = &rest.back();
+      };
+      hold(GltfPath::kTranslation, n.translation.data(), 3);
+      hold(GltfPath::kRotation, n.rotation.data(), 4);
+      hold(GltfPath::kScale, n.scale.data(), 3);
+      hold(GltfPath::kWeights, n.weights.data(), n.morph_targets);
+    }
+  }
   const double scale = animation.source.metres_per_unit;
   std::vector<double> out(times.size() * N);
+  std::vector<double> buf;
+  std::vector<std::array<double, 4>> previous(J, {0, 0, 0, 0});
   for (std::size_t f = 0; f < times.size(); ++f) {
     double* v = out.data() + f * N;
     std::size_t c = 0;
     for (std::size_t j = 0; j < J; ++j) {
-      const GltfNode& n = animation.nodes[j];
-      double buf[4];
-      for (Dof d : s.joints[j].channels) {
-        if (d == Dof::kXPosition) {
-          translation[j]->Evaluate(times[f], buf);
-          for (int a = 0; a < 3; ++a) v[c++] = buf[a] / scale;
-        } else if (d == Dof::kQuatW) {
-          if (rotation[j])
-            rotation[j]->Evaluate(times[f], buf);
-          else
-            std::copy(n.rotation.begin(), n.rotation.end(), buf);
-          v[c++] = buf[3];
-          for (int a = 0; a < 3; ++a) v[c++] = buf[a];
+      for (std::size_t p = 0; p < 4; ++p) {
+        const GltfTrack* t = track[j][p];
+        if (!t) continue;
+        buf.resize(t->components());
+        t->Evaluate(times[f], buf.data());
+        switch (t->path) {
+          case GltfPath::kTranslation:
+            for (int a = 0; a < 3; ++a) v[c++] = buf[static_cast<std::size_t>(a)] / scale;
+            break;
+          case GltfPath::kRotation: {
+            // x y z w as w x y z, the sign nearest the previous time's.
+            std::array<double, 4> q{buf[3], buf[0], buf[1], buf[2]};
+            double dot = 0;
+            for (int i = 0; i < 4; ++i) dot += q[static_cast<std::size_t>(i)] * previous[j][i];
+            if (dot < 0)
+              for (double& x : q) x = -x;
+            previous[j] = q;
+            for (double x : q) v[c++] = x;
+            break;
+          }
+          case GltfPath::kScale:
+            for (int a = 0; a < 3; ++a) v[c++] = buf[static_cast<std::size_t>(a)];
+            break;
+          case GltfPath::kWeights:
+            break;  // after the node's transform, below
         }
+      }
+      if (const GltfTrack* w = track[j][static_cast<std::size_t>(GltfPath::kWeights)]) {
+        buf.resize(w->components());
+        w->Evaluate(times[f], buf.data());
+        for (double x : buf) v[c++] = x;
       }
     }
   }
   return out;
 }
 
-// --- writing -----------------------------------------------------------------------------------
-
-namespace {
-
-class ModelBuilder {
- public:
-  explicit ModelBuilder(tinygltf::Model* m, bool new_buffer = true) : m_(*m) {
-    if (new_buffer) m_.buffers.emplace_back();
-  }
-
-  // An accessor over new data (one buffer view each, no stride).
-  int Add(const std::vector<float>& data, int type, std::size_t count, bool min_max) {
-    std::vector<unsigned char>& buf = m_.buffers[0].data;
-    tinygltf::BufferView view;
-    view.buffer = 0;
-    view.byteOffset = buf.size();
-    view.byteLength = data.size() * sizeof(float);
-    const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
-    buf.insert(buf.end(), bytes, bytes + view.byteLength);
-    m_.bufferViews.push_back(view);
-    tinygltf::Accessor a;
-    a.bufferView = static_cast<int>(m_.bufferViews.size()) - 1;
-    a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-    a.type = type;
-    a.count = count;
-    if (min_max && !data.empty()) {
-      const std::size_t n = data.size() / count;
-      a.minValues.assign(n, std::numeric_limits<double>::infinity());
-      a.maxValues.assign(n, -std::numeric_limits<double>::infinity());
-      for (std::size_t i = 0; i < data.size(); ++i) {
-        a.minValues[i % n] = std::min<double>(a.minValues[i % n], data[i]);
-        a.maxValues[i % n] = std::max<double>(a.maxValues[i % n], data[i]);
-      }
+std::vector<double> MeasureTimes(const GltfAnimation& animation) {
+  std::vector<double> keys, points;
+  for (const GltfTrack& t : animation.tracks)
+    for (std::size_t k = 0; k < t.times.size(); ++k) {
+      keys.push_back(t.times[k]);
+      if (k + 1 < t.times.size())
+        for (int q = 1; q < 4; ++q)
+          points.push_back(t.times[k] + (t.times[k + 1] - t.times[k]) * q / 4.0);
     }
-    m_.accessors.push_back(a);
-    return static_cast<int>(m_.accessors.size()) - 1;
+  if (keys.empty()) return {};
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  for (double f = std::ceil(keys.front() * 120 - 1e-9); f / 120 <= keys.back() + 1e-12; f += 1)
+    points.push_back(f / 120);
+  std::sort(points.begin(), points.end());
+  // A point within a microsecond of a key, or of the point kept before it, is left out.
+  std::vector<double> out;
+  out.reserve(keys.size() + points.size());
+  std::size_t k = 0;
+  double last_point = -std::numeric_limits<double>::infinity();
+  for (double p : points) {
+    while (k < keys.size() && keys[k] < p - 1e-6) out.push_back(keys[k++]);
+    const bool near_key =
+        (k < keys.size() && std::fabs(keys[k] - p) < 1e-6) || (k > 0 && p - keys[k - 1] < 1e-6);
+    if (near_key || p - last_point < 1e-6) continue;
+    out.push_back(p);
+    last_point = p;
   }
-
-  // An accessor of normalized int16 (values already in [-1, 1]).
-  int AddShorts(const std::vector<double>& data, int type, std::size_t count) {
-    std::vector<unsigned char>& buf = m_.buffers[0].data;
-    tinygltf::BufferView view;
-    view.buffer = 0;
-    view.byteOffset = buf.size();
-    view.byteLength = data.size() * 2;
-    for (double x : data) {
-      const std::int16_t q = QuantizeShort(x);
-      const auto* b = reinterpret_cast<const unsigned char*>(&q);
-      buf.insert(buf.end(), b, b + 2);
-    }
-    while (buf.size() % 4) buf.push_back(0);
-    m_.bufferViews.push_back(view);
-    tinygltf::Accessor a;
-    a.bufferView = static_cast<int>(m_.bufferViews.size()) - 1;
-    a.componentType = TINYGLTF_COMPONENT_TYPE_SHORT;
-    a.normalized = true;
-    a.type = type;
-    a.count = count;
-    m_.accessors.push_back(a);
-    return static_cast<int>(m_.accessors.size()) - 1;
-  }
-
- private:
-  tinygltf::Model& m_;
-};
-
-std::vector<float> Floats(const std::vector<double>& v) {
-  return std::vector<float>(v.begin(), v.end());
-}
-
-const char* InterpolationName(GltfInterpolation i) {
-  return i == GltfInterpolation::kStep     ? "STEP"
-         : i == GltfInterpolation::kLinear ? "LINEAR"
-                                           : "CUBICSPLINE";
-}
-
-tinygltf::Value Extras(const GltfSourceInfo& s, bool z_up) {
-  tinygltf::Value::Object o;
-  o["version"] = tinygltf::Value(kExtrasVersion);
-  o["source"] = tinygltf::Value(s.file);
-  o["frame_time_s"] = tinygltf::Value(s.frame_time_s);
-  o["frame_count"] = tinygltf::Value(static_cast<int>(s.frame_count));
-  o["start_time_s"] = tinygltf::Value(s.start_time_s);
-  o["length_unit"] = tinygltf::Value(s.length_unit);
-  o["metres_per_unit"] = tinygltf::Value(s.metres_per_unit);
-  if (z_up) o["up"] = tinygltf::Value(std::string("z"));
-  tinygltf::Value::Object root;
-  root["keyfit"] = tinygltf::Value(std::move(o));
-  return tinygltf::Value(std::move(root));
-}
-
-// Adds a sampler and a channel per track to `anim` (the target node: gltf_index when set, else
-// the track's node), key times shared by tracks that have the same.
-void AddTracks(const GltfAnimation& a, ModelBuilder& b, tinygltf::Animation* out,
-               const std::vector<GltfNode>& nodes) {
-  tinygltf::Animation& anim = *out;
-  std::map<std::vector<double>, int> inputs;  // shared by tracks with the same key times
-  for (const GltfTrack& t : a.tracks) {
-    if (t.keys() == 0) continue;
-    auto [it, fresh] = inputs.emplace(t.times, -1);
-    if (fresh) it->second = b.Add(Floats(t.times), TINYGLTF_TYPE_SCALAR, t.keys(), true);
-    tinygltf::AnimationSampler s;
-    s.input = it->second;
-    // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
-    const GltfInterpolation interpolation =
-        t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
-    std::vector<double> values = t.values;
-    if (interpolation != t.interpolation)
-      values.assign(t.values.begin() + static_cast<long>(t.components()),
-                    t.values.begin() + static_cast<long>(2 * t.components()));
-    const int type = t.components() == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
-    s.output = t.quantized ? b.AddShorts(values, type, values.size() / t.components())
-                           : b.Add(Floats(values), type, values.size() / t.components(), false);
-    s.interpolation = InterpolationName(interpolation);
-    anim.samplers.push_back(s);
-    tinygltf::AnimationChannel c;
-    c.sampler = static_cast<int>(anim.samplers.size()) - 1;
-    c.target_node =
-        nodes[t.node].gltf_index >= 0 ? nodes[t.node].gltf_index : static_cast<int>(t.node);
-    c.target_path = t.path == GltfPath::kRotation ? "rotation" : "translation";
-    anim.channels.push_back(c);
-  }
-}
-
-tinygltf::Model BuildModel(const GltfAnimation& a, std::size_t* animation_bytes) {
-  tinygltf::Model m;
-  m.asset.version = "2.0";
-  m.asset.generator = "keyfit";
-  ModelBuilder b(&m);
-  std::vector<int> roots;
-  for (std::size_t j = 0; j < a.nodes.size(); ++j) {
-    const GltfNode& n = a.nodes[j];
-    tinygltf::Node node;
-    node.name = n.name;
-    if (n.translation != std::array<double, 3>{0, 0, 0})
-      node.translation.assign(n.translation.begin(), n.translation.end());
-    if (n.rotation != std::array<double, 4>{0, 0, 0, 1})
-      node.rotation.assign(n.rotation.begin(), n.rotation.end());
-    m.nodes.push_back(node);
-    if (n.parent < 0)
-      roots.push_back(static_cast<int>(j));
-    else
-      m.nodes[static_cast<std::size_t>(n.parent)].children.push_back(static_cast<int>(j));
-  }
-  // The rest pose's world transforms, inverted: the skin's inverse bind matrices.
-  std::vector<Eigen::Affine3d> world(a.nodes.size());
-  std::vector<float> ibm;
-  const Eigen::Affine3d up(a.z_up ? Eigen::Quaterniond(kZUpToYUp[3], kZUpToYUp[0], 0, 0)
-                                  : Eigen::Quaterniond::Identity());
-  for (std::size_t j = 0; j < a.nodes.size(); ++j) {
-    const GltfNode& n = a.nodes[j];
-    Eigen::Affine3d local =
-        Eigen::Translation3d(n.translation[0], n.translation[1], n.translation[2]) *
-        Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
-    world[j] = n.parent < 0 ? up * local : world[static_cast<std::size_t>(n.parent)] * local;
-    const Eigen::Matrix4d inv = world[j].inverse().matrix();
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r) ibm.push_back(static_cast<float>(inv(r, c)));  // column-major
-  }
-  tinygltf::Skin skin;
-  skin.name = "skeleton";
-  for (std::size_t j = 0; j < a.nodes.size(); ++j) skin.joints.push_back(static_cast<int>(j));
-  if (!roots.empty()) skin.skeleton = roots.front();
-  if (!a.nodes.empty()) {
-    skin.inverseBindMatrices = b.Add(ibm, TINYGLTF_TYPE_MAT4, a.nodes.size(), false);
-    m.skins.push_back(skin);
-  }
-  const std::size_t before = m.buffers[0].data.size();
-  tinygltf::Animation anim;
-  anim.name = a.source.file.empty() ? "keyfit" : fs::path(a.source.file).stem().string();
-  AddTracks(a, b, &anim, a.nodes);
-  anim.extras = Extras(a.source, a.z_up);
-  *animation_bytes = m.buffers[0].data.size() - before;
-  if (!anim.channels.empty()) m.animations.push_back(anim);
-  tinygltf::Scene scene;
-  scene.name = "keyfit";
-  scene.nodes = roots;
-  if (a.z_up) {
-    tinygltf::Node node;
-    node.name = kUpNode;
-    node.rotation.assign(kZUpToYUp.begin(), kZUpToYUp.end());
-    node.children = roots;
-    m.nodes.push_back(node);
-    scene.nodes = {static_cast<int>(m.nodes.size()) - 1};
-    if (!m.skins.empty()) m.skins[0].skeleton = scene.nodes[0];
-  }
-  m.scenes.push_back(scene);
-  m.defaultScene = 0;
-  return m;
-}
-
-// The original file with the first animation's rotation and translation channels that `a`
-// replaces taken out (and the samplers, accessors and buffer views only they used), every buffer
-// repacked into one, and `a`'s tracks added as new channels.
-tinygltf::Model BuildFromOriginal(const GltfAnimation& a, std::size_t* animation_bytes) {
-  tinygltf::Model m = *a.original;
-  std::map<std::pair<int, std::string>, bool> replaced;  // (node, path) that `a` writes
-  for (const GltfTrack& t : a.tracks)
-    replaced[{a.nodes[t.node].gltf_index,
-              t.path == GltfPath::kRotation ? "rotation" : "translation"}] = true;
-  if (m.animations.empty()) m.animations.emplace_back();
-  tinygltf::Animation& anim = m.animations.front();
-  // Channels and samplers that stay.
-  std::vector<tinygltf::AnimationChannel> channels;
-  std::vector<bool> sampler_kept(anim.samplers.size(), false);
-  for (const tinygltf::AnimationChannel& c : anim.channels)
-    if (!replaced.count({c.target_node, c.target_path})) {
-      channels.push_back(c);
-      if (c.sampler >= 0 && static_cast<std::size_t>(c.sampler) < sampler_kept.size())
-        sampler_kept[static_cast<std::size_t>(c.sampler)] = true;
-    }
-  std::vector<int> sampler_to(anim.samplers.size(), -1);
-  std::vector<tinygltf::AnimationSampler> samplers;
-  for (std::size_t i = 0; i < anim.samplers.size(); ++i)
-    if (sampler_kept[i]) {
-      sampler_to[i] = static_cast<int>(samplers.size());
-      samplers.push_back(anim.samplers[i]);
-    }
-  for (tinygltf::AnimationChannel& c : channels)
-    c.sampler = sampler_to[static_cast<std::size_t>(c.sampler)];
-  std::vector<bool> dropped_by_sampler(m.accessors.size(), false);
-  for (std::size_t i = 0; i < anim.samplers.size(); ++i)
-    if (!sampler_kept[i])
-      for (int acc : {anim.samplers[i].input, anim.samplers[i].output})
-        if (acc >= 0 && static_cast<std::size_t>(acc) < m.accessors.size())
-          dropped_by_sampler[static_cast<std::size_t>(acc)] = true;
-  anim.channels = channels;
-  anim.samplers = samplers;
-
-  // Every accessor reference that stays, to keep those accessors and renumber them.
-  std::vector<int*> accessor_refs;
-  for (tinygltf::Mesh& mesh : m.meshes)
-    for (tinygltf::Primitive& p : mesh.primitives) {
-      for (auto& [name, index] : p.attributes) accessor_refs.push_back(&index);
-      if (p.indices >= 0) accessor_refs.push_back(&p.indices);
-      for (auto& target : p.targets)
-        for (auto& [name, index] : target) accessor_refs.push_back(&index);
-    }
-  for (tinygltf::Skin& skin : m.skins)
-    if (skin.inverseBindMatrices >= 0) accessor_refs.push_back(&skin.inverseBindMatrices);
-  for (tinygltf::Animation& an : m.animations)
-    for (tinygltf::AnimationSampler& sm : an.samplers) {
-      accessor_refs.push_back(&sm.input);
-      accessor_refs.push_back(&sm.output);
-    }
-  std::vector<bool> used(m.accessors.size(), false);
-  for (int* r : accessor_refs)
-    if (*r >= 0 && static_cast<std::size_t>(*r) < used.size())
-      used[static_cast<std::size_t>(*r)] = true;
-  // An extension may refer to accessors or buffer views by index: then nothing is renumbered.
-  const bool extensions = !m.extensionsUsed.empty();
-  std::vector<int> accessor_to(m.accessors.size(), -1);
-  std::vector<tinygltf::Accessor> accessors;
-  for (std::size_t i = 0; i < m.accessors.size(); ++i)
-    if (used[i] || !dropped_by_sampler[i] || extensions) {
-      accessor_to[i] = static_cast<int>(accessors.size());
-      accessors.push_back(m.accessors[i]);
-    }
-  for (int* r : accessor_refs)
-    if (*r >= 0 && static_cast<std::size_t>(*r) < accessor_to.size())
-      *r = accessor_to[static_cast<std::size_t>(*r)];
-  m.accessors = accessors;
-
-  // Buffer views still referred to, repacked with their bytes into one buffer.
-  std::vector<int*> view_refs;
-  for (tinygltf::Accessor& acc : m.accessors) {
-    if (acc.bufferView >= 0) view_refs.push_back(&acc.bufferView);
-    if (acc.sparse.isSparse) {
-      view_refs.push_back(&acc.sparse.indices.bufferView);
-      view_refs.push_back(&acc.sparse.values.bufferView);
-    }
-  }
-  for (tinygltf::Image& image : m.images)
-    if (image.bufferView >= 0) view_refs.push_back(&image.bufferView);
-  std::vector<bool> view_used(m.bufferViews.size(), extensions);
-  for (int* r : view_refs)
-    if (*r >= 0 && static_cast<std::size_t>(*r) < view_used.size())
-      view_used[static_cast<std::size_t>(*r)] = true;
-  std::vector<unsigned char> data;
-  std::vector<int> view_to(m.bufferViews.size(), -1);
-  std::vector<tinygltf::BufferView> views;
-  for (std::size_t i = 0; i < m.bufferViews.size(); ++i) {
-    if (!view_used[i]) continue;
-    tinygltf::BufferView v = m.bufferViews[i];
-    const std::vector<unsigned char>& from = m.buffers[static_cast<std::size_t>(v.buffer)].data;
-    while (data.size() % 16) data.push_back(0);
-    const std::size_t at = data.size();
-    data.insert(data.end(), from.begin() + static_cast<long>(v.byteOffset),
-                from.begin() + static_cast<long>(v.byteOffset + v.byteLength));
-    v.buffer = 0;
-    v.byteOffset = at;
-    view_to[i] = static_cast<int>(views.size());
-    views.push_back(v);
-  }
-  for (int* r : view_refs)
-    if (*r >= 0 && static_cast<std::size_t>(*r) < view_to.size())
-      *r = view_to[static_cast<std::size_t>(*r)];
-  m.bufferViews = views;
-  m.buffers.assign(1, tinygltf::Buffer());
-  m.buffers[0].data = std::move(data);
-
-  // The new channels.
-  ModelBuilder b(&m, false);
-  const std::size_t before = m.buffers[0].data.size();
-  tinygltf::Animation& out = m.animations.front();
-  AddTracks(a, b, &out, a.nodes);
-  out.extras = Extras(a.source, a.z_up);
-  *animation_bytes = m.buffers[0].data.size() - before;
-  return m;
-}
-
-std::string Serialize(tinygltf::Model& m, bool binary) {
-  tinygltf::TinyGLTF gltf;
-  std::ostringstream os;
-  if (!gltf.WriteGltfSceneToStream(&m, os, !binary, binary))
-    throw IoError("cannot serialize the glTF model");
-  return os.str();
-}
-
-GltfAnimation Parse(const std::string& bytes, const std::string& path,
-                    const std::map<std::string, std::string>* files);
-
-}  // namespace
-
-void WriteGltf(const std::string& path, GltfAnimation* animation, const GltfWriteOptions& options,
-               const std::vector<std::string>& inputs,
-               const std::function<void(const GltfAnimation&)>& check) {
-  RoundToFloat(animation);
-  tinygltf::Model m = animation->original
-                          ? BuildFromOriginal(*animation, &animation->animation_bytes)
-                          : BuildModel(*animation, &animation->animation_bytes);
-  CheckNotAnInput(path, inputs);
-  if (options.binary || options.embedded) {
-    const std::string bytes = Serialize(m, options.binary);
-    WriteFileAtomically(path, bytes, inputs, [&](const std::string&) {
-      if (check) check(Parse(bytes, path, nullptr));
-    });
-    return;
-  }
-  // .gltf with its buffer beside it: serialized with the buffer embedded, then the data: URI
-  // replaced by the .bin's name. Both are checked in memory before either file is written.
-  const std::string bin_name = fs::path(path).stem().string() + ".bin";
-  const std::string bin_path = (fs::path(path).parent_path() / bin_name).string();
-  CheckNotAnInput(bin_path, inputs);
-  const std::string bin(m.buffers[0].data.begin(), m.buffers[0].data.end());
-  std::string json = Serialize(m, false);
-  {
-    const std::string key = "\"uri\": \"data:application/octet-stream;base64,";
-    const std::size_t at = json.find(key);
-    if (at == std::string::npos) throw IoError(path + ": cannot place the buffer's URI");
-    const std::size_t end = json.find('"', at + key.size());
-    json.replace(at, end + 1 - at, "\"uri\": \"" + bin_name + "\"");
-  }
-  const std::map<std::string, std::string> files{{bin_name, bin}};
-  if (check) check(Parse(json, path, &files));
-  WriteFileAtomically(bin_path, bin, inputs);
-  WriteFileAtomically(path, json, inputs);
+  while (k < keys.size()) out.push_back(keys[k++]);
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 // --- reading -----------------------------------------------------------------------------------
 
 namespace {
 
-struct Files {
-  const std::map<std::string, std::string>* memory = nullptr;  // by URI, instead of the disk
-  std::string base;
-};
-
-bool FileExists(const std::string& name, void* user) {
-  const Files& f = *static_cast<Files*>(user);
-  if (f.memory) return f.memory->count(fs::path(name).filename().string()) > 0;
-  std::error_code ec;
-  return fs::is_regular_file(name, ec);
+// Extensions whose objects refer to no accessor, buffer view or buffer by index (or do only where
+// the writer renumbers them: KHR_draco_mesh_compression's bufferView, EXT_mesh_gpu_instancing's
+// attributes), so that unused accessors and buffer views can be dropped safely.
+bool KnownExtension(const std::string& name) {
+  static const std::set<std::string> kKnown = {
+      "KHR_draco_mesh_compression", "KHR_mesh_quantization", "KHR_texture_basisu",
+      "EXT_texture_webp",           "KHR_texture_transform", "KHR_lights_punctual",
+      "EXT_mesh_gpu_instancing",    "KHR_xmp_json_ld",       "MSFT_texture_dds",
+      "KHR_animation_pointer",      "EXT_lights_image_based"};
+  return kKnown.count(name) || name.rfind("KHR_materials_", 0) == 0;
 }
-std::string ExpandFilePath(const std::string& name, void*) { return name; }
-bool ReadWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& name,
-                   void* user) {
-  const Files& f = *static_cast<Files*>(user);
-  if (f.memory) {
-    const auto it = f.memory->find(fs::path(name).filename().string());
-    if (it == f.memory->end()) return *err += "no file " + name, false;
-    out->assign(it->second.begin(), it->second.end());
-    return true;
+
+// The rest transform of node i: its TRS, or its matrix decomposed (glTF requires a matrix to be
+// decomposable into them).
+void RestTransform(const GltfDocument& d, const json& node, const std::string& where, GltfNode* n) {
+  auto vec = [&](const char* key, std::size_t size, double* out) {
+    if (!node.contains(key)) return;
+    const json& v = node[key];
+    if (!v.is_array() || v.size() != size)
+      Fail(d, where, std::string(key) + " needs " + std::to_string(size) + " numbers");
+    for (std::size_t i = 0; i < size; ++i) {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+        Fail(d, where, std::string(key) + " must hold finite numbers");
+      out[i] = v[i].get<double>();
+    }
+  };
+  if (node.contains("matrix")) {
+    double m[16];
+    vec("matrix", 16, m);
+    Eigen::Matrix3d l;
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) l(r, c) = m[c * 4 + r];
+    if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[15] != 1)
+      Unsupported(d, where, "a matrix with a projective row (glTF's are affine)");
+    Eigen::Vector3d s(l.col(0).norm(), l.col(1).norm(), l.col(2).norm());
+    if (!(s.minCoeff() > 0))
+      Unsupported(d, where, "a matrix with a zero scale (its rotation is not defined)");
+    if (l.determinant() < 0) s[0] = -s[0];
+    const Eigen::Matrix3d r = l * s.cwiseInverse().asDiagonal();
+    if (!(r.transpose() * r - Eigen::Matrix3d::Identity()).isZero(1e-5))
+      Unsupported(d, where,
+                  "a matrix with shear (not decomposable into translation, rotation "
+                  "and scale, as glTF requires)");
+    const Eigen::Quaterniond q(r);
+    n->translation = {m[12], m[13], m[14]};
+    n->rotation = {q.x(), q.y(), q.z(), q.w()};
+    n->scale = {s[0], s[1], s[2]};
   }
-  std::ifstream in(name, std::ios::binary);
-  if (!in) return *err += "cannot open " + name, false;
-  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return true;
-}
-bool WriteWholeFile(std::string* err, const std::string&, const std::vector<unsigned char>&,
-                    void*) {
-  return *err += "keyfit writes no files through tinygltf", false;
-}
-bool SkipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-               const unsigned char*, int, void*) {
-  return true;  // images are not decoded: keyfit reads animations
+  vec("translation", 3, n->translation.data());
+  vec("rotation", 4, n->rotation.data());
+  vec("scale", 3, n->scale.data());
+  Normalize4(n->rotation.data());
 }
 
-class ModelReader {
- public:
-  ModelReader(const tinygltf::Model& m, const std::string& path) : m_(m), path_(path) {}
-
-  [[noreturn]] void Fail(const std::string& where, const std::string& what) const {
-    throw ParseError(path_, 0, 0, where + ": " + what);
+// The morph target count, default weights and POSITION bounds of node `node`'s mesh.
+void MeshOf(const GltfDocument& d, const json& node, const std::string& where, GltfNode* n) {
+  const json& meshes = detail::Array(d, "meshes");
+  const long long m = detail::Integer(d, node, "mesh", -1, where, -1);
+  if (m < 0) return;
+  if (static_cast<std::size_t>(m) >= meshes.size())
+    Fail(d, where, "mesh " + std::to_string(m) + " does not exist");
+  const std::string mwhere = "meshes[" + std::to_string(m) + "]";
+  const json& mesh = meshes[static_cast<std::size_t>(m)];
+  if (!mesh.contains("primitives") || !mesh["primitives"].is_array())
+    Fail(d, mwhere, "primitives must be an array");
+  std::vector<double> lo(3, std::numeric_limits<double>::infinity()), hi(3, -lo[0]);
+  bool bounded = false;
+  for (const json& p : mesh["primitives"]) {
+    if (!p.is_object()) Fail(d, mwhere, "a primitive must be an object");
+    if (p.contains("targets") && p["targets"].is_array())
+      n->morph_targets = std::max(n->morph_targets, p["targets"].size());
+    if (!p.contains("attributes") || !p["attributes"].is_object() ||
+        !p["attributes"].contains("POSITION"))
+      continue;
+    const json& accessors = detail::Array(d, "accessors");
+    const json& index = p["attributes"]["POSITION"];
+    if (!index.is_number_integer() || index.get<long long>() < 0 ||
+        index.get<std::size_t>() >= accessors.size())
+      continue;
+    const json& a = accessors[index.get<std::size_t>()];
+    if (!a.contains("min") || !a.contains("max") || !a["min"].is_array() || !a["max"].is_array() ||
+        a["min"].size() != 3 || a["max"].size() != 3)
+      continue;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!a["min"][k].is_number() || !a["max"][k].is_number()) continue;
+      lo[k] = std::min(lo[k], a["min"][k].get<double>());
+      hi[k] = std::max(hi[k], a["max"][k].get<double>());
+      bounded = true;
+    }
   }
-
-  // Accessor `index` as doubles (normalized integers mapped per the spec), `components` each.
-  std::vector<double> Read(int index, int type, bool allow_normalized, const std::string& where,
-                           std::size_t* count) const {
-    const std::string at = where + ": accessor " + std::to_string(index);
-    if (index < 0 || static_cast<std::size_t>(index) >= m_.accessors.size())
-      Fail(where, "accessor " + std::to_string(index) + " does not exist");
-    const tinygltf::Accessor& a = m_.accessors[static_cast<std::size_t>(index)];
-    if (a.type != type) Fail(at, "wrong type (" + std::to_string(a.type) + ")");
-    const int ct = a.componentType;
-    const bool is_float = ct == TINYGLTF_COMPONENT_TYPE_FLOAT;
-    const bool is_int =
-        ct == TINYGLTF_COMPONENT_TYPE_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
-        ct == TINYGLTF_COMPONENT_TYPE_SHORT || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
-    if (!is_float && !(allow_normalized && is_int && a.normalized))
-      Fail(at, "wrong component type " + std::to_string(ct) +
-                   (allow_normalized ? " (float or normalized integer expected)"
-                                     : " (float expected)"));
-    if (a.sparse.isSparse) Fail(at, "sparse accessors are not supported");
-    const std::size_t n = type == TINYGLTF_TYPE_SCALAR ? 1
-                          : type == TINYGLTF_TYPE_VEC3 ? 3
-                          : type == TINYGLTF_TYPE_VEC4 ? 4
-                                                       : 16;
-    const std::size_t size =
-        is_float                                                                              ? 4
-        : ct == TINYGLTF_COMPONENT_TYPE_SHORT || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
-                                                                                              : 1;
-    *count = a.count;
-    std::vector<double> out;
-    if (a.count == 0) return out;
-    if (a.bufferView < 0 || static_cast<std::size_t>(a.bufferView) >= m_.bufferViews.size())
-      Fail(at, "buffer view " + std::to_string(a.bufferView) + " does not exist");
-    const tinygltf::BufferView& v = m_.bufferViews[static_cast<std::size_t>(a.bufferView)];
-    if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= m_.buffers.size())
-      Fail(at, "buffer " + std::to_string(v.buffer) + " does not exist");
-    const std::vector<unsigned char>& buf = m_.buffers[static_cast<std::size_t>(v.buffer)].data;
-    const std::size_t element = n * size;
-    const std::size_t stride = v.byteStride ? v.byteStride : element;
-    if (stride < element) Fail(at, "byteStride smaller than an element");
-    // Every byte read must lie in the view, and the view in the buffer.
-    const std::size_t need = a.byteOffset + (a.count - 1) * stride + element;
-    if (a.count > buf.size() || need < a.byteOffset || need > v.byteLength ||
-        v.byteOffset > buf.size() || v.byteLength > buf.size() - v.byteOffset)
-      Fail(at,
-           "out of range of its buffer view or buffer (" + std::to_string(buf.size()) + " bytes)");
-    out.resize(a.count * n);
-    const unsigned char* base = buf.data() + v.byteOffset + a.byteOffset;
-    for (std::size_t i = 0; i < a.count; ++i)
-      for (std::size_t c = 0; c < n; ++c) {
-        const unsigned char* p = base + i * stride + c * size;
-        double x = 0;
-        switch (ct) {
-          case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-            float f;
-            std::memcpy(&f, p, 4);
-            x = f;
-            break;
-          }
-          case TINYGLTF_COMPONENT_TYPE_BYTE: {
-            std::int8_t s;
-            std::memcpy(&s, p, 1);
-            x = std::max(s / 127.0, -1.0);
-            break;
-          }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-            x = *p / 255.0;
-            break;
-          case TINYGLTF_COMPONENT_TYPE_SHORT: {
-            std::int16_t s;
-            std::memcpy(&s, p, 2);
-            x = std::max(s / 32767.0, -1.0);
-            break;
-          }
-          default: {
-            std::uint16_t s;
-            std::memcpy(&s, p, 2);
-            x = s / 65535.0;
-          }
-        }
-        if (!std::isfinite(x)) Fail(at, "element " + std::to_string(i) + " is not finite");
-        out[i * n + c] = x;
-      }
-    return out;
-  }
-
- private:
-  const tinygltf::Model& m_;
-  std::string path_;
-};
-
-double Number(const tinygltf::Value& o, const char* key, double fallback) {
-  if (!o.IsObject() || !o.Has(key)) return fallback;
-  const tinygltf::Value& v = o.Get(key);
-  return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
-}
-std::string String(const tinygltf::Value& o, const char* key) {
-  if (!o.IsObject() || !o.Has(key)) return "";
-  const tinygltf::Value& v = o.Get(key);
-  return v.IsString() ? v.Get<std::string>() : "";
+  if (bounded && std::isfinite(lo[0] + lo[1] + lo[2] + hi[0] + hi[1] + hi[2]))
+    n->mesh_bounds = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+  n->weights.assign(n->morph_targets, 0.0);
+  for (const json* w : {mesh.contains("weights") ? &mesh["weights"] : nullptr,
+                        node.contains("weights") ? &node["weights"] : nullptr})
+    if (w && w->is_array() && w->size() == n->morph_targets)
+      for (std::size_t k = 0; k < n->morph_targets; ++k)
+        if ((*w)[k].is_number()) n->weights[k] = (*w)[k].get<double>();
 }
 
-GltfAnimation FromModel(const tinygltf::Model& m, const std::string& path) {
-  const ModelReader reader(m, path);
-  GltfAnimation out;
-  // The default scene's hierarchy, parents first (depth first from each root).
-  const std::size_t N = m.nodes.size();
+// Every node, parents first: depth first from the default scene's roots, then other scenes',
+// then any other root. keyfit's Z-up wrapper (animations with extras "up": "z") is left out.
+void ReadNodes(const GltfDocument& d, GltfScene* out, std::vector<int>* order_of) {
+  const json& nodes = detail::Array(d, "nodes");
+  const std::size_t N = nodes.size();
   std::vector<int> parent(N, -1);
-  for (std::size_t i = 0; i < N; ++i)
-    for (int c : m.nodes[i].children) {
-      if (c < 0 || static_cast<std::size_t>(c) >= N)
-        reader.Fail("nodes[" + std::to_string(i) + "]",
-                    "child " + std::to_string(c) + " does not exist");
-      if (parent[static_cast<std::size_t>(c)] >= 0 || static_cast<std::size_t>(c) == i)
-        reader.Fail("nodes[" + std::to_string(c) + "]", "has two parents, or is its own");
-      parent[static_cast<std::size_t>(c)] = static_cast<int>(i);
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::string where = "nodes[" + std::to_string(i) + "]";
+    if (!nodes[i].contains("children")) continue;
+    const json& children = nodes[i]["children"];
+    if (!children.is_array()) Fail(d, where, "children must be an array");
+    for (const json& c : children) {
+      if (!c.is_number_integer() || c.get<long long>() < 0 || c.get<std::size_t>() >= N)
+        Fail(d, where, "child " + c.dump() + " does not exist");
+      const std::size_t k = c.get<std::size_t>();
+      if (parent[k] >= 0 || k == i)
+        Fail(d, "nodes[" + std::to_string(k) + "]", "has two parents, or is its own");
+      parent[k] = static_cast<int>(i);
     }
-  std::vector<int> roots;
-  const bool z_up = !m.animations.empty() && m.animations[0].extras.IsObject() &&
-                    m.animations[0].extras.Has("keyfit") &&
-                    String(m.animations[0].extras.Get("keyfit"), "up") == "z";
-  if (!m.scenes.empty()) {
-    const std::size_t s =
-        m.defaultScene >= 0 && static_cast<std::size_t>(m.defaultScene) < m.scenes.size()
-            ? static_cast<std::size_t>(m.defaultScene)
-            : 0;
-    for (int r : m.scenes[s].nodes) {
-      if (r < 0 || static_cast<std::size_t>(r) >= N || parent[static_cast<std::size_t>(r)] >= 0)
-        reader.Fail("scenes[" + std::to_string(s) + "]",
-                    "node " + std::to_string(r) + " is not a root");
-      roots.push_back(r);
-    }
-    // keyfit's Z-up wrapper: its children are the skeleton's roots.
-    if (z_up && roots.size() == 1 && m.nodes[static_cast<std::size_t>(roots[0])].name == kUpNode) {
-      const int wrapper = roots[0];
-      roots = m.nodes[static_cast<std::size_t>(wrapper)].children;
-      for (int r : roots) parent[static_cast<std::size_t>(r)] = -1;
-    }
-  } else {
-    for (std::size_t i = 0; i < N; ++i)
-      if (parent[i] < 0) roots.push_back(static_cast<int>(i));
   }
-  std::vector<int> order_of(N, -1);
-  std::vector<std::pair<int, int>> stack;  // node, parent's position in out.nodes
+  bool z_up = false;
+  for (const json& a : detail::Array(d, "animations"))
+    if (a.contains("extras") && a["extras"].is_object() && a["extras"].contains("keyfit") &&
+        a["extras"]["keyfit"].is_object() && a["extras"]["keyfit"].value("up", "") == "z")
+      z_up = true;
+  std::vector<int> roots;
+  const json& scenes = detail::Array(d, "scenes");
+  const long long chosen = detail::Integer(d, d.json, "scene", 0, "scene", 0);
+  std::vector<std::size_t> scene_order;
+  if (static_cast<std::size_t>(chosen) < scenes.size())
+    scene_order.push_back(static_cast<std::size_t>(chosen));
+  for (std::size_t s = 0; s < scenes.size(); ++s)
+    if (s != static_cast<std::size_t>(chosen)) scene_order.push_back(s);
+  std::vector<bool> listed(N, false);
+  for (std::size_t s : scene_order) {
+    const std::string where = "scenes[" + std::to_string(s) + "]";
+    if (!scenes[s].contains("nodes")) continue;
+    const json& list = scenes[s]["nodes"];
+    if (!list.is_array()) Fail(d, where, "nodes must be an array");
+    for (const json& r : list) {
+      if (!r.is_number_integer() || r.get<long long>() < 0 || r.get<std::size_t>() >= N ||
+          parent[r.get<std::size_t>()] >= 0)
+        Fail(d, where, "node " + r.dump() + " is not a root");
+      if (!listed[r.get<std::size_t>()]) roots.push_back(r.get<int>());
+      listed[r.get<std::size_t>()] = true;
+    }
+  }
+  for (std::size_t i = 0; i < N; ++i)
+    if (parent[i] < 0 && !listed[i]) roots.push_back(static_cast<int>(i));
+  // keyfit's Z-up wrapper: its children are the skeleton's roots.
+  if (z_up && !roots.empty() &&
+      nodes[static_cast<std::size_t>(roots[0])].value("name", "") == kUpNode) {
+    const int wrapper = roots[0];
+    roots.erase(roots.begin());
+    std::vector<int> inner;
+    for (const json& c : nodes[static_cast<std::size_t>(wrapper)].value("children", json::array()))
+      inner.push_back(c.get<int>());
+    roots.insert(roots.begin(), inner.begin(), inner.end());
+    for (int r : inner) parent[static_cast<std::size_t>(r)] = -1;
+    (*order_of)[static_cast<std::size_t>(wrapper)] = -2;  // left out
+  }
+  out->z_up = z_up;
+  std::vector<std::pair<int, int>> stack;  // node, parent's position in out->nodes
   for (auto r = roots.rbegin(); r != roots.rend(); ++r) stack.push_back({*r, -1});
+  const std::string suffix = kEndSiteSuffix;
   while (!stack.empty()) {
     const auto [i, up] = stack.back();
     stack.pop_back();
-    const tinygltf::Node& node = m.nodes[static_cast<std::size_t>(i)];
+    const json& node = nodes[static_cast<std::size_t>(i)];
     const std::string where = "nodes[" + std::to_string(i) + "]";
-    if (order_of[static_cast<std::size_t>(i)] >= 0)
-      reader.Fail(where, "is reached twice (a cycle)");
+    if ((*order_of)[static_cast<std::size_t>(i)] >= 0) Fail(d, where, "is reached twice (a cycle)");
     GltfNode n;
-    n.name = node.name.empty() ? "node" + std::to_string(i) : node.name;
+    n.name = detail::String(d, node, "name", where);
     n.parent = up;
     n.gltf_index = i;
-    if (!node.matrix.empty()) {
-      if (node.matrix.size() != 16) reader.Fail(where, "matrix needs 16 numbers");
-      Eigen::Matrix4d mat;
-      for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) mat(r, c) = node.matrix[static_cast<std::size_t>(c * 4 + r)];
-      const Eigen::Matrix3d rs = mat.topLeftCorner<3, 3>();
-      const Eigen::Quaterniond q(rs);
-      if (!(rs - q.toRotationMatrix()).isZero(1e-5))
-        reader.Fail(where, "a matrix with scale or shear is not supported");
-      n.translation = {mat(0, 3), mat(1, 3), mat(2, 3)};
-      n.rotation = {q.x(), q.y(), q.z(), q.w()};
-    }
-    if (node.translation.size() == 3)
-      n.translation = {node.translation[0], node.translation[1], node.translation[2]};
-    if (node.rotation.size() == 4) {
-      n.rotation = {node.rotation[0], node.rotation[1], node.rotation[2], node.rotation[3]};
-      Normalize4(n.rotation.data());
-    }
-    for (double s : node.scale)
-      if (std::abs(s - 1) > 1e-6) reader.Fail(where, "a scale other than 1 is not supported");
-    const std::string suffix = kEndSiteSuffix;
-    n.end_site = node.children.empty() && n.name.size() > suffix.size() &&
+    RestTransform(d, node, where, &n);
+    MeshOf(d, node, where, &n);
+    const bool leaf = !node.contains("children") || node["children"].empty();
+    n.end_site = leaf && n.name.size() > suffix.size() &&
                  n.name.compare(n.name.size() - suffix.size(), suffix.size(), suffix) == 0;
-    order_of[static_cast<std::size_t>(i)] = static_cast<int>(out.nodes.size());
-    out.nodes.push_back(n);
-    for (auto c = node.children.rbegin(); c != node.children.rend(); ++c)
-      stack.push_back({*c, order_of[static_cast<std::size_t>(i)]});
+    (*order_of)[static_cast<std::size_t>(i)] = static_cast<int>(out->nodes.size());
+    out->nodes.push_back(n);
+    if (node.contains("children"))
+      for (auto c = node["children"].rbegin(); c != node["children"].rend(); ++c)
+        stack.push_back({c->get<int>(), (*order_of)[static_cast<std::size_t>(i)]});
   }
-  out.z_up = z_up;
-  if (m.animations.empty()) return out;
-  const tinygltf::Animation& anim = m.animations.front();
-  const tinygltf::Value& extras = anim.extras.IsObject() && anim.extras.Has("keyfit")
-                                      ? anim.extras.Get("keyfit")
-                                      : tinygltf::Value();
-  if (extras.IsObject()) {
-    out.source.file = String(extras, "source");
-    out.source.frame_time_s = Number(extras, "frame_time_s", 0);
+  for (std::size_t i = 0; i < N; ++i)
+    if ((*order_of)[i] == -1) Fail(d, "nodes[" + std::to_string(i) + "]", "is in a cycle");
+}
+
+GltfAnimation ReadAnimation(const GltfDocument& d, std::size_t ai, const GltfScene& scene,
+                            const std::vector<int>& order_of, std::vector<std::string>* notes) {
+  const json& anim = detail::Array(d, "animations")[ai];
+  const std::string awhere = "animations[" + std::to_string(ai) + "]";
+  GltfAnimation out;
+  out.name = detail::String(d, anim, "name", awhere);
+  if (anim.contains("extras") && anim["extras"].is_object() && anim["extras"].contains("keyfit")) {
+    const json& k = anim["extras"]["keyfit"];
+    const std::string kwhere = awhere + ".extras.keyfit";
+    if (!k.is_object()) Fail(d, kwhere, "must be an object");
+    out.keyfit_extras = true;
+    out.source.file = detail::String(d, k, "source", kwhere);
+    out.source.frame_time_s = detail::Number(d, k, "frame_time_s", 0, kwhere);
     out.source.frame_count =
-        static_cast<std::size_t>(std::max(0.0, Number(extras, "frame_count", 0)));
-    out.source.start_time_s = Number(extras, "start_time_s", 0);
-    out.source.length_unit = String(extras, "length_unit");
-    out.source.metres_per_unit = Number(extras, "metres_per_unit", 1);
-    if (!(out.source.metres_per_unit > 0) || !std::isfinite(out.source.metres_per_unit))
-      reader.Fail("animations[0].extras.keyfit", "metres_per_unit must be a positive number");
-    if (Number(extras, "version", 1) > kExtrasVersion)
-      reader.Fail("animations[0].extras.keyfit", "written by a newer keyfit");
+        static_cast<std::size_t>(std::max(0.0, detail::Number(d, k, "frame_count", 0, kwhere)));
+    out.source.start_time_s = detail::Number(d, k, "start_time_s", 0, kwhere);
+    out.source.length_unit = detail::String(d, k, "length_unit", kwhere);
+    out.source.metres_per_unit = detail::Number(d, k, "metres_per_unit", 1, kwhere);
+    if (!(out.source.metres_per_unit > 0))
+      Fail(d, kwhere, "metres_per_unit must be a positive number");
+    if (detail::Number(d, k, "version", 1, kwhere) > kExtrasVersion)
+      Unsupported(d, kwhere, "written by a newer keyfit");
   }
-  std::map<std::pair<int, GltfPath>, bool> seen;
-  std::map<int, bool> bytes_counted;
-  for (std::size_t ci = 0; ci < anim.channels.size(); ++ci) {
-    const tinygltf::AnimationChannel& c = anim.channels[ci];
-    const std::string where = "animations[0].channels[" + std::to_string(ci) + "]";
-    if (c.target_path == "scale") {
-      // Passed through, but forward kinematics has no scale: only a scale of 1 is allowed.
-      if (c.sampler >= 0 && static_cast<std::size_t>(c.sampler) < anim.samplers.size()) {
-        std::size_t n = 0;
-        for (double v : reader.Read(anim.samplers[static_cast<std::size_t>(c.sampler)].output,
-                                    TINYGLTF_TYPE_VEC3, false, where + " (scale)", &n))
-          if (std::abs(v - 1) > 1e-6) reader.Fail(where, "a scale other than 1 is not supported");
-      }
+  if (!anim.contains("channels") || !anim["channels"].is_array())
+    Fail(d, awhere, "channels must be an array");
+  if (!anim.contains("samplers") || !anim["samplers"].is_array())
+    Fail(d, awhere, "samplers must be an array");
+  const json& channels = anim["channels"];
+  const json& samplers = anim["samplers"];
+  std::set<std::pair<int, int>> seen;
+  std::set<long long> counted;
+  const std::size_t N = detail::Array(d, "nodes").size();
+  for (std::size_t ci = 0; ci < channels.size(); ++ci) {
+    const std::string where = awhere + ".channels[" + std::to_string(ci) + "]";
+    const json& c = channels[ci];
+    if (!c.is_object() || !c.contains("target") || !c["target"].is_object())
+      Fail(d, where, "needs a target");
+    const json& target = c["target"];
+    const std::string path = detail::String(d, target, "path", where + ".target");
+    const long long sampler = detail::Integer(d, c, "sampler", -1, where);
+    if (sampler < 0 || static_cast<std::size_t>(sampler) >= samplers.size())
+      Fail(d, where, "sampler " + std::to_string(sampler) + " does not exist");
+    GltfTrack t;
+    if (path == "translation")
+      t.path = GltfPath::kTranslation;
+    else if (path == "rotation")
+      t.path = GltfPath::kRotation;
+    else if (path == "scale")
+      t.path = GltfPath::kScale;
+    else if (path == "weights")
+      t.path = GltfPath::kWeights;
+    else {
+      ++out.passed_channels;  // KHR_animation_pointer's "pointer", or an extension's
       continue;
     }
-    if (c.target_path != "rotation" && c.target_path != "translation") continue;  // weights
-    if (c.target_node < 0 || static_cast<std::size_t>(c.target_node) >= N)
-      reader.Fail(where, "target node " + std::to_string(c.target_node) + " does not exist");
-    if (order_of[static_cast<std::size_t>(c.target_node)] < 0) continue;  // not in the scene
-    if (c.sampler < 0 || static_cast<std::size_t>(c.sampler) >= anim.samplers.size())
-      reader.Fail(where, "sampler " + std::to_string(c.sampler) + " does not exist");
-    const tinygltf::AnimationSampler& s = anim.samplers[static_cast<std::size_t>(c.sampler)];
-    GltfTrack t;
-    t.node = static_cast<std::size_t>(order_of[static_cast<std::size_t>(c.target_node)]);
-    t.path = c.target_path == "rotation" ? GltfPath::kRotation : GltfPath::kTranslation;
-    if (!seen.emplace(std::make_pair(static_cast<int>(t.node), t.path), true).second)
-      reader.Fail(where, "a second channel for the same node and path");
-    const std::string swhere = "animations[0].samplers[" + std::to_string(c.sampler) + "]";
-    if (s.interpolation == "LINEAR" || s.interpolation.empty())
+    const long long node = detail::Integer(d, target, "node", -1, where + ".target");
+    if (node < 0 || static_cast<std::size_t>(node) >= N) {
+      if (!target.contains("node")) {
+        ++out.passed_channels;  // an extension's target
+        continue;
+      }
+      Fail(d, where, "target node " + std::to_string(node) + " does not exist");
+    }
+    if (order_of[static_cast<std::size_t>(node)] < 0)
+      Unsupported(d, where, "animates keyfit's own Z-up node");
+    t.node = static_cast<std::size_t>(order_of[static_cast<std::size_t>(node)]);
+    if (!seen.insert({static_cast<int>(t.node), static_cast<int>(t.path)}).second)
+      Fail(d, where, "a second channel for the same node and path");
+    const json& s = samplers[static_cast<std::size_t>(sampler)];
+    const std::string swhere = awhere + ".samplers[" + std::to_string(sampler) + "]";
+    if (!s.is_object()) Fail(d, swhere, "must be an object");
+    const std::string interpolation =
+        s.contains("interpolation") ? detail::String(d, s, "interpolation", swhere) : "LINEAR";
+    if (interpolation == "LINEAR")
       t.interpolation = GltfInterpolation::kLinear;
-    else if (s.interpolation == "STEP")
+    else if (interpolation == "STEP")
       t.interpolation = GltfInterpolation::kStep;
-    else if (s.interpolation == "CUBICSPLINE")
+    else if (interpolation == "CUBICSPLINE")
       t.interpolation = GltfInterpolation::kCubicSpline;
     else
-      reader.Fail(swhere, "unknown interpolation '" + s.interpolation + "'");
+      Fail(d, swhere, "unknown interpolation '" + interpolation + "'");
+    if (t.path == GltfPath::kWeights) {
+      t.width = scene.nodes[t.node].morph_targets;
+      if (t.width == 0) Fail(d, where, "weights of a node whose mesh has no morph targets");
+    } else {
+      t.width = t.path == GltfPath::kRotation ? 4 : 3;
+    }
+    const long long input = detail::Integer(d, s, "input", -1, swhere);
+    const long long output = detail::Integer(d, s, "output", -1, swhere);
     std::size_t keys = 0, outputs = 0;
-    t.times = reader.Read(s.input, TINYGLTF_TYPE_SCALAR, false, swhere + ".input", &keys);
+    t.times = detail::ReadAccessor(d, input, detail::AccessorType::kScalar, false,
+                                   swhere + ".input", &keys);
     for (std::size_t k = 1; k < keys; ++k)
       if (!(t.times[k] > t.times[k - 1]))
-        reader.Fail(swhere + ".input", "times not increasing at key " + std::to_string(k) + " (" +
-                                           std::to_string(t.times[k]) + " s after " +
-                                           std::to_string(t.times[k - 1]) + " s)");
-    t.values = reader.Read(s.output,
-                           t.path == GltfPath::kRotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
-                           t.path == GltfPath::kRotation, swhere + ".output", &outputs);
-    if (outputs != keys * t.elements())
-      reader.Fail(swhere + ".output", std::to_string(outputs) + " elements for " +
-                                          std::to_string(keys) + " keys (" +
-                                          std::to_string(keys * t.elements()) + " expected)");
-    for (int a : {s.input, s.output})
-      if (bytes_counted.emplace(a, true).second) {
-        const tinygltf::Accessor& acc = m.accessors[static_cast<std::size_t>(a)];
-        out.animation_bytes +=
-            acc.count * tinygltf::GetNumComponentsInType(static_cast<uint32_t>(acc.type)) *
-            static_cast<std::size_t>(
-                tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(acc.componentType)));
-      }
+        Fail(d, swhere + ".input",
+             "times not increasing at key " + std::to_string(k) + " (" +
+                 std::to_string(t.times[k]) + " s after " + std::to_string(t.times[k - 1]) + " s)");
+    const detail::AccessorType type = t.path == GltfPath::kWeights ? detail::AccessorType::kScalar
+                                      : t.path == GltfPath::kRotation ? detail::AccessorType::kVec4
+                                                                      : detail::AccessorType::kVec3;
+    const bool normalized = t.path == GltfPath::kRotation || t.path == GltfPath::kWeights;
+    t.values = detail::ReadAccessor(d, output, type, normalized, swhere + ".output", &outputs);
+    const std::size_t per_key = t.elements() * (t.path == GltfPath::kWeights ? t.width : 1);
+    if (outputs != keys * per_key)
+      Fail(d, swhere + ".output",
+           std::to_string(outputs) + " elements for " + std::to_string(keys) + " keys (" +
+               std::to_string(keys * per_key) + " expected)");
+    for (long long a : {input, output})
+      if (counted.insert(a).second) out.animation_bytes += detail::AccessorBytes(d, a);
     out.tracks.push_back(std::move(t));
   }
+  if (out.passed_channels)
+    notes->push_back(awhere + " '" + out.name + "': " + std::to_string(out.passed_channels) +
+                     " channels of other targets (KHR_animation_pointer or extensions) pass "
+                     "through as they are");
   return out;
 }
 
-GltfAnimation Parse(const std::string& bytes, const std::string& path,
-                    const std::map<std::string, std::string>* memory) {
-  tinygltf::TinyGLTF gltf;
-  Files files{memory, fs::path(path).parent_path().string()};
-  gltf.SetFsCallbacks({&FileExists, &ExpandFilePath, &ReadWholeFile, &WriteWholeFile, &files});
-  gltf.SetImageLoader(&SkipImage, nullptr);
-  tinygltf::Model model;
-  std::string err, warn;
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-  const bool binary = bytes.size() >= 4 && bytes.compare(0, 4, "glTF") == 0;
-  std::string base = files.base.empty() ? "." : files.base;
-  const bool ok = binary ? gltf.LoadBinaryFromMemory(&model, &err, &warn, data,
-                                                     static_cast<unsigned>(bytes.size()), base)
-                         : gltf.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
-                                                    static_cast<unsigned>(bytes.size()), base);
-  if (!ok) {
-    while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-    for (char& c : err)
-      if (c == '\n') c = ';';
-    throw ParseError(path, 0, 0,
-                     (binary ? "glb: " : "glTF: ") + (err.empty() ? "cannot be read" : err));
+GltfScene FromDocumentChecked(std::shared_ptr<const GltfDocument> d);
+
+GltfScene FromDocument(std::shared_ptr<const GltfDocument> d) {
+  try {
+    return FromDocumentChecked(d);
+  } catch (const json::exception& e) {
+    // A member of a type the reader did not check first: the file is malformed there.
+    throw ParseError(d->path, 0, 0, std::string("a member of the wrong JSON type: ") + e.what());
   }
-  GltfAnimation out = FromModel(model, path);
-  out.original = std::make_shared<const tinygltf::Model>(std::move(model));
+}
+
+GltfScene FromDocumentChecked(std::shared_ptr<const GltfDocument> d) {
+  GltfScene out;
+  std::vector<int> order_of(detail::Array(*d, "nodes").size(), -1);
+  ReadNodes(*d, &out, &order_of);
+  const json& animations = detail::Array(*d, "animations");
+  for (std::size_t a = 0; a < animations.size(); ++a)
+    out.animations.push_back(ReadAnimation(*d, a, out, order_of, &out.notes));
+  out.original = std::move(d);
   return out;
 }
 
 }  // namespace
 
-GltfAnimation ParseGltf(const std::string& bytes, const std::string& path) {
-  const std::map<std::string, std::string> none;
-  return Parse(bytes, path, &none);
+GltfScene ParseGltf(const std::string& bytes, const std::string& path) {
+  return FromDocument(std::make_shared<const GltfDocument>(
+      detail::ParseGltfDocument(bytes, path, [](const std::string& uri) -> std::string {
+        throw IoError("no external file '" + uri + "' (the bytes are in memory)");
+      })));
 }
 
-GltfAnimation ReadGltf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open the file");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw IoError(path + ": cannot read the file");
-  return Parse(bytes, path, nullptr);
+GltfScene ReadGltf(const std::string& path) {
+  return FromDocument(std::make_shared<const GltfDocument>(detail::ReadGltfDocument(path)));
+}
+
+// --- writing -----------------------------------------------------------------------------------
+
+namespace {
+
+// Appends accessors over new data to a document's first buffer (one buffer view each, no stride).
+class AccessorWriter {
+ public:
+  AccessorWriter(json* doc, std::string* bin) : doc_(*doc), bin_(*bin) {
+    if (!doc_.contains("accessors")) doc_["accessors"] = json::array();
+    if (!doc_.contains("bufferViews")) doc_["bufferViews"] = json::array();
+  }
+
+  // Floats, with min and max when asked (input accessors need them).
+  int Floats(const std::vector<double>& data, const char* type, std::size_t count, bool min_max) {
+    std::vector<float> f(data.begin(), data.end());
+    const int view = View(reinterpret_cast<const char*>(f.data()), f.size() * sizeof(float));
+    json a = {{"bufferView", view}, {"componentType", 5126}, {"count", count}, {"type", type}};
+    if (min_max && !f.empty()) {
+      const std::size_t n = f.size() / count;
+      std::vector<double> lo(n, std::numeric_limits<double>::infinity()), hi(n, -lo[0]);
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        lo[i % n] = std::min<double>(lo[i % n], f[i]);
+        hi[i % n] = std::max<double>(hi[i % n], f[i]);
+      }
+      a["min"] = lo;
+      a["max"] = hi;
+    }
+    doc_["accessors"].push_back(a);
+    return static_cast<int>(doc_["accessors"].size()) - 1;
+  }
+
+  // Normalized int16 (values already in [-1, 1]).
+  int Shorts(const std::vector<double>& data, const char* type, std::size_t count) {
+    std::vector<std::int16_t> q(data.size());
+    for (std::size_t i = 0; i < data.size(); ++i) q[i] = QuantizeShort(data[i]);
+    const int view = View(reinterpret_cast<const char*>(q.data()), q.size() * 2);
+    doc_["accessors"].push_back({{"bufferView", view},
+                                 {"componentType", 5122},
+                                 {"normalized", true},
+                                 {"count", count},
+                                 {"type", type}});
+    return static_cast<int>(doc_["accessors"].size()) - 1;
+  }
+
+  std::size_t bytes() const noexcept { return bin_.size(); }
+
+ private:
+  int View(const char* data, std::size_t size) {
+    while (bin_.size() % 4) bin_.push_back('\0');
+    doc_["bufferViews"].push_back(
+        {{"buffer", 0}, {"byteOffset", bin_.size()}, {"byteLength", size}});
+    bin_.append(data, size);
+    return static_cast<int>(doc_["bufferViews"].size()) - 1;
+  }
+
+  json& doc_;
+  std::string& bin_;
+};
+
+json Extras(const GltfSourceInfo& s, bool z_up) {
+  json o = {{"version", kExtrasVersion},           {"source", s.file},
+            {"frame_time_s", s.frame_time_s},      {"frame_count", s.frame_count},
+            {"start_time_s", s.start_time_s},      {"length_unit", s.length_unit},
+            {"metres_per_unit", s.metres_per_unit}};
+  if (z_up) o["up"] = "z";
+  return o;
+}
+
+// Adds a sampler and a channel per track to `anim` (the target node: gltf_index when set, else
+// the track's node), key times shared by tracks that have the same. Returns the bytes added.
+std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes, AccessorWriter& w,
+                      json* anim) {
+  const std::size_t before = w.bytes();
+  std::map<std::vector<double>, int> inputs;  // shared by tracks with the same key times
+  for (const GltfTrack& t : a.tracks) {
+    if (t.keys() == 0) continue;
+    auto [it, fresh] = inputs.emplace(t.times, -1);
+    if (fresh) it->second = w.Floats(t.times, "SCALAR", t.keys(), true);
+    // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
+    const GltfInterpolation interpolation =
+        t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
+    std::vector<double> values = t.values;
+    if (interpolation != t.interpolation && t.interpolation == GltfInterpolation::kCubicSpline)
+      values.assign(t.values.begin() + static_cast<long>(t.components()),
+                    t.values.begin() + static_cast<long>(2 * t.components()));
+    const bool weights = t.path == GltfPath::kWeights;
+    const char* type = weights ? "SCALAR" : t.components() == 4 ? "VEC4" : "VEC3";
+    const std::size_t count = weights ? values.size() : values.size() / t.components();
+    const int output =
+        t.quantized ? w.Shorts(values, type, count) : w.Floats(values, type, count, false);
+    (*anim)["samplers"].push_back({{"input", it->second},
+                                   {"output", output},
+                                   {"interpolation", InterpolationName(interpolation)}});
+    const int node =
+        nodes[t.node].gltf_index >= 0 ? nodes[t.node].gltf_index : static_cast<int>(t.node);
+    (*anim)["channels"].push_back({{"sampler", (*anim)["samplers"].size() - 1},
+                                   {"target", {{"node", node}, {"path", PathName(t.path)}}}});
+  }
+  return w.bytes() - before;
+}
+
+json BuildDocument(GltfScene* scene, std::string* bin) {
+  json doc = {{"asset", {{"version", "2.0"}, {"generator", "keyfit"}}}};
+  doc["nodes"] = json::array();
+  std::vector<int> roots;
+  for (std::size_t j = 0; j < scene->nodes.size(); ++j) {
+    const GltfNode& n = scene->nodes[j];
+    json node = {{"name", n.name}};
+    if (n.translation != std::array<double, 3>{0, 0, 0}) node["translation"] = n.translation;
+    if (n.rotation != std::array<double, 4>{0, 0, 0, 1}) node["rotation"] = n.rotation;
+    if (n.scale != std::array<double, 3>{1, 1, 1}) node["scale"] = n.scale;
+    doc["nodes"].push_back(node);
+    if (n.parent < 0)
+      roots.push_back(static_cast<int>(j));
+    else
+      doc["nodes"][static_cast<std::size_t>(n.parent)]["children"].push_back(j);
+  }
+  AccessorWriter w(&doc, bin);
+  // The rest pose's world transforms, inverted: the skin's inverse bind matrices.
+  std::vector<Eigen::Affine3d> world(scene->nodes.size());
+  std::vector<double> ibm;
+  const Eigen::Affine3d up(scene->z_up ? Eigen::Quaterniond(kZUpToYUp[3], kZUpToYUp[0], 0, 0)
+                                       : Eigen::Quaterniond::Identity());
+  for (std::size_t j = 0; j < scene->nodes.size(); ++j) {
+    const GltfNode& n = scene->nodes[j];
+    Eigen::Affine3d local =
+        Eigen::Translation3d(n.translation[0], n.translation[1], n.translation[2]) *
+        Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]) *
+        Eigen::Scaling(n.scale[0], n.scale[1], n.scale[2]);
+    world[j] = n.parent < 0 ? up * local : world[static_cast<std::size_t>(n.parent)] * local;
+    const Eigen::Matrix4d inv = world[j].inverse().matrix();
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) ibm.push_back(inv(r, c));  // column-major
+  }
+  if (!scene->nodes.empty()) {
+    json skin = {{"name", "skeleton"}, {"joints", json::array()}};
+    for (std::size_t j = 0; j < scene->nodes.size(); ++j) skin["joints"].push_back(j);
+    if (!roots.empty()) skin["skeleton"] = roots.front();
+    skin["inverseBindMatrices"] = w.Floats(ibm, "MAT4", scene->nodes.size(), false);
+    doc["skins"] = json::array({skin});
+  }
+  for (GltfAnimation& a : scene->animations) {
+    json anim = {
+        {"name", a.name.empty() ? (a.source.file.empty() ? std::string("keyfit")
+                                                         : fs::path(a.source.file).stem().string())
+                                : a.name},
+        {"channels", json::array()},
+        {"samplers", json::array()}};
+    a.animation_bytes = AddTracks(a, scene->nodes, w, &anim);
+    anim["extras"] = {{"keyfit", Extras(a.source, scene->z_up)}};
+    if (!anim["channels"].empty()) doc["animations"].push_back(anim);
+  }
+  json scene_json = {{"name", "keyfit"}, {"nodes", roots}};
+  if (scene->z_up) {
+    json node = {{"name", kUpNode}, {"rotation", kZUpToYUp}, {"children", roots}};
+    doc["nodes"].push_back(node);
+    scene_json["nodes"] = json::array({doc["nodes"].size() - 1});
+    if (doc.contains("skins")) doc["skins"][0]["skeleton"] = doc["nodes"].size() - 1;
+  }
+  doc["scenes"] = json::array({scene_json});
+  doc["scene"] = 0;
+  return doc;
+}
+
+// Visits every accessor index the document refers to (meshes, skins, animation samplers,
+// EXT_mesh_gpu_instancing), as a reference that can be renumbered.
+template <typename F>
+void ForEachAccessorRef(json& doc, F f) {
+  for (const char* key : {"meshes"}) {
+    if (!doc.contains(key)) continue;
+    for (json& mesh : doc[key]) {
+      if (!mesh.contains("primitives")) continue;
+      for (json& p : mesh["primitives"]) {
+        if (p.contains("attributes"))
+          for (auto& [name, index] : p["attributes"].items()) f(index);
+        if (p.contains("indices")) f(p["indices"]);
+        if (p.contains("targets"))
+          for (json& target : p["targets"])
+            for (auto& [name, index] : target.items()) f(index);
+      }
+    }
+  }
+  if (doc.contains("skins"))
+    for (json& skin : doc["skins"])
+      if (skin.contains("inverseBindMatrices")) f(skin["inverseBindMatrices"]);
+  if (doc.contains("animations"))
+    for (json& anim : doc["animations"])
+      if (anim.contains("samplers"))
+        for (json& s : anim["samplers"]) {
+          if (s.contains("input")) f(s["input"]);
+          if (s.contains("output")) f(s["output"]);
+        }
+  if (doc.contains("nodes"))
+    for (json& node : doc["nodes"])
+      if (node.contains("extensions") && node["extensions"].contains("EXT_mesh_gpu_instancing") &&
+          node["extensions"]["EXT_mesh_gpu_instancing"].contains("attributes"))
+        for (auto& [name, index] :
+             node["extensions"]["EXT_mesh_gpu_instancing"]["attributes"].items())
+          f(index);
+}
+
+template <typename F>
+void ForEachViewRef(json& doc, F f) {
+  if (doc.contains("accessors"))
+    for (json& a : doc["accessors"]) {
+      if (a.contains("bufferView")) f(a["bufferView"]);
+      if (a.contains("sparse")) {
+        json& s = a["sparse"];
+        if (s.contains("indices") && s["indices"].contains("bufferView"))
+          f(s["indices"]["bufferView"]);
+        if (s.contains("values") && s["values"].contains("bufferView"))
+          f(s["values"]["bufferView"]);
+      }
+    }
+  if (doc.contains("images"))
+    for (json& image : doc["images"])
+      if (image.contains("bufferView")) f(image["bufferView"]);
+  if (doc.contains("meshes"))
+    for (json& mesh : doc["meshes"])
+      if (mesh.contains("primitives"))
+        for (json& p : mesh["primitives"])
+          if (p.contains("extensions") && p["extensions"].contains("KHR_draco_mesh_compression") &&
+              p["extensions"]["KHR_draco_mesh_compression"].contains("bufferView"))
+            f(p["extensions"]["KHR_draco_mesh_compression"]["bufferView"]);
+}
+
+// Keeps the elements of doc[key] that `used` marks, renumbering references by `refs`.
+template <typename Refs>
+std::size_t Compact(json& doc, const char* key, const std::vector<bool>& used, Refs refs) {
+  if (!doc.contains(key)) return 0;
+  std::vector<long long> to(used.size(), -1);
+  json kept = json::array();
+  for (std::size_t i = 0; i < used.size(); ++i)
+    if (used[i]) {
+      to[i] = static_cast<long long>(kept.size());
+      kept.push_back(doc[key][i]);
+    }
+  const std::size_t dropped = used.size() - kept.size();
+  doc[key] = std::move(kept);
+  refs(doc, [&](json& r) {
+    if (r.is_number_integer() && r.get<long long>() >= 0 &&
+        static_cast<std::size_t>(r.get<long long>()) < to.size())
+      r = to[static_cast<std::size_t>(r.get<long long>())];
+  });
+  return dropped;
+}
+
+// The original document with each of the scene's animations' node channels replaced by its
+// tracks, what only the replaced channels used dropped (when every extension is known), and
+// every buffer view repacked into one buffer.
+json BuildFromOriginal(GltfScene* scene, std::string* bin, std::vector<std::string>* notes) {
+  const GltfDocument& original = *scene->original;
+  json doc = original.json;
+  const std::size_t A = doc.contains("animations") ? doc["animations"].size() : 0;
+  if (scene->animations.size() != A)
+    throw InvalidArgument("the scene has " + std::to_string(scene->animations.size()) +
+                          " animations, its file " + std::to_string(A));
+  auto node_path = [](const json& c) {
+    const json& t = c["target"];
+    const std::string path = t.value("path", "");
+    return t.contains("node") &&
+           (path == "translation" || path == "rotation" || path == "scale" || path == "weights");
+  };
+  for (std::size_t i = 0; i < A; ++i) {
+    if (scene->animations[i].pass_through) continue;
+    json& anim = doc["animations"][i];
+    json channels = json::array();
+    std::vector<bool> sampler_kept(anim["samplers"].size(), false);
+    for (const json& c : anim["channels"])
+      if (!node_path(c)) {
+        channels.push_back(c);
+        sampler_kept[c["sampler"].get<std::size_t>()] = true;
+      }
+    std::vector<long long> to(sampler_kept.size(), -1);
+    json samplers = json::array();
+    for (std::size_t s = 0; s < sampler_kept.size(); ++s)
+      if (sampler_kept[s]) {
+        to[s] = static_cast<long long>(samplers.size());
+        samplers.push_back(anim["samplers"][s]);
+      }
+    for (json& c : channels) c["sampler"] = to[c["sampler"].get<std::size_t>()];
+    anim["channels"] = std::move(channels);
+    anim["samplers"] = std::move(samplers);
+  }
+  // Unused accessors and buffer views dropped, when no unknown extension may refer to them.
+  std::string unknown;
+  if (doc.contains("extensionsUsed"))
+    for (const json& e : doc["extensionsUsed"])
+      if (e.is_string() && !KnownExtension(e.get<std::string>())) unknown = e.get<std::string>();
+  const std::size_t accessors = doc.contains("accessors") ? doc["accessors"].size() : 0;
+  const std::size_t views = doc.contains("bufferViews") ? doc["bufferViews"].size() : 0;
+  if (unknown.empty()) {
+    std::vector<bool> used(accessors, false);
+    ForEachAccessorRef(doc, [&](json& r) {
+      if (r.is_number_integer() && r.get<long long>() >= 0 && r.get<std::size_t>() < accessors)
+        used[r.get<std::size_t>()] = true;
+    });
+    Compact(doc, "accessors", used, [](json& d, auto f) { ForEachAccessorRef(d, f); });
+    std::vector<bool> view_used(views, false);
+    ForEachViewRef(doc, [&](json& r) {
+      if (r.is_number_integer() && r.get<long long>() >= 0 && r.get<std::size_t>() < views)
+        view_used[r.get<std::size_t>()] = true;
+    });
+    Compact(doc, "bufferViews", view_used, [](json& d, auto f) { ForEachViewRef(d, f); });
+  } else if (notes) {
+    notes->push_back("the extension " + unknown +
+                     " may refer to accessors by index: every accessor and buffer view is kept");
+  }
+  // Every buffer view's bytes into one buffer.
+  bin->clear();
+  if (doc.contains("bufferViews"))
+    for (json& v : doc["bufferViews"]) {
+      const std::size_t b = v.value("buffer", 0);
+      const std::size_t offset = v.value("byteOffset", 0);
+      const std::size_t length = v.value("byteLength", 0);
+      while (bin->size() % 16) bin->push_back('\0');
+      const std::string& from = original.buffers.at(b);
+      v["buffer"] = 0;
+      v["byteOffset"] = bin->size();
+      bin->append(from, offset, length);
+    }
+  AccessorWriter w(&doc, bin);
+  for (std::size_t i = 0; i < A; ++i) {
+    GltfAnimation& a = scene->animations[i];
+    if (a.pass_through) continue;
+    json& anim = doc["animations"][i];
+    a.animation_bytes = AddTracks(a, scene->nodes, w, &anim);
+    if (!anim.contains("extras") || !anim["extras"].is_object()) anim["extras"] = json::object();
+    anim["extras"]["keyfit"] = Extras(a.source, scene->z_up);
+  }
+  // An animation left with no channel is not valid glTF: it goes.
+  if (doc.contains("animations")) {
+    json kept = json::array();
+    for (json& anim : doc["animations"])
+      if (!anim["channels"].empty()) kept.push_back(std::move(anim));
+    doc["animations"] = std::move(kept);
+    if (doc["animations"].empty()) doc.erase("animations");
+  }
+  return doc;
+}
+
+std::string FinishDocument(json* doc, const std::string& bin, const std::string& uri) {
+  if (bin.empty()) {
+    doc->erase("buffers");
+    return bin;
+  }
+  json buffer = {{"byteLength", bin.size()}};
+  if (!uri.empty()) buffer["uri"] = uri;
+  (*doc)["buffers"] = json::array({buffer});
+  return bin;
+}
+
+}  // namespace
+
+void WriteGltf(const std::string& path, GltfScene* scene, const GltfWriteOptions& options,
+               const std::vector<std::string>& inputs,
+               const std::function<void(const GltfScene&)>& check,
+               std::vector<std::string>* notes) {
+  RoundToFloat(scene);
+  std::string bin;
+  json doc = scene->original ? BuildFromOriginal(scene, &bin, notes) : BuildDocument(scene, &bin);
+  if (scene->original && notes && doc.contains("images"))
+    for (const json& image : doc["images"])
+      if (image.contains("uri") && image["uri"].is_string() &&
+          image["uri"].get<std::string>().rfind("data:", 0) != 0 &&
+          fs::absolute(path).parent_path() != fs::absolute(scene->original->path).parent_path()) {
+        notes->push_back("images refer to files beside the input by relative URI ('" +
+                         image["uri"].get<std::string>() + "'): copy them beside the output");
+        break;
+      }
+  CheckNotAnInput(path, inputs);
+  if (options.binary) {
+    FinishDocument(&doc, bin, "");
+    const std::string bytes = detail::SerializeGlb(doc, bin);
+    WriteFileAtomically(path, bytes, inputs, [&](const std::string&) {
+      if (check) check(ParseGltf(bytes, path));
+    });
+    return;
+  }
+  if (options.embedded) {
+    FinishDocument(&doc, bin, bin.empty() ? "" : detail::DataUri(bin));
+    const std::string text = detail::SerializeGltf(doc);
+    WriteFileAtomically(path, text, inputs, [&](const std::string&) {
+      if (check) check(ParseGltf(text, path));
+    });
+    return;
+  }
+  // .gltf with its buffer beside it; both checked in memory before either file is written.
+  const std::string bin_name = fs::path(path).stem().string() + ".bin";
+  const std::string bin_path = (fs::path(path).parent_path() / bin_name).string();
+  CheckNotAnInput(bin_path, inputs);
+  FinishDocument(&doc, bin, bin_name);
+  const std::string text = detail::SerializeGltf(doc);
+  if (check)
+    check(FromDocument(std::make_shared<const GltfDocument>(
+        detail::ParseGltfDocument(text, path, [&](const std::string& uri) -> std::string {
+          if (uri != bin_name) throw IoError("no file '" + uri + "'");
+          return bin;
+        }))));
+  if (bin.empty())
+    WriteFileAtomically(path, text, inputs);
+  else
+    WriteFilesAtomically({{bin_path, bin}, {path, text}}, inputs);
 }
 
 }  // namespace keyfit

@@ -1,8 +1,9 @@
-// glTF 2.0: a skeleton's node animation, written and read with tinygltf, and evaluated exactly as
-// the specification's Appendix C says. keyfit writes one node per joint and End Site, a skin over
-// them (so that importers build an armature) and one animation whose samplers are the fitted
-// curves: CUBICSPLINE (a Hermite curve: in-tangent, value, out-tangent per key, tangents per
-// second) or LINEAR (slerp for rotations). Lengths in the file are metres.
+// glTF 2.0: a scene's node animations, read from any glTF and written back with only those
+// animations replaced (everything else passes through as JSON and bytes), or written new for a
+// skeleton (one node per joint and End Site, a skin over them, one animation). Curves are
+// evaluated exactly as the specification's Appendix C says: STEP, LINEAR (slerp for rotations) and
+// CUBICSPLINE (a Hermite curve: in-tangent, value, out-tangent per key, tangents per second).
+// Lengths are what the file holds: glTF's metres.
 #pragma once
 
 #include <array>
@@ -15,29 +16,33 @@
 #include "fit/clip.h"
 #include "fit/skeleton.h"
 
-namespace tinygltf {
-class Model;
-}
-
 namespace keyfit {
 
+namespace detail {
+struct GltfDocument;
+}
+
 enum class GltfInterpolation { kStep, kLinear, kCubicSpline };
-enum class GltfPath { kTranslation, kRotation };
+enum class GltfPath { kTranslation, kRotation, kScale, kWeights };
 
 // One animation channel with its sampler: key times in seconds and, per key, the output's
-// components (translation x y z; rotation x y z w, glTF's order). A CUBICSPLINE key has three
-// elements, in-tangent, value, out-tangent, each a full set of components (tangents per second).
+// components (translation and scale x y z; rotation x y z w, glTF's order; weights one per morph
+// target). A CUBICSPLINE key has three elements, in-tangent, value, out-tangent, each a full set
+// of components (tangents per second).
 struct GltfTrack {
-  std::size_t node = 0;  // index into GltfAnimation::nodes
+  std::size_t node = 0;  // index into GltfScene::nodes
   GltfPath path = GltfPath::kRotation;
   GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
+  std::size_t width = 0;  // components per element: 3, 4, or (weights) the morph target count
   std::vector<double> times;
   std::vector<double> values;
   // Written as normalized int16 (rotations of LINEAR and STEP samplers only, as the core spec
   // allows): RoundToFloat rounds the values to what the file then holds.
   bool quantized = false;
 
-  std::size_t components() const noexcept { return path == GltfPath::kRotation ? 4 : 3; }
+  std::size_t components() const noexcept {
+    return width ? width : path == GltfPath::kRotation ? 4 : 3;
+  }
   std::size_t elements() const noexcept {
     return interpolation == GltfInterpolation::kCubicSpline ? 3 : 1;
   }
@@ -47,14 +52,24 @@ struct GltfTrack {
   void Evaluate(double t, double* out) const noexcept;
 };
 
-// A node of the skeleton, parents before children. Rest transform in metres.
+// The bytes of a track's accessors as written: times (float) and values (float or int16).
+std::size_t TrackBytes(const GltfTrack& track);
+
+// A node of the scene, parents before children: its rest transform (what no animation drives).
 struct GltfNode {
   std::string name;
   int parent = -1;
   std::array<double, 3> translation{0, 0, 0};
   std::array<double, 4> rotation{0, 0, 0, 1};  // x y z w
-  bool end_site = false;                       // a leaf that keyfit wrote for a BVH End Site
-  int gltf_index = -1;                         // the node's index in the file it was read from
+  std::array<double, 3> scale{1, 1, 1};
+  bool end_site = false;  // a leaf that keyfit wrote for a BVH End Site
+  int gltf_index = -1;    // the node's index in the file it was read from
+  // The node's mesh: its morph target count (0: none or no mesh), default weights and the
+  // bounds of its first POSITION attributes in the node's space (min x y z, max x y z; empty when
+  // it has no mesh).
+  std::size_t morph_targets = 0;
+  std::vector<double> weights;
+  std::vector<double> mesh_bounds;
 };
 
 // What keyfit records about the source in the animation's extras (absent in other files).
@@ -67,23 +82,40 @@ struct GltfSourceInfo {
   double metres_per_unit = 1;  // what the source's lengths were multiplied by
 };
 
+// One animation: its tracks (rotation, translation, scale and weights of nodes).
 struct GltfAnimation {
-  std::vector<GltfNode> nodes;
+  std::string name;
   std::vector<GltfTrack> tracks;
   GltfSourceInfo source;
-  std::size_t animation_bytes = 0;  // of the animation's accessors, as read or written
-  // The whole file as read (ReadGltf). When set, WriteGltf writes it back with the first
-  // animation's rotation and translation channels replaced by `tracks` (the nodes by gltf_index):
-  // scenes, nodes, meshes, skins, materials and other channels pass through untouched, and the
-  // data of the replaced channels is dropped.
-  std::shared_ptr<const tinygltf::Model> original;
-  std::string note;  // what a fit had to decide (not written to the file)
+  bool keyfit_extras = false;       // the file's animation has keyfit's extras (source)
+  std::size_t animation_bytes = 0;  // of the tracks' accessors, as read or written
+  std::size_t passed_channels = 0;  // channels that pass through as they are (other targets)
+  std::string note;                 // what a fit had to decide (not written to the file)
+  // Written back as the original file has it (WriteGltf with an original), tracks unchanged.
+  bool pass_through = false;
+
+  std::size_t KeyCount() const noexcept;
+  double StartTime() const noexcept;  // of its first key; 0 when it has none
+  double EndTime() const noexcept;    // of its last key
+};
+
+struct GltfScene {
+  std::vector<GltfNode> nodes;
+  std::vector<GltfAnimation> animations;
+  // The whole file as read (ReadGltf). When set, WriteGltf writes it back with its animations'
+  // node channels replaced by `animations` (in order): nodes, meshes, skins, materials, images,
+  // extensions and other channels pass through, and what only the replaced channels used is
+  // dropped.
+  std::shared_ptr<const detail::GltfDocument> original;
   // The source is Z-up (--up z): written under a node "keyfit_up" that turns Z-up into glTF's
   // Y-up (-90 degrees about X), which ReadGltf leaves out again (the joints' own values are the
   // source's).
   bool z_up = false;
+  std::vector<std::string> notes;  // what reading passed over (pointer channels, ...)
 
   std::size_t KeyCount() const noexcept;
+  // The index of the animation named `name`; animations.size() when none is.
+  std::size_t FindAnimation(const std::string& name) const noexcept;
 };
 
 // The skeleton and clip of a motion with quaternion rotations (fit/kinematics.h's
@@ -93,44 +125,79 @@ struct GltfAnimation {
 // every time in sample_times (in doubles; the file rounds to float32): a value jump between two
 // samples becomes an extra key at the sample before it. LINEAR and STEP take the key values.
 // Throws InvalidArgument when the channels do not match the skeleton.
-GltfAnimation ToGltf(const Skeleton& skeleton, const Clip& clip,
-                     const std::vector<double>& sample_times, GltfInterpolation interpolation,
-                     double metres_per_unit);
+GltfScene ToGltf(const Skeleton& skeleton, const Clip& clip,
+                 const std::vector<double>& sample_times, GltfInterpolation interpolation,
+                 double metres_per_unit);
+
+// The nodes of a skeleton: one per joint and End Site ("PARENT/End Site"), offsets times
+// metres_per_unit, as ToGltf writes them.
+std::vector<GltfNode> GltfNodesOf(const Skeleton& skeleton, double metres_per_unit);
+
+// The tracks of `clip` for the joints of `skeleton` (SkeletonOf's, or ToGltf's): one per node and
+// path whose channels the clip has, joint j on node node_of[j] (or j when node_of is empty),
+// positions scaled by metres_per_unit; as ToGltf fills them.
+std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
+                                const std::vector<double>& sample_times,
+                                GltfInterpolation interpolation, double metres_per_unit,
+                                const std::vector<std::size_t>& node_of = {});
 
 // Every value rounded to float32 (to int16 / 32767 where quantized), as the file holds it. Throws
 // InvalidArgument when two key times of a track become equal, or a quantized track is not a
 // LINEAR or STEP rotation.
-void RoundToFloat(GltfAnimation* animation);
+void RoundToFloat(GltfScene* scene);
+void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes);
 
-// The skeleton of an animation as keyfit's model (quaternion and position DOFs where tracks
-// drive them, offsets in the source's units: metres / metres_per_unit), and its channel list.
-Skeleton SkeletonOf(const GltfAnimation& animation, std::vector<ChannelInfo>* infos);
+// The names keyfit gives the scene's nodes as joints: their own, "node7" for none, "NAME#7" for
+// the second and later of a name (7: the node's index in the file); "End Site" for end sites.
+std::vector<std::string> JointNames(const GltfScene& scene);
+
+// The skeleton of the scene as keyfit's model, every node a joint (rest translation, rotation and
+// scale; offsets in the source's units: metres / metres_per_unit), with DOFs where `animation`'s
+// tracks drive them: positions (translation), quaternion (rotation), scale; and its channel list,
+// which also holds each weights track's morph weights (Dof::kOther, joint "NODE.weights", named
+// "NODE.weights[k]"). With `corners`, each node with a mesh gets eight End Sites at the corners
+// of its mesh's bounds (named "corner k", End Sites of the node), so that distances see a rigid
+// mesh turn. With `every_path`, every node has every DOF (translation, rotation, scale, and its
+// morph weights), animated or not: the whole state a player poses.
+Skeleton SkeletonOf(const GltfScene& scene, const GltfAnimation& animation,
+                    std::vector<ChannelInfo>* infos, bool corners = false, bool every_path = false);
 
 // The animation evaluated at each time: frames x infos.size() values in SkeletonOf's channel
-// order and units.
-std::vector<double> SampleGltf(const GltfAnimation& animation, const std::vector<double>& times);
+// order and units (with `every_path`, a path no track drives holds the node's rest value). Each
+// rotation's sign follows the previous time's (so that every component is a continuous curve;
+// the rotation is the same).
+std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
+                               const std::vector<double>& times, bool every_path = false);
+
+// The times at which a fit of `animation` is measured: every key of every track, 3 points inside
+// every span (at a quarter, half and three quarters), and every 1/120 s from 0 that falls in the
+// animation's range, merged where closer than a microsecond (a key wins).
+std::vector<double> MeasureTimes(const GltfAnimation& animation);
 
 struct GltfWriteOptions {
   bool binary = true;     // .glb; otherwise .gltf with its buffer in a .bin beside it
   bool embedded = false;  // .gltf only: the buffer as a data: URI inside it
 };
 
-// Writes `animation` (rounded to float32) to `path`: nodes, a skin with inverse bind matrices, the
-// animation with keyfit's extras. Atomic, and `check` runs first on the animation read back from
-// the exact bytes to be written (with the .bin of a .gltf): if it throws, nothing is written.
-// Refuses to replace any of `inputs`. Throws IoError; fills animation->animation_bytes.
-void WriteGltf(const std::string& path, GltfAnimation* animation, const GltfWriteOptions& options,
+// Writes `scene` (rounded to float32) to `path`. Atomic (with the .bin of a .gltf: both or
+// neither), and `check` runs first on the scene read back from the exact bytes to be written: if
+// it throws, nothing is written. Refuses to replace any of `inputs`. Throws IoError; fills each
+// animation's animation_bytes. Sets *notes (when not null) to what the writer had to decide.
+void WriteGltf(const std::string& path, GltfScene* scene, const GltfWriteOptions& options,
                const std::vector<std::string>& inputs = {},
-               const std::function<void(const GltfAnimation& as_read)>& check = {});
+               const std::function<void(const GltfScene& as_read)>& check = {},
+               std::vector<std::string>* notes = nullptr);
 
-// Reads a .glb or .gltf: the default scene's node hierarchy and the first animation's rotation
-// and translation channels (LINEAR, STEP, CUBICSPLINE; float or normalized integer outputs).
+// Reads a .glb or .gltf: every node (the hierarchy of all scenes; a matrix decomposed into
+// translation, rotation and scale) and every animation's translation, rotation, scale and weights
+// channels (LINEAR, STEP, CUBICSPLINE; float or normalized integer outputs; sparse accessors).
 // Throws ParseError "path: where: what" for anything malformed (a truncated .glb, a missing
-// buffer, an accessor out of range, times not increasing, a wrong component type).
-GltfAnimation ReadGltf(const std::string& path);
+// buffer, an accessor out of range, times not increasing, a wrong component type), and
+// UnsupportedError "path: where: unsupported: what" for a valid file keyfit cannot carry.
+GltfScene ReadGltf(const std::string& path);
 // The same from bytes in memory (`path` names them in errors); external buffers resolve to
 // nothing, which is an error.
-GltfAnimation ParseGltf(const std::string& bytes, const std::string& path);
+GltfScene ParseGltf(const std::string& bytes, const std::string& path);
 
 bool IsGltfPath(const std::string& path);  // ends in .gltf or .glb, any case
 

@@ -24,11 +24,13 @@ add_executable(keyfit_tests
   io/gltf_test.cc
   io/keyfile_test.cc
   io/mocap_test.cc
+  test_gltf.cc
   test_kinematics.cc
   test_util.cc)
 target_include_directories(keyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(keyfit_tests PRIVATE -Wall -Wextra)
-target_link_libraries(keyfit_tests PRIVATE keyfit GTest::gtest GTest::gtest_main)
+target_link_libraries(keyfit_tests PRIVATE keyfit GTest::gtest GTest::gtest_main
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(keyfit_tests PRIVATE
   KEYFIT_TESTDATA="${PROJECT_SOURCE_DIR}/testdata"
   KEYFIT_MOCAP="${PROJECT_SOURCE_DIR}/../shared/mocap")

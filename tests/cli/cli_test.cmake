@@ -253,7 +253,7 @@ run(verify_glb 0 STDOUT "walk.glb: 63 channels, 480 frames.*within tolerance" AR
 run(verify_gltf_world 0 STDOUT "world [0-9.]+ mm of 2 mm.*within tolerance"
     ARGS verify walk.bvh ${WORK}/walk.gltf --world-tolerance 2mm)
 run(verify_gltf_tighter 1 STDERR "OUTSIDE tolerance" ARGS verify walk.bvh ${WORK}/walk.gltf --world-tolerance 0.2mm)
-run(info_glb 0 STDOUT "format: glTF 2.0\nnodes: 20 \\(1 root, 5 end sites\\)\ntracks: 16.*source: walk.bvh, 480 frames"
+run(info_glb 0 STDOUT "format: glTF 2.0\nnodes: 20 \\(1 root, 5 end sites, 0 with a mesh, 0 with morph targets, 0 scaled\\)\nlength unit: m \\(glTF's\\)\nanimations: 1\n  \\[0\\] 'walk': 16 tracks.*source: walk.bvh, 480 frames"
     ARGS info ${WORK}/walk.glb)
 run(bake_glb_to_bvh 0 STDOUT "480 frames x 48 channels at 120 fps" ARGS bake ${WORK}/walk.glb -o ${WORK}/walk_glb.bvh)
 run(verify_baked_glb 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/walk_glb.bvh --rotation-error joint)
@@ -268,7 +268,7 @@ run(fit_glb_overrides 2 STDERR "--tolerance PATTERN=VALUE names Euler channels"
     ARGS fit walk.bvh -o ${WORK}/o.glb --tolerance "Hips.*=1")
 check(fit_glb_overrides_nothing_written NOT EXISTS "${WORK}/o.glb")
 run(fit_glb_up_z 0 STDOUT "within tolerance" ARGS fit walk.bvh -o ${WORK}/z.glb --up z)
-run(info_glb_up_z 0 STDOUT "nodes: 20 \\(1 root, 5 end sites\\)" ARGS info ${WORK}/z.glb)
+run(info_glb_up_z 0 STDOUT "nodes: 20 \\(1 root, 5 end sites," ARGS info ${WORK}/z.glb)
 run(verify_glb_up_z 0 STDOUT "within tolerance" ARGS verify walk.bvh ${WORK}/z.glb)
 run(fit_bad_up 2 STDERR "--up" ARGS fit walk.bvh -o ${WORK}/x.glb --up x)
 # The HTML report and the lower bound.

@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "fit/kinematics.h"
 #include "io/asf.h"
 #include "io/bvh.h"
 #include "io/c3d.h"
@@ -106,18 +107,25 @@ void KeyFileReader(const std::uint8_t* data, std::size_t size) {
 
 void Gltf(const std::uint8_t* data, std::size_t size) {
   try {
-    const GltfAnimation a =
+    const GltfScene a =
         ParseGltf(std::string(reinterpret_cast<const char*>(data), size), "fuzz.glb");
-    // What the reader promises: every track has as many outputs as keys need, and evaluates.
-    for (const GltfTrack& t : a.tracks) {
-      if (t.values.size() != t.keys() * t.elements() * t.components()) __builtin_trap();
-      double out[4];
-      if (!t.times.empty()) t.Evaluate(0.5 * (t.times.front() + t.times.back()), out);
+    // What the reader promises: every track has as many outputs as keys need, and evaluates;
+    // every animation's skeleton binds, samples and measures.
+    for (const GltfAnimation& anim : a.animations) {
+      for (const GltfTrack& t : anim.tracks) {
+        if (t.values.size() != t.keys() * t.elements() * t.components()) __builtin_trap();
+        std::vector<double> out(t.components());
+        if (!t.times.empty()) t.Evaluate(0.5 * (t.times.front() + t.times.back()), out.data());
+      }
+      std::vector<ChannelInfo> infos;
+      const Skeleton s = SkeletonOf(a, anim, &infos, true);
+      const std::vector<double> v = SampleGltf(a, anim, {0.0, 0.25});
+      if (v.size() != 2 * infos.size()) __builtin_trap();
+      const Rig rig(s, infos);
+      (void)MeasureTimes(anim);
     }
-    std::vector<ChannelInfo> infos;
-    (void)SkeletonOf(a, &infos);
-    (void)SampleGltf(a, {0.0, 0.25});
   } catch (const ParseError&) {
+  } catch (const UnsupportedError&) {
   }
 }
 

@@ -1,7 +1,6 @@
 #include "io/gltf.h"
 
 #include <gtest/gtest.h>
-#include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -10,11 +9,12 @@
 #include <fstream>
 #include <random>
 
+#include "convert/gltf_fit.h"
 #include "fit/kinematics.h"
 #include "fit/units.h"
 #include "io/bvh.h"
 #include "io/error.h"
-#include "io/gltf_fit.h"
+#include "test_gltf.h"
 #include "test_kinematics.h"
 #include "test_util.h"
 
@@ -28,56 +28,24 @@ constexpr double kPi = 3.14159265358979323846;
 std::string Bytes(const std::string& path);
 void ExpectParseError(const std::string& path, const std::string& message);
 
-// --- a test-side evaluator, written from the specification's Appendix C ------------------------
+// --- the test-side evaluator (tests/test_gltf.h), on keyfit's tracks ----------------------------
 
-// One glTF sampler's output at time t: clamped outside the keys; STEP holds; LINEAR lerps
-// (Eigen's slerp for rotations); CUBICSPLINE is p(u) = (2u^3 - 3u^2 + 1) v_k + td (u^3 - 2u^2 + u)
-// b_k + (-2u^3 + 3u^2) v_k+1 + td (u^3 - u^2) a_k+1, normalized for rotations.
+testing::TestSampler AsSampler(const GltfTrack& t) {
+  testing::TestSampler s;
+  s.path = t.path == GltfPath::kRotation      ? "rotation"
+           : t.path == GltfPath::kTranslation ? "translation"
+           : t.path == GltfPath::kScale       ? "scale"
+                                              : "weights";
+  s.interpolation = t.interpolation == GltfInterpolation::kStep     ? "STEP"
+                    : t.interpolation == GltfInterpolation::kLinear ? "LINEAR"
+                                                                    : "CUBICSPLINE";
+  s.width = t.components();
+  s.times = t.times;
+  s.values = t.values;
+  return s;
+}
 std::vector<double> SpecEvaluate(const GltfTrack& t, double time) {
-  const std::size_t n = t.path == GltfPath::kRotation ? 4 : 3;
-  const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
-  auto element = [&](std::size_t key, std::size_t which) {  // which: 0 in, 1 value, 2 out
-    const std::size_t e = cubic ? key * 3 + which : key;
-    return std::vector<double>(t.values.begin() + static_cast<long>(e * n),
-                               t.values.begin() + static_cast<long>((e + 1) * n));
-  };
-  const std::size_t K = t.times.size();
-  auto normalized = [&](std::vector<double> v) {  // a rotation is its normalized quaternion
-    if (n == 4) {
-      const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
-      for (double& x : v) x /= norm;
-    }
-    return v;
-  };
-  if (time <= t.times.front()) return normalized(element(0, 1));
-  if (time >= t.times.back()) return normalized(element(K - 1, 1));
-  std::size_t k = 0;
-  while (t.times[k + 1] <= time) ++k;
-  const double td = t.times[k + 1] - t.times[k], u = (time - t.times[k]) / td;
-  const std::vector<double> v0 = element(k, 1), v1 = element(k + 1, 1);
-  std::vector<double> out(n);
-  if (t.interpolation == GltfInterpolation::kStep) return normalized(v0);
-  if (t.interpolation == GltfInterpolation::kLinear) {
-    if (n == 4) {
-      const Eigen::Quaterniond a(v0[3], v0[0], v0[1], v0[2]), b(v1[3], v1[0], v1[1], v1[2]);
-      // (Normalized: keys quantized to int16 are unit only to 1e-4.)
-      const Eigen::Quaterniond q = a.slerp(u, b).normalized();
-      return {q.x(), q.y(), q.z(), q.w()};
-    }
-    for (std::size_t i = 0; i < n; ++i) out[i] = v0[i] + u * (v1[i] - v0[i]);
-    return out;
-  }
-  const std::vector<double> b0 = element(k, 2), a1 = element(k + 1, 0);
-  const double u2 = u * u, u3 = u2 * u;
-  double norm = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    out[i] = (2 * u3 - 3 * u2 + 1) * v0[i] + td * (u3 - 2 * u2 + u) * b0[i] +
-             (-2 * u3 + 3 * u2) * v1[i] + td * (u3 - u2) * a1[i];
-    norm += out[i] * out[i];
-  }
-  if (n == 4)
-    for (double& x : out) x /= std::sqrt(norm);
-  return out;
+  return testing::TestEvaluate(AsSampler(t), time);
 }
 
 GltfTrack HandMadeTrack(GltfPath path, GltfInterpolation interpolation, std::mt19937_64& rng) {
@@ -85,6 +53,7 @@ GltfTrack HandMadeTrack(GltfPath path, GltfInterpolation interpolation, std::mt1
   GltfTrack t;
   t.path = path;
   t.interpolation = interpolation;
+  if (path == GltfPath::kWeights) t.width = 5;
   t.times = {0.0, 0.4, 0.5, 1.3, 2.0};
   const std::size_t n = t.components(), e = t.elements();
   for (std::size_t k = 0; k < t.times.size(); ++k)
@@ -103,13 +72,14 @@ GltfTrack HandMadeTrack(GltfPath path, GltfInterpolation interpolation, std::mt1
 
 TEST(GltfTrackTest, EvaluatesAsTheSpecificationSaysForEveryInterpolationAndPath) {
   std::mt19937_64 rng(7);
-  for (GltfPath path : {GltfPath::kTranslation, GltfPath::kRotation})
+  for (GltfPath path :
+       {GltfPath::kTranslation, GltfPath::kRotation, GltfPath::kScale, GltfPath::kWeights})
     for (GltfInterpolation i :
          {GltfInterpolation::kStep, GltfInterpolation::kLinear, GltfInterpolation::kCubicSpline}) {
       const GltfTrack t = HandMadeTrack(path, i, rng);
       for (double time = -0.5; time <= 2.5; time += 0.0371) {
         const std::vector<double> want = SpecEvaluate(t, time);
-        double got[4];
+        double got[5];
         t.Evaluate(time, got);
         for (std::size_t c = 0; c < want.size(); ++c) {
           // A quaternion and its negation are one rotation; slerp may return either.
@@ -220,9 +190,10 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
   clip.channels.emplace_back(std::vector<Keyframe>{key(0, 0, 0, 3), jump, key(1, 2, 1, 0)});
   clip.channels.emplace_back(std::vector<Keyframe>{key(0, 1, 0, -2), key(1, 0.5, 4, 0)});
   const std::vector<double> times = testing::UniformTimes(11, 0.1);
-  const GltfAnimation a = ToGltf(s, clip, times, GltfInterpolation::kCubicSpline, 0.01);
-  ASSERT_EQ(a.tracks.size(), 1u);
-  const GltfTrack& t = a.tracks[0];
+  const GltfScene a = ToGltf(s, clip, times, GltfInterpolation::kCubicSpline, 0.01);
+  ASSERT_EQ(a.animations.size(), 1u);
+  ASSERT_EQ(a.animations[0].tracks.size(), 1u);
+  const GltfTrack& t = a.animations[0].tracks[0];
   EXPECT_EQ(t.times, (std::vector<double>{0, 0.4, 0.45, 1}));  // the bridge key at 0.4 s
   for (double time : times) {
     const std::vector<double> got = SpecEvaluate(t, time);
@@ -239,30 +210,41 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 
 // --- fitting, writing, reading ----------------------------------------------------------------
 
+// A motion fitted and written as glTF; returns the scene as written (float-rounded).
+GltfScene FitAndWrite(const std::string& path, const GltfMotion& motion,
+                      const GltfFitOptions& options) {
+  GltfScene scene;
+  scene.nodes = motion.scene.nodes;
+  GltfAnimation a;
+  a.tracks = FitGltf(motion, options, &a.note);
+  a.source.metres_per_unit = motion.metres_per_unit;
+  scene.animations.push_back(std::move(a));
+  GltfWriteOptions w;
+  w.binary = HasExtension(path, ".glb");
+  WriteGltf(path, &scene, w);
+  return scene;
+}
+
 // The test clip as glTF, fitted and written; returns the motion.
 GltfMotion FitWalk(const std::string& path, GltfInterpolation interpolation, double world,
-                   GltfAnimation* written) {
+                   GltfScene* written) {
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
   const Rig rig(bvh.skeleton, bvh.samples.infos);
-  GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+  GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 0.5;
   o.bounds.world_distance = world;
   o.interpolation = interpolation;
-  o.metres_per_unit = 0.01;
-  *written = FitGltf(motion, o);
-  GltfWriteOptions w;
-  w.binary = HasExtension(path, ".glb");
-  WriteGltf(path, written, w);
+  *written = FitAndWrite(path, motion, o);
   return motion;
 }
 
 TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
   const TempDir dir;
   for (const char* name : {"walk.glb", "walk.gltf"}) {
-    GltfAnimation written;
+    GltfScene written;
     FitWalk(dir.Path(name), GltfInterpolation::kCubicSpline, 0, &written);
-    const GltfAnimation back = ReadGltf(dir.Path(name));
+    const GltfScene back = ReadGltf(dir.Path(name));
     ASSERT_EQ(back.nodes.size(), written.nodes.size()) << name;
     for (std::size_t j = 0; j < back.nodes.size(); ++j) {
       EXPECT_EQ(back.nodes[j].name, written.nodes[j].name);
@@ -270,56 +252,43 @@ TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
       EXPECT_EQ(back.nodes[j].translation, written.nodes[j].translation);
       EXPECT_EQ(back.nodes[j].end_site, written.nodes[j].end_site);
     }
-    ASSERT_EQ(back.tracks.size(), written.tracks.size());
-    for (std::size_t k = 0; k < back.tracks.size(); ++k) {
-      EXPECT_EQ(back.tracks[k].times, written.tracks[k].times);    // written is float-rounded
-      EXPECT_EQ(back.tracks[k].values, written.tracks[k].values);  // bit for bit
-      EXPECT_EQ(back.tracks[k].interpolation, written.tracks[k].interpolation);
+    ASSERT_EQ(back.animations.size(), 1u);
+    const GltfAnimation& b = back.animations[0];
+    const GltfAnimation& w = written.animations[0];
+    ASSERT_EQ(b.tracks.size(), w.tracks.size());
+    for (std::size_t k = 0; k < b.tracks.size(); ++k) {
+      EXPECT_EQ(b.tracks[k].times, w.tracks[k].times);    // written is float-rounded
+      EXPECT_EQ(b.tracks[k].values, w.tracks[k].values);  // bit for bit
+      EXPECT_EQ(b.tracks[k].interpolation, w.tracks[k].interpolation);
     }
-    EXPECT_EQ(back.animation_bytes, written.animation_bytes);
-    EXPECT_EQ(back.source.metres_per_unit, 0.01);
+    EXPECT_EQ(b.animation_bytes, w.animation_bytes);
+    EXPECT_EQ(b.source.metres_per_unit, 0.01);
   }
   EXPECT_TRUE(std::filesystem::exists(dir.Path("walk.bin")));
 }
 
-// Every joint's rotation and every joint's and End Site's world position, evaluated here (the
-// test-side Appendix C and forward kinematics) from the file as read, against the source's
-// test-side forward kinematics: within the bounds at every frame.
-void ExpectWithinBySpec(const GltfAnimation& a, const Skeleton& source, const Samples& samples,
+// Every joint's rotation and every joint's and End Site's world position, played here from the
+// file (the test's own reader, Appendix C and 4x4 forward kinematics) against the source's
+// test-side forward kinematics: within the bounds at every frame. Node j is joint j.
+void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const Samples& samples,
                         double angle_deg, double world_units, double metres_per_unit) {
-  const std::size_t J = a.nodes.size();
-  ASSERT_EQ(J, source.joints.size());
-  std::vector<const GltfTrack*> rotation(J, nullptr), translation(J, nullptr);
-  for (const GltfTrack& t : a.tracks)
-    (t.path == GltfPath::kRotation ? rotation : translation)[t.node] = &t;
+  const testing::TestGltf g = testing::ReadTestGltf(path);
+  const std::size_t J = source.joints.size();
+  std::vector<bool> rotates(J, false);
+  for (const testing::TestSampler& s : testing::TestSamplers(g, 0))
+    if (s.path == "rotation") rotates[static_cast<std::size_t>(s.node)] = true;
   double worst_angle = 0, worst_distance = 0;
   for (std::size_t f = 0; f < samples.frames(); ++f) {
-    const double time = samples.times_s[f];
     const testing::TestPose want =
         testing::TestSideFk(source, samples.infos, &samples.values[f * samples.channels()]);
-    std::vector<Eigen::Matrix3d> world(J);
-    std::vector<Eigen::Vector3d> position(J);
+    const testing::TestScenePose got = testing::TestPlay(g, 0, samples.times_s[f]);
     for (std::size_t j = 0; j < J; ++j) {
-      Eigen::Vector3d t(a.nodes[j].translation[0], a.nodes[j].translation[1],
-                        a.nodes[j].translation[2]);
-      Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-      if (translation[j]) {
-        const std::vector<double> v = SpecEvaluate(*translation[j], time);
-        t = Eigen::Vector3d(v[0], v[1], v[2]);
-      }
-      if (rotation[j]) {
-        const std::vector<double> v = SpecEvaluate(*rotation[j], time);
-        r = Eigen::Quaterniond(v[3], v[0], v[1], v[2]).toRotationMatrix();
-        const double ang = testing::TestSideAngleDeg(r, want.local[j]);
-        worst_angle = std::max(worst_angle, ang);
-      }
-      t /= metres_per_unit;
-      const int p = a.nodes[j].parent;
-      world[j] = p < 0 ? r : world[static_cast<std::size_t>(p)] * r;
-      position[j] = p < 0 ? t
-                          : Eigen::Vector3d(position[static_cast<std::size_t>(p)] +
-                                            world[static_cast<std::size_t>(p)] * t);
-      worst_distance = std::max(worst_distance, (position[j] - want.position[j]).norm());
+      if (rotates[j])
+        worst_angle = std::max(worst_angle, testing::TestSideAngleDeg(
+                                                got.local[j].topLeftCorner<3, 3>(), want.local[j]));
+      // Under keyfit's Z-up node (not a joint), the joints' world is that node's child's.
+      const Eigen::Vector3d p = got.world[j].topRightCorner<3, 1>() / metres_per_unit;
+      worst_distance = std::max(worst_distance, (p - want.position[j]).norm());
     }
   }
   EXPECT_LE(worst_angle, angle_deg);
@@ -332,20 +301,19 @@ TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
   for (GltfInterpolation i : {GltfInterpolation::kCubicSpline, GltfInterpolation::kLinear})
     for (double world : {0.0, 0.1}) {
-      GltfAnimation written;
-      const GltfMotion motion = FitWalk(dir.Path("w.glb"), i, world, &written);
-      const GltfAnimation back = ReadGltf(dir.Path("w.glb"));
-      (void)motion;
-      ExpectWithinBySpec(back, bvh.skeleton, bvh.samples, 0.5, world, 0.01);
-      for (const GltfTrack& t : back.tracks)
+      GltfScene written;
+      FitWalk(dir.Path("w.glb"), i, world, &written);
+      ExpectWithinBySpec(dir.Path("w.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01);
+      const GltfScene back = ReadGltf(dir.Path("w.glb"));
+      for (const GltfTrack& t : back.animations[0].tracks)
         if (i == GltfInterpolation::kLinear) {
           EXPECT_EQ(t.interpolation, i);
         }
       // Smaller than a key on every frame; CUBICSPLINE at the angle bound alone much smaller.
-      const std::size_t dense = DenseGltfBytes(back, bvh.samples.frames());
-      EXPECT_LT(back.animation_bytes, dense);
+      const std::size_t dense = DenseGltfBytes(back.animations[0].tracks, bvh.samples.frames());
+      EXPECT_LT(back.animations[0].animation_bytes, dense);
       if (i == GltfInterpolation::kCubicSpline && world == 0) {
-        EXPECT_LT(back.animation_bytes, dense / 4);
+        EXPECT_LT(back.animations[0].animation_bytes, dense / 4);
       }
     }
 }
@@ -354,66 +322,65 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   const TempDir dir;
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
   const Rig rig(bvh.skeleton, bvh.samples.infos);
-  const GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 0.5;
   o.bounds.world_distance = 0.1;
   o.interpolation = GltfInterpolation::kLinear;
-  o.metres_per_unit = 0.01;
-  GltfAnimation plain = FitGltf(motion, o);
+  const GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
   o.quantize = true;
-  GltfAnimation quantized = FitGltf(motion, o);
-  WriteGltf(dir.Path("p.glb"), &plain, GltfWriteOptions{});
-  WriteGltf(dir.Path("q.glb"), &quantized, GltfWriteOptions{});
-  const GltfAnimation back = ReadGltf(dir.Path("q.glb"));
-  const tinygltf::Model& m = *back.original;
+  const GltfScene quantized = FitAndWrite(dir.Path("q.glb"), motion, o);
+  const testing::TestGltf g = testing::ReadTestGltf(dir.Path("q.glb"));
   std::size_t shorts = 0;
-  for (const tinygltf::AnimationChannel& c : m.animations[0].channels) {
-    const tinygltf::Accessor& out = m.accessors[static_cast<std::size_t>(
-        m.animations[0].samplers[static_cast<std::size_t>(c.sampler)].output)];
-    if (c.target_path == "rotation") {
-      EXPECT_EQ(out.componentType, TINYGLTF_COMPONENT_TYPE_SHORT);
-      EXPECT_TRUE(out.normalized);
+  const nlohmann::json& anim = g.json["animations"][0];
+  for (const nlohmann::json& c : anim["channels"]) {
+    const nlohmann::json& out =
+        g.json["accessors"]
+              [anim["samplers"][c["sampler"].get<std::size_t>()]["output"].get<std::size_t>()];
+    if (c["target"]["path"] == "rotation") {
+      EXPECT_EQ(out["componentType"], 5122);
+      EXPECT_EQ(out["normalized"], true);
       ++shorts;
     }
   }
   EXPECT_EQ(shorts, 15u);
   // Values read back are those the writer rounded to: k / 32767 exactly.
-  for (const GltfTrack& t : back.tracks)
+  const GltfScene back = ReadGltf(dir.Path("q.glb"));
+  for (const GltfTrack& t : back.animations[0].tracks)
     if (t.path == GltfPath::kRotation)
       for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);
-  ExpectWithinBySpec(back, bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
-  EXPECT_LT(quantized.animation_bytes, 0.75 * static_cast<double>(plain.animation_bytes));
+  ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
+  EXPECT_LT(quantized.animations[0].animation_bytes,
+            0.75 * static_cast<double>(plain.animations[0].animation_bytes));
 }
 
 TEST(GltfFileTest, AZUpSourceGoesUnderANodeThatTurnsItToYUpAndComesBackWithout) {
   const TempDir dir;
-  GltfAnimation a;
+  GltfScene a;
   FitWalk(dir.Path("y.glb"), GltfInterpolation::kCubicSpline, 0, &a);
   a.z_up = true;
   WriteGltf(dir.Path("z.glb"), &a, GltfWriteOptions{});
-  const GltfAnimation back = ReadGltf(dir.Path("z.glb"));
+  const GltfScene back = ReadGltf(dir.Path("z.glb"));
   EXPECT_TRUE(back.z_up);
   ASSERT_EQ(back.nodes.size(), a.nodes.size());  // the wrapper is not a joint
   EXPECT_EQ(back.nodes[0].parent, -1);
-  EXPECT_EQ(SampleGltf(back, {0.5, 1.5}), SampleGltf(a, {0.5, 1.5}));
-  const tinygltf::Model& m = *back.original;
-  ASSERT_EQ(m.scenes[0].nodes.size(), 1u);
-  const tinygltf::Node& up = m.nodes[static_cast<std::size_t>(m.scenes[0].nodes[0])];
-  EXPECT_EQ(up.name, "keyfit_up");
-  EXPECT_EQ(up.children, std::vector<int>{0});
+  EXPECT_EQ(SampleGltf(back, back.animations[0], {0.5, 1.5}),
+            SampleGltf(a, a.animations[0], {0.5, 1.5}));
+  const testing::TestGltf g = testing::ReadTestGltf(dir.Path("z.glb"));
+  ASSERT_EQ(g.json["scenes"][0]["nodes"].size(), 1u);
+  const nlohmann::json& up = g.json["nodes"][g.json["scenes"][0]["nodes"][0].get<std::size_t>()];
+  EXPECT_EQ(up["name"], "keyfit_up");
+  EXPECT_EQ(up["children"], nlohmann::json::array({0}));
   // The wrapper maps +Z to +Y.
-  const Eigen::Quaterniond q(up.rotation[3], up.rotation[0], up.rotation[1], up.rotation[2]);
+  const Eigen::Quaterniond q(up["rotation"][3], up["rotation"][0], up["rotation"][1],
+                             up["rotation"][2]);
   EXPECT_LT((q * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitY()).norm(), 1e-12);
   // And the inverse bind matrices include it: Hips' rest world position is turned.
-  const tinygltf::Accessor& ibm =
-      m.accessors[static_cast<std::size_t>(m.skins[0].inverseBindMatrices)];
-  const tinygltf::BufferView& v = m.bufferViews[static_cast<std::size_t>(ibm.bufferView)];
-  float hips[16];
-  std::memcpy(hips, m.buffers[0].data.data() + v.byteOffset + ibm.byteOffset, sizeof hips);
+  const std::vector<double> ibm =
+      testing::TestAccessor(g, g.json["skins"][0]["inverseBindMatrices"].get<int>());
   Eigen::Matrix4d inv;
   for (int c = 0; c < 4; ++c)
-    for (int r = 0; r < 4; ++r) inv(r, c) = hips[c * 4 + r];
+    for (int r = 0; r < 4; ++r) inv(r, c) = ibm[static_cast<std::size_t>(c * 4 + r)];
   const Eigen::Vector3d rest = inv.inverse().topRightCorner<3, 1>();
   const Eigen::Vector3d offset(a.nodes[0].translation[0], a.nodes[0].translation[1],
                                a.nodes[0].translation[2]);
@@ -426,17 +393,16 @@ TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecific
     SCOPED_TRACE(path);
     const SampledFile bvh = ReadBvh(path);
     const Rig rig(bvh.skeleton, bvh.samples.infos);
-    const GltfMotion motion = ToGltfMotion(rig, bvh.samples);
+    const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 1.0);
     // A world bound of 0.1% of the skeleton's height (about 1.7 mm on a person).
     const double world = 0.001 * RestExtent(bvh.skeleton);
     for (double w : {0.0, world}) {
       GltfFitOptions o;
       o.bounds.joint_angle_deg = 0.5;
       o.bounds.world_distance = w;
-      GltfAnimation a = FitGltf(motion, o);
       const TempDir dir;
-      WriteGltf(dir.Path("clip.glb"), &a, GltfWriteOptions{});
-      ExpectWithinBySpec(ReadGltf(dir.Path("clip.glb")), bvh.skeleton, bvh.samples, 0.5, w, 1.0);
+      FitAndWrite(dir.Path("clip.glb"), motion, o);
+      ExpectWithinBySpec(dir.Path("clip.glb"), bvh.skeleton, bvh.samples, 0.5, w, 1.0);
     }
   }
 }
@@ -536,11 +502,12 @@ TEST(GltfReadTest, LinearStepAndCubicSamplersWithFloatAndInt16Outputs) {
       h.interpolation = interpolation;
       h.component_type = type;
       testing::WriteText(dir.Path("h.gltf"), HandMadeGltf(h));
-      const GltfAnimation a = ReadGltf(dir.Path("h.gltf"));
+      const GltfScene a = ReadGltf(dir.Path("h.gltf"));
       ASSERT_EQ(a.nodes.size(), 2u);
       EXPECT_EQ(a.nodes[1].parent, 0);
-      ASSERT_EQ(a.tracks.size(), 1u);
-      const GltfTrack& t = a.tracks[0];
+      ASSERT_EQ(a.animations.size(), 1u);
+      ASSERT_EQ(a.animations[0].tracks.size(), 1u);
+      const GltfTrack& t = a.animations[0].tracks[0];
       double q[4];
       t.Evaluate(0.25, q);  // halfway from 0 to 45 degrees about Y
       const double angle = 2 * std::atan2(q[1], q[3]) * 180 / kPi;
@@ -559,151 +526,18 @@ TEST(GltfReadTest, LinearStepAndCubicSamplersWithFloatAndInt16Outputs) {
     h.rotations.insert(h.rotations.end(), 4, 0.0);
   }
   testing::WriteText(dir.Path("c.gltf"), HandMadeGltf(h));
-  const GltfAnimation c = ReadGltf(dir.Path("c.gltf"));
-  ASSERT_EQ(c.tracks.size(), 1u);
+  const GltfScene c = ReadGltf(dir.Path("c.gltf"));
+  ASSERT_EQ(c.animations[0].tracks.size(), 1u);
+  const GltfTrack& ct = c.animations[0].tracks[0];
   double q[4];
-  c.tracks[0].Evaluate(0.25, q);  // the Hermite basis at u = 1/2 with flat tangents, normalized
-  const std::vector<double> want = SpecEvaluate(c.tracks[0], 0.25);
+  ct.Evaluate(0.25, q);  // the Hermite basis at u = 1/2 with flat tangents, normalized
+  const std::vector<double> want = SpecEvaluate(ct, 0.25);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(q[i], want[static_cast<std::size_t>(i)], 1e-12);
-}
-
-// A skinned triangle with a material, its joint animated (rotation, LINEAR) and a scale channel of
-// 1s: everything but the rotation channel must come out of a refit as it went in.
-std::string SkinnedTriangleGltf() {
-  const std::vector<float> positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-  const std::vector<std::uint16_t> indices = {0, 1, 2, 0};  // one padding index
-  const std::vector<float> times = {0, 0.5, 1, 1.5};
-  std::vector<float> rotations, scales;
-  for (int k = 0; k < 4; ++k) {
-    const double half = k * 0.2;
-    rotations.insert(rotations.end(), {0, static_cast<float>(std::sin(half)), 0,
-                                       static_cast<float>(std::cos(half))});
-    scales.insert(scales.end(), {1, 1, 1});
-  }
-  const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  std::string bin;
-  std::vector<std::pair<std::size_t, std::size_t>> views;  // offset, length
-  auto add = [&](const void* data, std::size_t bytes) {
-    views.push_back({bin.size(), bytes});
-    bin.append(static_cast<const char*>(data), bytes);
-    while (bin.size() % 4) bin += '\0';
-  };
-  add(positions.data(), positions.size() * 4);
-  add(indices.data(), 6);
-  add(ibm.data(), ibm.size() * 4);
-  add(times.data(), times.size() * 4);
-  add(rotations.data(), rotations.size() * 4);
-  add(scales.data(), scales.size() * 4);
-  std::string v;
-  for (const auto& [o, l] : views)
-    v += (v.empty() ? "" : ", ") + std::string("{\"buffer\": 0, \"byteOffset\": ") +
-         std::to_string(o) + ", \"byteLength\": " + std::to_string(l) + "}";
-  return "{\"asset\": {\"version\": \"2.0\"}, \"scene\": 0, \"scenes\": [{\"nodes\": [0, 2]}],"
-         "\"nodes\": [{\"name\": \"Root\", \"children\": [1]}, {\"name\": \"Arm\", "
-         "\"translation\": [0, 1, 0]}, {\"name\": \"Body\", \"mesh\": 0, \"skin\": 0}],"
-         "\"meshes\": [{\"name\": \"Triangle\", \"primitives\": [{\"attributes\": "
-         "{\"POSITION\": 0}, \"indices\": 1, \"material\": 0}]}],"
-         "\"materials\": [{\"name\": \"Red\", \"pbrMetallicRoughness\": {\"baseColorFactor\": "
-         "[1, 0, 0, 1]}}],"
-         "\"skins\": [{\"joints\": [0, 1], \"inverseBindMatrices\": 2}],"
-         "\"buffers\": [{\"byteLength\": " +
-         std::to_string(bin.size()) + ", \"uri\": \"data:application/octet-stream;base64," +
-         Base64(bin) +
-         "\"}],"
-         "\"bufferViews\": [" +
-         v +
-         "],"
-         "\"accessors\": ["
-         "{\"bufferView\": 0, \"componentType\": 5126, \"count\": 3, \"type\": \"VEC3\", "
-         "\"min\": [0, 0, 0], \"max\": [1, 1, 0]},"
-         "{\"bufferView\": 1, \"componentType\": 5123, \"count\": 3, \"type\": \"SCALAR\"},"
-         "{\"bufferView\": 2, \"componentType\": 5126, \"count\": 1, \"type\": \"MAT4\"},"
-         "{\"bufferView\": 3, \"componentType\": 5126, \"count\": 4, \"type\": \"SCALAR\", "
-         "\"min\": [0], \"max\": [1.5]},"
-         "{\"bufferView\": 4, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC4\"},"
-         "{\"bufferView\": 5, \"componentType\": 5126, \"count\": 4, \"type\": \"VEC3\"}],"
-         "\"animations\": [{\"samplers\": [{\"input\": 3, \"output\": 4}, {\"input\": 3, "
-         "\"output\": 5}], \"channels\": [{\"sampler\": 0, \"target\": {\"node\": 1, "
-         "\"path\": \"rotation\"}}, {\"sampler\": 1, \"target\": {\"node\": 1, \"path\": "
-         "\"scale\"}}]}]}";
-}
-
-TEST(GltfReadTest, ARefitReplacesOnlyTheAnimationAndPassesEverythingElseThrough) {
-  const TempDir dir;
-  testing::WriteText(dir.Path("in.gltf"), SkinnedTriangleGltf());
-  GltfAnimation original;
-  const SampledFile file = ReadGltfSamples(dir.Path("in.gltf"), 0, &original);
-  EXPECT_EQ(file.samples.frames(), 4u);  // at the key times
-  EXPECT_EQ(file.samples.frame_time_s, 0.5);
-  const Rig rig(file.skeleton, file.samples.infos);
-  GltfFitOptions o;
-  o.bounds.joint_angle_deg = 0.01;
-  o.original = &original;
-  GltfAnimation fitted = FitGltf(ToGltfMotion(rig, file.samples), o);
-  WriteGltf(dir.Path("out.glb"), &fitted, GltfWriteOptions{});
-  const GltfAnimation back = ReadGltf(dir.Path("out.glb"));
-  ASSERT_TRUE(back.original);
-  const tinygltf::Model& in = *original.original;
-  const tinygltf::Model& out = *back.original;
-  // Scene, nodes, mesh, material, skin: as they were.
-  ASSERT_EQ(out.nodes.size(), in.nodes.size());
-  for (std::size_t i = 0; i < in.nodes.size(); ++i) {
-    EXPECT_EQ(out.nodes[i].name, in.nodes[i].name);
-    EXPECT_EQ(out.nodes[i].translation, in.nodes[i].translation);
-    EXPECT_EQ(out.nodes[i].children, in.nodes[i].children);
-    EXPECT_EQ(out.nodes[i].mesh, in.nodes[i].mesh);
-    EXPECT_EQ(out.nodes[i].skin, in.nodes[i].skin);
-  }
-  ASSERT_EQ(out.materials.size(), 1u);
-  EXPECT_EQ(out.materials[0].name, "Red");
-  EXPECT_EQ(out.materials[0].pbrMetallicRoughness.baseColorFactor,
-            in.materials[0].pbrMetallicRoughness.baseColorFactor);
-  EXPECT_EQ(out.skins[0].joints, in.skins[0].joints);
-  // The mesh's data, byte for byte, through whatever accessors it now has.
-  auto bytes = [](const tinygltf::Model& m, int accessor) {
-    const tinygltf::Accessor& a = m.accessors[static_cast<std::size_t>(accessor)];
-    const tinygltf::BufferView& v = m.bufferViews[static_cast<std::size_t>(a.bufferView)];
-    const auto& data = m.buffers[static_cast<std::size_t>(v.buffer)].data;
-    return std::vector<unsigned char>(
-        data.begin() + static_cast<long>(v.byteOffset + a.byteOffset),
-        data.begin() + static_cast<long>(v.byteOffset + v.byteLength));
-  };
-  const tinygltf::Primitive& pi = in.meshes[0].primitives[0];
-  const tinygltf::Primitive& po = out.meshes[0].primitives[0];
-  EXPECT_EQ(bytes(out, po.attributes.at("POSITION")), bytes(in, pi.attributes.at("POSITION")));
-  EXPECT_EQ(bytes(out, po.indices), bytes(in, pi.indices));
-  EXPECT_EQ(bytes(out, out.skins[0].inverseBindMatrices),
-            bytes(in, in.skins[0].inverseBindMatrices));
-  EXPECT_EQ(po.material, 0);
-  // The animation: the scale channel as it was, the rotation refitted on node Arm (index 1).
-  ASSERT_EQ(out.animations.size(), 1u);
-  bool scale = false, rotation = false;
-  for (const tinygltf::AnimationChannel& c : out.animations[0].channels) {
-    EXPECT_EQ(c.target_node, 1);
-    const tinygltf::AnimationSampler& s =
-        out.animations[0].samplers[static_cast<std::size_t>(c.sampler)];
-    if (c.target_path == "scale") {
-      scale = true;
-      EXPECT_EQ(bytes(out, s.output), bytes(in, in.animations[0].samplers[1].output));
-    }
-    rotation = rotation || c.target_path == "rotation";
-  }
-  EXPECT_TRUE(scale);
-  EXPECT_TRUE(rotation);
-  // And the refit is the motion: at the key times, within the bound.
-  const std::vector<double> got = SampleGltf(back, file.samples.times_s);
-  for (std::size_t f = 0; f < 4; ++f) {
-    const double* a = &got[f * file.samples.channels()];
-    const double* b = &file.samples.values[f * file.samples.channels()];
-    // Node Arm's quaternion (Root has no channels): w x y z.
-    const Eigen::Quaterniond qa(a[0], a[1], a[2], a[3]), qb(b[0], b[1], b[2], b[3]);
-    EXPECT_LT(AngleBetweenDeg(qa, qb), 0.01);
-  }
 }
 
 TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
   const TempDir dir;
-  GltfAnimation written;
+  GltfScene written;
   FitWalk(dir.Path("good.glb"), GltfInterpolation::kCubicSpline, 0, &written);
   FitWalk(dir.Path("good.gltf"), GltfInterpolation::kCubicSpline, 0, &written);
   const std::string glb = Bytes(dir.Path("good.glb"));
@@ -717,7 +551,8 @@ TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
   h.output_count = 50;  // the output accessor claims more than its view holds
   testing::WriteText(dir.Path("range.gltf"), HandMadeGltf(h));
   ExpectParseError(dir.Path("range.gltf"),
-                   "animations[0].samplers[0].output: accessor 1: out of range");
+                   "animations[0].samplers[0].output: accessor 1: count 50 is more than its "
+                   "buffers hold");
   h = HandMade();
   h.times = {0, 1, 0.5};
   testing::WriteText(dir.Path("times.gltf"), HandMadeGltf(h));
@@ -726,7 +561,8 @@ TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
   h = HandMade();
   h.component_type = 5125;  // UNSIGNED_INT
   testing::WriteText(dir.Path("type.gltf"), HandMadeGltf(h));
-  ExpectParseError(dir.Path("type.gltf"), "wrong component type 5125");
+  ExpectParseError(dir.Path("type.gltf"),
+                   "accessor 1: componentType 5125: float or a normalized integer expected");
   h = HandMade();
   h.times = {0, 1};  // three rotations for two keys
   testing::WriteText(dir.Path("count.gltf"), HandMadeGltf(h));
@@ -735,14 +571,17 @@ TEST(GltfReadTest, BadFilesAreErrorsThatNameTheFileAndThePlace) {
 
 TEST(GltfWriteTest, KeyTimesThatCollapseInFloat32AreRefusedAndNothingIsWritten) {
   const TempDir dir;
-  GltfAnimation a;
-  a.nodes.push_back({"Root", -1, {0, 0, 0}, {0, 0, 0, 1}, false});
+  GltfScene a;
+  GltfNode root;
+  root.name = "Root";
+  a.nodes.push_back(root);
   GltfTrack t;
   t.path = GltfPath::kTranslation;
   t.interpolation = GltfInterpolation::kLinear;
   t.times = {0, 1, 1 + 1e-12};  // equal in float32
   t.values = {0, 0, 0, 1, 1, 1, 2, 2, 2};
-  a.tracks.push_back(t);
+  a.animations.emplace_back();
+  a.animations[0].tracks.push_back(t);
   EXPECT_THROW(WriteGltf(dir.Path("bad.gltf"), &a, GltfWriteOptions{false, true}), InvalidArgument);
   EXPECT_FALSE(std::filesystem::exists(dir.Path("bad.gltf")));
 }

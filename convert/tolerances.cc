@@ -1,4 +1,4 @@
-#include "cli/tolerances.h"
+#include "convert/tolerances.h"
 
 #include <fmt/format.h>
 
@@ -11,7 +11,7 @@
 #include "io/asf.h"
 #include "io/bvh.h"
 
-namespace keyfit::cli {
+namespace keyfit {
 namespace {
 
 // The largest range of any non-angle channel: the motion's extent where there is no skeleton.
@@ -27,6 +27,8 @@ double MotionExtent(const Samples& s) {
   return extent;
 }
 
+}  // namespace
+
 double LengthOption(const std::string& option, const std::string& text, LengthUnit unit) {
   try {
     return ToFileUnits(ParseLength(text), unit);
@@ -34,8 +36,6 @@ double LengthOption(const std::string& option, const std::string& text, LengthUn
     throw UsageError(option + ": " + e.what());
   }
 }
-
-}  // namespace
 
 void CheckToleranceArgs(const ToleranceArgs& args) {
   for (const auto& [option, text] :
@@ -171,4 +171,4 @@ PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, boo
   return p;
 }
 
-}  // namespace keyfit::cli
+}  // namespace keyfit

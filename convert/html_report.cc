@@ -1,4 +1,4 @@
-#include "cli/html_report.h"
+#include "convert/html_report.h"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include "fit/fitter.h"
 #include "fit/measure.h"
 
-namespace keyfit::cli {
+namespace keyfit {
 namespace {
 
 std::string Base64(const std::vector<float>& v) {
@@ -430,4 +430,4 @@ std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const 
   return page;
 }
 
-}  // namespace keyfit::cli
+}  // namespace keyfit

@@ -5,15 +5,15 @@
 
 #include <string>
 
-#include "cli/common.h"
+#include "convert/report.h"
 #include "fit/clip.h"
 #include "fit/samples.h"
 
-namespace keyfit::cli {
+namespace keyfit {
 
 // The page for one fit or verification: `report` measured of `clip` (the keys as written) against
 // `samples` (the source as fitted), their channels in the same order as the report's.
 std::string FormatHtmlReport(const FileReport& report, const Samples& samples, const Clip& clip,
                              const std::string& command);
 
-}  // namespace keyfit::cli
+}  // namespace keyfit

@@ -6,7 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "cli/common.h"
+#include "convert/report.h"
+#include "fit/error.h"
 #include "fit/euler_filter.h"
 #include "fit/kinematics.h"
 #include "fit/samples.h"
@@ -15,7 +16,30 @@
 #include "fit/units.h"
 #include "io/sampled.h"
 
-namespace keyfit::cli {
+namespace keyfit {
+
+// A request whose options do not fit together or do not fit the file (the command's exit 2).
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
+enum class RotationError { kChannel, kJoint };
+
+// The tolerance options shared by fit and verify, as given; PrepareFile resolves them for a
+// file (its unit, its skeleton).
+struct ToleranceArgs {
+  ToleranceOptions options;            // rotation_deg (set by --rotation-tolerance)
+  bool rotation_given = false;         // --rotation-tolerance was on the command line
+  std::string position;                // a length; "" for the default (1 mm)
+  std::vector<std::string> overrides;  // PATTERN=VALUE
+  RotationError rotation_error = RotationError::kChannel;
+  std::string world;                // a length; "" for none
+  std::string units;                // m, cm, mm, in; "" to infer
+  std::string skeleton;             // a BVH whose skeleton a CSV's channels drive
+  double scale = 0;                 // glTF output: metres per file unit (--scale); 0: from the unit
+  double weight_tolerance = 0.001;  // morph weights (glTF)
+};
 
 struct PreparedFile {
   Samples samples;         // the file's, Euler-filtered when euler_filter
@@ -33,6 +57,10 @@ struct PreparedFile {
   std::vector<double> caps;    // per channel, for FitSkeletal: explicit tolerances or inf
   double mm_per_unit() const noexcept { return MillimetresPer(unit); }
 };
+
+// A length option's text in a file's unit (a plain number: the file's units). Throws UsageError
+// naming the option.
+double LengthOption(const std::string& option, const std::string& text, LengthUnit unit);
 
 // Checks what can be checked before any file is read (lengths, overrides); throws UsageError.
 void CheckToleranceArgs(const ToleranceArgs& args);
@@ -54,4 +82,4 @@ FileReport DescribeFile(const std::string& input, const std::string& output,
 FitReport MeasureAll(const Clip& clip, const PreparedFile& file,
                      const std::vector<double>& tolerances);
 
-}  // namespace keyfit::cli
+}  // namespace keyfit

@@ -1,0 +1,408 @@
+#include "convert/fit.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "convert/formats.h"
+#include "convert/gltf_fit.h"
+#include "convert/html_report.h"
+#include "fit/error.h"
+#include "fit/skeletal_fit.h"
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/gltf.h"
+#include "io/keyfile.h"
+#include "io/sampled.h"
+
+namespace keyfit {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fit whose file as written misses a bound: nothing is written, the report says where.
+struct OutsideTolerance : std::runtime_error {
+  explicit OutsideTolerance(FitReport r)
+      : std::runtime_error("outside tolerance"), report(std::move(r)) {}
+  FitReport report;
+};
+
+// An output that could not be written (IoError), or whose written bytes do not read back.
+struct WriteFailure : Error {
+  using Error::Error;
+};
+// Runs a write: its IoError, or a ParseError of what it wrote, becomes a WriteFailure.
+template <typename F>
+void Writing(F write) {
+  try {
+    write();
+  } catch (const IoError& e) {
+    throw WriteFailure(e.what());
+  } catch (const ParseError& e) {
+    throw WriteFailure(e.what());
+  }
+}
+
+bool IsAsf(const std::string& path) { return HasExtension(path, ".asf"); }
+
+std::string KeyFileName(const std::string& input) {
+  return fs::path(input).stem().string() + ".keys.json";
+}
+
+// "15 CUBICSPLINE, 2 LINEAR": the tracks' interpolations.
+std::string Describe(const std::vector<GltfTrack>& tracks) {
+  std::size_t cubic = 0, linear = 0, step = 0;
+  for (const GltfTrack& t : tracks)
+    (t.interpolation == GltfInterpolation::kCubicSpline ? cubic
+     : t.interpolation == GltfInterpolation::kStep      ? step
+                                                        : linear) += 1;
+  std::string s;
+  if (cubic) s = fmt::format("{} CUBICSPLINE", cubic);
+  if (linear) s += fmt::format("{}{} LINEAR", s.empty() ? "" : ", ", linear);
+  if (step) s += fmt::format("{}{} STEP", s.empty() ? "" : ", ", step);
+  return s.empty() ? "none" : s;
+}
+
+void AddNote(std::string* to, const std::string& note) {
+  if (!note.empty()) *to += (to->empty() ? "" : "; ") + note;
+}
+
+void DescribeOutput(const GltfAnimation& a, std::size_t frames, FileReport* fr) {
+  fr->output_bytes = a.animation_bytes;
+  fr->dense_bytes = DenseGltfBytes(a.tracks, frames);
+  AddNote(&fr->input_note, a.note);
+  fr->output_note = fmt::format(
+      "glTF: {} tracks ({}), {} keys, animation {} bytes against {} dense ({:.1f}%)",
+      a.tracks.size(), Describe(a.tracks), a.KeyCount(), fr->output_bytes, fr->dense_bytes,
+      100.0 * static_cast<double>(fr->output_bytes) /
+          static_cast<double>(std::max<std::size_t>(fr->dense_bytes, 1)));
+}
+
+GltfFitOptions FitOptionsFor(const FitRequest& r, const FitOptions& fit, const GltfPlan& plan) {
+  GltfFitOptions o;
+  o.fit = fit;
+  o.bounds = plan.bounds;
+  o.caps = plan.caps;
+  o.interpolation = r.linear ? GltfInterpolation::kLinear : GltfInterpolation::kCubicSpline;
+  o.quantize = r.quantize;
+  return o;
+}
+
+GltfWriteOptions WriteOptionsFor(const FitRequest& r, const std::string& output) {
+  GltfWriteOptions w;
+  w.binary = HasExtension(output, ".glb");
+  w.embedded = r.embed;
+  return w;
+}
+
+// The metres per unit of a skeleton's lengths in glTF: --scale, or the unit's; never guessed.
+double MetresPerUnit(const PreparedFile& prepared, const ToleranceArgs& args,
+                     const std::string& input) {
+  if (args.scale > 0) return args.scale;
+  if (prepared.unit != LengthUnit::kUnknown) return MillimetresPer(prepared.unit) / 1000.0;
+  throw UsageError("the length unit is " + prepared.unit_reason +
+                   ": glTF's unit is the metre, so give the file's unit (--units m|cm|mm|in) or "
+                   "the metres per unit (--scale M) to write " + input + " as glTF");
+}
+
+// A skeleton's motion (BVH, ASF/AMC, CSV with --skeleton) fitted to a new glTF.
+void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptions& fit,
+               const std::string& input, const std::string& output, FitOutcome* outcome) {
+  if (!prepared.rig)
+    throw UsageError("glTF output needs a skeleton: give one with --skeleton FILE.bvh");
+  const double metres = MetresPerUnit(prepared, r.tolerance, input);
+  const GltfPlan plan = PlanGltf(prepared, r.tolerance, metres);
+  FileReport fr = DescribeFile(input, output, prepared);
+  fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
+  fr.leaf_angle_bound_deg = plan.bounds.leaf_angle_deg;
+  GltfScene scene;
+  scene.nodes = plan.motion.scene.nodes;
+  scene.z_up = r.z_up;
+  GltfAnimation a;
+  a.tracks = FitGltf(plan.motion, FitOptionsFor(r, fit, plan), &a.note);
+  GltfSourceInfo& src = a.source;
+  src.file = fs::path(input).filename().string();
+  src.frame_time_s = plan.motion.samples.frame_time_s;
+  src.frame_count = plan.motion.samples.frames();
+  src.start_time_s = plan.motion.samples.times_s.front();
+  src.metres_per_unit = metres;
+  if (prepared.unit != LengthUnit::kUnknown) src.length_unit = std::string(ToString(prepared.unit));
+  scene.animations.push_back(std::move(a));
+  Writing([&] {
+    WriteGltf(output, &scene, WriteOptionsFor(r, output), r.inputs,
+              [&](const GltfScene& back) {
+                if (back.animations.size() != 1)
+                  throw OutsideTolerance(FitReport());  // not what was written: never within
+                fr.report = MeasureGltf(back.animations[0], back, plan.motion, plan.promised,
+                                        plan.bounds);
+                if (!fr.report.within()) throw OutsideTolerance(fr.report);
+              },
+              &outcome->notes);
+  });
+  DescribeOutput(scene.animations[0], plan.motion.samples.frames(), &fr);
+  outcome->files.push_back(std::move(fr));
+}
+
+// A glTF's animations refitted: the file written back with only those animations replaced.
+void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& input,
+               const std::string& output, FitOutcome* outcome) {
+  if (!IsGltfPath(output))
+    throw UsageError("a glTF input is fitted to glTF: give -o OUT.glb or OUT.gltf");
+  if (r.z_up) throw UsageError("--up is for a skeleton written new; a glTF keeps its nodes");
+  GltfScene scene = ReadGltf(input);
+  if (scene.animations.empty())
+    throw UnsupportedError(input + ": unsupported: the file has no animation to fit");
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < scene.animations.size(); ++i) {
+    GltfAnimation& a = scene.animations[i];
+    a.pass_through = a.tracks.empty() || (!r.animation.empty() && a.name != r.animation);
+    if (!a.pass_through) chosen.push_back(i);
+  }
+  if (!r.animation.empty() && chosen.empty()) {
+    std::string names;
+    for (const GltfAnimation& a : scene.animations)
+      names += (names.empty() ? "'" : ", '") + a.name + "'";
+    throw UsageError("--animation " + r.animation + ": " + input + " has no animation of that "
+                     "name (its animations: " + names + ")");
+  }
+  if (chosen.empty())
+    throw UnsupportedError(input + ": unsupported: no animation drives a node (only other "
+                           "targets, which pass through)");
+  std::vector<GltfPlan> plans;
+  std::vector<FileReport> reports;
+  for (std::size_t i : chosen) {
+    FileReport fr;
+    fr.input = input;
+    fr.output = output;
+    plans.push_back(PlanGltfRefit(scene, i, r.tolerance, r.frame_time_s, &fr));
+    GltfAnimation& a = scene.animations[i];
+    a.tracks = FitGltf(plans.back().motion, FitOptionsFor(r, fit, plans.back()), &a.note);
+    if (!a.keyfit_extras) {
+      a.source = GltfSourceInfo();
+      a.source.file = fs::path(input).filename().string();
+      a.source.length_unit = "m";
+    }
+    reports.push_back(std::move(fr));
+  }
+  for (const std::string& n : scene.notes) outcome->notes.push_back(n);
+  Writing([&] {
+    WriteGltf(output, &scene, WriteOptionsFor(r, output), r.inputs,
+              [&](const GltfScene& back) {
+                if (back.animations.size() != scene.animations.size())
+                  throw OutsideTolerance(FitReport());
+                for (std::size_t k = 0; k < chosen.size(); ++k) {
+                  reports[k].report = MeasureGltf(back.animations[chosen[k]], back,
+                                                  plans[k].motion, plans[k].promised,
+                                                  plans[k].bounds);
+                  if (!reports[k].report.within()) throw OutsideTolerance(reports[k].report);
+                }
+              },
+              &outcome->notes);
+  });
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    DescribeOutput(scene.animations[chosen[k]], plans[k].motion.samples.frames(), &reports[k]);
+    outcome->files.push_back(std::move(reports[k]));
+  }
+}
+
+// The tolerances less room for float32 (half a float's step at each channel's largest value,
+// at most half the tolerance), so that a bake back to a float format (C3D) stays within them.
+std::vector<double> WithFloat32Room(const Samples& samples, std::vector<double> tolerances) {
+  for (std::size_t c = 0; c < tolerances.size(); ++c) {
+    double largest = 0;
+    for (std::size_t f = 0; f < samples.frames(); ++f)
+      largest = std::max(largest, std::fabs(samples.at(f, c)));  // a NaN (missing) is passed over
+    tolerances[c] = std::max(0.5 * tolerances[c], tolerances[c] - largest * 0x1p-24 * 1.01);
+  }
+  return tolerances;
+}
+
+// A sampled input fitted to a keyframe file (and the HTML page).
+void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
+                  FitOptions options, const std::string& input, const std::string& output,
+                  const std::string& input_note, FitOutcome* outcome) {
+  if (r.quantize) throw UsageError("--quantize is for glTF output (-o OUT.glb or OUT.gltf)");
+  if (r.embed) throw UsageError("--embed is for .gltf output");
+  if (r.z_up) throw UsageError("--up is for glTF output");
+  Clip clip;
+  std::vector<double> tolerances;  // per channel, what the fit promises
+  if (prepared.bounds.any()) {
+    SkeletalFit fit =
+        FitSkeletal(prepared.samples, *prepared.rig, options, prepared.bounds, prepared.caps);
+    clip = std::move(fit.clip);
+    tolerances = std::move(fit.channel_tolerances);
+  } else {
+    for (const ChannelInfo& info : prepared.samples.infos)
+      tolerances.push_back(prepared.tolerance.For(info));
+    if (file.format == SampleFormat::kC3d)  // a bake back to C3D stays within tolerance too
+      options.channel_tolerances = WithFloat32Room(prepared.samples, tolerances);
+    clip = FitClip(prepared.samples, options);
+  }
+  KeyFile keys{DescribeSource(file), std::move(clip)};
+  keys.source.skeleton = prepared.skeleton;
+  if (prepared.unit != LengthUnit::kUnknown)
+    keys.source.length_unit = std::string(ToString(prepared.unit));
+  keys.source.euler_filter = prepared.euler_filter;
+  for (const auto& j : prepared.filter.joints) keys.source.euler_filtered_joints.push_back(j.name);
+  FileReport fr = DescribeFile(input, output, prepared);
+  fr.input_note = input_note;
+  Clip written;
+  // The promise is checked on the file as written, read back, before it replaces OUT.
+  Writing([&] {
+    WriteKeyFile(output, keys, r.inputs, [&](const std::string& temporary) {
+      KeyFile back = ReadKeyFile(temporary);
+      fr.report = MeasureAll(back.clip, prepared, tolerances);
+      written = std::move(back.clip);
+      if (!fr.report.within()) throw OutsideTolerance(fr.report);
+    });
+  });
+  outcome->written.push_back(output);
+  if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
+  if (!r.html.empty()) {
+    const bool one = FitInputs(r).size() == 1 && !fs::is_directory(r.html);
+    const std::string html =
+        one ? r.html : (fs::path(r.html) / (fs::path(input).stem().string() + ".html")).string();
+    Writing([&] {
+      std::error_code ec;
+      if (!one) fs::create_directories(r.html, ec);
+      WriteFileAtomically(html, FormatHtmlReport(fr, prepared.samples, written, "fit"), r.inputs);
+    });
+    outcome->written.push_back(html);
+  }
+  outcome->files.push_back(std::move(fr));
+}
+
+}  // namespace
+
+std::vector<std::string> FitInputs(const FitRequest& request) {
+  std::vector<std::string> inputs;
+  for (const std::string& in : request.inputs)
+    if (!IsAsf(in)) inputs.push_back(in);
+  return inputs;
+}
+
+std::string FitOutputPath(const FitRequest& request, std::size_t index) {
+  const std::vector<std::string> inputs = FitInputs(request);
+  std::error_code ec;
+  if (inputs.size() == 1 && !fs::is_directory(request.output, ec)) return request.output;
+  return (fs::path(request.output) / KeyFileName(inputs.at(index))).string();
+}
+
+void CheckFitRequest(const FitRequest& r) {
+  CheckToleranceArgs(r.tolerance);
+  const std::vector<std::string> inputs = FitInputs(r);
+  if (inputs.empty()) throw UsageError("an ASF alone has no motion: give its AMC after it");
+  std::error_code ec;
+  if (inputs.size() > 1 || fs::is_directory(r.output, ec)) {
+    if (fs::exists(r.output, ec) && !fs::is_directory(r.output, ec))
+      throw UsageError("-o " + r.output + ": with several inputs, the output must be a directory");
+    std::map<std::string, std::string> seen;
+    for (const std::string& in : inputs) {
+      const std::string name = KeyFileName(in);
+      const auto [it, fresh] = seen.emplace(name, in);
+      if (!fresh) throw UsageError(in + " and " + it->second + " would both be written to " + name);
+    }
+  }
+  if (r.embed && !HasExtension(r.output, ".gltf"))
+    throw UsageError("--embed is for a .gltf output (a .glb holds its buffer already)");
+  if ((r.bound || !r.html.empty()) && IsGltfPath(r.output))
+    throw UsageError(std::string(r.bound ? "--bound" : "--html") +
+                     " is for keyframe-file fits (a glTF's channels are quaternions)");
+  if (!r.animation.empty())
+    for (const std::string& in : inputs)
+      if (!IsGltfPath(in)) throw UsageError("--animation NAME picks a glTF input's animation");
+}
+
+FitOutcome Fit(const FitRequest& r, std::size_t index) {
+  FitOutcome outcome;
+  const std::vector<std::string> inputs = FitInputs(r);
+  const std::string& input = inputs.at(index);
+  const std::string output = FitOutputPath(r, index);
+  outcome.output = output;
+  // The ASF before this input in the request, or --skeleton's.
+  std::string asf = IsAsf(r.tolerance.skeleton) ? r.tolerance.skeleton : "";
+  for (std::size_t i = 0, motion = 0; i < r.inputs.size(); ++i) {
+    if (IsAsf(r.inputs[i])) {
+      asf = r.inputs[i];
+      continue;
+    }
+    if (motion++ == index) break;
+  }
+  FitOptions options;
+  options.keys = r.keys;
+  options.tangents = r.linear ? TangentMode::kLinear : r.tangents;
+  options.threads = r.threads;
+  options.polish = r.polish;
+  options.progress = r.progress;
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    if (inputs.size() > 1 || fs::is_directory(r.output)) {
+      std::error_code ec;
+      fs::create_directories(r.output, ec);
+      if (ec)
+        throw WriteFailure(r.output + ": cannot create the directory: " + ec.message());
+    }
+    if (IsGltfPath(input)) {
+      RefitGltf(r, options, input, output, &outcome);
+    } else {
+      std::string input_note;
+      const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note);
+      const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
+      options.tolerance = prepared.tolerance;
+      if (IsGltfPath(output)) {
+        if (!r.animation.empty()) throw UsageError("--animation NAME picks a glTF input's animation");
+        FitToGltf(r, prepared, options, input, output, &outcome);
+        AddNote(&outcome.files.back().input_note, input_note);
+      } else {
+        FitToKeyFile(r, file, prepared, options, input, output, input_note, &outcome);
+      }
+    }
+  } catch (const OutsideTolerance& e) {
+    outcome.status = Status::kOutsideTolerance;
+    outcome.message = output + ": not written: the fit is outside tolerance";
+    FileReport fr;
+    fr.input = input;
+    fr.output = output;
+    fr.report = e.report;
+    outcome.files = {fr};
+    return outcome;
+  } catch (const UsageError& e) {
+    outcome.status = Status::kUsage;
+    outcome.message = input + ": " + e.what();
+    return outcome;
+  } catch (const UnsupportedError& e) {
+    outcome.status = Status::kUnsupported;
+    outcome.message = e.what();
+    return outcome;
+  } catch (const InvalidArgument& e) {  // the library names the frame and channel
+    outcome.status = Status::kBadInput;
+    outcome.message = input + ": " + e.what();
+    return outcome;
+  } catch (const WriteFailure& e) {
+    outcome.status = Status::kWriteFailed;
+    outcome.message = e.what();
+    return outcome;
+  } catch (const Error& e) {  // ParseError, IoError of the input: they name the file
+    outcome.status = Status::kBadInput;
+    outcome.message = e.what();
+    return outcome;
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (FileReport& f : outcome.files) f.report.fit_seconds = seconds;
+  if (outcome.written.empty()) outcome.written.push_back(output);
+  return outcome;
+}
+
+std::string FormatFitReport(const std::vector<FitOutcome>& outcomes) {
+  std::vector<FileReport> files;
+  for (const FitOutcome& o : outcomes)
+    if (o.status == Status::kOk) files.insert(files.end(), o.files.begin(), o.files.end());
+  return FormatReportJson(files, "fit");
+}
+
+}  // namespace keyfit

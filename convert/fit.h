@@ -1,0 +1,84 @@
+// keyfit's fit, as a library call: what `keyfit fit` does, for a program. A request (inputs, an
+// output, tolerances and options as the command takes them) gives, per input, the file written
+// and its report, measured on the file as written; or why nothing was written.
+//
+//   keyfit::FitRequest request;
+//   request.inputs = {"walk.bvh"};
+//   request.output = "walk.glb";
+//   request.tolerance.world = "1mm";
+//   const keyfit::FitOutcome outcome = keyfit::Fit(request, 0);
+//   if (outcome.status != keyfit::Status::kOk) std::cerr << outcome.message << "\n";
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "convert/report.h"
+#include "convert/tolerances.h"
+#include "fit/fitter.h"
+
+namespace keyfit {
+
+// How a request for one input ended; the command's exit codes are these, in this order.
+enum class Status {
+  kOk = 0,
+  kOutsideTolerance = 1,  // the file as written would miss a bound: not written
+  kUsage = 2,             // options that do not fit together or do not fit the file
+  kBadInput = 3,          // an input that cannot be read or is malformed
+  kWriteFailed = 4,       // an output that cannot be written
+  kUnsupported = 5,       // a valid input that uses something keyfit cannot carry
+};
+
+struct FitRequest {
+  std::vector<std::string> inputs;  // BVH, CSV, C3D, glTF, or an ASF then its AMCs
+  std::string output;  // the file (one input; .glb/.gltf: glTF), or a directory for several
+  double frame_time_s = 0;  // a CSV without a time column, an AMC; a glTF: also sample at it
+  ToleranceArgs tolerance;
+  KeyMode keys = KeyMode::kPerChannel;
+  TangentMode tangents = TangentMode::kBroken;
+  int threads = 0;         // 0: every core
+  bool polish = true;      // the joint least-squares pass (step 5)
+  bool euler_filter = true;
+  bool embed = false;      // .gltf output: the buffer inside it, not in a .bin
+  bool linear = false;     // straight lines between keys (glTF LINEAR)
+  bool quantize = false;   // glTF: LINEAR rotations as normalized int16
+  bool z_up = false;       // glTF output of a Z-up source (--up z)
+  bool bound = false;      // each channel's lower bound of spans (keyframe files)
+  std::string html;        // also the HTML report: a file (one input) or a directory
+  std::string animation;   // a glTF input: only this animation ("" every one)
+  // Called from the fitting threads with channels done and total.
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+struct FitOutcome {
+  Status status = Status::kOk;
+  std::string message;  // why it did not end kOk, naming the file and place
+  // kOk: the report of each file written (one per glTF animation); kOutsideTolerance: the
+  // report that missed.
+  std::vector<FileReport> files;
+  std::string output;                // the path written (or that would have been)
+  std::vector<std::string> written;  // every path written (the .bin of a .gltf, the HTML page)
+  std::vector<std::string> notes;    // what writing had to decide
+};
+
+// Checks what can be checked of a request before any file is read (lengths, overrides, the
+// output for several inputs, two inputs to one output); throws UsageError.
+void CheckFitRequest(const FitRequest& request);
+
+// Fits input `index` of the request (an ASF before it is the skeleton of an AMC): reads it,
+// fits it within the tolerances, writes the output (checked as written before it replaces
+// anything) and the HTML page, and reports. Never throws for a bad input or a failed write: the
+// outcome says. CheckFitRequest first.
+FitOutcome Fit(const FitRequest& request, std::size_t index);
+
+// The motion inputs of a request (its ASFs are skeletons, not inputs) and, for each, the ASF
+// before it ("" where none); the output path of each.
+std::vector<std::string> FitInputs(const FitRequest& request);
+std::string FitOutputPath(const FitRequest& request, std::size_t index);
+
+// The report JSON of the outcomes (docs/report.md), for --report.
+std::string FormatFitReport(const std::vector<FitOutcome>& outcomes);
+
+}  // namespace keyfit

@@ -1,0 +1,34 @@
+#include "convert/formats.h"
+
+#include "convert/tolerances.h"
+#include "io/asf.h"
+#include "io/gltf.h"
+
+namespace keyfit {
+
+bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
+
+SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
+                      std::string* note) {
+  if (IsGltfPath(path))
+    throw UsageError(path + ": a glTF is read as a scene of animations, not as samples (fit it to "
+                     "glTF, or verify it against a glTF)");
+  if (!HasExtension(path, ".amc")) {
+    SampledFile file = ReadSampled(path, frame_time_s);
+    if (note)
+      for (const std::string& n : file.notes) *note += (note->empty() ? "" : "; ") + n;
+    return file;
+  }
+  if (asf.empty())
+    throw UsageError(
+        "an AMC needs its ASF: give it before the AMC (keyfit fit subject.asf "
+        "trial.amc) or with --skeleton subject.asf");
+  if (!(frame_time_s > 0)) {
+    frame_time_s = 1.0 / 120;
+    if (note) *note = "the AMC stores no frame rate: 120 fps assumed (CMU's; --fps to change)";
+  }
+  return ReadAmc(path, ReadAsf(asf), frame_time_s);
+}
+
+
+}  // namespace keyfit

@@ -1,0 +1,541 @@
+#include "convert/gltf_fit.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <utility>
+
+#include "fit/error.h"
+#include "fit/units.h"
+
+namespace keyfit {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kRefitWorldOfExtent = 0.001;  // a glTF refit's default world bound
+constexpr double kScaleCapOfLargest = 0.001;   // a scale channel's cap, of its largest value
+constexpr double kStepCap = 1e9;               // STEP tracks are kept: their fit is not used
+
+// The path of a channel's track, and the joint (node) it belongs to.
+GltfPath PathOf(const ChannelInfo& info) {
+  if (QuaternionComponent(info.dof) >= 0) return GltfPath::kRotation;
+  if (ScaleAxis(info.dof) >= 0) return GltfPath::kScale;
+  if (info.dof == Dof::kOther) return GltfPath::kWeights;
+  return GltfPath::kTranslation;
+}
+std::string NodeOf(const ChannelInfo& info) {
+  const std::string suffix = ".weights";
+  if (info.dof == Dof::kOther && info.joint.size() > suffix.size() &&
+      info.joint.compare(info.joint.size() - suffix.size(), suffix.size(), suffix) == 0)
+    return info.joint.substr(0, info.joint.size() - suffix.size());
+  return info.joint;
+}
+
+// A STEP track without the keys that hold the value of the key before them: the same curve.
+GltfTrack WithoutRepeats(const GltfTrack& t) {
+  GltfTrack out = t;
+  out.times.clear();
+  out.values.clear();
+  const std::size_t n = t.components();
+  for (std::size_t k = 0; k < t.keys(); ++k) {
+    const double* v = &t.values[k * n];
+    if (k > 0 && k + 1 < t.keys() && std::equal(v, v + n, &t.values[(k - 1) * n])) continue;
+    out.times.push_back(t.times[k]);
+    out.values.insert(out.values.end(), v, v + n);
+  }
+  return out;
+}
+
+std::size_t Bytes(const std::vector<GltfTrack>& tracks) {
+  std::size_t n = 0;
+  for (const GltfTrack& t : tracks) n += TrackBytes(t);
+  return n;
+}
+
+// Marks the LINEAR rotations to be written as int16.
+void Quantize(std::vector<GltfTrack>* tracks) {
+  for (GltfTrack& t : *tracks)
+    t.quantized =
+        t.path == GltfPath::kRotation && t.interpolation != GltfInterpolation::kCubicSpline;
+}
+
+// Whether every joint of the tracks (as written) meets the bounds, and every channel its
+// tolerance in `held` (infinity: none).
+bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
+            const SkeletalBounds& bounds, const std::vector<double>& held) {
+  const std::vector<double> v = SampledAsMotion(tracks, motion);
+  const Samples& s = motion.samples;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!(std::abs(v[i] - s.values[i]) <= held[i % s.channels()])) return false;
+  for (const JointReport& r : MeasureJoints(v, s, motion.rig, bounds.joint_angle_deg,
+                                            bounds.world_distance, bounds.leaf_angle_deg))
+    if (!r.within()) return false;
+  return true;
+}
+
+// The tolerance each channel is held to apart from the bounds (its cap); infinity for the rest.
+std::vector<double> Held(const GltfMotion& motion, const GltfFitOptions& options) {
+  const Samples& s = motion.samples;
+  std::vector<double> held(s.channels(), kInf);
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (QuaternionComponent(s.infos[c].dof) >= 0) continue;
+    const double cap = options.caps.empty() ? kInf : options.caps[c];
+    if (PathOf(s.infos[c]) == GltfPath::kTranslation && !std::isfinite(cap)) {
+      if (options.bounds.world_distance > 0) continue;
+      held[c] = options.fit.tolerance.position;
+      continue;
+    }
+    if (cap < kStepCap) held[c] = cap;
+  }
+  return held;
+}
+
+// Each track's own source, exact at the samples: a glTF source's track, or a key on every sample.
+std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMotion& motion,
+                                                                   bool quantize) {
+  std::map<std::pair<std::size_t, GltfPath>, GltfTrack> out;
+  if (motion.from_gltf()) {
+    for (const GltfTrack& t : motion.scene.animations[motion.animation].tracks)
+      out[{t.node, t.path}] = t.interpolation == GltfInterpolation::kStep ? WithoutRepeats(t) : t;
+    return out;
+  }
+  const Samples& s = motion.samples;
+  PoseArray poses(s.times_s, s.channels());
+  poses.values() = s.values;
+  std::vector<GltfTrack> dense = TracksOf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
+                                          GltfInterpolation::kLinear, motion.metres_per_unit);
+  if (quantize) Quantize(&dense);
+  for (GltfTrack& t : dense) out[{t.node, t.path}] = std::move(t);
+  return out;
+}
+
+std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& options) {
+  const Samples& s = motion.samples;
+  // Channels held to a tolerance are fitted a little inside it: the file rounds values and key
+  // times to float32, which moves a channel by up to about 2^-24 of its largest value and of its
+  // largest step over the clip's last time.
+  const std::vector<double> held = Held(motion, options);
+  std::vector<double> caps = options.caps;
+  if (caps.empty()) caps.assign(s.channels(), kInf);
+  const double last = s.times_s.empty() ? 0 : std::abs(s.times_s.back());
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (!std::isfinite(held[c])) continue;
+    double largest = 0, speed = 0;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      largest = std::max(largest, std::abs(s.at(f, c)));
+      if (f > 0)
+        speed = std::max(speed,
+                         std::abs(s.at(f, c) - s.at(f - 1, c)) / (s.times_s[f] - s.times_s[f - 1]));
+    }
+    const double rounding = 4 * (largest + speed * last) * std::ldexp(1.0, -24);
+    caps[c] = std::max(0.5 * held[c], held[c] - rounding);
+  }
+  const auto sources = SourceTracks(motion, options.quantize);
+  auto fit_as = [&](GltfInterpolation interpolation) {
+    FitOptions fit = options.fit;
+    fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
+    if (interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
+    auto to_gltf = [&](const Clip& clip) {
+      std::vector<GltfTrack> tracks =
+          TracksOf(motion.skeleton, clip, s.times_s, interpolation, motion.metres_per_unit);
+      if (options.quantize) Quantize(&tracks);
+      for (GltfTrack& t : tracks) {
+        const auto it = sources.find({t.node, t.path});
+        if (it == sources.end()) continue;
+        if (it->second.interpolation == GltfInterpolation::kStep ||
+            TrackBytes(t) > TrackBytes(it->second))
+          t = it->second;
+      }
+      return tracks;
+    };
+    const SkeletalFit result =
+        FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
+                    [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion); });
+    return to_gltf(result.clip);
+  };
+  std::vector<GltfTrack> out = fit_as(options.interpolation);
+  if (options.interpolation == GltfInterpolation::kCubicSpline && options.mix_linear) {
+    // Straight lines are cheaper per key (one value, no tangents): where a track fitted with
+    // them takes fewer bytes, use it, if the mix as written still meets every bound; else the
+    // smaller of the two whole fits.
+    const std::vector<GltfTrack> linear = fit_as(GltfInterpolation::kLinear);
+    std::vector<GltfTrack> mix = out;
+    for (std::size_t k = 0; k < mix.size() && k < linear.size(); ++k)
+      if (TrackBytes(linear[k]) < TrackBytes(mix[k])) mix[k] = linear[k];
+    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds, held))
+      out = std::move(mix);
+    else if (Bytes(linear) < Bytes(out))
+      out = linear;
+  }
+  return out;
+}
+
+// The largest absolute value of channel c.
+double Largest(const Samples& s, std::size_t c) {
+  double m = 0;
+  for (std::size_t f = 0; f < s.frames(); ++f) m = std::max(m, std::fabs(s.at(f, c)));
+  return m;
+}
+
+std::string MeasuredAt(const GltfMotion& motion) {
+  return fmt::format(
+      "{} times from {:g} to {:g} s: every key of the source, 3 points inside every source span "
+      "and every 1/120 s",
+      motion.samples.frames(), motion.samples.times_s.front(), motion.samples.times_s.back());
+}
+
+}  // namespace
+
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit) {
+  GltfMotion m;
+  std::vector<ChannelInfo> infos;
+  ToQuaternionSkeleton(rig, samples.values.data(), samples.frames(), samples.channels(),
+                       &m.skeleton, &infos, &m.samples.values);
+  m.samples.infos = std::move(infos);
+  m.samples.times_s = samples.times_s;
+  m.samples.frame_time_s = samples.frame_time_s;
+  m.rig = Rig(m.skeleton, m.samples.infos);
+  m.scene.nodes = GltfNodesOf(m.skeleton, metres_per_unit);
+  m.animation = 0;  // scene.animations is empty: not a glTF source
+  m.metres_per_unit = metres_per_unit;
+  return m;
+}
+
+GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double frame_time_s) {
+  GltfMotion m;
+  m.scene = scene;
+  m.animation = animation;
+  m.metres_per_unit = 1;  // the file's own lengths: metres
+  GltfAnimation& a = m.scene.animations[animation];
+  a.source.metres_per_unit = 1;
+  std::vector<double> times = MeasureTimes(a);
+  if (times.empty()) throw InvalidArgument("animation '" + a.name + "' has no keys");
+  if (frame_time_s > 0) {
+    const double n = std::floor((times.back() - times.front()) / frame_time_s + 1e-6) + 1;
+    if (n > 1e8) throw InvalidArgument("more than 100 million frames at that frame time");
+    for (std::size_t f = 0; f < static_cast<std::size_t>(n); ++f)
+      times.push_back(times.front() + static_cast<double>(f) * frame_time_s);
+    std::sort(times.begin(), times.end());
+    std::vector<double> merged;
+    for (double t : times)
+      if (merged.empty() || t - merged.back() >= 1e-6) merged.push_back(t);
+    times = std::move(merged);
+  }
+  m.skeleton = SkeletonOf(m.scene, a, &m.samples.infos, true);
+  m.samples.times_s = times;
+  m.samples.values = SampleGltf(m.scene, a, times);
+  m.rig = Rig(m.skeleton, m.samples.infos);
+  return m;
+}
+
+std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion) {
+  RoundToFloat(&tracks, motion.scene.nodes);
+  GltfAnimation a;
+  a.tracks = std::move(tracks);
+  a.source.metres_per_unit = motion.metres_per_unit;
+  std::vector<ChannelInfo> infos;
+  SkeletonOf(motion.scene, a, &infos);
+  std::map<std::string, std::size_t> at;
+  for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
+  const Samples& s = motion.samples;
+  std::vector<std::size_t> from(s.channels());
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const auto it = at.find(s.infos[c].name);
+    if (it == at.end()) throw InvalidArgument("no track holds channel '" + s.infos[c].name + "'");
+    from[c] = it->second;
+  }
+  const std::vector<double> v = SampleGltf(motion.scene, a, s.times_s);
+  std::vector<double> out(s.values.size());
+  for (std::size_t f = 0; f < s.frames(); ++f)
+    for (std::size_t c = 0; c < s.channels(); ++c)
+      out[f * s.channels() + c] = v[f * infos.size() + from[c]];
+  return out;
+}
+
+std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
+                               std::string* note) {
+  std::vector<GltfTrack> out = FitOnce(motion, options);
+  if (options.quantize && !Within(out, motion, options.bounds, Held(motion, options))) {
+    // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
+    GltfFitOptions plain = options;
+    plain.quantize = false;
+    out = FitOnce(motion, plain);
+    if (note) *note = "--quantize: int16 rotations cannot meet these bounds; written as float32";
+  }
+  return out;
+}
+
+FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
+                      const GltfMotion& motion, const std::vector<double>& tolerances,
+                      const SkeletalBounds& bounds) {
+  GltfAnimation a = animation;
+  a.source.metres_per_unit = motion.metres_per_unit;
+  std::vector<ChannelInfo> infos;
+  SkeletonOf(scene, a, &infos);
+  std::map<std::string, std::size_t> at;
+  for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
+  const Samples& s = motion.samples;
+  const std::vector<double> v = SampleGltf(scene, a, s.times_s);
+  PoseArray poses(s.times_s, s.channels());
+  std::vector<double>& values = poses.values();
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const auto it = at.find(s.infos[c].name);
+    if (it == at.end()) throw InvalidArgument("the glTF has no channel '" + s.infos[c].name + "'");
+    for (std::size_t f = 0; f < s.frames(); ++f)
+      values[f * s.channels() + c] = v[f * infos.size() + it->second];
+  }
+  // Sign as the source's: a quaternion and its negation are the same rotation.
+  for (std::size_t j = 0; j < motion.rig.joints(); ++j) {
+    const JointBinding& b = motion.rig.binding(j);
+    if (!b.has_quaternion()) continue;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      double dot = 0;
+      for (int q : b.quaternion)
+        dot += values[f * s.channels() + static_cast<std::size_t>(q)] *
+               s.at(f, static_cast<std::size_t>(q));
+      if (dot < 0)
+        for (int q : b.quaternion) values[f * s.channels() + static_cast<std::size_t>(q)] *= -1;
+    }
+  }
+  FitReport report = MeasureFit(ToKeyframes(poses, s.infos), s, tolerances);
+  // Keys as the file has them: each channel counts its track's keys.
+  const std::vector<std::string> names = JointNames(scene);
+  std::map<std::pair<std::string, GltfPath>, std::size_t> keys;
+  for (const GltfTrack& t : a.tracks) keys[{names[t.node], t.path}] = t.keys();
+  for (std::size_t c = 0; c < report.channels.size(); ++c) {
+    const auto it = keys.find({NodeOf(s.infos[c]), PathOf(s.infos[c])});
+    report.channels[c].keys = it == keys.end() ? 0 : it->second;
+  }
+  report.joints = MeasureJoints(values, s, motion.rig, bounds.joint_angle_deg,
+                                bounds.world_distance, bounds.leaf_angle_deg);
+  return report;
+}
+
+FitReport MeasureGltfAgainst(const GltfMotion& motion, const std::vector<double>& tolerances,
+                             const SkeletalBounds& bounds, const GltfScene& other,
+                             std::size_t other_animation) {
+  const Samples& s = motion.samples;
+  const GltfAnimation& src = motion.scene.animations[motion.animation];
+  GltfAnimation b = other.animations.at(other_animation);
+  b.source.metres_per_unit = 1;
+  // Both files' whole state at the motion's times, each on its own nodes.
+  std::vector<ChannelInfo> infos_a, infos_b;
+  const Skeleton ska = SkeletonOf(motion.scene, src, &infos_a, true, true);
+  const Skeleton skb = SkeletonOf(other, b, &infos_b, true, true);
+  const std::vector<double> va = SampleGltf(motion.scene, src, s.times_s, true);
+  const std::vector<double> vb = SampleGltf(other, b, s.times_s, true);
+  const Rig rig_a(ska, infos_a), rig_b(skb, infos_b);
+  // Joints matched by name (a corner by its node's name and its own).
+  auto key = [](const Skeleton& sk, std::size_t j) {
+    const Joint& joint = sk.joints[j];
+    return joint.end_site && joint.parent >= 0
+               ? sk.joints[static_cast<std::size_t>(joint.parent)].name + "/" + joint.name
+               : joint.name;
+  };
+  std::map<std::string, std::size_t> in_b;
+  for (std::size_t j = 0; j < skb.joints.size(); ++j) in_b[key(skb, j)] = j;
+  std::vector<std::size_t> match(ska.joints.size());
+  for (std::size_t j = 0; j < ska.joints.size(); ++j) {
+    const auto it = in_b.find(key(ska, j));
+    if (it == in_b.end()) throw InvalidArgument("the glTF has no node '" + key(ska, j) + "'");
+    match[j] = it->second;
+  }
+  // The motion's channels, from the other file's state.
+  std::map<std::string, std::size_t> at_b;
+  for (std::size_t c = 0; c < infos_b.size(); ++c) at_b[infos_b[c].name] = c;
+  PoseArray poses(s.times_s, s.channels());
+  std::vector<double>& values = poses.values();
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const auto it = at_b.find(s.infos[c].name);
+    if (it == at_b.end())
+      throw InvalidArgument("the glTF has no channel '" + s.infos[c].name + "'");
+    for (std::size_t f = 0; f < s.frames(); ++f)
+      values[f * s.channels() + c] = vb[f * infos_b.size() + it->second];
+  }
+  for (std::size_t j = 0; j < motion.rig.joints(); ++j) {
+    const JointBinding& jb = motion.rig.binding(j);
+    if (!jb.has_quaternion()) continue;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      double dot = 0;
+      for (int q : jb.quaternion)
+        dot += values[f * s.channels() + static_cast<std::size_t>(q)] *
+               s.at(f, static_cast<std::size_t>(q));
+      if (dot < 0)
+        for (int q : jb.quaternion) values[f * s.channels() + static_cast<std::size_t>(q)] *= -1;
+    }
+  }
+  FitReport report = MeasureFit(ToKeyframes(poses, s.infos), s, tolerances);
+  const std::vector<std::string> names = JointNames(other);
+  std::map<std::pair<std::string, GltfPath>, std::size_t> keys;
+  for (const GltfTrack& t : b.tracks) keys[{names[t.node], t.path}] = t.keys();
+  for (std::size_t c = 0; c < report.channels.size(); ++c) {
+    const auto it = keys.find({NodeOf(s.infos[c]), PathOf(s.infos[c])});
+    report.channels[c].keys = it == keys.end() ? 0 : it->second;
+  }
+  // Joints: which are bounded, as the motion's own measure says; the errors, from both poses.
+  report.joints = MeasureJoints(s.values, s, motion.rig, bounds.joint_angle_deg,
+                                bounds.world_distance, bounds.leaf_angle_deg);
+  PoseScratch scratch_a(rig_a), scratch_b(rig_b);
+  const std::size_t JA = rig_a.joints(), JB = rig_b.joints();
+  std::vector<Eigen::Quaterniond> ra(JA), rb(JB), la(JA), lb(JB);
+  std::vector<Eigen::Vector3d> pa(JA), pb(JB);
+  for (std::size_t f = 0; f < s.frames(); ++f) {
+    rig_a.Pose(va.data() + f * infos_a.size(), scratch_a, ra.data(), pa.data(), la.data());
+    rig_b.Pose(vb.data() + f * infos_b.size(), scratch_b, rb.data(), pb.data(), lb.data());
+    for (std::size_t j = 0; j < JA && j < report.joints.size(); ++j) {
+      JointReport& r = report.joints[j];
+      const double d = (pb[match[j]] - pa[j]).norm();
+      if (!(d <= r.max_distance)) {
+        r.max_distance = std::isnan(d) ? kInf : d;
+        r.max_distance_time_s = s.times_s[f];
+      }
+      if (!ska.joints[j].end_site) {
+        const double a = AngleBetweenDeg(la[j], lb[match[j]]);
+        if (!(a <= r.max_angle_deg)) {
+          r.max_angle_deg = std::isnan(a) ? kInf : a;
+          r.max_angle_time_s = s.times_s[f];
+        }
+        r.rotates = true;
+      }
+    }
+  }
+  return report;
+}
+
+std::size_t DenseGltfBytes(const std::vector<GltfTrack>& tracks, std::size_t frames) {
+  std::size_t bytes = frames * 4;
+  for (const GltfTrack& t : tracks) bytes += frames * t.components() * 4;
+  return bytes;
+}
+
+GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit) {
+  if (!file.rig)
+    throw UsageError("glTF output needs a skeleton: give one with --skeleton FILE.bvh");
+  if (!args.overrides.empty())
+    throw UsageError(
+        "--tolerance PATTERN=VALUE names Euler channels; glTF output is held to "
+        "--rotation-tolerance (each joint's angle), --position-tolerance and --world-tolerance");
+  GltfPlan g;
+  g.motion = ToGltfMotion(*file.rig, file.samples, metres_per_unit);
+  // The user's tolerance governs: with a world bound and no rotation tolerance, the world bound
+  // is the bound, and the angle only holds the joints no distance sees.
+  const bool world = file.bounds.world_distance > 0;
+  if (args.rotation_given || !world)
+    g.bounds.joint_angle_deg = file.tolerance.rotation_deg;
+  else
+    g.bounds.leaf_angle_deg = file.tolerance.rotation_deg;
+  g.bounds.world_distance = file.bounds.world_distance;
+  const Samples& s = g.motion.samples;
+  g.caps.assign(s.channels(), kInf);
+  g.promised.assign(s.channels(), kInf);
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (QuaternionComponent(s.infos[c].dof) >= 0) continue;
+    if (!args.position.empty()) g.caps[c] = file.tolerance.position;
+    if (!world || std::isfinite(g.caps[c]))
+      g.promised[c] = std::isfinite(g.caps[c]) ? g.caps[c] : file.tolerance.position;
+  }
+  return g;
+}
+
+GltfPlan PlanGltfRefit(const GltfScene& scene, std::size_t animation, const ToleranceArgs& args,
+                       double frame_time_s, FileReport* file) {
+  if (!args.units.empty() && args.units != "m")
+    throw UsageError("--units " + args.units +
+                     ": a glTF's lengths are metres (the specification's unit); lengths "
+                     "given with a unit (1mm, 0.5cm) are converted");
+  if (!args.overrides.empty())
+    throw UsageError(
+        "--tolerance PATTERN=VALUE names Euler channels; a glTF refit is held to "
+        "--world-tolerance, --rotation-tolerance (each node's angle), --position-tolerance and "
+        "--weight-tolerance");
+  GltfPlan g;
+  g.motion = GltfRefitMotion(scene, animation, frame_time_s);
+  const Samples& s = g.motion.samples;
+  const GltfAnimation& anim = g.motion.scene.animations[animation];
+  // The world bound: given, or 0.1% of the extent of what the animation moves.
+  const std::string extent_note = [&] {
+    if (!args.world.empty()) {
+      g.bounds.world_distance = LengthOption("--world-tolerance", args.world, LengthUnit::kMetre);
+      return std::string("given");
+    }
+    const Rig& rig = g.motion.rig;
+    std::vector<bool> moved(rig.joints(), false);
+    for (std::size_t j = 0; j < rig.joints(); ++j) {
+      const JointBinding& b = rig.binding(j);
+      moved[j] = b.translates() || b.rotates() || b.scales() ||
+                 (rig.parent(j) >= 0 && moved[static_cast<std::size_t>(rig.parent(j))]);
+    }
+    PoseScratch scratch(rig);
+    std::vector<Eigen::Quaterniond> r(rig.joints());
+    std::vector<Eigen::Vector3d> p(rig.joints());
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf), hi = -lo;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      rig.Pose(s.values.data() + f * s.channels(), scratch, r.data(), p.data());
+      for (std::size_t j = 0; j < rig.joints(); ++j)
+        if (moved[j]) lo = lo.cwiseMin(p[j]), hi = hi.cwiseMax(p[j]);
+    }
+    const double extent = lo.x() <= hi.x() ? (hi - lo).norm() : 0;
+    if (!(extent > 0)) {
+      g.bounds.world_distance = 0.001;
+      return std::string("1 mm (what the animation moves has no extent)");
+    }
+    g.bounds.world_distance = kRefitWorldOfExtent * extent;
+    return fmt::format("0.1% of the {:.4g} m that the animation moves spans", extent);
+  }();
+  if (args.rotation_given)
+    g.bounds.joint_angle_deg = args.options.rotation_deg;
+  else
+    g.bounds.leaf_angle_deg = args.options.rotation_deg;  // its default, 0.5
+  const double position = args.position.empty() ? 0
+                                                : LengthOption("--position-tolerance",
+                                                               args.position, LengthUnit::kMetre);
+  g.caps.assign(s.channels(), kInf);
+  g.promised.assign(s.channels(), kInf);
+  std::set<std::pair<std::string, GltfPath>> step;
+  const std::vector<std::string> names = JointNames(g.motion.scene);
+  for (const GltfTrack& t : anim.tracks)
+    if (t.interpolation == GltfInterpolation::kStep) step.insert({names[t.node], t.path});
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const ChannelInfo& info = s.infos[c];
+    const GltfPath path = PathOf(info);
+    if (step.count({NodeOf(info), path})) {
+      g.caps[c] = kStepCap;
+      continue;
+    }
+    switch (path) {
+      case GltfPath::kTranslation:
+        if (position > 0) g.caps[c] = g.promised[c] = position;
+        break;
+      case GltfPath::kScale:
+        g.caps[c] = g.promised[c] = kScaleCapOfLargest * std::max(Largest(s, c), 1e-12);
+        break;
+      case GltfPath::kWeights:
+        g.caps[c] = g.promised[c] = args.weight_tolerance;
+        break;
+      case GltfPath::kRotation:
+        break;
+    }
+  }
+  g.measured_at = MeasuredAt(g.motion);
+  file->animation = anim.name;
+  file->length_unit = "m";
+  file->mm_per_unit = 1000;
+  file->unit_reason = "glTF's (its lengths are metres)";
+  file->position_note = args.position.empty() ? "the world bound holds translations" : "given";
+  file->joint_angle_bound_deg = g.bounds.joint_angle_deg;
+  file->world_bound = g.bounds.world_distance;
+  file->leaf_angle_bound_deg = g.bounds.leaf_angle_deg;
+  file->measured_at = g.measured_at;
+  file->joint_nodes.assign(g.motion.skeleton.joints.size(), -1);
+  for (std::size_t j = 0; j < scene.nodes.size(); ++j)
+    file->joint_nodes[j] = scene.nodes[j].gltf_index;
+  file->input_note =
+      fmt::format("world bound {:.4g} mm: {}", g.bounds.world_distance * 1000, extent_note);
+  return g;
+}
+
+}  // namespace keyfit

@@ -1,0 +1,114 @@
+// Fitting for glTF: a motion in glTF's own curve space (quaternion rotations, translations,
+// scales, morph weights), fitted so that the file as written, float32 and evaluated per Appendix
+// C, meets its bounds at every time it is measured at. Two sources: a skeleton's motion (BVH,
+// ASF/AMC, CSV with a skeleton: ToGltfMotion) and a glTF's own animations (GltfRefitMotion: the
+// source curve measured at its keys, 3 points inside every span and 120 fps).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "convert/report.h"
+#include "convert/tolerances.h"
+#include "fit/clip.h"
+#include "fit/fitter.h"
+#include "fit/kinematics.h"
+#include "fit/measure.h"
+#include "fit/samples.h"
+#include "fit/skeletal_fit.h"
+#include "io/gltf.h"
+
+namespace keyfit {
+
+// A motion in glTF's curve space: samples of SkeletonOf-style channels on the scene's nodes.
+struct GltfMotion {
+  GltfScene scene;  // the nodes; for a glTF source, the file as read
+  // For a glTF source, which of scene.animations was sampled (the tracks kept where they are
+  // STEP, the node paths it animates); scene.animations.size() for a skeleton's motion.
+  std::size_t animation = 0;
+  Samples samples;    // quaternion rotations (sign-continuous), positions (source units), ...
+  Skeleton skeleton;  // the nodes as joints (then, for a glTF source, mesh corners as End Sites)
+  Rig rig;            // bound to samples.infos
+  double metres_per_unit = 1;
+  bool from_gltf() const noexcept { return animation < scene.animations.size(); }
+};
+
+// The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint.
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit);
+
+// Animation `animation` of `scene` (read from a file) as a motion sampled at MeasureTimes (and,
+// with frame_time_s > 0, every frame_time_s from its first key as well).
+GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double frame_time_s);
+
+struct GltfFitOptions {
+  FitOptions fit;            // tolerance.position holds position channels no bound reaches
+  SkeletalBounds bounds;     // joint angle and/or world distance (source units), leaf angle
+  std::vector<double> caps;  // per channel (FitSkeletal's), or empty
+  GltfInterpolation interpolation = GltfInterpolation::kCubicSpline;
+  // CUBICSPLINE only: also fit straight lines, and take them for the tracks where they are
+  // smaller (a sampler's interpolation is its own), when the mix still meets the bounds.
+  bool mix_linear = true;
+  // Rotations of LINEAR tracks written as normalized int16 (half the bytes); the quantization
+  // is measured with everything else.
+  bool quantize = false;
+};
+
+// Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
+// options.interpolation (LINEAR fits straight lines), every round measured on the tracks as the
+// file will hold them. A track that would take more bytes than its source's (a glTF source's own
+// track, or a key on every sample) is the source's. STEP tracks of a glTF source stay as they are
+// (less keys that repeat the value before them). With quantize, when int16 rotations cannot meet
+// the bounds, the fit is repeated without (and *note says so). The tracks target the motion's
+// scene's nodes.
+std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
+                               std::string* note);
+
+// The tracks (rounded as the file holds them) evaluated at the motion's sample times, in the
+// motion's channel order. Throws InvalidArgument naming a channel the tracks lack.
+std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion);
+
+// An animation (as read back) against the motion: channels against `tolerances` (one per
+// channel; infinity: measured, not bounded), counting each channel's track keys, and every joint
+// and End Site against `bounds`.
+FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
+                      const GltfMotion& motion, const std::vector<double>& tolerances,
+                      const SkeletalBounds& bounds);
+
+// Another glTF's animation against a glTF source's motion (GltfRefitMotion's), as a player sees
+// both: every node's world position (mesh corners too) posed from each file's own nodes, rest
+// transforms and curves, each node's local rotation, and the motion's channels (morph weights
+// among them) against `tolerances`. Nodes are matched by name (JointNames); a node the other file
+// lacks is an InvalidArgument.
+FitReport MeasureGltfAgainst(const GltfMotion& motion, const std::vector<double>& tolerances,
+                             const SkeletalBounds& bounds, const GltfScene& other,
+                             std::size_t other_animation);
+
+// Bytes of a dense float32 animation of the same tracks (a key on every frame, one shared time
+// accessor).
+std::size_t DenseGltfBytes(const std::vector<GltfTrack>& tracks, std::size_t frames);
+
+// --- the policy: what a request's tolerances become for a glTF output -------------------------
+
+// A prepared file (which must have a skeleton) as a glTF motion with its bounds: the joint angle
+// where a rotation tolerance is given or no world bound is, the world bound given, the leaf angle
+// where only a world bound is; position caps where a position tolerance is given. Throws
+// UsageError for what glTF output cannot honour (no skeleton, --tolerance overrides of Euler
+// channels, a length of unknown unit: give --units or --scale).
+struct GltfPlan {
+  GltfMotion motion;
+  SkeletalBounds bounds;
+  std::vector<double> caps;      // per channel
+  std::vector<double> promised;  // per channel, what the report holds it to (inf: measured only)
+  std::string measured_at;       // the times measured, as the report says them
+};
+GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit);
+
+// The request's tolerances for animation `animation` of a glTF (its unit the metre): a world
+// bound (given, or 0.1% of the extent of what the animation moves, mesh corners included), the
+// joint angle where --rotation-tolerance is given (else the leaf angle, 0.5 degrees), morph
+// weights within args.weight_tolerance, scales within 0.1% of their largest value, positions
+// within --position-tolerance where given. Fills *file with what the report says of it.
+GltfPlan PlanGltfRefit(const GltfScene& scene, std::size_t animation, const ToleranceArgs& args,
+                       double frame_time_s, FileReport* file);
+
+}  // namespace keyfit

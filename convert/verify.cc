@@ -1,0 +1,196 @@
+#include "convert/verify.h"
+
+#include <cmath>
+#include <map>
+
+#include "convert/formats.h"
+#include "convert/gltf_fit.h"
+#include "convert/html_report.h"
+#include "fit/error.h"
+#include "fit/euler_filter.h"
+#include "fit/units.h"
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "io/gltf.h"
+#include "io/keyfile.h"
+#include "io/sampled.h"
+
+namespace keyfit {
+namespace {
+
+// `clip` at the source's sample times, each joint's Euler triples replaced by the equivalent ones
+// nearest the source's (AlignEulerTo), as a clip with a key on every sample. Throws
+// InvalidArgument naming a source channel the clip lacks.
+Clip AlignedToSource(const Clip& clip, const PreparedFile& source) {
+  const Samples& s = source.samples;
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
+  PoseArray poses(s.times_s, s.channels());
+  std::vector<double>& v = poses.values();
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    const auto it = by_name.find(s.infos[c].name);
+    if (it == by_name.end())
+      throw InvalidArgument("the keyframes have no channel '" + s.infos[c].name + "'");
+    for (std::size_t f = 0; f < s.frames(); ++f)
+      v[f * s.channels() + c] = clip.channels[it->second].Evaluate(s.times_s[f]);
+  }
+  AlignEulerTo(*source.rig, s, &v);
+  return ToKeyframes(poses, s.infos);
+}
+
+std::string AsfOf(const VerifyRequest& r) {
+  return HasExtension(r.tolerance.skeleton, ".asf") ? r.tolerance.skeleton : "";
+}
+
+// A glTF against a glTF: each animation of the source (or the one asked for) against the other
+// file's animation of the same index (files of as many animations) or name.
+void GltfAgainstGltf(const VerifyRequest& r, VerifyOutcome* out) {
+  const GltfScene source = ReadGltf(r.source);
+  const GltfScene other = ReadGltf(r.keys);
+  bool any = false;
+  for (std::size_t a = 0; a < source.animations.size(); ++a) {
+    const GltfAnimation& anim = source.animations[a];
+    if (anim.tracks.empty() || (!r.animation.empty() && anim.name != r.animation)) continue;
+    any = true;
+    std::size_t b = other.animations.size() == source.animations.size()
+                        ? a
+                        : other.FindAnimation(anim.name);
+    if (b >= other.animations.size())
+      throw UsageError(r.keys + " has no animation '" + anim.name + "' to compare with " +
+                       r.source + "'s");
+    FileReport fr;
+    fr.input = r.source;
+    const GltfPlan plan = PlanGltfRefit(source, a, r.tolerance, r.frame_time_s, &fr);
+    fr.report = MeasureGltfAgainst(plan.motion, plan.promised, plan.bounds, other, b);
+    out->files.push_back(std::move(fr));
+  }
+  if (!any)
+    throw UsageError(r.animation.empty()
+                         ? r.source + " has no animation of nodes to verify"
+                         : "--animation " + r.animation + ": " + r.source + " has none of that name");
+}
+
+// A glTF against a skeleton's source: in glTF's curve space, lengths per the file's extras.
+void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
+                        const std::string& input_note, VerifyOutcome* out) {
+  const GltfScene gltf = ReadGltf(r.keys);
+  if (gltf.animations.empty()) throw UsageError(r.keys + " has no animation to verify");
+  const GltfAnimation& anim = gltf.animations.front();
+  ToleranceArgs tolerance = r.tolerance;
+  if (tolerance.units.empty()) tolerance.units = anim.source.length_unit;
+  const PreparedFile prepared = PrepareFile(tolerance, source, false);
+  const double metres = anim.keyfit_extras ? anim.source.metres_per_unit
+                        : tolerance.scale > 0 ? tolerance.scale
+                        : prepared.unit != LengthUnit::kUnknown
+                            ? MillimetresPer(prepared.unit) / 1000
+                            : 0;
+  if (!(metres > 0))
+    throw UsageError(r.source + ": the length unit is " + prepared.unit_reason +
+                     ": give --units or --scale to compare it with a glTF's metres");
+  if (prepared.unit != LengthUnit::kUnknown && tolerance.scale <= 0 &&
+      std::abs(MillimetresPer(prepared.unit) / 1000 - metres) > 1e-9 * metres)
+    throw UsageError(r.keys + " holds lengths at " + std::to_string(metres) +
+                     " m per source unit, " + r.source + " is in " +
+                     std::to_string(MillimetresPer(prepared.unit) / 1000) +
+                     " m units: give --units");
+  const GltfPlan plan = PlanGltf(prepared, tolerance, metres);
+  FileReport fr = DescribeFile(r.source, "", prepared);
+  fr.input_note = input_note;
+  fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
+  fr.leaf_angle_bound_deg = plan.bounds.leaf_angle_deg;
+  // The motion's nodes are the source's skeleton; the file's are matched to them by name.
+  fr.report = MeasureGltf(anim, gltf, plan.motion, plan.promised, plan.bounds);
+  out->files.push_back(std::move(fr));
+}
+
+}  // namespace
+
+VerifyOutcome Verify(const VerifyRequest& r) {
+  VerifyOutcome out;
+  try {
+    CheckToleranceArgs(r.tolerance);
+    if (IsGltfPath(r.keys) && (!r.html.empty() || r.bound))
+      throw UsageError(std::string(r.bound ? "--bound" : "--html") +
+                       " is for keyframe files (a glTF's channels are quaternions)");
+    if (!r.animation.empty() && !(IsGltfPath(r.source) && IsGltfPath(r.keys)))
+      throw UsageError("--animation NAME is for a glTF verified against a glTF");
+    if (IsGltfPath(r.source)) {
+      if (!IsGltfPath(r.keys))
+        throw UsageError(r.source + ": a glTF is verified against a glTF (keyfit fits a glTF to "
+                         "glTF)");
+      GltfAgainstGltf(r, &out);
+    } else {
+      std::string input_note;
+      SampledFile source = ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note);
+      if (IsGltfPath(r.keys)) {
+        GltfAgainstSamples(r, source, input_note, &out);
+      } else {
+        KeyFile keys;
+        bool sampled = false;  // KEYS is a sampled file
+        if (IsKeyFilePath(r.keys)) {
+          keys = ReadKeyFile(r.keys);
+        } else {
+          // A sampled file (a baked BVH or CSV, another export of the motion): its frames, each
+          // joint's triples made continuous and joined linearly, against the source as it is,
+          // with rotations compared as rotations: the same motion written with other Euler
+          // triples is the same motion.
+          const SampledFile other = ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr);
+          Samples frames = other.samples;
+          if (!other.skeleton.empty()) ApplyEulerFilter(Rig(other.skeleton, frames.infos), &frames);
+          PoseArray poses(frames.times_s, frames.channels());
+          poses.values() = frames.values;
+          keys.clip = ToKeyframes(poses, frames.infos);
+          keys.source.skeleton = other.skeleton;
+          keys.source.euler_filter = false;
+          sampled = true;
+        }
+        // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether
+        // the Euler filter ran (then the channels are compared with the filtered source).
+        ToleranceArgs tolerance = r.tolerance;
+        if (source.skeleton.empty() && tolerance.skeleton.empty())
+          source.skeleton = keys.source.skeleton;
+        if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;
+        const PreparedFile prepared = PrepareFile(tolerance, source, keys.source.euler_filter);
+        std::vector<double> tolerances;
+        for (std::size_t c = 0; c < prepared.samples.channels(); ++c)
+          tolerances.push_back(prepared.bounds.any()
+                                   ? prepared.caps[c]
+                                   : prepared.tolerance.For(prepared.samples.infos[c]));
+        if (sampled && prepared.rig) keys.clip = AlignedToSource(keys.clip, prepared);
+        FileReport fr = DescribeFile(r.source, "", prepared);
+        fr.input_note = input_note;
+        fr.report = MeasureAll(keys.clip, prepared, tolerances);
+        if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
+        if (!r.html.empty())
+          WriteFileAtomically(r.html, FormatHtmlReport(fr, prepared.samples, keys.clip, "verify"),
+                              {r.source, r.keys});
+        out.files.push_back(std::move(fr));
+      }
+    }
+  } catch (const UsageError& e) {
+    out.status = Status::kUsage;
+    out.message = e.what();
+    return out;
+  } catch (const UnsupportedError& e) {
+    out.status = Status::kUnsupported;
+    out.message = e.what();
+    return out;
+  } catch (const InvalidArgument& e) {  // a channel the keys lack
+    out.status = Status::kBadInput;
+    out.message = r.keys + ": " + e.what();
+    return out;
+  } catch (const IoError& e) {
+    out.status = Status::kBadInput;
+    out.message = e.what();
+    return out;
+  } catch (const Error& e) {  // ParseError: it names the file
+    out.status = Status::kBadInput;
+    out.message = e.what();
+    return out;
+  }
+  for (const FileReport& f : out.files)
+    if (!f.report.within()) out.status = Status::kOutsideTolerance;
+  return out;
+}
+
+}  // namespace keyfit
