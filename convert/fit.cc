@@ -106,7 +106,8 @@ double MetresPerUnit(const PreparedFile& prepared, const ToleranceArgs& args,
   if (prepared.unit != LengthUnit::kUnknown) return MillimetresPer(prepared.unit) / 1000.0;
   throw UsageError("the length unit is " + prepared.unit_reason +
                    ": glTF's unit is the metre, so give the file's unit (--units m|cm|mm|in) or "
-                   "the metres per unit (--scale M) to write " + input + " as glTF");
+                   "the metres per unit (--scale M) to write " +
+                   input + " as glTF");
 }
 
 // A skeleton's motion (BVH, ASF/AMC, CSV with --skeleton) fitted to a new glTF.
@@ -133,15 +134,16 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
   if (prepared.unit != LengthUnit::kUnknown) src.length_unit = std::string(ToString(prepared.unit));
   scene.animations.push_back(std::move(a));
   Writing([&] {
-    WriteGltf(output, &scene, WriteOptionsFor(r, output), r.inputs,
-              [&](const GltfScene& back) {
-                if (back.animations.size() != 1)
-                  throw OutsideTolerance(FitReport());  // not what was written: never within
-                fr.report = MeasureGltf(back.animations[0], back, plan.motion, plan.promised,
-                                        plan.bounds);
-                if (!fr.report.within()) throw OutsideTolerance(fr.report);
-              },
-              &outcome->notes);
+    WriteGltf(
+        output, &scene, WriteOptionsFor(r, output), r.inputs,
+        [&](const GltfScene& back) {
+          if (back.animations.size() != 1)
+            throw OutsideTolerance(FitReport());  // not what was written: never within
+          fr.report =
+              MeasureGltf(back.animations[0], back, plan.motion, plan.promised, plan.bounds);
+          if (!fr.report.within()) throw OutsideTolerance(fr.report);
+        },
+        &outcome->notes);
   });
   DescribeOutput(scene.animations[0], plan.motion.samples.frames(), &fr);
   outcome->files.push_back(std::move(fr));
@@ -166,11 +168,14 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
     std::string names;
     for (const GltfAnimation& a : scene.animations)
       names += (names.empty() ? "'" : ", '") + a.name + "'";
-    throw UsageError("--animation " + r.animation + ": " + input + " has no animation of that "
-                     "name (its animations: " + names + ")");
+    throw UsageError("--animation " + r.animation + ": " + input +
+                     " has no animation of that "
+                     "name (its animations: " +
+                     names + ")");
   }
   if (chosen.empty())
-    throw UnsupportedError(input + ": unsupported: no animation drives a node (only other "
+    throw UnsupportedError(input +
+                           ": unsupported: no animation drives a node (only other "
                            "targets, which pass through)");
   std::vector<GltfPlan> plans;
   std::vector<FileReport> reports;
@@ -190,18 +195,18 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
   }
   for (const std::string& n : scene.notes) outcome->notes.push_back(n);
   Writing([&] {
-    WriteGltf(output, &scene, WriteOptionsFor(r, output), r.inputs,
-              [&](const GltfScene& back) {
-                if (back.animations.size() != scene.animations.size())
-                  throw OutsideTolerance(FitReport());
-                for (std::size_t k = 0; k < chosen.size(); ++k) {
-                  reports[k].report = MeasureGltf(back.animations[chosen[k]], back,
-                                                  plans[k].motion, plans[k].promised,
-                                                  plans[k].bounds);
-                  if (!reports[k].report.within()) throw OutsideTolerance(reports[k].report);
-                }
-              },
-              &outcome->notes);
+    WriteGltf(
+        output, &scene, WriteOptionsFor(r, output), r.inputs,
+        [&](const GltfScene& back) {
+          if (back.animations.size() != scene.animations.size())
+            throw OutsideTolerance(FitReport());
+          for (std::size_t k = 0; k < chosen.size(); ++k) {
+            reports[k].report = MeasureGltf(back.animations[chosen[k]], back, plans[k].motion,
+                                            plans[k].promised, plans[k].bounds);
+            if (!reports[k].report.within()) throw OutsideTolerance(reports[k].report);
+          }
+        },
+        &outcome->notes);
   });
   for (std::size_t k = 0; k < chosen.size(); ++k) {
     DescribeOutput(scene.animations[chosen[k]], plans[k].motion.samples.frames(), &reports[k]);
@@ -343,8 +348,7 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
     if (inputs.size() > 1 || fs::is_directory(r.output)) {
       std::error_code ec;
       fs::create_directories(r.output, ec);
-      if (ec)
-        throw WriteFailure(r.output + ": cannot create the directory: " + ec.message());
+      if (ec) throw WriteFailure(r.output + ": cannot create the directory: " + ec.message());
     }
     if (IsGltfPath(input)) {
       RefitGltf(r, options, input, output, &outcome);
@@ -354,7 +358,8 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
       const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
       options.tolerance = prepared.tolerance;
       if (IsGltfPath(output)) {
-        if (!r.animation.empty()) throw UsageError("--animation NAME picks a glTF input's animation");
+        if (!r.animation.empty())
+          throw UsageError("--animation NAME picks a glTF input's animation");
         FitToGltf(r, prepared, options, input, output, &outcome);
         AddNote(&outcome.files.back().input_note, input_note);
       } else {

@@ -33,21 +33,21 @@ enum class Status {
 
 struct FitRequest {
   std::vector<std::string> inputs;  // BVH, CSV, C3D, glTF, or an ASF then its AMCs
-  std::string output;  // the file (one input; .glb/.gltf: glTF), or a directory for several
+  std::string output;       // the file (one input; .glb/.gltf: glTF), or a directory for several
   double frame_time_s = 0;  // a CSV without a time column, an AMC; a glTF: also sample at it
   ToleranceArgs tolerance;
   KeyMode keys = KeyMode::kPerChannel;
   TangentMode tangents = TangentMode::kBroken;
-  int threads = 0;         // 0: every core
-  bool polish = true;      // the joint least-squares pass (step 5)
+  int threads = 0;     // 0: every core
+  bool polish = true;  // the joint least-squares pass (step 5)
   bool euler_filter = true;
-  bool embed = false;      // .gltf output: the buffer inside it, not in a .bin
-  bool linear = false;     // straight lines between keys (glTF LINEAR)
-  bool quantize = false;   // glTF: LINEAR rotations as normalized int16
-  bool z_up = false;       // glTF output of a Z-up source (--up z)
-  bool bound = false;      // each channel's lower bound of spans (keyframe files)
-  std::string html;        // also the HTML report: a file (one input) or a directory
-  std::string animation;   // a glTF input: only this animation ("" every one)
+  bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
+  bool linear = false;    // straight lines between keys (glTF LINEAR)
+  bool quantize = false;  // glTF: LINEAR rotations as normalized int16
+  bool z_up = false;      // glTF output of a Z-up source (--up z)
+  bool bound = false;     // each channel's lower bound of spans (keyframe files)
+  std::string html;       // also the HTML report: a file (one input) or a directory
+  std::string animation;  // a glTF input: only this animation ("" every one)
   // Called from the fitting threads with channels done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };

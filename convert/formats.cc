@@ -11,7 +11,8 @@ bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note) {
   if (IsGltfPath(path))
-    throw UsageError(path + ": a glTF is read as a scene of animations, not as samples (fit it to "
+    throw UsageError(path +
+                     ": a glTF is read as a scene of animations, not as samples (fit it to "
                      "glTF, or verify it against a glTF)");
   if (!HasExtension(path, ".amc")) {
     SampledFile file = ReadSampled(path, frame_time_s);
@@ -29,6 +30,5 @@ SampledFile ReadInput(const std::string& path, double frame_time_s, const std::s
   }
   return ReadAmc(path, ReadAsf(asf), frame_time_s);
 }
-
 
 }  // namespace keyfit

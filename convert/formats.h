@@ -16,5 +16,4 @@ SampledFile ReadInput(const std::string& path, double frame_time_s, const std::s
                       std::string* note);
 bool IsAsfPath(const std::string& path);
 
-
 }  // namespace keyfit

@@ -146,8 +146,11 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
       for (GltfTrack& t : tracks) {
         const auto it = sources.find({t.node, t.path});
         if (it == sources.end()) continue;
+        // A source's CUBICSPLINE track never stands in where straight lines were asked for.
+        const bool allowed = options.interpolation == GltfInterpolation::kCubicSpline ||
+                             it->second.interpolation != GltfInterpolation::kCubicSpline;
         if (it->second.interpolation == GltfInterpolation::kStep ||
-            TrackBytes(t) > TrackBytes(it->second))
+            (allowed && TrackBytes(t) > TrackBytes(it->second)))
           t = it->second;
       }
       return tracks;
@@ -445,7 +448,7 @@ GltfPlan PlanGltfRefit(const GltfScene& scene, std::size_t animation, const Tole
                        double frame_time_s, FileReport* file) {
   if (!args.units.empty() && args.units != "m")
     throw UsageError("--units " + args.units +
-                     ": a glTF's lengths are metres (the specification's unit); lengths "
+                     ": a glTF's lengths are metres (the specification's unit), and lengths "
                      "given with a unit (1mm, 0.5cm) are converted");
   if (!args.overrides.empty())
     throw UsageError(

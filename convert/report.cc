@@ -260,7 +260,6 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
   return doc.dump(1) + "\n";
 }
 
-
 std::string ReportName(const FileReport& f) {
   return f.animation.empty() ? f.input : f.input + " [" + f.animation + "]";
 }

@@ -26,9 +26,9 @@ struct FileReport {
   std::vector<std::pair<std::string, std::size_t>> filtered;  // joint, frames flipped
   double joint_angle_bound_deg = 0, world_bound = 0;          // 0: none (world: file units)
   double leaf_angle_bound_deg = 0;  // the joints no distance sees (no child), with a world bound
-  std::string input_note;                                     // what reading had to assume
-  std::string output_note;  // what the output holds, when it says more than the keys (glTF)
-  std::string measured_at;  // the times measured, when not just the source's samples (glTF)
+  std::string input_note;           // what reading had to assume
+  std::string output_note;          // what the output holds, when it says more than the keys (glTF)
+  std::string measured_at;          // the times measured, when not just the source's samples (glTF)
   std::size_t output_bytes = 0, dense_bytes = 0;  // glTF: animation bytes, and dense float32's
   std::vector<int> joint_nodes;  // a glTF refit: each joint's node index in the file (-1: none)
 };
@@ -49,7 +49,6 @@ void PrintWorstChannels(std::ostream& out, const FitReport& report, std::size_t 
 
 // The --report JSON (format in docs/report.md).
 std::string FormatReportJson(const std::vector<FileReport>& files, const std::string& command);
-
 
 // The name a report goes by: the input, and a glTF animation's name in brackets.
 std::string ReportName(const FileReport& file);

@@ -52,9 +52,8 @@ void GltfAgainstGltf(const VerifyRequest& r, VerifyOutcome* out) {
     const GltfAnimation& anim = source.animations[a];
     if (anim.tracks.empty() || (!r.animation.empty() && anim.name != r.animation)) continue;
     any = true;
-    std::size_t b = other.animations.size() == source.animations.size()
-                        ? a
-                        : other.FindAnimation(anim.name);
+    std::size_t b =
+        other.animations.size() == source.animations.size() ? a : other.FindAnimation(anim.name);
     if (b >= other.animations.size())
       throw UsageError(r.keys + " has no animation '" + anim.name + "' to compare with " +
                        r.source + "'s");
@@ -65,9 +64,9 @@ void GltfAgainstGltf(const VerifyRequest& r, VerifyOutcome* out) {
     out->files.push_back(std::move(fr));
   }
   if (!any)
-    throw UsageError(r.animation.empty()
-                         ? r.source + " has no animation of nodes to verify"
-                         : "--animation " + r.animation + ": " + r.source + " has none of that name");
+    throw UsageError(r.animation.empty() ? r.source + " has no animation of nodes to verify"
+                                         : "--animation " + r.animation + ": " + r.source +
+                                               " has none of that name");
 }
 
 // A glTF against a skeleton's source: in glTF's curve space, lengths per the file's extras.
@@ -79,7 +78,7 @@ void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
   ToleranceArgs tolerance = r.tolerance;
   if (tolerance.units.empty()) tolerance.units = anim.source.length_unit;
   const PreparedFile prepared = PrepareFile(tolerance, source, false);
-  const double metres = anim.keyfit_extras ? anim.source.metres_per_unit
+  const double metres = anim.keyfit_extras    ? anim.source.metres_per_unit
                         : tolerance.scale > 0 ? tolerance.scale
                         : prepared.unit != LengthUnit::kUnknown
                             ? MillimetresPer(prepared.unit) / 1000
@@ -116,7 +115,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       throw UsageError("--animation NAME is for a glTF verified against a glTF");
     if (IsGltfPath(r.source)) {
       if (!IsGltfPath(r.keys))
-        throw UsageError(r.source + ": a glTF is verified against a glTF (keyfit fits a glTF to "
+        throw UsageError(r.source +
+                         ": a glTF is verified against a glTF (keyfit fits a glTF to "
                          "glTF)");
       GltfAgainstGltf(r, &out);
     } else {

@@ -22,8 +22,8 @@ struct VerifyRequest {
 };
 
 struct VerifyOutcome {
-  Status status = Status::kOk;  // kOk: within; kOutsideTolerance: some sample is not
-  std::string message;          // a usage or input error, naming the file and place
+  Status status = Status::kOk;    // kOk: within; kOutsideTolerance: some sample is not
+  std::string message;            // a usage or input error, naming the file and place
   std::vector<FileReport> files;  // one per glTF animation, else one
 };
 

@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_executable(keyfit_tests
+  convert/gltf_refit_test.cc
   fit/channel_test.cc
   fit/clip_test.cc
   fit/euler_filter_test.cc

@@ -81,46 +81,65 @@ TestGltf ReadTestGltf(const std::string& path) {
 std::vector<double> TestAccessor(const TestGltf& g, int index) {
   const json& a = g.json["accessors"][static_cast<std::size_t>(index)];
   const std::string type = a["type"];
-  const std::size_t n = type == "SCALAR" ? 1 : type == "VEC2" ? 2 : type == "VEC3" ? 3
-                        : type == "VEC4" ? 4 : 16;
+  const std::size_t n = type == "SCALAR" ? 1
+                        : type == "VEC2" ? 2
+                        : type == "VEC3" ? 3
+                        : type == "VEC4" ? 4
+                                         : 16;
   const int ct = a["componentType"];
   const std::size_t size = ct == 5126 || ct == 5125 ? 4 : ct == 5122 || ct == 5123 ? 2 : 1;
   const std::size_t count = a["count"];
   std::vector<double> out(count * n, 0.0);
-  if (!a.contains("bufferView")) return out;
-  const json& v = g.json["bufferViews"][a["bufferView"].get<std::size_t>()];
-  const std::string& data = g.buffers[v.value("buffer", 0)];
-  const std::size_t stride = v.value("byteStride", n * size);
-  const std::size_t base = v.value("byteOffset", 0) + a.value("byteOffset", 0);
   const bool normalized = a.value("normalized", false);
-  for (std::size_t i = 0; i < count; ++i)
-    for (std::size_t c = 0; c < n; ++c) {
-      const char* p = data.data() + base + i * stride + c * size;
-      double x = 0;
-      if (ct == 5126) {
-        float f;
-        std::memcpy(&f, p, 4);
-        x = f;
-      } else if (ct == 5122) {
-        std::int16_t s;
-        std::memcpy(&s, p, 2);
-        x = normalized ? std::max(s / 32767.0, -1.0) : s;
-      } else if (ct == 5123) {
-        std::uint16_t s;
-        std::memcpy(&s, p, 2);
-        x = normalized ? s / 65535.0 : s;
-      } else if (ct == 5120) {
-        x = normalized ? std::max(static_cast<std::int8_t>(*p) / 127.0, -1.0)
-                       : static_cast<std::int8_t>(*p);
-      } else if (ct == 5121) {
-        x = normalized ? static_cast<unsigned char>(*p) / 255.0 : static_cast<unsigned char>(*p);
-      } else {
-        std::uint32_t u;
-        std::memcpy(&u, p, 4);
-        x = u;
-      }
-      out[i * n + c] = x;
+  auto component = [&](const char* p) {
+    double x = 0;
+    if (ct == 5126) {
+      float f;
+      std::memcpy(&f, p, 4);
+      x = f;
+    } else if (ct == 5122) {
+      std::int16_t s;
+      std::memcpy(&s, p, 2);
+      x = normalized ? std::max(s / 32767.0, -1.0) : s;
+    } else if (ct == 5123) {
+      std::uint16_t s;
+      std::memcpy(&s, p, 2);
+      x = normalized ? s / 65535.0 : s;
+    } else if (ct == 5120) {
+      x = normalized ? std::max(static_cast<std::int8_t>(*p) / 127.0, -1.0)
+                     : static_cast<std::int8_t>(*p);
+    } else if (ct == 5121) {
+      x = normalized ? static_cast<unsigned char>(*p) / 255.0 : static_cast<unsigned char>(*p);
+    } else {
+      std::uint32_t u;
+      std::memcpy(&u, p, 4);
+      x = u;
     }
+    return x;
+  };
+  auto bytes = [&](const json& view, std::size_t offset) {
+    const json& v = g.json["bufferViews"][view.get<std::size_t>()];
+    return g.buffers[v.value("buffer", 0)].data() + v.value("byteOffset", 0) + offset;
+  };
+  if (a.contains("bufferView")) {
+    const json& v = g.json["bufferViews"][a["bufferView"].get<std::size_t>()];
+    const std::size_t stride = v.value("byteStride", n * size);
+    const char* base = bytes(a["bufferView"], a.value("byteOffset", 0));
+    for (std::size_t i = 0; i < count; ++i)
+      for (std::size_t c = 0; c < n; ++c) out[i * n + c] = component(base + i * stride + c * size);
+  }
+  if (a.contains("sparse")) {  // the elements it names replaced by its values
+    const json& s = a["sparse"];
+    const int ict = s["indices"]["componentType"];
+    const std::size_t isize = ict == 5125 ? 4 : ict == 5123 ? 2 : 1;
+    const char* ip = bytes(s["indices"]["bufferView"], s["indices"].value("byteOffset", 0));
+    const char* vp = bytes(s["values"]["bufferView"], s["values"].value("byteOffset", 0));
+    for (std::size_t k = 0; k < s["count"].get<std::size_t>(); ++k) {
+      std::uint32_t e = 0;
+      std::memcpy(&e, ip + k * isize, isize);  // little-endian
+      for (std::size_t c = 0; c < n; ++c) out[e * n + c] = component(vp + (k * n + c) * size);
+    }
+  }
   return out;
 }
 
@@ -133,8 +152,7 @@ std::vector<TestSampler> TestSamplers(const TestGltf& g, int animation) {
     TestSampler t;
     t.node = c["target"]["node"];
     t.path = c["target"]["path"];
-    if (t.path != "translation" && t.path != "rotation" && t.path != "scale" &&
-        t.path != "weights")
+    if (t.path != "translation" && t.path != "rotation" && t.path != "scale" && t.path != "weights")
       continue;
     t.interpolation = s.value("interpolation", "LINEAR");
     t.times = TestAccessor(g, s["input"]);
@@ -244,7 +262,8 @@ TestScenePose TestPlay(const TestGltf& g, int animation, double t) {
       if (done[i]) continue;
       const int p = parent[i];
       if (p >= 0 && !done[static_cast<std::size_t>(p)]) continue;
-      pose.world[i] = p < 0 ? pose.local[i] : pose.world[static_cast<std::size_t>(p)] * pose.local[i];
+      pose.world[i] =
+          p < 0 ? pose.local[i] : pose.world[static_cast<std::size_t>(p)] * pose.local[i];
       done[i] = true;
     }
   return pose;

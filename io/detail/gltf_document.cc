@@ -24,8 +24,9 @@ constexpr std::uint32_t kChunkBin = 0x004E4942;
 // Extensions that may be required and still pass through untouched: they concern meshes,
 // textures and materials, never the node transforms or the animation data keyfit rewrites.
 const std::set<std::string> kPassThroughRequired = {
-    "KHR_draco_mesh_compression", "KHR_mesh_quantization", "KHR_texture_basisu",
-    "EXT_texture_webp",           "KHR_texture_transform", "KHR_materials_unlit",
+    "KHR_draco_mesh_compression", "KHR_mesh_quantization",
+    "KHR_texture_basisu",         "EXT_texture_webp",
+    "KHR_texture_transform",      "KHR_materials_unlit",
     "EXT_mesh_gpu_instancing",    "KHR_materials_pbrSpecularGlossiness"};
 
 std::uint32_t U32(const std::string& b, std::size_t at) {
@@ -70,7 +71,8 @@ bool DecodeBase64(const std::string& text, std::size_t from, std::string* out) {
 std::string PercentDecoded(const std::string& uri) {
   std::string out;
   for (std::size_t i = 0; i < uri.size(); ++i) {
-    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+    if (uri[i] == '%' && i + 2 < uri.size() &&
+        std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
         std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
       out.push_back(static_cast<char>(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
       i += 2;
@@ -430,7 +432,8 @@ std::vector<double> ReadAccessor(const GltfDocument& d, long long index, Accesso
       if (!(e >= 0 && e < static_cast<double>(*count)))
         Fail(d, sw, "index " + std::to_string(e) + " outside the accessor");
       for (std::size_t c = 0; c < n; ++c)
-        out[static_cast<std::size_t>(e) * n + c] = Component(vp + i * element + c * size, ct, normalized);
+        out[static_cast<std::size_t>(e) * n + c] =
+            Component(vp + i * element + c * size, ct, normalized);
     }
   }
   for (std::size_t i = 0; i < out.size(); ++i)
@@ -460,7 +463,8 @@ std::string SerializeGlb(const json& doc, const std::string& bin) {
   std::string out;
   PutU32(&out, kGlbMagic);
   PutU32(&out, 2);
-  PutU32(&out, static_cast<std::uint32_t>(12 + 8 + text.size() + (bin.empty() ? 0 : 8 + padded.size())));
+  PutU32(&out,
+         static_cast<std::uint32_t>(12 + 8 + text.size() + (bin.empty() ? 0 : 8 + padded.size())));
   PutU32(&out, static_cast<std::uint32_t>(text.size()));
   PutU32(&out, kChunkJson);
   out += text;

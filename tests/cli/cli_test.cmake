@@ -280,6 +280,49 @@ run(report_html 0 ARGS report ${WORK}/h.keys.json walk.bvh -o ${WORK}/r.html)
 check(report_html_written EXISTS "${WORK}/r.html")
 run(fit_html_glb 2 STDERR "--html is for keyframe-file fits" ARGS fit walk.bvh -o ${WORK}/h.glb --html ${WORK}/x.html)
 check(fit_html_glb_nothing NOT EXISTS "${WORK}/x.html")
+# glTF as users have it (testdata/gltf, made by make_gltf.py): lengths are metres, never guessed.
+run(refit_world_in_metres 0 STDOUT "\\[Walk\\]: .*world [0-9.]+ mm of 1 mm.*within tolerance"
+    ARGS fit gltf/soldier_mixamo.gltf -o ${WORK}/soldier.glb --world-tolerance 1mm)
+run(refit_units_refused 2 STDERR_EXACT
+    "keyfit fit: gltf/soldier_mixamo.gltf: --units cm: a glTF's lengths are metres (the specification's unit), and lengths given with a unit (1mm, 0.5cm) are converted"
+    ARGS fit gltf/soldier_mixamo.gltf -o ${WORK}/u.glb --units cm)
+run(refit_every_animation 0 STDOUT "\\[Wave\\]: .*\\[Nod\\]: .*\\[Grow\\]: "
+    ARGS fit gltf/two_animations.gltf -o ${WORK}/two.glb)
+run(refit_no_such_animation 2 STDERR "--animation Run: gltf/two_animations.gltf has no animation of that name \\(its animations: 'Wave', 'Nod', 'Grow'\\)"
+    ARGS fit gltf/two_animations.gltf -o ${WORK}/run.glb --animation Run)
+check(refit_no_such_animation_nothing NOT EXISTS "${WORK}/run.glb")
+run(info_every_animation 0 STDOUT "animations: 3\n  \\[0\\] 'Wave': 1 tracks \\(1 rotation LINEAR\\).*\\[2\\] 'Grow': 1 tracks \\(1 scale LINEAR\\)"
+    ARGS info gltf/two_animations.gltf)
+run(refit_unsupported 5 STDERR_EXACT
+    "gltf/unknown_required.gltf: extensionsRequired: unsupported: the extension EXT_keyfit_test_unknown (keyfit cannot tell what it changes)"
+    ARGS fit gltf/unknown_required.gltf -o ${WORK}/unknown.glb)
+check(refit_unsupported_nothing NOT EXISTS "${WORK}/unknown.glb")
+run(info_unsupported 5 STDERR "unsupported: the extension EXT_keyfit_test_unknown" ARGS info gltf/unknown_required.gltf)
+run(verify_gltf_itself 0 STDOUT "within tolerance" ARGS verify gltf/scales.gltf gltf/scales.gltf)
+run(verify_refit 0 STDOUT "within tolerance" ARGS verify gltf/soldier_mixamo.gltf ${WORK}/soldier.glb --world-tolerance 1mm)
+run(verify_wrong_unit 1 STDERR "soldier_cm_wrong_unit.gltf \\[Walk\\]: .*OUTSIDE tolerance"
+    ARGS verify gltf/soldier_cm.gltf gltf/soldier_cm_wrong_unit.gltf)
+run(bake_scaled_gltf 5 STDERR "node 'Big': unsupported: a scale \\(BVH and keyfit's CSV hold none\\)"
+    ARGS bake gltf/scales.gltf -o ${WORK}/scales.bvh --fps 30)
+# A BVH of unknown unit is not written as glTF at a guessed scale.
+run(fit_unknown_unit_glb 2 STDERR "the length unit is unknown: .*glTF's unit is the metre, so give the file's unit \\(--units m\\|cm\\|mm\\|in\\) or the metres per unit \\(--scale M\\)"
+    ARGS fit bvh/multiroot_orders.bvh -o ${WORK}/unknown_unit.glb)
+check(fit_unknown_unit_glb_nothing NOT EXISTS "${WORK}/unknown_unit.glb")
+run(fit_unknown_unit_scale 0 STDOUT "within tolerance" ARGS fit bvh/multiroot_orders.bvh -o ${WORK}/scaled.glb --scale 0.01)
+run(bake_unknown_unit_glb 2 STDERR "give the file's unit" ARGS bake bvh/multiroot_orders.bvh -o ${WORK}/dense_unknown.glb)
+# The world bound governs: no joint angle bound unless --rotation-tolerance is given.
+run(fit_world_binds 0 STDOUT "within tolerance" ARGS fit walk.bvh -o ${WORK}/w16.glb --world-tolerance 16mm --report ${WORK}/w16.json)
+file(READ "${WORK}/w16.json" w16)
+check(fit_world_binds_no_angle NOT w16 MATCHES "\"joint_angle_deg\"")
+check(fit_world_binds_leaf_angle w16 MATCHES "\"leaf_angle_deg\": 0.5")
+check(fit_world_binds_bound_by w16 MATCHES "\"bound_by\": \"world\"")
+run(fit_world_and_angle 0 STDOUT "joint [0-9.]+/30 deg" ARGS fit walk.bvh -o ${WORK}/w30.glb --world-tolerance 16mm --rotation-tolerance 30)
+# Options that do not apply are refused, not ignored.
+run(fit_quantize_keys 2 STDERR "--quantize is for glTF output" ARGS fit walk.bvh -o ${WORK}/q.keys.json --quantize)
+run(fit_embed_glb 2 STDERR_EXACT "keyfit fit: --embed is for a .gltf output (a .glb holds its buffer already)"
+    ARGS fit walk.bvh -o ${WORK}/e.glb --embed)
+run(fit_up_keys 2 STDERR "--up is for glTF output" ARGS fit walk.bvh -o ${WORK}/up.keys.json --up z)
+run(refit_up 2 STDERR "--up is for a skeleton written new" ARGS fit gltf/step.gltf -o ${WORK}/up.glb --up z)
 file(WRITE "${WORK}/truncated.glb" "glTF")
 run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)
 run(verify_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS verify walk.bvh ${WORK}/truncated.glb)

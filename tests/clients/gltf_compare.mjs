@@ -11,6 +11,7 @@ import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import draco3d from 'draco3dgltf';
 
 globalThis.ProgressEvent ??= class extends Event {
   constructor(type, init = {}) { super(type); Object.assign(this, init); }
@@ -42,8 +43,48 @@ function loadable(file) {
   return JSON.stringify(json);
 }
 
+// KHR_draco_mesh_compression decoded by the Draco decoder glTF tools use (npm draco3dgltf), in
+// place of three.js's DRACOLoader, which needs a browser's workers.
+const decoder = await draco3d.createDecoderModule({});
+const nodeDraco = {
+  preload() {},
+  decodeDracoFile(buffer, onLoad, attributeIDs, attributeTypes, colorSpace, onError) {
+    const d = decoder, dec = new d.Decoder(), buf = new d.DecoderBuffer(), mesh = new d.Mesh();
+    try {
+      buf.Init(new Int8Array(buffer), buffer.byteLength);
+      const status = dec.DecodeBufferToMesh(buf, mesh);
+      if (!status.ok()) throw new Error('Draco: ' + status.error_msg());
+      const geometry = new THREE.BufferGeometry();
+      const faces = mesh.num_faces(), index = new Uint32Array(faces * 3), face = new d.DracoInt32Array();
+      for (let f = 0; f < faces; f++) {
+        dec.GetFaceFromMesh(mesh, f, face);
+        for (let k = 0; k < 3; k++) index[f * 3 + k] = face.GetValue(k);
+      }
+      d.destroy(face);
+      geometry.setIndex(new THREE.BufferAttribute(index, 1));
+      for (const name in attributeIDs) {
+        const attribute = dec.GetAttributeByUniqueId(mesh, attributeIDs[name]);
+        const n = attribute.num_components(), count = mesh.num_points(), values = new d.DracoFloat32Array();
+        dec.GetAttributeFloatForAllPoints(mesh, attribute, values);
+        const array = new Float32Array(count * n);
+        for (let i = 0; i < array.length; i++) array[i] = values.GetValue(i);
+        d.destroy(values);
+        geometry.setAttribute(name, new THREE.BufferAttribute(array, n));
+      }
+      onLoad(geometry);
+    } catch (e) {
+      onError(e);
+    } finally {
+      d.destroy(mesh); d.destroy(buf); d.destroy(dec);
+    }
+    return Promise.resolve();
+  },
+};
+
 function load(file) {
-  return new Promise((resolve, reject) => new GLTFLoader().parse(loadable(file), '', resolve, reject));
+  const loader = new GLTFLoader();
+  loader.setDRACOLoader(nodeDraco);
+  return new Promise((resolve, reject) => loader.parse(loadable(file), '', resolve, reject));
 }
 
 function nodesOf(gltf) {  // node index -> Object3D
@@ -94,7 +135,13 @@ let size = 0;
   const box = new THREE.Box3().setFromObject(a.scene);
   size = Math.max(box.getSize(new THREE.Vector3()).length(), 1e-9);
 }
-const noise = 1e-6 * size + 1e-9;
+// float32 noise: 1e-6 of the scene's size; with int16 rotations (--quantize) 1e-5, as their
+// quaternions are unit to about 1e-6 and three.js neither normalizes after slerp nor before
+// making a matrix of them.
+const written = JSON.parse(loadable(outPath));
+const quantized = (written.animations || []).some((an) =>
+  an.samplers.some((sm) => written.accessors[sm.output].componentType !== 5126));
+const noise = (quantized ? 1e-5 : 1e-6) * size + 1e-9;
 let ok = true;
 for (let i = 0; i < a.animations.length; i++) {
   // Each animation on scenes loaded afresh: nothing another animation left is mixed in.

@@ -8,6 +8,9 @@
 # warnings; three.js (GLTFLoader + AnimationMixer, in node) plays it and every joint and End Site
 # stays within the world bound of the source BVH's forward kinematics (computed by the test), as
 # keyfit reported; Blender's glTF importer builds the armature with every key.
+# glTF refits (every file of testdata/gltf and ../shared/mocap/gltf): the validator finds no issue
+# in the output that the input did not have; three.js plays input and output of every animation at
+# 120 fps and every node, mesh corner and morph weight agrees within the bound keyfit reported.
 # The node packages (tests/clients/node/package-lock.json) are installed into BUILD_DIR/node.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -23,7 +26,8 @@ if ! cmp -s tests/clients/node/package-lock.json "$NODE/package-lock.json" ||
     (cd "$NODE" && npm ci --no-audit --no-fund --loglevel=error) ||
     { echo "FAIL npm ci of the glTF clients"; exit 1; }
 fi
-cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs "$NODE/"
+cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs tests/clients/gltf_compare.mjs \
+  tests/clients/gltf_same_issues.cjs "$NODE/"
 passed=0
 failed=0
 
@@ -33,7 +37,7 @@ check() {  # NAME COMMAND...
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
     echo "ok   $name"
-    grep -h '^blender:\|^three:\|^chromium:\|^c3d:' "$WORK/$name.log" | sed 's/^/       /'
+    grep -h '^blender:\|^three:\|^chromium:\|^c3d:\|^validator:' "$WORK/$name.log" | sed 's/^/       /'
   else
     failed=$((failed + 1))
     echo "FAIL $name"
@@ -89,6 +93,19 @@ gltf_refit() {
       --report "$WORK/walk.refit.json" -q &&
     node "$NODE/gltf_validate.cjs" "$WORK/walk.dense.glb" "$WORK/walk.refit.glb" &&
     node "$NODE/gltf_world.mjs" testdata/walk.bvh "$WORK/walk.refit.glb" 0.01 0.001
+}
+
+# A glTF as users have it, refitted (every animation): the validator finds nothing new in the
+# output, and three.js plays input and output at 120 fps and finds every node, mesh corner and
+# morph weight within the bound keyfit reported. FILE [OPTIONS...]
+gltf_refit_clients() {
+  local in=$1 stem
+  shift
+  stem=$(basename "$in")
+  stem=${stem%.*}
+  "$KEYFIT" fit "$in" -o "$WORK/$stem.refit.glb" --report "$WORK/$stem.refit.json" -q "$@" &&
+    node "$NODE/gltf_same_issues.cjs" "$in" "$WORK/$stem.refit.glb" &&
+    node "$NODE/gltf_compare.mjs" "$in" "$WORK/$stem.refit.glb" "$WORK/$stem.refit.json"
 }
 
 # The Blender add-on (io/blender): a fit imported headless must play, at every frame, as
@@ -175,9 +192,20 @@ check blender_errors blender_errors
 check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
 check c3d_bake_markers c3d_bake testdata/c3d/markers_intel_int16.c3d
+for f in testdata/gltf/*.gltf; do
+  case $f in *unknown_required*) continue ;; esac
+  check "gltf_refit_$(basename "$f" .gltf)" gltf_refit_clients "$f"
+done
+check gltf_refit_cubic_as_linear gltf_refit_clients testdata/gltf/cubic.gltf --interpolation linear
+check gltf_refit_soldier_1mm gltf_refit_clients testdata/gltf/soldier_mixamo.gltf --world-tolerance 1mm
 M=../shared/mocap
 if [ -d "$M" ]; then
   check c3d_bake_phasespace c3d_bake "$M/other/c3dorg_phasespace_30hz.c3d"
+  for f in "$M"/gltf/*.glb "$M"/gltf/*/*.gltf; do
+    check "gltf_refit_$(basename "${f%.*}")" gltf_refit_clients "$f"
+  done
+  check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
+    --interpolation linear --quantize
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"
