@@ -298,11 +298,24 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
       add(GltfPath::kTranslation,
           {channel(Dof::kXPosition), channel(Dof::kYPosition), channel(Dof::kZPosition)},
           {joint.offset[0], joint.offset[1], joint.offset[2]}, {0, 1, 2}, metres_per_unit);
-    // glTF's component order: rotations x y z w, from channels w x y z.
-    if (quaternion)
+    // glTF's component order: rotations x y z w, from channels w x y z. Each key's value a unit
+    // quaternion, as glTF requires (fitted components need not be): the value and its tangents
+    // divided by its length, so that between keys of nearly equal lengths the normalized curve
+    // barely moves (the fit measures what this writes).
+    if (quaternion) {
       add(GltfPath::kRotation,
           {channel(Dof::kQuatW), channel(Dof::kQuatX), channel(Dof::kQuatY), channel(Dof::kQuatZ)},
           {1, 0, 0, 0}, {3, 0, 1, 2}, 1.0);
+      GltfTrack& t = tracks.back();
+      const std::size_t e = t.elements(), value_at = e == 3 ? 1 : 0;
+      for (std::size_t k = 0; k < t.keys(); ++k) {
+        double* key = &t.values[k * e * 4];
+        const double* v = key + value_at * 4;
+        const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+        if (norm > 0)
+          for (std::size_t i = 0; i < e * 4; ++i) key[i] /= norm;
+      }
+    }
     if (scale)
       add(GltfPath::kScale, {channel(Dof::kXScale), channel(Dof::kYScale), channel(Dof::kZScale)},
           {joint.scale[0], joint.scale[1], joint.scale[2]}, {0, 1, 2}, 1.0);

@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(keyfit_tests
   convert/gltf_refit_test.cc
+  convert/readme_example_test.cc
   fit/channel_test.cc
   fit/clip_test.cc
   fit/euler_filter_test.cc
@@ -13,7 +14,7 @@ add_executable(keyfit_tests
   fit/measure_test.cc
   fit/window_solver_test.cc
   fit/playback_test.cc
-  fit/readme_example_test.cc
+  fit/runtime_doc_example_test.cc
   fit/sincos_test.cc
   fit/skeletal_fit_test.cc
   fit/tolerance_test.cc

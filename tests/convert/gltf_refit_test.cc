@@ -103,7 +103,8 @@ void ExpectRefitWithinItsBounds(const std::string& in) {
     EXPECT_LE(p.worst_weight, 0.001 * (1 + 1e-6));
     // And keyfit's own report of the worst is what the player sees (to float32 noise).
     double reported = 0;
-    for (const JointReport& j : report->report.joints) reported = std::max(reported, j.max_distance);
+    for (const JointReport& j : report->report.joints)
+      reported = std::max(reported, j.max_distance);
     EXPECT_NEAR(p.worst_distance, reported, 1e-6 * (1 + reported));
   }
   EXPECT_EQ(refitted, o.files.size());
@@ -127,9 +128,9 @@ void ExpectRefitWithinItsBounds(const std::string& in) {
 }
 
 TEST(GltfRefitTest, EveryTestFileIsWithinItsBoundsAsAPlayerSeesIt) {
-  for (const char* name : {"soldier_mixamo.gltf", "soldier_cm.gltf", "scales.gltf",
-                           "matrix_nodes.gltf", "step.gltf", "cubic.gltf", "linear25.gltf",
-                           "two_animations.gltf", "morph.gltf", "draco_mesh.gltf"})
+  for (const char* name :
+       {"soldier_mixamo.gltf", "soldier_cm.gltf", "scales.gltf", "matrix_nodes.gltf", "step.gltf",
+        "cubic.gltf", "linear25.gltf", "two_animations.gltf", "morph.gltf", "draco_mesh.gltf"})
     ExpectRefitWithinItsBounds(TestFile(name));
 }
 
@@ -147,8 +148,8 @@ TEST(GltfRefitTest, EverySharedGltfIsWithinItsBoundsAsAPlayerSeesIt) {
 // keys between the source's (reported "worst 0" when only its keys were measured).
 TEST(GltfRefitTest, BetweenSourceKeysIsMeasuredToo) {
   const TempDir dir;
-  const FitOutcome o = Refit(TestFile("cubic.gltf"), dir.Path("out.glb"),
-                             [](FitRequest* r) { r->linear = true; });
+  const FitOutcome o =
+      Refit(TestFile("cubic.gltf"), dir.Path("out.glb"), [](FitRequest* r) { r->linear = true; });
   ASSERT_EQ(o.status, Status::kOk) << o.message;
   const TestGltf b = testing::ReadTestGltf(dir.Path("out.glb"));
   for (const testing::TestSampler& s : testing::TestSamplers(b, 0)) {

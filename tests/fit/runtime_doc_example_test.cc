@@ -1,5 +1,5 @@
-// The C++ example of README.md ("Using the channel model from C++"), compiled and checked here
-// so the README stays true to the code. Keep the two in step.
+// The C++ example of docs/runtime.md ("Using the channel model from C++"), compiled and checked
+// here so the docs stay true to the code. Keep the two in step.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -10,8 +10,8 @@
 
 namespace {
 
-TEST(ReadmeExampleTest, BuildAndEvaluateAChannel) {
-  // --- from README.md ---
+TEST(RuntimeDocExampleTest, BuildAndEvaluateAChannel) {
+  // --- from docs/runtime.md ---
   using namespace keyfit;
   Keyframe a{0.0, 0.0};  // time_s, value; both rules default to kSmooth
   Keyframe b{1.0, 10.0};
@@ -38,8 +38,8 @@ TEST(ReadmeExampleTest, BuildAndEvaluateAChannel) {
   EXPECT_NEAR(channel.Evaluate(4.5), channel.Evaluate(1.5) + 8.0, 1e-12);
 }
 
-// The README shows exactly the code above (between the markers, one indent less).
-TEST(ReadmeExampleTest, TheReadmeShowsThisCode) {
+// docs/runtime.md shows exactly the code above (between the markers, one indent less).
+TEST(RuntimeDocExampleTest, TheDocShowsThisCode) {
   auto read = [](const std::string& path) {
     std::ifstream in(path);
     std::stringstream ss;
@@ -47,8 +47,8 @@ TEST(ReadmeExampleTest, TheReadmeShowsThisCode) {
     return ss.str();
   };
   const std::string source = read(__FILE__);
-  const std::string readme = read(std::string(KEYFIT_TESTDATA) + "/../README.md");
-  const std::string from = "// --- from README.md ---\n", to = "  // --- end ---";
+  const std::string readme = read(std::string(KEYFIT_TESTDATA) + "/../docs/runtime.md");
+  const std::string from = "// --- from docs/runtime.md ---\n", to = "  // --- end ---";
   const std::size_t begin = source.find(from), end = source.find(to);
   ASSERT_NE(begin, std::string::npos);
   ASSERT_NE(end, std::string::npos);
@@ -57,7 +57,8 @@ TEST(ReadmeExampleTest, TheReadmeShowsThisCode) {
   while (std::getline(body, line))
     snippet += (line.rfind("  ", 0) == 0 ? line.substr(2) : line) + "\n";
   ASSERT_FALSE(readme.empty());
-  EXPECT_NE(readme.find(snippet), std::string::npos) << "README.md does not show:\n" << snippet;
+  EXPECT_NE(readme.find(snippet), std::string::npos) << "docs/runtime.md does not show:\n"
+                                                     << snippet;
 }
 
 }  // namespace
