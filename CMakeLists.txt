@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(keyfit VERSION 0.1.0 LANGUAGES CXX)
+project(keyfit VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -12,6 +12,12 @@ option(KEYFIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(KEYFIT_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(KEYFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(KEYFIT_FUZZ "Build the libFuzzer harnesses (clang), with ASan and UBSan" OFF)
+set(KEYFIT_COMPONENTS all CACHE STRING
+    "What to build: all; core (keyfit::runtime and keyfit_fit, the fitter, and their tests: for a cross build); runtime (keyfit::runtime alone: the C++ standard library only)")
+set_property(CACHE KEYFIT_COMPONENTS PROPERTY STRINGS all core runtime)
+option(KEYFIT_WITH_CERES "The fitter's step 5, the joint least-squares polish, with Ceres" ON)
+option(KEYFIT_PORTABLE "Plain C++17 only: no CPU clones, vector extensions or builtins" OFF)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 if(KEYFIT_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
@@ -23,48 +29,84 @@ if(KEYFIT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-find_package(Ceres 2.1 REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(fmt REQUIRED)
-find_package(FastFloat REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
-find_package(TBB REQUIRED)
-find_package(CLI11 REQUIRED)
+# The version, generated once from project(): keyfit/version.h.
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/keyfit/version.h @ONLY)
 
-# Two libraries, one way: keyfit_fit (the model, evaluation and the fitter) knows nothing of files;
-# keyfit_io (the formats) builds on it. keyfit::keyfit is both, for users. The layering check
-# fails the build when a file in fit/ includes io/ or cli/, or one in io/ includes cli/.
+# The layering check fails the build when a file includes a folder against the direction:
+# runtime/ <- fit/ <- io/ <- convert/ <- cli/ (cmake/check_layering.cmake).
 add_custom_target(keyfit_layering
   COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_layering.cmake
-  COMMENT "Checking that fit/ and io/ depend one way")
+  COMMENT "Checking that runtime/, fit/, io/, convert/ and cli/ depend one way")
 
-add_library(keyfit_fit STATIC
-  fit/channel.cc
-  fit/clip.cc
+# keyfit::runtime: what an engine embeds to play keys (channels, clips, sampling, playback,
+# poses). The C++ standard library only; no exception thrown (built with -fno-exceptions: errors
+# are values); no process-wide state. -ffp-contract=off (PUBLIC: also for its headers' inline code
+# in the user's build) keeps the results promised bit for bit (ClipSampler against
+# Channel::Evaluate) the same under every compiler: GCC's GNU modes and Clang fuse a * b + c into
+# an FMA where the CPU has one.
+add_library(keyfit_runtime STATIC
+  runtime/channel.cc
+  runtime/clip.cc
+  runtime/playback.cc)
+add_dependencies(keyfit_runtime keyfit_layering)
+target_include_directories(keyfit_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:include>
+  $<INSTALL_INTERFACE:include/keyfit>)
+target_compile_options(keyfit_runtime PRIVATE -Wall -Wextra -Wpedantic -fno-exceptions
+                       PUBLIC -ffp-contract=off)
+if(KEYFIT_PORTABLE)
+  target_compile_definitions(keyfit_runtime PUBLIC KEYFIT_PORTABLE)
+endif()
+set_target_properties(keyfit_runtime PROPERTIES EXPORT_NAME runtime)
+add_library(keyfit::runtime ALIAS keyfit_runtime)
+
+if(NOT KEYFIT_COMPONENTS STREQUAL "runtime")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(GLPK REQUIRED)
+if(KEYFIT_WITH_CERES)
+  find_package(Ceres 2.1 REQUIRED)
+endif()
+
+# keyfit_fit (the model beyond the runtime, kinematics and the fitter) knows nothing of files;
+# keyfit_io (the formats) builds on it; keyfit_convert (requests and reports) on both.
+# keyfit::keyfit is all of them, for users.
+set(keyfit_fit_sources
   fit/fitter.cc
   fit/kinematics.cc
   fit/lower_bound.cc
   fit/measure.cc
-  fit/playback.cc
   fit/samples.cc
   fit/skeleton.cc
   fit/tolerance.cc
   fit/units.cc
   fit/euler_filter.cc
   fit/skeletal_fit.cc
-  fit/detail/ceres_polish.cc
   fit/detail/segment.cc
   fit/detail/segment_fitter.cc
   fit/detail/sincos.cc
   fit/detail/window_solver.cc)
-add_dependencies(keyfit_fit keyfit_layering)
-target_include_directories(keyfit_fit PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:include/keyfit>)
+if(KEYFIT_WITH_CERES)
+  list(APPEND keyfit_fit_sources fit/detail/ceres_polish.cc)
+endif()
+add_library(keyfit_fit STATIC ${keyfit_fit_sources})
 target_compile_options(keyfit_fit PRIVATE -Wall -Wextra -Wpedantic)
-find_library(KEYFIT_GLPK glpk REQUIRED)
-target_link_libraries(keyfit_fit PRIVATE Ceres::ceres TBB::tbb ${KEYFIT_GLPK} PUBLIC Eigen3::Eigen)
+target_compile_definitions(keyfit_fit PUBLIC KEYFIT_HAVE_CERES=$<BOOL:${KEYFIT_WITH_CERES}>)
+target_link_libraries(keyfit_fit PRIVATE TBB::tbb GLPK::GLPK PUBLIC keyfit_runtime Eigen3::Eigen)
+if(KEYFIT_WITH_CERES)
+  target_link_libraries(keyfit_fit PRIVATE Ceres::ceres)
+endif()
+
+if(KEYFIT_COMPONENTS STREQUAL "all")
+
+find_package(fmt REQUIRED)
+find_package(FastFloat REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
 
 add_library(keyfit_io STATIC
   io/asf.cc
@@ -98,7 +140,7 @@ target_link_libraries(keyfit_convert
   PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
 
 add_library(keyfit INTERFACE)
-target_link_libraries(keyfit INTERFACE keyfit_fit keyfit_io keyfit_convert)
+target_link_libraries(keyfit INTERFACE keyfit_runtime keyfit_fit keyfit_io keyfit_convert)
 add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
@@ -108,10 +150,6 @@ set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
-if(KEYFIT_BUILD_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
-endif()
 if(KEYFIT_FUZZ)
   foreach(reader bvh csv asf amc keyfile gltf c3d)
     string(TOUPPER ${reader} upper)
@@ -125,14 +163,38 @@ if(KEYFIT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
+endif()  # all
+endif()  # not runtime alone
+
+if(KEYFIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installed: headers under include/keyfit/ (#include <keyfit/runtime/playback.h>; detail/ headers
+# are not installed), the version header, the libraries and, for find_package(keyfit), the
+# config that finds their dependencies.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS keyfit keyfit_fit keyfit_io keyfit_convert EXPORT keyfitTargets
+set(keyfit_installed keyfit_runtime)
+set(keyfit_header_dirs runtime)
+if(NOT KEYFIT_COMPONENTS STREQUAL "runtime")
+  list(APPEND keyfit_installed keyfit_fit)
+  list(APPEND keyfit_header_dirs fit)
+  install(FILES cmake/FindGLPK.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)
+endif()
+if(KEYFIT_COMPONENTS STREQUAL "all")
+  list(APPEND keyfit_installed keyfit keyfit_io keyfit_convert)
+  list(APPEND keyfit_header_dirs io convert)
+  install(TARGETS keyfit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(TARGETS ${keyfit_installed} EXPORT keyfitTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS keyfit_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY fit io convert DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit
-  FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY ${keyfit_header_dirs} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit
+  FILES_MATCHING PATTERN "*.h" PATTERN "detail" EXCLUDE)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/keyfit/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/keyfit)
 install(EXPORT keyfitTargets NAMESPACE keyfit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/keyfit)
 configure_package_config_file(cmake/keyfitConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/keyfitConfig.cmake

@@ -5,8 +5,8 @@
 #include <cstring>
 #include <random>
 
-#include "fit/clip.h"
-#include "fit/playback.h"
+#include "runtime/clip.h"
+#include "runtime/playback.h"
 
 namespace keyfit {
 namespace {

@@ -10,7 +10,6 @@
 #include "cli/commands.h"
 #include "convert/formats.h"
 #include "convert/gltf_fit.h"
-#include "fit/clip.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
 #include "fit/units.h"
@@ -23,6 +22,7 @@
 #include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
+#include "runtime/clip.h"
 
 namespace keyfit::cli {
 namespace {

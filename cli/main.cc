@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
+#include "keyfit/version.h"
 
 namespace {
 
@@ -21,7 +22,7 @@ int Run(int argc, char** argv) {
   app.failure_message([](const CLI::App*, const CLI::Error& e) {
     return "keyfit: " + std::string(e.what()) + " (see --help)\n";
   });
-  app.set_version_flag("--version", "keyfit 0.1.0");
+  app.set_version_flag("--version", "keyfit " KEYFIT_VERSION);
   FitArgs fit;
   BakeArgs bake;
   VerifyArgs verify;

@@ -1,5 +1,5 @@
-# Fails when a dependency points the wrong way: fit/ may include only fit/; io/ only fit/ and io/;
-# convert/ only fit/, io/ and convert/; cli/ anything.
+# Fails when a dependency points the wrong way: runtime/ may include only runtime/; fit/ only
+# runtime/ and fit/; io/ also io/; convert/ also convert/; cli/ anything.
 # Run at build time (target keyfit_layering): cmake -DROOT=<source dir> -P check_layering.cmake
 set(bad "")
 # Appends to `bad` each line of a file under ROOT/layer that includes a folder of `forbidden`.
@@ -15,10 +15,11 @@ function(check_layer layer forbidden)
   endforeach()
   set(bad "${found}" PARENT_SCOPE)
 endfunction()
+check_layer(runtime "fit|io|convert|cli")
 check_layer(fit "io|convert|cli")
 check_layer(io "convert|cli")
 check_layer(convert "cli")
 if(bad)
   message(FATAL_ERROR
-    "keyfit layering: fit/ includes only fit/, io/ only fit/ and io/, convert/ no cli/:\n${bad}")
+    "keyfit layering: runtime/ includes only runtime/, fit/ no io/, convert/ or cli/, io/ no convert/ or cli/, convert/ no cli/:\n${bad}")
 endif()

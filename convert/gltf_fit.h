@@ -10,13 +10,13 @@
 
 #include "convert/report.h"
 #include "convert/tolerances.h"
-#include "fit/clip.h"
 #include "fit/fitter.h"
 #include "fit/kinematics.h"
 #include "fit/measure.h"
 #include "fit/samples.h"
 #include "fit/skeletal_fit.h"
 #include "io/gltf.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "convert/report.h"
-#include "fit/clip.h"
 #include "fit/samples.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -295,6 +295,10 @@ std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
 void FitOptions::Validate() const {
   tolerance.Validate();
   if (threads < 0) throw InvalidArgument("threads must be 0 (all cores) or more");
+  if (polish && !KEYFIT_HAVE_CERES)
+    throw InvalidArgument(
+        "polish (step 5) needs Ceres: this keyfit was built without it "
+        "(KEYFIT_WITH_CERES=OFF)");
   for (std::size_t c = 0; c < channel_tolerances.size(); ++c)
     if (!(channel_tolerances[c] > 0) || !std::isfinite(channel_tolerances[c]))
       throw InvalidArgument("the tolerance of channel " + std::to_string(c) +

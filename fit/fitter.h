@@ -1,13 +1,17 @@
 // The fitter: sampled channels to as few Hermite keys as keep every sample within tolerance.
 #pragma once
 
+#ifndef KEYFIT_HAVE_CERES
+#define KEYFIT_HAVE_CERES 1  // as keyfit_fit is built (a PUBLIC definition of the target)
+#endif
+
 #include <cstddef>
 #include <functional>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/samples.h"
 #include "fit/tolerance.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 
@@ -26,8 +30,10 @@ struct FitOptions {
   ToleranceOptions tolerance;  // degrees for angles, file units for the rest
   KeyMode keys = KeyMode::kPerChannel;
   TangentMode tangents = TangentMode::kBroken;
-  int threads = 0;          // channel groups fitted in parallel, >= 0; 0: all cores
-  bool polish = true;       // step 5, the joint Ceres pass (off: a little faster, same keys)
+  int threads = 0;  // channel groups fitted in parallel, >= 0; 0: all cores
+  // Step 5, the joint Ceres pass (off: a little faster, the same keys with other tangents). A
+  // keyfit built without Ceres (KEYFIT_WITH_CERES=OFF) has no step 5: off, and Validate refuses it.
+  bool polish = KEYFIT_HAVE_CERES;
   bool remove_keys = true;  // step 4 (off: more keys)
   // When not empty, one tolerance per channel of the samples, in the channel's unit, in place of
   // `tolerance` (what the joint and world bounds of fit/skeletal_fit.h set).

@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/skeleton.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/kinematics.h"
 #include "fit/samples.h"
 #include "fit/tolerance.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "fit/clip.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -6,11 +6,11 @@
 #include <functional>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/fitter.h"
 #include "fit/kinematics.h"
 #include "fit/measure.h"
 #include "fit/samples.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "fit/clip.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -6,9 +6,9 @@
 #include <string_view>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/skeleton.h"
 #include "io/sampled.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/skeleton.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

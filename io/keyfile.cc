@@ -382,11 +382,8 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
         r.Fail(kw + ".out_rule", "unknown tangent rule " + ko["out_rule"].dump());
     }
     Channel channel;
-    try {
-      channel = Channel(std::move(out), pre, post);
-    } catch (const ChannelError& e) {
-      r.Fail(w + " '" + info.name + "'", e.what());
-    }
+    const std::string error = Channel::Make(std::move(out), pre, post, &channel);
+    if (!error.empty()) r.Fail(w + " '" + info.name + "'", error);
     file.clip.infos.push_back(std::move(info));
     file.clip.channels.push_back(std::move(channel));
   }

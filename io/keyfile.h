@@ -1,5 +1,5 @@
 // The keyframe file: versioned JSON that holds fitted channels and where they came from.
-// The format is documented in README.md ("The keyframe file").
+// The format is documented in docs/formats.md ("The keyframe file").
 #pragma once
 
 #include <functional>
@@ -7,9 +7,9 @@
 #include <string_view>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/skeleton.h"
 #include "io/sampled.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

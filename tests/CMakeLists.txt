@@ -1,24 +1,31 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(keyfit_tests
-  convert/gltf_refit_test.cc
-  convert/readme_example_test.cc
-  fit/channel_test.cc
-  fit/clip_test.cc
+# One test executable, of what KEYFIT_COMPONENTS builds: the runtime's tests; with the fitter
+# (core), fit/'s; with everything, io/'s and convert/'s. Under a cross build
+# (CMAKE_CROSSCOMPILING_EMULATOR, make test-portable) ctest runs it in qemu.
+set(runtime_tests
+  runtime/channel_test.cc
+  runtime/clip_test.cc
+  runtime/playback_test.cc
+  fit/runtime_doc_example_test.cc)
+set(core_tests
   fit/euler_filter_test.cc
   fit/fitter_test.cc
   fit/kinematics_test.cc
   fit/least_squares_oracle.cc
   fit/lower_bound_test.cc
   fit/measure_test.cc
-  fit/window_solver_test.cc
-  fit/playback_test.cc
-  fit/runtime_doc_example_test.cc
   fit/sincos_test.cc
   fit/skeletal_fit_test.cc
   fit/tolerance_test.cc
   fit/units_test.cc
+  fit/window_solver_test.cc
+  test_kinematics.cc
+  test_util.cc)
+set(all_tests
+  convert/gltf_refit_test.cc
+  convert/readme_example_test.cc
   io/asf_test.cc
   io/bvh_test.cc
   io/c3d_test.cc
@@ -26,17 +33,27 @@ add_executable(keyfit_tests
   io/gltf_test.cc
   io/keyfile_test.cc
   io/mocap_test.cc
-  test_gltf.cc
-  test_kinematics.cc
-  test_util.cc)
+  test_gltf.cc)
+if(KEYFIT_COMPONENTS STREQUAL "runtime")
+  add_executable(keyfit_tests ${runtime_tests})
+  target_link_libraries(keyfit_tests PRIVATE keyfit_runtime)
+elseif(KEYFIT_COMPONENTS STREQUAL "core")
+  add_executable(keyfit_tests ${runtime_tests} ${core_tests})
+  target_link_libraries(keyfit_tests PRIVATE keyfit_fit)
+else()
+  add_executable(keyfit_tests ${runtime_tests} ${core_tests} ${all_tests})
+  target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json)
+endif()
+target_link_libraries(keyfit_tests PRIVATE GTest::gtest GTest::gtest_main)
 target_include_directories(keyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(keyfit_tests PRIVATE -Wall -Wextra)
-target_link_libraries(keyfit_tests PRIVATE keyfit GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json)
 target_compile_definitions(keyfit_tests PRIVATE
   KEYFIT_TESTDATA="${PROJECT_SOURCE_DIR}/testdata"
   KEYFIT_MOCAP="${PROJECT_SOURCE_DIR}/../shared/mocap")
-gtest_discover_tests(keyfit_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(keyfit_tests DISCOVERY_TIMEOUT 120)
+if(NOT KEYFIT_COMPONENTS STREQUAL "all")
+  return()
+endif()
 
 # The command, run as users run it: exit codes and the exact text of the main messages.
 add_test(NAME cli COMMAND ${CMAKE_COMMAND}
@@ -61,7 +78,7 @@ set_tests_properties(verify_every_mocap_file_against_itself PROPERTIES SKIP_RETU
 set(layering_tree ${CMAKE_CURRENT_BINARY_DIR}/layering_tree)
 file(MAKE_DIRECTORY ${layering_tree}/fit ${layering_tree}/io)
 file(WRITE ${layering_tree}/fit/bad.h "#include \"io/bvh.h\"\n")
-file(WRITE ${layering_tree}/io/good.h "#include \"fit/clip.h\"\n")
+file(WRITE ${layering_tree}/io/good.h "#include \"runtime/clip.h\"\n")
 add_test(NAME layering_check_fails_on_fit_including_io COMMAND ${CMAKE_COMMAND}
   -DROOT=${layering_tree} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
 set_tests_properties(layering_check_fails_on_fit_including_io PROPERTIES

@@ -5,8 +5,8 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/skeleton.h"
+#include "runtime/clip.h"
 
 namespace keyfit::testing {
 

@@ -4,14 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-
-#include "io/csv.h"
 
 namespace keyfit::testing {
 
@@ -98,11 +97,39 @@ std::vector<double> UniformTimes(std::size_t n, double frame_time_s, double star
   return t;
 }
 
+namespace {
+
+// A channel named as a CSV column names it (JOINT.Xrotation ... JOINT.Zposition; a name ending
+// in "rotation" is an angle), by a rule of the tests' own, so that fit/ tests need no io/.
+ChannelInfo NamedChannel(const std::string& name) {
+  ChannelInfo info;
+  const std::size_t dot = name.rfind('.');
+  const std::string suffix = dot == std::string::npos ? name : name.substr(dot + 1);
+  if (dot != std::string::npos) info.joint = name.substr(0, dot);
+  static const std::pair<const char*, Dof> kDofs[] = {
+      {"Xposition", Dof::kXPosition}, {"Yposition", Dof::kYPosition},
+      {"Zposition", Dof::kZPosition}, {"Xrotation", Dof::kXRotation},
+      {"Yrotation", Dof::kYRotation}, {"Zrotation", Dof::kZRotation}};
+  for (const auto& [word, dof] : kDofs)
+    if (suffix == word) info.dof = dof;
+  auto ends = [&](const char* tail) {
+    const std::string t = tail;
+    std::string lower = name;
+    for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return lower.size() >= t.size() && lower.compare(lower.size() - t.size(), t.size(), t) == 0;
+  };
+  info.unit = info.is_rotation() || ends("rotation") ? "deg" : "units";
+  info.name = name;
+  return info;
+}
+
+}  // namespace
+
 Samples MakeClip(const std::vector<std::string>& names,
                  const std::vector<std::vector<double>>& values, const std::vector<double>& times,
                  double frame_time_s) {
   Samples s;
-  for (const std::string& n : names) s.infos.push_back(CsvChannelInfo(n));
+  for (const std::string& n : names) s.infos.push_back(NamedChannel(n));
   s.times_s = times;
   s.frame_time_s = frame_time_s;
   s.values.resize(times.size() * names.size());

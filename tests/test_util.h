@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "fit/clip.h"
 #include "fit/samples.h"
 #include "fit/skeleton.h"
+#include "runtime/clip.h"
 
 namespace keyfit::testing {
 

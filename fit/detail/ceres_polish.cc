@@ -7,7 +7,7 @@
 #include <cmath>
 #include <memory>
 
-#include "fit/hermite.h"
+#include "runtime/hermite.h"
 
 namespace keyfit::detail {
 namespace {

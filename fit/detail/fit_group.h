@@ -6,9 +6,9 @@
 #include <functional>
 #include <vector>
 
-#include "fit/channel.h"
 #include "fit/fitter.h"
 #include "fit/samples.h"
+#include "runtime/channel.h"
 
 namespace keyfit::detail {
 

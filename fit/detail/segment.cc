@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "fit/hermite.h"
+#include "runtime/hermite.h"
 
 namespace keyfit::detail {
 

@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
+#if KEYFIT_HAVE_CERES
 #include "fit/detail/ceres_polish.h"
+#endif
 #include "fit/detail/window_solver.h"
 
 namespace keyfit::detail {
@@ -44,8 +46,10 @@ class SegmentFitter {
     for (std::size_t c = 0; c < G_; ++c) SetKey(c, 0, s_.y[c][first_], Fd(c, first_));
     PlaceForward();
     if (o_.remove_keys) RemoveKeys();
+#if KEYFIT_HAVE_CERES
     if (o_.polish)
       PolishSegment(s_, first_, last_, o_.broken_tangents, o_.polish_iterations, &keys_);
+#endif
     return std::move(keys_);
   }
 

@@ -2,11 +2,13 @@
 
 #include <cmath>
 
+#include "runtime/detail/portable.h"
+
 namespace keyfit::detail {
 
-__attribute__((target_clones("avx2", "default"))) void SinCosHalfDegrees(
-    const double* __restrict deg, double* __restrict s, double* __restrict c,
-    std::size_t n) noexcept {
+KEYFIT_CLONES_AVX2 void SinCosHalfDegrees(const double* KEYFIT_RESTRICT deg,
+                                          double* KEYFIT_RESTRICT s, double* KEYFIT_RESTRICT c,
+                                          std::size_t n) noexcept {
   constexpr double kRadiansPerHalfDegree = 3.14159265358979323846 / 360.0;
   // Adding and subtracting 1.5 * 2^52 rounds to the nearest whole number (for |x| < 2^51) in
   // plain arithmetic, which vectorizes where nearbyint would be a call.

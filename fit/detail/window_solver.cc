@@ -6,7 +6,8 @@
 #include <cstring>
 
 #include "fit/detail/segment.h"
-#include "fit/hermite.h"
+#include "runtime/detail/portable.h"
+#include "runtime/hermite.h"
 
 namespace keyfit::detail {
 namespace {
@@ -45,9 +46,21 @@ bool CholeskySolve(double (&A)[N][N], double (&b)[N]) {
   return true;
 }
 
-// Two doubles, for accumulating two rows at once (GCC and Clang vector extensions; SSE2 on
-// any x86-64).
+// Two doubles, for accumulating two rows at once: GCC's and Clang's vector extensions (SSE2 on
+// any x86-64, NEON on aarch64), or a struct doing the same arithmetic in the same order.
+#if KEYFIT_VECTOR_PAIR
 typedef double Pair __attribute__((vector_size(16)));
+#else
+struct Pair {
+  double v[2] = {0, 0};
+  double operator[](int i) const { return v[i]; }
+  Pair operator*(const Pair& o) const { return {{v[0] * o.v[0], v[1] * o.v[1]}}; }
+  Pair& operator+=(const Pair& o) {
+    v[0] += o.v[0], v[1] += o.v[1];
+    return *this;
+  }
+};
+#endif
 inline Pair LoadPair(const double* p) {
   Pair v;
   std::memcpy(&v, p, sizeof v);

@@ -7,7 +7,7 @@ Blender 3.4 and later. As an add-on (File > Import > keyfit keyframes), or headl
 
 which imports and saves (exit 1 with a message on stderr on any error, nothing saved).
 
-Why it is exact (the keyfit README, "Blender", says more):
+Why it is exact (keyfit's docs/blender.md says more):
 - A Hermite span is a Bezier span whose handles sit at one third of the span with the key's
   slope: FREE handles (their types set before their coordinates) keep them where they are put.
 - Each bone's rest orientation is a signed permutation of the source's axes (bones along the main

@@ -2,8 +2,8 @@
 
 #include <Eigen/Dense>
 
-#include "fit/channel.h"
-#include "fit/hermite.h"
+#include "runtime/channel.h"
+#include "runtime/hermite.h"
 
 namespace keyfit::testing {
 

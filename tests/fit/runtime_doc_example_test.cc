@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "fit/channel.h"
+#include "runtime/channel.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "fit/channel.h"
+#include "runtime/channel.h"
 #include "test_util.h"
 
 namespace keyfit {

@@ -89,15 +89,17 @@ TEST(KeyFileTest, WriteThenReadIsTheIdentity) {
   }
 }
 
-// The complete example in README.md ("The keyframe file") is a file keyfit reads as described.
-TEST(KeyFileTest, TheReadmeExampleReads) {
-  const std::string readme = testing::ReadText(std::string(KEYFIT_TESTDATA) + "/../README.md");
-  const std::size_t section = readme.find("### The keyframe file");
+// The complete example in docs/formats.md ("The keyframe file") is a file keyfit reads as
+// described.
+TEST(KeyFileTest, TheDocumentedExampleReads) {
+  const std::string readme =
+      testing::ReadText(std::string(KEYFIT_TESTDATA) + "/../docs/formats.md");
+  const std::size_t section = readme.find("## The keyframe file");
   ASSERT_NE(section, std::string::npos);
   const std::size_t begin = readme.find("```json\n", section);
   ASSERT_NE(begin, std::string::npos);
   const std::size_t end = readme.find("```", begin + 8);
-  const KeyFile f = ParseKeyFile(readme.substr(begin + 8, end - begin - 8), "README.md");
+  const KeyFile f = ParseKeyFile(readme.substr(begin + 8, end - begin - 8), "docs/formats.md");
   ASSERT_EQ(f.clip.size(), 2u);
   EXPECT_EQ(f.source.frame_count, 4u);
   EXPECT_EQ(f.clip.infos[0].unit, "deg");

@@ -1,14 +1,14 @@
 // The playback form of a clip: every span of every channel in one array, in the order playback
 // needs them, and a sampling context that reads it front to back. The lecture's trade-off between
-// poses and channels, made nearly even: see the README's performance table.
+// poses and channels, made nearly even: see docs/performance.md.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
-#include "fit/channel.h"
-#include "fit/clip.h"
+#include "runtime/channel.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 

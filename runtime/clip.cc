@@ -1,4 +1,4 @@
-#include "fit/clip.h"
+#include "runtime/clip.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,6 +6,8 @@
 #include <iterator>
 #include <limits>
 #include <utility>
+
+#include "runtime/detail/portable.h"
 
 namespace keyfit {
 
@@ -72,10 +74,8 @@ void ClipSampler::Bind(const Clip& clip) {
   const std::size_t n = clip.size();
   clip_ = &clip;
   cursors_.assign(n, {});
-  revision_.resize(n);
   for (auto* v : {&lo_, &hi_, &t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->assign(n, 0.0);
   stale_.assign(n, 0);
-  checked_ = 0;
   Invalidate();
 }
 
@@ -83,7 +83,6 @@ void ClipSampler::Unbind() noexcept {
   clip_ = nullptr;
   for (auto* v : {&lo_, &hi_, &t0_, &inv_dt_, &a_, &b_, &c_, &d_}) v->clear();
   cursors_.clear();
-  revision_.clear();
   stale_.clear();
 }
 
@@ -91,11 +90,16 @@ void ClipSampler::Invalidate() noexcept {
   for (std::size_t i = 0; i < lo_.size(); ++i) Forget(i);
 }
 
+bool ClipSampler::Invalidate(std::size_t channel) noexcept {
+  if (channel >= lo_.size()) return false;
+  Forget(channel);
+  return true;
+}
+
 // An empty range: the next Evaluate finds the channel stale and re-reads it.
 void ClipSampler::Forget(std::size_t i) noexcept {
   lo_[i] = kInf, hi_[i] = -kInf;
   cursors_[i] = {};
-  revision_[i] = clip_->channels[i].revision();
 }
 
 double ClipSampler::Refresh(std::size_t i, double t) noexcept {
@@ -146,11 +150,12 @@ namespace {
 // Pass 1: every channel's cached cubic, and whether t has left its range. No branches, so it
 // vectorizes; built for AVX2 as well as the baseline, chosen at run time (no FMA: the results
 // stay bit for bit those of Channel::Evaluate).
-__attribute__((target_clones("avx2", "default"))) std::uint64_t EvaluateCached(
-    double t, std::size_t n, const double* __restrict lo, const double* __restrict hi,
-    const double* __restrict t0, const double* __restrict inv_dt, const double* __restrict a,
-    const double* __restrict b, const double* __restrict c, const double* __restrict d,
-    double* __restrict out, std::uint64_t* __restrict stale) {
+KEYFIT_CLONES_AVX2 std::uint64_t EvaluateCached(
+    double t, std::size_t n, const double* KEYFIT_RESTRICT lo, const double* KEYFIT_RESTRICT hi,
+    const double* KEYFIT_RESTRICT t0, const double* KEYFIT_RESTRICT inv_dt,
+    const double* KEYFIT_RESTRICT a, const double* KEYFIT_RESTRICT b,
+    const double* KEYFIT_RESTRICT c, const double* KEYFIT_RESTRICT d, double* KEYFIT_RESTRICT out,
+    std::uint64_t* KEYFIT_RESTRICT stale) {
   std::uint64_t any = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double u = (t - t0[i]) * inv_dt[i];
@@ -167,14 +172,6 @@ __attribute__((target_clones("avx2", "default"))) std::uint64_t EvaluateCached(
 bool ClipSampler::Evaluate(double t, double* out, std::size_t size) noexcept {
   const std::size_t n = lo_.size();
   if (!clip_ || size != n || clip_->channels.size() != n) return false;
-  // A channel edited since its cache was filled is re-read. Only when some channel somewhere
-  // was edited since the last look is each one compared.
-  const std::uint64_t latest = Channel::LatestRevision();
-  if (latest != checked_) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (clip_->channels[i].revision() != revision_[i]) Forget(i);
-    checked_ = latest;
-  }
   if (!EvaluateCached(t, n, lo_.data(), hi_.data(), t0_.data(), inv_dt_.data(), a_.data(),
                       b_.data(), c_.data(), d_.data(), out, stale_.data()))
     return true;

@@ -1,8 +1,10 @@
-#include "fit/playback.h"
+#include "runtime/playback.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "runtime/detail/portable.h"
 
 namespace keyfit {
 namespace {
@@ -130,7 +132,7 @@ void PlaybackContext::Load(std::size_t i) noexcept {
   } else {
     t0_[c] = r.t0, inv_dt_[c] = r.inv_dt, a_[c] = r.a, b_[c] = r.b, c_[c] = r.c, d_[c] = r.d;
   }
-  if (__builtin_expect(r.fallback != fallback_[c], 0)) {
+  if (KEYFIT_UNLIKELY(r.fallback != fallback_[c])) {
     fallback_[c] = static_cast<std::uint8_t>(r.fallback);
     fallbacks_ += r.fallback ? 1 : std::size_t(-1);
   }
@@ -194,10 +196,12 @@ namespace {
 
 // Every channel's cubic at t: no branch, so it vectorizes (an AVX2 version is chosen at run
 // time; no FMA, so the values are bit for bit those of Channel::Evaluate).
-__attribute__((target_clones("avx2", "default"))) void EvaluateAll(
-    double t, std::size_t n, const double* __restrict t0, const double* __restrict inv_dt,
-    const double* __restrict a, const double* __restrict b, const double* __restrict c,
-    const double* __restrict d, double* __restrict out) {
+KEYFIT_CLONES_AVX2 void EvaluateAll(double t, std::size_t n, const double* KEYFIT_RESTRICT t0,
+                                    const double* KEYFIT_RESTRICT inv_dt,
+                                    const double* KEYFIT_RESTRICT a,
+                                    const double* KEYFIT_RESTRICT b,
+                                    const double* KEYFIT_RESTRICT c,
+                                    const double* KEYFIT_RESTRICT d, double* KEYFIT_RESTRICT out) {
   for (std::size_t i = 0; i < n; ++i) {
     const double u = (t - t0[i]) * inv_dt[i];
     out[i] = ((a[i] * u + b[i]) * u + c[i]) * u + d[i];
@@ -205,10 +209,12 @@ __attribute__((target_clones("avx2", "default"))) void EvaluateAll(
 }
 
 // The same in float32 (t relative to the base), written as doubles; FMA where the CPU has it.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void EvaluateAllFloat(
-    float t, std::size_t n, const float* __restrict t0, const float* __restrict a,
-    const float* __restrict b, const float* __restrict c, const float* __restrict d,
-    double* __restrict out) {
+KEYFIT_CLONES_V3 void EvaluateAllFloat(float t, std::size_t n, const float* KEYFIT_RESTRICT t0,
+                                       const float* KEYFIT_RESTRICT a,
+                                       const float* KEYFIT_RESTRICT b,
+                                       const float* KEYFIT_RESTRICT c,
+                                       const float* KEYFIT_RESTRICT d,
+                                       double* KEYFIT_RESTRICT out) {
   for (std::size_t i = 0; i < n; ++i) {
     const float s = t - t0[i];
     out[i] = ((a[i] * s + b[i]) * s + c[i]) * s + d[i];
@@ -236,7 +242,7 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
     const double base = base_;
     for (; next < end && starts[next] <= t; ++next) {
       const PlaybackClip::FloatRecord& r = records[next];
-      if (__builtin_expect(r.channel & PlaybackClip::kFlip, 0)) {
+      if (KEYFIT_UNLIKELY(r.channel & PlaybackClip::kFlip)) {
         ++position[r.channel & ~PlaybackClip::kFlip];
         Load(next);
         continue;
@@ -262,7 +268,7 @@ bool PlaybackContext::Evaluate(double t, double* out, std::size_t size) noexcept
       const std::size_t k = r.channel;
       t0[k] = r.t0, inv_dt[k] = r.inv_dt, a[k] = r.a, b[k] = r.b, c[k] = r.c, d[k] = r.d;
       ++position[k];
-      if (__builtin_expect(r.fallback != fallback_[k], 0)) Load(next);
+      if (KEYFIT_UNLIKELY(r.fallback != fallback_[k])) Load(next);
     }
     next_ = next;
     last_t_ = t;

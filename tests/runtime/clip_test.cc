@@ -1,4 +1,4 @@
-#include "fit/clip.h"
+#include "runtime/clip.h"
 
 #include <gtest/gtest.h>
 
@@ -83,7 +83,9 @@ TEST(ClipSamplerTest, EqualsChannelEvaluateValueForValue) {
 static_assert(!std::is_constructible_v<ClipSampler, Clip&&>);
 static_assert(std::is_constructible_v<ClipSampler, const Clip&>);
 
-TEST(ClipSamplerTest, AnEditedChannelIsReadAgainNotServedStale) {
+// Invalidation is explicit (no process-wide revision counter): an edited channel is served
+// from the cache until the sampler is told, then read again.
+TEST(ClipSamplerTest, AnEditedChannelIsReadAgainOnceInvalidated) {
   Clip clip;
   clip.infos = {Info("a"), Info("b")};
   Keyframe k0{0.0, 0.0}, k1{1.0, 10.0};
@@ -94,19 +96,25 @@ TEST(ClipSamplerTest, AnEditedChannelIsReadAgainNotServedStale) {
   ASSERT_TRUE(sampler.Evaluate(0.6, out, 2));
   EXPECT_DOUBLE_EQ(out[0], 6);
   k1.value = 100;  // within the span the sampler has cached
-  clip.channels[0].SetKeys({k0, k1});
+  ASSERT_TRUE(clip.channels[0].SetKeys({k0, k1}));
+  ASSERT_TRUE(sampler.Evaluate(0.6, out, 2));
+  EXPECT_DOUBLE_EQ(out[0], 6);  // the cached span: not told
+  ASSERT_TRUE(sampler.Invalidate(0));
   ASSERT_TRUE(sampler.Evaluate(0.6, out, 2));
   EXPECT_EQ(out[0], clip.channels[0].Evaluate(0.6));
   EXPECT_DOUBLE_EQ(out[0], 60);
   EXPECT_DOUBLE_EQ(out[1], 6);
+  EXPECT_FALSE(sampler.Invalidate(2));  // no such channel
   // Extrapolation changes count too: hold, then continue along the end slope.
   ASSERT_TRUE(sampler.Evaluate(2.0, out, 2));
   EXPECT_DOUBLE_EQ(out[1], 10);
   clip.channels[1].SetExtrapolation(Extrapolation::kConstant, Extrapolation::kLinear);
+  sampler.Invalidate(1);
   ASSERT_TRUE(sampler.Evaluate(2.0, out, 2));
   EXPECT_DOUBLE_EQ(out[1], 20);
-  // A whole channel replaced by assignment.
+  // A whole channel replaced by assignment; Invalidate() forgets every channel.
   clip.channels[1] = Channel({Keyframe{0.0, -5.0}});
+  sampler.Invalidate();
   ASSERT_TRUE(sampler.Evaluate(2.0, out, 2));
   EXPECT_EQ(out[1], -5);
 }

@@ -1,8 +1,8 @@
-#include "fit/channel.h"
+#include "runtime/channel.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <utility>
 
@@ -54,45 +54,44 @@ bool ParseExtrapolation(std::string_view text, Extrapolation* mode) noexcept {
   return false;
 }
 
+std::string CheckKeys(const std::vector<Keyframe>& keys) {
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    const Keyframe& key = keys[k];
+    if (!std::isfinite(key.time_s)) return KeyName(k) + ": time is not finite";
+    if (!std::isfinite(key.value) || (key.has_jump && !std::isfinite(key.in_value)))
+      return KeyName(k) + ": value is not finite";
+    if (!std::isfinite(key.in_slope_per_s) || !std::isfinite(key.out_slope_per_s))
+      return KeyName(k) + ": slope is not finite";
+    if (k > 0 && !(key.time_s > keys[k - 1].time_s))
+      return KeyName(k) + ": time " + Number(key.time_s) + " s is not after " + KeyName(k - 1) +
+             "'s time " + Number(keys[k - 1].time_s) + " s (key times must increase strictly)";
+  }
+  return "";
+}
+
 Channel::Channel(std::vector<Keyframe> keys, Extrapolation pre, Extrapolation post)
     : pre_(pre), post_(post) {
   SetKeys(std::move(keys));
 }
 
-void Channel::SetKeys(std::vector<Keyframe> keys) {
-  for (std::size_t k = 0; k < keys.size(); ++k) {
-    const Keyframe& key = keys[k];
-    if (!std::isfinite(key.time_s)) throw ChannelError(KeyName(k) + ": time is not finite");
-    if (!std::isfinite(key.value) || (key.has_jump && !std::isfinite(key.in_value)))
-      throw ChannelError(KeyName(k) + ": value is not finite");
-    if (!std::isfinite(key.in_slope_per_s) || !std::isfinite(key.out_slope_per_s))
-      throw ChannelError(KeyName(k) + ": slope is not finite");
-    if (k > 0 && !(key.time_s > keys[k - 1].time_s))
-      throw ChannelError(KeyName(k) + ": time " + Number(key.time_s) + " s is not after " +
-                         KeyName(k - 1) + "'s time " + Number(keys[k - 1].time_s) +
-                         " s (key times must increase strictly)");
-  }
+std::string Channel::Make(std::vector<Keyframe> keys, Extrapolation pre, Extrapolation post,
+                          Channel* out) {
+  std::string error = CheckKeys(keys);
+  if (!error.empty()) return error;
+  *out = Channel(std::move(keys), pre, post);
+  return error;
+}
+
+bool Channel::SetKeys(std::vector<Keyframe> keys) {
+  if (!CheckKeys(keys).empty()) return false;
   keys_ = std::move(keys);
   Precompute();
-  Touch();
+  return true;
 }
 
 void Channel::SetExtrapolation(Extrapolation pre, Extrapolation post) noexcept {
   pre_ = pre;
   post_ = post;
-  Touch();
-}
-
-namespace {
-std::atomic<std::uint64_t> next_revision{1};
-}  // namespace
-
-void Channel::Touch() noexcept {
-  revision_ = next_revision.fetch_add(1, std::memory_order_relaxed);
-}
-
-std::uint64_t Channel::LatestRevision() noexcept {
-  return next_revision.load(std::memory_order_relaxed);
 }
 
 // Precompute runs two passes, in this order:

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "fit/channel.h"
+#include "runtime/channel.h"
 
 namespace keyfit {
 
@@ -160,11 +160,10 @@ struct Clip {
 // channel's cubic and a "stale" mark in one loop the compiler vectorizes, then a refresh of the
 // few channels whose span ended.
 //
-// It cannot go stale: each channel's revision (Channel::revision, new on every SetKeys and
-// SetExtrapolation) is compared whenever any channel in the process was edited since the last
-// Evaluate (one load a frame otherwise), and a channel that changed is re-read. A change
-// in the number of channels needs Bind again; until then Evaluate refuses. Binding allocates;
-// Evaluate never allocates or throws.
+// Invalidation is explicit: after editing a channel of the bound clip (SetKeys,
+// SetExtrapolation, assignment), call Invalidate(channel) (or Invalidate() for all); the sampler
+// keeps no process-wide state to find out itself. A change in the number of channels needs Bind
+// again; until then Evaluate refuses. Binding allocates; Evaluate never allocates or throws.
 class ClipSampler {
  public:
   ClipSampler() = default;
@@ -176,6 +175,9 @@ class ClipSampler {
   void Unbind() noexcept;
   // Forgets the cached spans (Evaluate re-reads every channel); the binding stays.
   void Invalidate() noexcept;
+  // Forgets one channel's cached span, after that channel was edited; false when there is no
+  // such channel.
+  bool Invalidate(std::size_t channel) noexcept;
   bool is_bound() const noexcept { return clip_ != nullptr; }
   bool is_bound_to(const Clip& clip) const noexcept { return clip_ == &clip; }
   std::size_t channels() const noexcept { return lo_.size(); }
@@ -191,8 +193,6 @@ class ClipSampler {
 
   const Clip* clip_ = nullptr;
   std::vector<ChannelCursor> cursors_;
-  std::vector<std::uint64_t> revision_;  // of each channel when its cache was filled
-  std::uint64_t checked_ = 0;            // Channel::LatestRevision() when revision_ was checked
   // The cached cubic of channel i gives it for lo_[i] <= t < hi_[i] (a constant for a held end
   // value); outside, Refresh decides.
   std::vector<double> lo_, hi_, t0_, inv_dt_, a_, b_, c_, d_;

@@ -1,4 +1,4 @@
-#include "fit/playback.h"
+#include "runtime/playback.h"
 
 #include <gtest/gtest.h>
 

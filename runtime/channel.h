@@ -1,5 +1,6 @@
 // Keyframe channels: Hermite keys with tangent rules, extrapolation, and allocation-free
-// evaluation with a caller-owned cursor for sequential playback.
+// evaluation with a caller-owned cursor for sequential playback. Part of the runtime
+// (keyfit::runtime): the standard library only, no exception thrown, no process-wide state.
 #pragma once
 
 #include <cstddef>
@@ -8,8 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "fit/error.h"
-#include "fit/hermite.h"
+#include "runtime/hermite.h"
 
 namespace keyfit {
 
@@ -64,22 +64,28 @@ struct ChannelCursor {
   std::size_t span = 0;
 };
 
-// Raised by Channel when its keys are invalid; the message names the key.
-class ChannelError : public InvalidArgument {
- public:
-  using InvalidArgument::InvalidArgument;
-};
+// Why `keys` cannot make a channel, naming the key ("key 2: time 0.5 s is not after key 1's
+// time 1 s (key times must increase strictly)"), or "" when they can: every time, value and
+// slope finite, times strictly increasing.
+std::string CheckKeys(const std::vector<Keyframe>& keys);
 
 // A sequence of keys in strictly increasing time order plus extrapolation on either side.
 // The keys are set as a whole; every setter recomputes tangents and span coefficients.
 class Channel {
  public:
   Channel() = default;
-  // Throws ChannelError if a time is not finite or not strictly after the previous key's.
+  // The channel of `keys`, which must pass CheckKeys: keys that do not make an empty channel
+  // (Make says why; offline code has fit/checked_channel.h's MakeChannel, which throws).
   explicit Channel(std::vector<Keyframe> keys, Extrapolation pre = Extrapolation::kConstant,
                    Extrapolation post = Extrapolation::kConstant);
+  // Errors as values: *out becomes the channel of `keys` and "" is returned, or what CheckKeys
+  // says is returned and *out is left as it was.
+  static std::string Make(std::vector<Keyframe> keys, Extrapolation pre, Extrapolation post,
+                          Channel* out);
 
-  void SetKeys(std::vector<Keyframe> keys);
+  // Sets the keys and returns true when they pass CheckKeys; else returns false and leaves the
+  // channel as it was. A ClipSampler bound to a clip of this channel must then be invalidated.
+  bool SetKeys(std::vector<Keyframe> keys);
   void SetExtrapolation(Extrapolation pre, Extrapolation post) noexcept;
 
   const std::vector<Keyframe>& keys() const noexcept { return keys_; }
@@ -112,15 +118,8 @@ class Channel {
   const Span& span(std::size_t k) const noexcept { return spans_[k]; }
   std::size_t span_count() const noexcept { return spans_.size(); }
   const std::vector<double>& times() const noexcept { return times_; }
-  // A stamp that is new (unique in the process) after every SetKeys and SetExtrapolation, and
-  // equal in copies: what a sampling context compares to know that its cache is still good.
-  std::uint64_t revision() const noexcept { return revision_; }
-  // The newest revision any channel in the process has been given: unchanged means no channel
-  // anywhere was edited, which lets a context check once per frame instead of once per channel.
-  static std::uint64_t LatestRevision() noexcept;
 
  private:
-  void Touch() noexcept;
   double EvaluateSlow(double t, ChannelCursor& cursor) const noexcept;
   void Precompute();
   // Maps t outside [start, end] into it; returns the mapped time, and sets the value offset
@@ -138,7 +137,6 @@ class Channel {
   // and the cubic in normalized time u = (t - t0) * inv_dt.
   std::vector<double> times_;
   std::vector<Span> spans_;
-  std::uint64_t revision_ = 0;
 };
 
 // --- inline hot path -------------------------------------------------------------------------

@@ -1,11 +1,12 @@
-#include "fit/channel.h"
+#include "runtime/channel.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "fit/hermite.h"
+#include "fit/checked_channel.h"  // header-only: MakeChannel
+#include "runtime/hermite.h"
 
 namespace keyfit {
 namespace {
@@ -20,24 +21,37 @@ Keyframe Key(double t, double v, TangentRule rule = TangentRule::kSmooth) {
 
 // --- errors first ---------------------------------------------------------------------------
 
+// Errors as values (the runtime throws nothing): Make says what is wrong and leaves the channel
+// as it was; the constructor makes an empty channel; SetKeys keeps the old keys.
 TEST(ChannelTest, RejectsKeysOutOfOrderNamingTheKey) {
+  Channel c({Key(0, 0), Key(1, 7)});
+  const std::string error = Channel::Make({Key(0, 0), Key(1, 1), Key(0.5, 2)},
+                                          Extrapolation::kConstant, Extrapolation::kConstant, &c);
+  EXPECT_EQ(error,
+            "key 2: time 0.5 s is not after key 1's time 1 s (key times must increase strictly)");
+  EXPECT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.Evaluate(1), 7);
+  EXPECT_TRUE(Channel({Key(0, 0), Key(1, 1), Key(0.5, 2)}).empty());
+  EXPECT_FALSE(c.SetKeys({Key(0, 0), Key(0, 1)}));
+  EXPECT_EQ(c.Evaluate(1), 7);
+  // Offline code's MakeChannel throws the same words.
   try {
-    Channel c({Key(0, 0), Key(1, 1), Key(0.5, 2)});
+    MakeChannel({Key(0, 0), Key(1, 1), Key(0.5, 2)});
     FAIL() << "no error";
   } catch (const ChannelError& e) {
-    EXPECT_STREQ(e.what(),
-                 "key 2: time 0.5 s is not after key 1's time 1 s (key times must increase "
-                 "strictly)");
+    EXPECT_EQ(std::string(e.what()), error);
   }
 }
 
 TEST(ChannelTest, RejectsEqualTimesAndNonFiniteValues) {
-  EXPECT_THROW(Channel({Key(0, 0), Key(0, 1)}), ChannelError);
-  EXPECT_THROW(Channel({Key(0, NAN)}), ChannelError);
-  EXPECT_THROW(Channel({Key(INFINITY, 0)}), ChannelError);
+  EXPECT_NE(CheckKeys({Key(0, 0), Key(0, 1)}), "");
+  EXPECT_EQ(CheckKeys({Key(0, NAN)}), "key 0: value is not finite");
+  EXPECT_EQ(CheckKeys({Key(INFINITY, 0)}), "key 0: time is not finite");
   Keyframe k = Key(0, 0, TangentRule::kFixed);
   k.in_slope_per_s = NAN;
-  EXPECT_THROW(Channel({k}), ChannelError);
+  EXPECT_EQ(CheckKeys({k}), "key 0: slope is not finite");
+  EXPECT_THROW(MakeChannel({k}), ChannelError);
+  EXPECT_EQ(CheckKeys({Key(0, 0), Key(1, 1)}), "");
 }
 
 // --- the Hermite basis ----------------------------------------------------------------------
