@@ -1,6 +1,7 @@
 # keyfit: one command to set up, build and run.
 #   make demo           install what is missing, build Release, fit/bake/verify the example clip
-#   make test           install what is missing, build, run every test (ctest)
+#   make test           install what is missing, build, run every test (ctest), then install the
+#                       package and build examples/ against it (examples/check_install.sh)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
 #   make test-clients   keyfit's output checked by real clients (Blender), installed when missing
 #   make fuzz           each reader's libFuzzer harness for FUZZ_SECONDS (clang-14, installed when missing)
@@ -15,7 +16,8 @@ DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libeigen3-d
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test test-sanitize test-clients fuzz demo bench format format-check clean
+.PHONY: deps configure build test test-sanitize test-clients test-install test-portable fuzz demo \
+  bench format format-check clean
 
 deps:
 	@missing=""; for p in $(DEBIAN_PACKAGES); do \
@@ -35,6 +37,7 @@ build: configure
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	examples/check_install.sh $(BUILD)
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKEYFIT_SANITIZE=ON \

@@ -14,15 +14,16 @@
 namespace keyfit {
 namespace {
 
-// The largest range of any non-angle channel: the motion's extent where there is no skeleton.
+// The largest range of any non-angle channel over the samples it has (a missing one, NaN, is
+// passed over, the first too): the motion's extent where there is no skeleton.
 double MotionExtent(const Samples& s) {
   double extent = 0;
   for (std::size_t c = 0; c < s.channels(); ++c) {
     if (s.infos[c].is_angle()) continue;
-    double lo = s.at(0, c), hi = lo;
-    for (std::size_t f = 1; f < s.frames(); ++f)
-      lo = std::min(lo, s.at(f, c)), hi = std::max(hi, s.at(f, c));
-    extent = std::max(extent, hi - lo);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t f = 0; f < s.frames(); ++f)
+      if (!std::isnan(s.at(f, c))) lo = std::min(lo, s.at(f, c)), hi = std::max(hi, s.at(f, c));
+    if (lo <= hi) extent = std::max(extent, hi - lo);
   }
   return extent;
 }

@@ -1,5 +1,7 @@
 #include "fit/tolerance.h"
 
+#include <charconv>
+
 #include <cmath>
 #include <cstdlib>
 
@@ -51,9 +53,11 @@ ToleranceOverride ParseToleranceOverride(const std::string& text) {
   ToleranceOverride o;
   o.pattern = text.substr(0, eq);
   const std::string value = text.substr(eq + 1);
-  char* end = nullptr;
-  o.value = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0' || !(o.value > 0) || !std::isfinite(o.value))
+  // std::from_chars: the same in every C locale a host program may have set (strtod is not).
+  const char* first = value.data() + (!value.empty() && value[0] == '+' ? 1 : 0);
+  const auto [end, error] = std::from_chars(first, value.data() + value.size(), o.value);
+  if (value.empty() || error != std::errc() || end != value.data() + value.size() ||
+      !(o.value > 0) || !std::isfinite(o.value))
     throw InvalidArgument("tolerance in '" + text + "' must be a positive number");
   return o;
 }

@@ -1,5 +1,7 @@
 #include "fit/units.h"
 
+#include <charconv>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -100,13 +102,16 @@ UnitGuess InferLengthUnit(const Skeleton& skeleton) {
 
 Length ParseLength(std::string_view text) {
   const std::string s(text);
-  char* end = nullptr;
-  const double value = std::strtod(s.c_str(), &end);
-  std::string_view rest(end, static_cast<std::size_t>(s.c_str() + s.size() - end));
+  // std::from_chars: the same in every C locale a host program may have set (strtod is not).
+  double value = 0;
+  const char* first = s.data() + (!s.empty() && s[0] == '+' ? 1 : 0);
+  const auto parsed = std::from_chars(first, s.data() + s.size(), value);
+  const char* end = parsed.ec == std::errc() ? parsed.ptr : s.data();
+  std::string_view rest(end, static_cast<std::size_t>(s.data() + s.size() - end));
   while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
   Length length;
   length.value = value;
-  if (end == s.c_str() || (!rest.empty() && !ParseLengthUnit(rest, &length.unit)))
+  if (end == s.data() || (!rest.empty() && !ParseLengthUnit(rest, &length.unit)))
     throw InvalidArgument("'" + s +
                           "' is not a length: expected a number, then optionally mm, cm, m or in");
   if (!(value > 0) || !std::isfinite(value))

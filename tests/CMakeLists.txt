@@ -26,6 +26,7 @@ set(core_tests
 set(all_tests
   convert/gltf_refit_test.cc
   convert/readme_example_test.cc
+  convert/tolerances_test.cc
   io/asf_test.cc
   io/bvh_test.cc
   io/c3d_test.cc

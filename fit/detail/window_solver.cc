@@ -227,7 +227,8 @@ double WindowSolver::MaxResidual(const double* x) {
     for (std::size_t i = sp.begin; i < sp.end; ++i) {
       const double e = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - rhs_[i];
       residual_[i] = e;
-      worst = std::max(worst, std::fabs(e));
+      // Not std::max, which passes a NaN over: a NaN residual makes the worst NaN, and stays.
+      if (std::isnan(e) || std::fabs(e) > worst) worst = std::isnan(worst) ? worst : std::fabs(e);
     }
   }
   return worst;

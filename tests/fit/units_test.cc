@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <clocale>
+#include <cstdlib>
+#include <string>
+
 #include "fit/error.h"
+#include "fit/tolerance.h"
 #include "test_util.h"
 
 namespace keyfit {
@@ -75,6 +80,26 @@ TEST(UnitsTest, BadLengthsSaySo) {
       "'parsec' is not a length: expected a number, then optionally mm, cm, m or in");
   LengthUnit u;
   EXPECT_FALSE(ParseLengthUnit("parsec", &u));
+}
+
+// A host program that sets LC_NUMERIC (a German locale writes 0,5) does not change how keyfit
+// reads 0.5: lengths and tolerance overrides are parsed without the C locale. The locale is
+// compiled here with Debian's localedef (libc-bin) into a directory of the test's own.
+TEST(UnitsTest, NumbersReadTheSameInAnyCLocale) {
+  const testing::TempDir dir;
+  const std::string compile =
+      "localedef -i de_DE -f UTF-8 " + dir.Path("de_DE.UTF-8") + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(compile.c_str()), 0) << "localedef could not make de_DE.UTF-8";
+  setenv("LOCPATH", dir.Path("").c_str(), 1);
+  ASSERT_NE(std::setlocale(LC_NUMERIC, "de_DE.UTF-8"), nullptr);
+  ASSERT_EQ(std::string(std::localeconv()->decimal_point), ",");
+  const Length l = ParseLength("0.5mm");
+  const ToleranceOverride o = ParseToleranceOverride("*Hand*=0.25");
+  std::setlocale(LC_NUMERIC, "C");
+  unsetenv("LOCPATH");
+  EXPECT_EQ(l.value, 0.5);
+  EXPECT_EQ(l.unit, LengthUnit::kMillimetre);
+  EXPECT_EQ(o.value, 0.25);
 }
 
 }  // namespace

@@ -56,6 +56,19 @@ TEST(WindowSolverTest, RecoversTheKeysOfAHermiteCurve) {
   }
 }
 
+// A NaN among the samples makes every residual NaN: the worst residual is NaN (a maximum that
+// passed NaNs over said 0, within any tolerance), and the solve says it failed.
+TEST(WindowSolverTest, ANaNSampleIsAFailureNotAFit) {
+  const auto t = testing::UniformTimes(61, 0.01);
+  const std::vector<Keyframe> truth = {Key(0, 2, 0, 30), Key(0.25, -1, -10, 5), Key(0.6, 4, 12, 0)};
+  std::vector<double> y = SampleKeys(truth, t);
+  y[30] = std::nan("");
+  WindowSolver solver;
+  WindowKey w[3] = {Start(0, 0, 0), Start(0.25, 0, 0), Start(0.6, 0, 0)};
+  EXPECT_FALSE(
+      solver.Solve(t.data(), y.data(), 0, 60, w, 3, false, false, true, 1e-12, 0.01, 1e-6, 8));
+}
+
 TEST(WindowSolverTest, HoldsFixedKeysAndSolvesTheRest) {
   const auto t = testing::UniformTimes(41, 0.01);
   const std::vector<Keyframe> truth = {Key(0, 1, 0, -8), Key(0.2, 3, 6, 6), Key(0.4, 0, -2, 0)};
