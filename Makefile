@@ -4,6 +4,9 @@
 #                       package and build examples/ against it (examples/check_install.sh)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
 #   make test-clients   keyfit's output checked by real clients (Blender), installed when missing
+#   make test-portable  everything built by clang too (tests, and the same files as g++'s); the
+#                       runtime and fitter core in plain C++17 (KEYFIT_PORTABLE) and cross-built
+#                       for aarch64, their tests run under qemu-user
 #   make fuzz           each reader's libFuzzer harness for FUZZ_SECONDS (clang-14, installed when missing)
 #   make bench          the benchmarks (Release)
 #   make format         apply .clang-format to every C++ file; make format-check only checks
@@ -51,6 +54,30 @@ test-clients: build
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="blender chromium"
 	tests/clients/run.sh $(BUILD)
 
+# clang 14, the aarch64 cross compiler, qemu-user and the arm64 libraries the fitter core needs
+# (multiarch; Ceres cannot be installed for two architectures at once, so the cross build has no
+# step 5: KEYFIT_WITH_CERES=OFF).
+PORTABLE_PACKAGES = clang-14 g++-aarch64-linux-gnu qemu-user libtbb-dev:arm64 libglpk-dev:arm64 \
+  libgtest-dev:arm64
+test-portable: build
+	@dpkg --print-foreign-architectures | grep -qx arm64 || \
+	  { $(SUDO) dpkg --add-architecture arm64 && $(SUDO) apt-get update -qq; }
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="$(PORTABLE_PACKAGES)"
+	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-clang -DCMAKE_BUILD_TYPE=Release \
+	  -DKEYFIT_BUILD_BENCH=OFF
+	cmake --build $(BUILD)-clang -j $(JOBS)
+	cd $(BUILD)-clang && ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py
+	tests/portable/same_output.sh $(BUILD) $(BUILD)-clang
+	cmake -S . -B $(BUILD)-plain -DCMAKE_BUILD_TYPE=Release -DKEYFIT_COMPONENTS=core \
+	  -DKEYFIT_PORTABLE=ON
+	cmake --build $(BUILD)-plain -j $(JOBS)
+	cd $(BUILD)-plain && ctest --output-on-failure -j $(JOBS)
+	cmake -S . -B $(BUILD)-aarch64 -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_TOOLCHAIN_FILE=cmake/aarch64-linux-gnu.cmake -DKEYFIT_COMPONENTS=core \
+	  -DKEYFIT_WITH_CERES=OFF
+	cmake --build $(BUILD)-aarch64 -j $(JOBS)
+	cd $(BUILD)-aarch64 && ctest --output-on-failure -j $(JOBS)
+
 FUZZ_SECONDS ?= 60
 fuzz: deps
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="clang-14 libclang-rt-14-dev"
@@ -84,4 +111,4 @@ format-check:
 	git ls-files '*.cc' '*.h' | xargs clang-format --dry-run -Werror
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-sanitize $(BUILD)-fuzz out
+	rm -rf $(BUILD) $(BUILD)-sanitize $(BUILD)-fuzz $(BUILD)-clang $(BUILD)-plain $(BUILD)-aarch64 out

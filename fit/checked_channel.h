@@ -16,8 +16,7 @@ class ChannelError : public InvalidArgument {
 };
 
 // Channel(keys, pre, post), or ChannelError with what CheckKeys says.
-inline Channel MakeChannel(std::vector<Keyframe> keys,
-                           Extrapolation pre = Extrapolation::kConstant,
+inline Channel MakeChannel(std::vector<Keyframe> keys, Extrapolation pre = Extrapolation::kConstant,
                            Extrapolation post = Extrapolation::kConstant) {
   Channel c;
   const std::string error = Channel::Make(std::move(keys), pre, post, &c);

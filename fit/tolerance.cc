@@ -1,7 +1,6 @@
 #include "fit/tolerance.h"
 
 #include <charconv>
-
 #include <cmath>
 #include <cstdlib>
 

@@ -1,9 +1,8 @@
 #include "fit/units.h"
 
-#include <charconv>
-
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <limits>

@@ -1,8 +1,9 @@
 // fit_file IN OUT [WORLD]: fits IN (BVH, CSV, ASF/AMC, C3D, glTF) to OUT (a keyframe file or a
 // glTF) as `keyfit fit IN -o OUT --world-tolerance WORLD` does, through the library's conversion
 // layer, and prints what the file as written measures.
-#include <iostream>
 #include <keyfit/convert/fit.h>
+
+#include <iostream>
 
 int main(int argc, char** argv) {
   if (argc < 3) {

@@ -2,13 +2,14 @@
 // playback form and plays it from start to end at FPS (default 60), printing the first channels
 // of a few frames. Built with -fno-exceptions against keyfit::runtime alone: every error is a
 // value (Channel::Make, PlaybackContext::Evaluate's bool).
-#include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <keyfit/runtime/channel.h>
 #include <keyfit/runtime/clip.h>
 #include <keyfit/runtime/playback.h>
 #include <keyfit/version.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>

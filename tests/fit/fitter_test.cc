@@ -6,7 +6,9 @@
 #include <random>
 #include <set>
 
+#if KEYFIT_HAVE_CERES
 #include "fit/detail/ceres_polish.h"
+#endif
 #include "fit/detail/fit_group.h"
 #include "fit/detail/segment_fitter.h"
 #include "fit/error.h"
@@ -51,6 +53,16 @@ TEST(FitterTest, RejectsEmptyInputAndBadOptions) {
                                            "threads must be 0 (all cores) or more");
   // Every keyfit exception is a keyfit::Error.
   EXPECT_THROW(FitClip(empty, Options()), Error);
+  // Step 5 asked of a keyfit built without Ceres is refused, not skipped.
+  FitOptions polish = Options();
+  polish.polish = true;
+  if (KEYFIT_HAVE_CERES) {
+    EXPECT_NO_THROW(FitClip(one, polish));
+  } else {
+    ExpectThrowsWithMessage<InvalidArgument>(
+        [&] { FitClip(one, polish); },
+        "polish (step 5) needs Ceres: this keyfit was built without it (KEYFIT_WITH_CERES=OFF)");
+  }
 }
 
 TEST(FitterTest, RejectsSamplesItCannotFitNamingFrameAndChannel) {
@@ -274,6 +286,7 @@ TEST(FitterTest, DenseSegmentHasAKeyOnEverySample) {
 
 // --- the optimizer --------------------------------------------------------------------------
 
+#if KEYFIT_HAVE_CERES  // step 5 (a build without Ceres has none)
 TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     std::mt19937_64 rng(seed);
@@ -348,6 +361,8 @@ TEST(CeresTest, LeastSquaresEqualsAnIndependentOracleInBothTangentModes) {
 }
 
 // --- features -------------------------------------------------------------------------------
+
+#endif  // KEYFIT_HAVE_CERES
 
 TEST(FitterTest, ATeleportBecomesOneJumpKey) {
   const auto t = UniformTimes(400, 1.0 / 100);
@@ -451,7 +466,7 @@ TEST(FitterTest, SameOutputWithOneAndTwoThreads) {
 
 TEST(FitterTest, OptionalPassesKeepThePromise) {
   const Samples s = MakeSignal({"smooth", 900}, 9, false);
-  for (bool polish : {false, true}) {
+  for (bool polish : {false, static_cast<bool>(KEYFIT_HAVE_CERES)}) {
     for (bool remove : {false, true}) {
       FitOptions o = Options();
       o.polish = polish;
