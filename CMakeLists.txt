@@ -114,6 +114,7 @@ add_library(keyfit_io STATIC
   io/bvh.cc
   io/c3d.cc
   io/csv.cc
+  io/formats.cc
   io/gltf.cc
   io/keyfile.cc
   io/sampled.cc

@@ -47,7 +47,7 @@ void Writing(F write) {
   }
 }
 
-bool IsAsf(const std::string& path) { return HasExtension(path, ".asf"); }
+bool IsAsf(const std::string& path) { return FormatOf(path) == FileFormat::kAsf; }
 
 std::string KeyFileName(const std::string& input) {
   return fs::path(input).stem().string() + ".keys.json";

@@ -6,15 +6,13 @@
 
 namespace keyfit {
 
-bool IsAsfPath(const std::string& path) { return HasExtension(path, ".asf"); }
-
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note) {
   if (IsGltfPath(path))
     throw UsageError(path +
                      ": a glTF is read as a scene of animations, not as samples (fit it to "
                      "glTF, or verify it against a glTF)");
-  if (!HasExtension(path, ".amc")) {
+  if (FormatOf(path) != FileFormat::kAmc) {
     SampledFile file = ReadSampled(path, frame_time_s);
     if (note)
       for (const std::string& n : file.notes) *note += (note->empty() ? "" : "; ") + n;

@@ -14,6 +14,5 @@ namespace keyfit {
 // (io/gltf.h reads it as a scene): UsageError.
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note);
-bool IsAsfPath(const std::string& path);
 
 }  // namespace keyfit

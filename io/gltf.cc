@@ -146,10 +146,6 @@ std::size_t GltfScene::FindAnimation(const std::string& name) const noexcept {
   return animations.size();
 }
 
-bool IsGltfPath(const std::string& path) {
-  return HasExtension(path, ".gltf") || HasExtension(path, ".glb");
-}
-
 // --- from channels -----------------------------------------------------------------------------
 
 namespace {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "fit/skeleton.h"
+#include "io/formats.h"
 #include "runtime/clip.h"
 
 namespace keyfit {
@@ -198,7 +199,5 @@ GltfScene ReadGltf(const std::string& path);
 // The same from bytes in memory (`path` names them in errors); external buffers resolve to
 // nothing, which is an error.
 GltfScene ParseGltf(const std::string& bytes, const std::string& path);
-
-bool IsGltfPath(const std::string& path);  // ends in .gltf or .glb, any case
 
 }  // namespace keyfit

@@ -15,14 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-std::string_view FormatName(SampleFormat f) {
-  return f == SampleFormat::kBvh    ? "bvh"
-         : f == SampleFormat::kAmc  ? "amc"
-         : f == SampleFormat::kGltf ? "gltf"
-         : f == SampleFormat::kC3d  ? "c3d"
-                                    : "csv";
-}
-
 json SkeletonToJson(const Skeleton& skeleton) {
   json joints = json::array();
   for (const Joint& j : skeleton.joints) {
@@ -162,7 +154,7 @@ std::string FormatKeyFile(const KeyFile& file) {
   const SourceInfo& src = file.source;
   json source;
   source["file"] = src.file;
-  source["format"] = std::string(FormatName(src.format));
+  source["format"] = std::string(InfoOf(src.format).key);
   source["frame_time_s"] = src.frame_time_s;
   source["frame_count"] = src.frame_count;
   source["start_time_s"] = src.start_time_s;
@@ -287,11 +279,7 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   const std::string format = r.String(src, "format", "source");
   if (format != "bvh" && format != "csv" && format != "amc" && format != "c3d")
     r.Fail("source.format", "expected \"bvh\", \"csv\", \"amc\" or \"c3d\"");
-  s.format = format == "bvh"    ? SampleFormat::kBvh
-             : format == "amc"  ? SampleFormat::kAmc
-             : format == "gltf" ? SampleFormat::kGltf
-             : format == "c3d"  ? SampleFormat::kC3d
-                                : SampleFormat::kCsv;
+  s.format = FormatOfKey(format);
   s.frame_time_s = r.Number(src, "frame_time_s", "source");
   if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");
   const double count = r.Number(src, "frame_count", "source");
@@ -391,7 +379,5 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
 }
 
 }  // namespace
-
-bool IsKeyFilePath(const std::string& path) { return HasExtension(path, ".json"); }
 
 }  // namespace keyfit

@@ -51,6 +51,4 @@ void WriteKeyFile(const std::string& path, const KeyFile& file,
 KeyFile ReadKeyFile(const std::string& path);
 KeyFile ParseKeyFile(std::string_view text, const std::string& path);
 
-bool IsKeyFilePath(const std::string& path);  // ends in ".json", any case
-
 }  // namespace keyfit

@@ -7,10 +7,12 @@
 
 #include "fit/samples.h"
 #include "fit/skeleton.h"
+#include "io/formats.h"
 
 namespace keyfit {
 
-enum class SampleFormat { kBvh, kCsv, kAmc, kGltf, kC3d };
+// The formats of sampled files: those of io/formats.h's FileFormat that hold samples.
+using SampleFormat = FileFormat;
 
 struct SampledFile {
   std::string path;  // where it was read from
@@ -21,11 +23,9 @@ struct SampledFile {
   std::vector<std::string> notes;  // what reading repaired or skipped (C3D)
 };
 
-// Reads a BVH (".bvh", any case), C3D (".c3d") or CSV (anything else) file. frame_time_s is used
-// for a CSV with no time column (0: none given). Throws ParseError / IoError naming the path.
+// Reads a BVH, C3D or CSV file, as FormatOf(path) says (a format of no samples is read as CSV,
+// whose errors then say why). frame_time_s is used for a CSV with no time column (0: none given).
+// Throws ParseError / IoError naming the path.
 SampledFile ReadSampled(const std::string& path, double frame_time_s = 0);
-bool IsBvhPath(const std::string& path);
-// Whether `path` ends in `extension` (".bvh"), ignoring case.
-bool HasExtension(const std::string& path, const std::string& extension);
 
 }  // namespace keyfit
