@@ -128,10 +128,12 @@ target_link_libraries(keyfit_io
 # keyfit_convert: the conversion layer between the command and fit/ + io/: what a request
 # (inputs, tolerances, options) becomes, the glTF fitting policy, reports.
 add_library(keyfit_convert STATIC
+  convert/bake.cc
   convert/fit.cc
   convert/formats.cc
   convert/gltf_fit.cc
   convert/html_report.cc
+  convert/info.cc
   convert/report.cc
   convert/tolerances.cc
   convert/verify.cc)

@@ -9,7 +9,9 @@
 #include <vector>
 
 #include "cli/common.h"
+#include "convert/bake.h"
 #include "convert/fit.h"
+#include "convert/info.h"
 #include "convert/verify.h"
 #include "fit/fitter.h"
 
@@ -25,15 +27,8 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
 
 struct BakeArgs {
-  std::string input;
-  std::string output;
-  double frame_time_s = 0;
-  double fps = 0;
-  std::optional<double> start_s, end_s;
+  BakeRequest request;  // what the library bakes (convert/bake.h)
   bool quiet = false;
-  std::string animation;  // a glTF input's animation ("" the first)
-  std::string units;      // glTF output of a source of unknown unit
-  double scale = 0;       // glTF output: metres per source unit
 };
 CLI::App* RegisterBake(CLI::App& app, BakeArgs* args);
 int RunBake(const BakeArgs& args, std::ostream& out, std::ostream& err);
@@ -49,10 +44,8 @@ CLI::App* RegisterReport(CLI::App& app, VerifyArgs* args);
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err);
 
 struct InfoArgs {
-  std::string input;
-  double frame_time_s = 0;
-  std::string skeleton;  // the ASF of an AMC
-  bool quiet = false;    // print nothing: the exit code says whether the file reads
+  InfoRequest request;  // what the library describes (convert/info.h)
+  bool quiet = false;   // print nothing: the exit code says whether the file reads
 };
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
 int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);

@@ -36,15 +36,14 @@ FileFormat Sniff(const std::string& path) {
   in.read(head, sizeof head);
   const std::string_view bytes(head, static_cast<std::size_t>(in.gcount()));
   if (bytes.substr(0, 4) == "glTF") return FileFormat::kGltf;
-  if (bytes.size() >= 512 && static_cast<unsigned char>(bytes[1]) == 0x50)
-    return FileFormat::kC3d;
+  if (bytes.size() >= 512 && static_cast<unsigned char>(bytes[1]) == 0x50) return FileFormat::kC3d;
   std::size_t i = 0;
   while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;
   const std::string_view text = bytes.substr(i);
   if (text.substr(0, 9) == "HIERARCHY") return FileFormat::kBvh;
   if (text.substr(0, 1) == "{")
     return text.find("\"keyfit\"") != std::string_view::npos ? FileFormat::kKeyFile
-                                                               : FileFormat::kGltf;
+                                                             : FileFormat::kGltf;
   return FileFormat::kCsv;
 }
 

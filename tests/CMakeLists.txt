@@ -25,6 +25,7 @@ set(core_tests
   test_util.cc)
 set(all_tests
   convert/gltf_refit_test.cc
+  convert/library_cli_test.cc
   convert/readme_example_test.cc
   convert/tolerances_test.cc
   io/asf_test.cc
@@ -44,6 +45,9 @@ elseif(KEYFIT_COMPONENTS STREQUAL "core")
 else()
   add_executable(keyfit_tests ${runtime_tests} ${core_tests} ${all_tests})
   target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json)
+  # The command, for the tests that compare it with the library.
+  add_dependencies(keyfit_tests keyfit_cli)
+  target_compile_definitions(keyfit_tests PRIVATE KEYFIT_CLI="$<TARGET_FILE:keyfit_cli>")
 endif()
 target_link_libraries(keyfit_tests PRIVATE GTest::gtest GTest::gtest_main)
 target_include_directories(keyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
