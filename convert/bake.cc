@@ -33,7 +33,6 @@ namespace {
 constexpr int kExitOk = 0, kExitUsage = 2, kExitBadInput = 3, kExitWriteFailed = 4,
               kExitUnsupported = 5;
 
-
 // Writes a motion whose rotations BVH cannot hold as they are (axis frames, quaternions) to
 // args.output (.bvh, else .csv): each joint's local rotation as Zrotation Xrotation Yrotation
 // (continuous by the Euler filter). `make` gives the rig and its values at `times`; `note` says
@@ -169,12 +168,12 @@ int BakeGltf(const BakeRequest& args, std::ostream& out, std::ostream& err) {
   if (!resample && src.frame_count > 0) {
     frames = src.frame_count;
   } else {
-    const double n = std::floor((end - start) / frame_time + 1e-6) + 1;
-    if (n > 1e8) {
-      err << "keyfit bake: " << n << " frames is more than keyfit bakes (100 million)\n";
+    try {
+      frames = FrameCount(start, end, frame_time);
+    } catch (const InvalidArgument& e) {
+      err << "keyfit bake: " << args.input << ": " << e.what() << "\n";
       return kExitUsage;
     }
-    frames = static_cast<std::size_t>(n);
   }
   std::vector<double> times(frames);
   for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
@@ -271,7 +270,6 @@ int WriteBakedC3d(const BakeRequest& args, const std::vector<std::string>& names
   return kExitOk;
 }
 
-
 int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
   const bool to_gltf = IsGltfPath(args.output);
   if (to_gltf && IsBvhPath(args.input)) {
@@ -345,12 +343,12 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
     if (!resample && src.frame_count > 0) {
       frames = src.frame_count;
     } else {
-      const double n = std::floor((end - start) / frame_time + 1e-9) + 1;
-      if (n > 1e8) {
-        err << "keyfit bake: " << n << " frames is more than keyfit bakes (100 million)\n";
+      try {
+        frames = FrameCount(start, end, frame_time);
+      } catch (const InvalidArgument& e) {
+        err << "keyfit bake: " << args.input << ": " << e.what() << "\n";
         return kExitUsage;
       }
-      frames = static_cast<std::size_t>(n);
     }
     times.resize(frames);
     for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;

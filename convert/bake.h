@@ -11,14 +11,14 @@
 namespace keyfit {
 
 struct BakeRequest {
-  std::string input;   // a keyframe file, a glTF, or (to a glTF output) a BVH
-  std::string output;  // .bvh, .csv, .c3d, .amc, .glb, .gltf
-  double frame_time_s = 0;  // 0: the source's (or fps)
-  double fps = 0;           // 0: the source's (or frame_time_s)
+  std::string input;                     // a keyframe file, a glTF, or (to a glTF output) a BVH
+  std::string output;                    // .bvh, .csv, .c3d, .amc, .glb, .gltf
+  double frame_time_s = 0;               // 0: the source's (or fps)
+  double fps = 0;                        // 0: the source's (or frame_time_s)
   std::optional<double> start_s, end_s;  // the first and last frame's times; the source's
-  std::string animation;  // a glTF input's animation ("" the first)
-  std::string units;      // glTF output of a source of unknown unit
-  double scale = 0;       // glTF output: metres per source unit
+  std::string animation;                 // a glTF input's animation ("" the first)
+  std::string units;                     // glTF output of a source of unknown unit
+  double scale = 0;                      // glTF output: metres per source unit
 };
 
 struct BakeOutcome {

@@ -214,18 +214,6 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
   }
 }
 
-// The tolerances less room for float32 (half a float's step at each channel's largest value,
-// at most half the tolerance), so that a bake back to a float format (C3D) stays within them.
-std::vector<double> WithFloat32Room(const Samples& samples, std::vector<double> tolerances) {
-  for (std::size_t c = 0; c < tolerances.size(); ++c) {
-    double largest = 0;
-    for (std::size_t f = 0; f < samples.frames(); ++f)
-      largest = std::max(largest, std::fabs(samples.at(f, c)));  // a NaN (missing) is passed over
-    tolerances[c] = std::max(0.5 * tolerances[c], tolerances[c] - largest * 0x1p-24 * 1.01);
-  }
-  return tolerances;
-}
-
 // A sampled input fitted to a keyframe file (and the HTML page).
 void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
                   FitOptions options, const std::string& input, const std::string& output,
@@ -244,7 +232,9 @@ void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFi
     for (const ChannelInfo& info : prepared.samples.infos)
       tolerances.push_back(prepared.tolerance.For(info));
     if (file.format == SampleFormat::kC3d)  // a bake back to C3D stays within tolerance too
-      options.channel_tolerances = WithFloat32Room(prepared.samples, tolerances);
+      for (std::size_t c = 0; c < tolerances.size(); ++c)
+        options.channel_tolerances.push_back(
+            LessFloat32Room(tolerances[c], prepared.samples, c, /*times=*/false));
     clip = FitClip(prepared.samples, options);
   }
   KeyFile keys{DescribeSource(file), std::move(clip)};
@@ -343,6 +333,8 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
   options.threads = r.threads;
   options.polish = r.polish;
   options.progress = r.progress;
+  FitStats stats;
+  options.stats = &stats;
   const auto start = std::chrono::steady_clock::now();
   try {
     if (inputs.size() > 1 || fs::is_directory(r.output)) {
@@ -398,7 +390,11 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (FileReport& f : outcome.files) f.report.fit_seconds = seconds;
+  for (FileReport& f : outcome.files) {
+    f.report.fit_seconds = seconds;
+    f.groups_fitted = stats.groups;
+    f.last_resorts = stats.last_resorts;
+  }
   if (outcome.written.empty()) outcome.written.push_back(output);
   return outcome;
 }

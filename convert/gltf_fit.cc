@@ -50,11 +50,7 @@ GltfTrack WithoutRepeats(const GltfTrack& t) {
   return out;
 }
 
-std::size_t Bytes(const std::vector<GltfTrack>& tracks) {
-  std::size_t n = 0;
-  for (const GltfTrack& t : tracks) n += TrackBytes(t);
-  return n;
-}
+std::size_t Bytes(const std::vector<GltfTrack>& tracks) { return AnimationBytes(tracks); }
 
 // Marks the LINEAR rotations to be written as int16.
 void Quantize(std::vector<GltfTrack>* tracks) {
@@ -115,25 +111,13 @@ std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMot
 
 std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& options) {
   const Samples& s = motion.samples;
-  // Channels held to a tolerance are fitted a little inside it: the file rounds values and key
-  // times to float32, which moves a channel by up to about 2^-24 of its largest value and of its
-  // largest step over the clip's last time.
+  // Channels held to a tolerance are fitted inside it by what the file's float32 values and key
+  // times can move them (fit/tolerance.h's LessFloat32Room).
   const std::vector<double> held = Held(motion, options);
   std::vector<double> caps = options.caps;
   if (caps.empty()) caps.assign(s.channels(), kInf);
-  const double last = s.times_s.empty() ? 0 : std::abs(s.times_s.back());
-  for (std::size_t c = 0; c < s.channels(); ++c) {
-    if (!std::isfinite(held[c])) continue;
-    double largest = 0, speed = 0;
-    for (std::size_t f = 0; f < s.frames(); ++f) {
-      largest = std::max(largest, std::abs(s.at(f, c)));
-      if (f > 0)
-        speed = std::max(speed,
-                         std::abs(s.at(f, c) - s.at(f - 1, c)) / (s.times_s[f] - s.times_s[f - 1]));
-    }
-    const double rounding = 4 * (largest + speed * last) * std::ldexp(1.0, -24);
-    caps[c] = std::max(0.5 * held[c], held[c] - rounding);
-  }
+  for (std::size_t c = 0; c < s.channels(); ++c)
+    if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
   const auto sources = SourceTracks(motion, options.quantize);
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
@@ -218,9 +202,8 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
   std::vector<double> times = MeasureTimes(a);
   if (times.empty()) throw InvalidArgument("animation '" + a.name + "' has no keys");
   if (frame_time_s > 0) {
-    const double n = std::floor((times.back() - times.front()) / frame_time_s + 1e-6) + 1;
-    if (n > 1e8) throw InvalidArgument("more than 100 million frames at that frame time");
-    for (std::size_t f = 0; f < static_cast<std::size_t>(n); ++f)
+    const std::size_t n = FrameCount(times.front(), times.back(), frame_time_s);
+    for (std::size_t f = 0; f < n; ++f)
       times.push_back(times.front() + static_cast<double>(f) * frame_time_s);
     std::sort(times.begin(), times.end());
     std::vector<double> merged;

@@ -18,7 +18,6 @@
 namespace keyfit {
 namespace {
 
-
 std::string_view FormatName(SampleFormat f) { return InfoOf(f).name; }
 
 std::string Rate(double frame_time) {
@@ -179,6 +178,5 @@ InfoOutcome Info(const InfoRequest& r) {
   }
   return {Status::kOk, out.str(), ""};
 }
-
 
 }  // namespace keyfit

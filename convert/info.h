@@ -10,9 +10,9 @@
 namespace keyfit {
 
 struct InfoRequest {
-  std::string input;         // any file keyfit reads
-  double frame_time_s = 0;   // a CSV without a time column, an AMC
-  std::string skeleton;      // the ASF of an AMC
+  std::string input;        // any file keyfit reads
+  double frame_time_s = 0;  // a CSV without a time column, an AMC
+  std::string skeleton;     // the ASF of an AMC
 };
 
 struct InfoOutcome {

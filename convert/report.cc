@@ -87,6 +87,11 @@ void PrintNotes(std::ostream& out, const FileReport& f) {
   if (!f.input_note.empty()) out << "  note: " << f.input_note << "\n";
   if (!f.output_note.empty()) out << "  " << f.output_note << "\n";
   if (!f.measured_at.empty()) out << "  measured at " << f.measured_at << "\n";
+  if (f.last_resorts > 0)
+    out << fmt::format(
+        "  note: {} of {} channel groups missed the check and hold a key on every sample (the "
+        "last resort)\n",
+        f.last_resorts, f.groups_fitted);
   if (const std::size_t b = f.report.TotalLowerBound(); b > 0)
     out << fmt::format(
         "  optimality: {} spans against a lower bound of {} ({:.3f}x: no piecewise cubic within "
@@ -193,7 +198,11 @@ std::string FormatReportJson(const std::vector<FileReport>& files, const std::st
                    {"key_bytes_float32", r.KeyBytes()},
                    {"channels_outside", r.ChannelsOutside()},
                    {"within", r.within()}};
-    if (command == "fit") totals["fit_seconds"] = r.fit_seconds;
+    if (command == "fit") {
+      totals["fit_seconds"] = r.fit_seconds;
+      totals["groups_fitted"] = f.groups_fitted;
+      totals["last_resort_groups"] = f.last_resorts;
+    }
     totals["spans"] = r.TotalSpans();
     if (const std::size_t b = r.TotalLowerBound(); b > 0) {
       totals["lower_bound_spans"] = b;

@@ -31,6 +31,9 @@ struct FileReport {
   std::string measured_at;          // the times measured, when not just the source's samples (glTF)
   std::size_t output_bytes = 0, dense_bytes = 0;  // glTF: animation bytes, and dense float32's
   std::vector<int> joint_nodes;  // a glTF refit: each joint's node index in the file (-1: none)
+  // What the fit did (fit/fitter.h's FitStats): channel groups fitted, of them those that ended
+  // on the last resort (a key on every sample), and (bounds a viewer sees) the rounds.
+  std::size_t groups_fitted = 0, last_resorts = 0;
 };
 
 // One line per file: channels, frames, keys, worst channel error against tolerance, and with a

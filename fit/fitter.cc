@@ -310,9 +310,19 @@ namespace detail {
 std::vector<Channel> FitGroupChecked(const Samples& samples,
                                      const std::vector<std::size_t>& channels,
                                      const FitOptions& options, const ChannelCheck& within) {
+  if (options.stats) ++options.stats->groups;
   std::vector<Channel> fitted = FitGroup(samples, channels, options, false);
+  bool ok = true;
+  for (std::size_t k = 0; k < channels.size() && ok; ++k) ok = within(channels[k], fitted[k]);
+  if (ok) return fitted;
+  // The last resort, a key on every sample, checked as the fit was: it reproduces every sample.
+  if (options.stats) ++options.stats->last_resorts;
+  fitted = FitGroup(samples, channels, options, true);
   for (std::size_t k = 0; k < channels.size(); ++k)
-    if (!within(channels[k], fitted[k])) return FitGroup(samples, channels, options, true);
+    if (!within(channels[k], fitted[k]))
+      throw InvalidArgument("channel '" + samples.infos[channels[k]].name +
+                            "': even a key on every sample misses its tolerance (a keyfit bug: "
+                            "please report it with the file)");
   return fitted;
 }
 

@@ -5,6 +5,7 @@
 #define KEYFIT_HAVE_CERES 1  // as keyfit_fit is built (a PUBLIC definition of the target)
 #endif
 
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <vector>
@@ -26,6 +27,15 @@ enum class TangentMode {
   kLinear,  // straight lines between keys on samples (glTF's LINEAR): many more keys
 };
 
+// What a fit did, accumulated over every FitClip given it (the rounds of fit/skeletal_fit.h's
+// fits too): safe to share between threads.
+struct FitStats {
+  std::atomic<std::size_t> groups{0};  // channel groups fitted
+  // Of them, those whose fit missed the check (step 6) and ended on the last resort, a key on
+  // every sample: always within tolerance, re-checked, never expected on real data.
+  std::atomic<std::size_t> last_resorts{0};
+};
+
 struct FitOptions {
   ToleranceOptions tolerance;  // degrees for angles, file units for the rest
   KeyMode keys = KeyMode::kPerChannel;
@@ -40,6 +50,8 @@ struct FitOptions {
   std::vector<double> channel_tolerances;
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
+  // When set, receives what the fit did (FitStats); it must outlive the fit.
+  FitStats* stats = nullptr;
 
   // The tolerance of channel c of samples with these options.
   double ToleranceFor(const Samples& samples, std::size_t c) const noexcept {
@@ -52,7 +64,9 @@ struct FitOptions {
 
 // Fits every channel of `samples`. The result's channels are in the samples' order, with the
 // same metadata; angle channels are unwrapped, so they equal the samples modulo 360 degrees.
-// Every sample is within tolerance as MeasureChannel computes it (checked before returning).
+// Every sample is within tolerance as MeasureChannel computes it (checked before returning: a
+// group that misses is fitted again with a key on every sample, which is checked too, and counted
+// in options.stats).
 // The result does not depend on `threads`. Throws InvalidArgument for options that fail
 // FitOptions::Validate and samples that fail Samples::Validate, naming the frame and channel.
 Clip FitClip(const Samples& samples, const FitOptions& options);

@@ -7,6 +7,20 @@
 
 namespace keyfit {
 
+std::size_t FrameCount(double start_s, double end_s, double frame_time_s) {
+  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s))
+    throw InvalidArgument("the frame time must be a positive number");
+  if (!(end_s >= start_s) || !std::isfinite(start_s) || !std::isfinite(end_s))
+    throw InvalidArgument("the end (" + std::to_string(end_s) + " s) is before the start (" +
+                          std::to_string(start_s) + " s)");
+  const double frames = (end_s - start_s) / frame_time_s;
+  // float32 stores a time to 2^-24 of itself: a stored end may fall short of its frame by that.
+  const double slack = std::max(1e-6, std::ldexp(std::fabs(end_s), -22) / frame_time_s);
+  const double n = std::floor(frames + slack) + 1;
+  if (n > 1e8) throw InvalidArgument("more than 100 million frames at that frame time");
+  return static_cast<std::size_t>(n);
+}
+
 std::vector<double> Samples::ChannelValues(std::size_t channel) const {
   std::vector<double> out(frames());
   const std::size_t n = channels();

@@ -9,6 +9,12 @@
 
 namespace keyfit {
 
+// How many frames start + k * frame_time_s lie in [start, end] (at least 1): the last counted when
+// within a millionth of a frame of end, or within the float32 rounding of end (a time read from
+// a float32 file). Throws InvalidArgument for a frame time that is not positive, an end before
+// the start, or more than 100 million frames.
+std::size_t FrameCount(double start_s, double end_s, double frame_time_s);
+
 struct Samples {
   std::vector<ChannelInfo> infos;
   std::vector<double> times_s;  // one per frame

@@ -266,7 +266,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   // each channel by the slack of everything it moves, keeping the fit with the fewest keys.
   SkeletalFit best;
   std::size_t best_keys = std::numeric_limits<std::size_t>::max();
+  int rounds = 0;
   for (int round = 0; round < bounds.max_rounds; ++round) {
+    ++rounds;
     refit();
     measure();
     const bool within = all_within();
@@ -294,8 +296,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     measure();
     out.guaranteed_split = true;
     out.channel_tolerances = fitted_at;
+    out.rounds = rounds;
     return out;
   }
+  best.rounds = rounds;
   return best;
 }
 

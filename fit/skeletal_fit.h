@@ -30,6 +30,7 @@ struct SkeletalFit {
   std::vector<double> channel_tolerances;  // what each channel was fitted to, its unit
   std::vector<JointReport> joints;         // measured on `clip` by forward kinematics
   bool guaranteed_split = false;           // ended on the split that holds by construction
+  int rounds = 0;                          // fit-and-measure rounds run (step 2)
 };
 
 // Fits `samples` (to which `rig` is bound) so that every joint meets the bounds at every frame,

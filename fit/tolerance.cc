@@ -1,12 +1,29 @@
 #include "fit/tolerance.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 
 #include "fit/error.h"
+#include "fit/samples.h"
 
 namespace keyfit {
+
+double LessFloat32Room(double tolerance, const Samples& samples, std::size_t c, bool times) {
+  double largest = 0, speed = 0, previous = std::nan(""), previous_t = 0;
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    const double v = samples.at(f, c);
+    if (std::isnan(v)) continue;
+    largest = std::max(largest, std::fabs(v));
+    if (!std::isnan(previous))
+      speed = std::max(speed, std::fabs(v - previous) / (samples.times_s[f] - previous_t));
+    previous = v, previous_t = samples.times_s[f];
+  }
+  const double last = samples.frames() ? std::fabs(samples.times_s.back()) : 0;
+  const double room = (largest + (times ? speed * last : 0)) * std::ldexp(1.0, -22);
+  return std::max(0.5 * tolerance, tolerance - room);
+}
 
 bool GlobMatch(std::string_view p, std::string_view s) noexcept {
   // Iterative matcher with one backtrack point for the last '*': linear in practice.

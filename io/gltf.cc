@@ -16,6 +16,7 @@
 #include "io/detail/gltf_document.h"
 #include "io/error.h"
 #include "io/sampled.h"
+#include "runtime/hermite.h"
 
 namespace keyfit {
 namespace {
@@ -103,18 +104,37 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
     case GltfInterpolation::kCubicSpline: {
       const double* b0 = &values[(k * 3 + 2) * n];        // out-tangent of key k
       const double* a1 = &values[((k + 1) * 3 + 0) * n];  // in-tangent of key k + 1
-      const double u2 = u * u, u3 = u2 * u;
+      // The Hermite basis (runtime/hermite.h), tangents per second times the key interval.
+      const HermiteWeights h = HermiteBasis(u);
       for (std::size_t i = 0; i < n; ++i)
-        out[i] = (2 * u3 - 3 * u2 + 1) * v0[i] + td * (u3 - 2 * u2 + u) * b0[i] +
-                 (-2 * u3 + 3 * u2) * v1[i] + td * (u3 - u2) * a1[i];
+        out[i] = h.h00 * v0[i] + h.h10 * td * b0[i] + h.h01 * v1[i] + h.h11 * td * a1[i];
       if (rotation) Normalize4(out);
       return;
     }
   }
 }
 
-std::size_t TrackBytes(const GltfTrack& t) {
-  return t.keys() * (4 + (t.quantized ? 2 : 4) * t.components() * t.elements());
+namespace {
+// The bytes of a track's values accessor, padded as the writer pads every buffer view.
+std::size_t ValueBytes(const GltfTrack& t) {
+  const std::size_t elements = t.keys() == 1 ? 1 : t.elements();
+  const std::size_t bytes = t.keys() * elements * t.components() * (t.quantized ? 2 : 4);
+  return (bytes + 3) / 4 * 4;
+}
+}  // namespace
+
+std::size_t TrackBytes(const GltfTrack& t) { return t.keys() * 4 + ValueBytes(t); }
+
+std::size_t AnimationBytes(const std::vector<GltfTrack>& tracks) {
+  std::set<std::vector<float>> inputs;
+  std::size_t bytes = 0;
+  for (const GltfTrack& t : tracks) {
+    if (t.keys() == 0) continue;
+    if (inputs.insert(std::vector<float>(t.times.begin(), t.times.end())).second)
+      bytes += t.keys() * 4;
+    bytes += ValueBytes(t);
+  }
+  return bytes;
 }
 
 std::size_t GltfAnimation::KeyCount() const noexcept {

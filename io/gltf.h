@@ -53,8 +53,13 @@ struct GltfTrack {
   void Evaluate(double t, double* out) const noexcept;
 };
 
-// The bytes of a track's accessors as written: times (float) and values (float or int16).
+// The bytes of a track's accessors as WriteGltf writes them alone: times (float) and values
+// (float, or int16 padded to 4 bytes; a one-key track its value alone).
 std::size_t TrackBytes(const GltfTrack& track);
+// The bytes of an animation's accessors as WriteGltf writes them: each track's values, and one
+// time accessor for every set of equal key times (compared as float32). The one count: the
+// writer's animation_bytes, the fit's choices and the dense comparison agree with it.
+std::size_t AnimationBytes(const std::vector<GltfTrack>& tracks);
 
 // A node of the scene, parents before children: its rest transform (what no animation drives).
 struct GltfNode {

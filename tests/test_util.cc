@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -138,6 +139,27 @@ Samples MakeClip(const std::vector<std::string>& names,
   return s;
 }
 
+double EvaluateKeys(const Channel& channel, double t) {
+  const std::vector<Keyframe>& k = channel.keys();
+  if (k.empty()) return 0;
+  const double inf = std::numeric_limits<double>::infinity();
+  // Outside the keys: the end values (the fitter writes constant extrapolation; others are not
+  // what these tests check).
+  if (channel.pre() != Extrapolation::kConstant || channel.post() != Extrapolation::kConstant)
+    return inf;
+  if (t < k.front().time_s) return k.front().ArrivingValue();
+  if (t >= k.back().time_s) return k.back().value;
+  std::size_t i = 0;
+  while (!(t < k[i + 1].time_s)) ++i;
+  const Keyframe& a = k[i];
+  const Keyframe& b = k[i + 1];
+  if (a.out_rule == TangentRule::kStep || b.in_rule == TangentRule::kStep) return a.value;
+  // The cubic Hermite basis in u = (t - t0) / h, the slopes per second times h.
+  const double h = b.time_s - a.time_s, u = (t - a.time_s) / h, u2 = u * u, u3 = u2 * u;
+  return (2 * u3 - 3 * u2 + 1) * a.value + (u3 - 2 * u2 + u) * h * a.out_slope_per_s +
+         (-2 * u3 + 3 * u2) * b.ArrivingValue() + (u3 - u2) * h * b.in_slope_per_s;
+}
+
 double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
                   double position_tol) {
   double worst = 0;
@@ -146,7 +168,7 @@ double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
     const double tol = rotation ? rotation_tol : position_tol;
     for (std::size_t f = 0; f < samples.frames(); ++f) {
       if (std::isnan(samples.at(f, c))) continue;  // missing: not measured
-      double e = clip.channels[c].Evaluate(samples.times_s[f]) - samples.at(f, c);
+      double e = EvaluateKeys(clip.channels[c], samples.times_s[f]) - samples.at(f, c);
       if (rotation) e = e - 360.0 * std::round(e / 360.0);
       const double r = std::fabs(e) / tol;
       if (!(r <= worst)) worst = std::isnan(r) ? INFINITY : r;

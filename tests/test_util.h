@@ -82,9 +82,13 @@ Samples MakeClip(const std::vector<std::string>& names,
                  const std::vector<std::vector<double>>& values, const std::vector<double>& times,
                  double frame_time_s);
 
-// The largest |error| / tolerance over every sample, computed here by plain evaluation: an
-// independent check of the fitter's promise. Rotations compare modulo 360; a missing sample
-// (NaN) is skipped.
+// A channel's value at t from its keys alone (times, values, the slopes they hold, step rules),
+// by the cubic Hermite basis written here: the tests' own evaluator, independent of
+// Channel::Evaluate and its precomputed spans. Constant extrapolation only (infinity else).
+double EvaluateKeys(const Channel& channel, double t);
+
+// The largest |error| / tolerance over every sample, computed with EvaluateKeys: an independent
+// check of the fitter's promise. Rotations compare modulo 360; a missing sample (NaN) is skipped.
 double WorstRatio(const Clip& clip, const Samples& samples, double rotation_tol,
                   double position_tol);
 

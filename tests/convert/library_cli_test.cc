@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <functional>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,9 +18,9 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Case {
-  std::vector<std::string> inputs;  // an ASF then its AMC, or one file
-  std::string output;               // a file name in the test's directory
-  std::vector<std::string> flags;   // for the command
+  std::vector<std::string> inputs;        // an ASF then its AMC, or one file
+  std::string output;                     // a file name in the test's directory
+  std::vector<std::string> flags;         // for the command
   std::function<void(FitRequest*)> same;  // the same as a request
 };
 

@@ -262,6 +262,8 @@ TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
       EXPECT_EQ(b.tracks[k].interpolation, w.tracks[k].interpolation);
     }
     EXPECT_EQ(b.animation_bytes, w.animation_bytes);
+    // One count of bytes: what the writer wrote, what the fit counts, read back.
+    EXPECT_EQ(w.animation_bytes, AnimationBytes(w.tracks));
     EXPECT_EQ(b.source.metres_per_unit, 0.01);
   }
   EXPECT_TRUE(std::filesystem::exists(dir.Path("walk.bin")));
@@ -352,6 +354,19 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
   EXPECT_LT(quantized.animations[0].animation_bytes,
             0.75 * static_cast<double>(plain.animations[0].animation_bytes));
+  EXPECT_EQ(quantized.animations[0].animation_bytes,
+            AnimationBytes(quantized.animations[0].tracks));
+  // A dense animation's bytes as DenseGltfBytes says them.
+  PoseArray poses(motion.samples.times_s, motion.samples.channels());
+  poses.values() = motion.samples.values;
+  GltfScene dense;
+  dense.nodes = motion.scene.nodes;
+  dense.animations.emplace_back();
+  dense.animations[0].tracks = TracksOf(motion.skeleton, ToKeyframes(poses, motion.samples.infos),
+                                        motion.samples.times_s, GltfInterpolation::kLinear, 0.01);
+  WriteGltf(dir.Path("d.glb"), &dense, GltfWriteOptions{});
+  EXPECT_EQ(dense.animations[0].animation_bytes,
+            DenseGltfBytes(dense.animations[0].tracks, motion.samples.frames()));
 }
 
 TEST(GltfFileTest, AZUpSourceGoesUnderANodeThatTurnsItToYUpAndComesBackWithout) {

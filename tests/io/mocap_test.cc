@@ -50,7 +50,12 @@ TEST(MocapTest, EveryClipFitsWithinToleranceAsWrittenAndReadBack) {
     const Samples& s = s_file.samples;
     FitOptions o;
     o.threads = 2;
+    FitStats stats;
+    o.stats = &stats;
     const KeyFile written{DescribeSource(s_file), FitClip(s, o)};
+    // Every group fitted by steps 1-5: none ended on the last resort (a key on every sample).
+    EXPECT_GT(stats.groups.load(), 0u) << path;
+    EXPECT_EQ(stats.last_resorts.load(), 0u) << path;
     const KeyFile back = ParseKeyFile(FormatKeyFile(written), "fit.json");
     EXPECT_LE(testing::WorstRatio(back.clip, s, 0.5, 0.1), 1.0) << path;
     const FitReport r = MeasureFit(back.clip, s, o.tolerance);
@@ -74,7 +79,12 @@ TEST(MocapTest, EveryClipWithinAWorldBoundByAnIndependentFk) {
     bounds.world_distance = 0.005 * RestExtent(file.skeleton);
     FitOptions o;
     o.threads = 2;
+    FitStats stats;
+    o.stats = &stats;
     const SkeletalFit fit = FitSkeletal(file.samples, rig, o, bounds);
+    EXPECT_EQ(stats.last_resorts.load(), 0u) << path;
+    EXPECT_FALSE(fit.guaranteed_split) << path;  // the rounds reached the bound
+    EXPECT_GE(fit.rounds, 1) << path;
     const KeyFile back =
         ParseKeyFile(FormatKeyFile({DescribeSource(file), fit.clip}), "world.json");
     const Samples& s = file.samples;
