@@ -270,52 +270,17 @@ int WriteBakedC3d(const BakeRequest& args, const std::vector<std::string>& names
   return kExitOk;
 }
 
-int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
-  const bool to_gltf = IsGltfPath(args.output);
-  if (to_gltf && IsBvhPath(args.input)) {
-    // A source as a dense glTF (the BVH is its own exact keys).
-    SampledFile file;
-    try {
-      file = ReadSampled(args.input);
-    } catch (const Error& e) {
-      err << e.what() << "\n";
-      return kExitBadInput;
-    }
-    const UnitGuess g = InferLengthUnit(file.skeleton);
-    return WriteDenseGltf(
-        args, file.skeleton, file.samples, std::filesystem::path(args.input).filename().string(),
-        g.unit == LengthUnit::kUnknown ? "" : std::string(ToString(g.unit)), out, err);
-  }
-  const bool to_bvh = HasExtension(args.output, ".bvh");
-  const bool to_amc = HasExtension(args.output, ".amc");
-  const bool to_c3d = HasExtension(args.output, ".c3d");
-  if (!to_bvh && !to_amc && !to_gltf && !to_c3d && !HasExtension(args.output, ".csv")) {
-    err << "keyfit bake: -o " << args.output
-        << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
-    return kExitUsage;
-  }
-  if (IsGltfPath(args.input)) {
-    if (to_amc) {
-      err << "keyfit bake: " << args.input << ": a glTF bakes to .bvh or .csv\n";
-      return kExitUsage;
-    }
-    return BakeGltf(args, out, err);
-  }
-  KeyFile file;
-  try {
-    file = ReadKeyFile(args.input);
-  } catch (const Error& e) {  // ParseError, IoError: they name the file
-    err << e.what() << "\n";
-    return kExitBadInput;
-  }
+// The times to bake a keyframe file at: the source's own, or a uniform grid from the options;
+// *frame_time the grid's step (0 where the times are the source's and not uniform).
+int BakeTimes(const BakeRequest& args, const KeyFile& file, bool to_bvh,
+              std::vector<double>* times_out, double* frame_time_out, std::ostream& err) {
   const SourceInfo& src = file.source;
   const bool resample = args.frame_time_s > 0 || args.fps > 0 || args.start_s || args.end_s;
-
-  // The sample times: the source's own, or a uniform grid from the options.
-  std::vector<double> times;
-  double frame_time = args.frame_time_s > 0 ? args.frame_time_s
-                      : args.fps > 0        ? 1.0 / args.fps
-                                            : src.frame_time_s;
+  std::vector<double>& times = *times_out;
+  double& frame_time = *frame_time_out;
+  frame_time = args.frame_time_s > 0 ? args.frame_time_s
+               : args.fps > 0        ? 1.0 / args.fps
+                                     : src.frame_time_s;
   if (!resample && src.frame_time_s == 0 && !src.times_s.empty()) {
     if (to_bvh) {
       err << "keyfit bake: " << args.input
@@ -354,6 +319,18 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
     for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time;
   }
 
+  return kExitOk;
+}
+
+// A keyframe file baked at `times` into args.output (.amc, .glb/.gltf, .bvh, .c3d or .csv).
+int WriteBaked(const BakeRequest& args, const KeyFile& file, const std::vector<double>& times,
+               double frame_time, std::ostream& out, std::ostream& err) {
+  const SourceInfo& src = file.source;
+  const bool resample = args.frame_time_s > 0 || args.fps > 0 || args.start_s || args.end_s;
+  const bool to_gltf = IsGltfPath(args.output);
+  const bool to_bvh = HasExtension(args.output, ".bvh");
+  const bool to_amc = HasExtension(args.output, ".amc");
+  const bool to_c3d = HasExtension(args.output, ".c3d");
   if (to_amc) return BakeAmc(args, file, times, out, err);
   if (to_gltf) {
     if (src.skeleton.empty()) {
@@ -441,6 +418,51 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
         << " hold the source's rotations as other, equivalent triples\n";
   }
   return kExitOk;
+}
+
+int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
+  const bool to_gltf = IsGltfPath(args.output);
+  if (to_gltf && IsBvhPath(args.input)) {
+    // A source as a dense glTF (the BVH is its own exact keys).
+    SampledFile file;
+    try {
+      file = ReadSampled(args.input);
+    } catch (const Error& e) {
+      err << e.what() << "\n";
+      return kExitBadInput;
+    }
+    const UnitGuess g = InferLengthUnit(file.skeleton);
+    return WriteDenseGltf(
+        args, file.skeleton, file.samples, std::filesystem::path(args.input).filename().string(),
+        g.unit == LengthUnit::kUnknown ? "" : std::string(ToString(g.unit)), out, err);
+  }
+  const bool to_bvh = HasExtension(args.output, ".bvh");
+  const bool to_amc = HasExtension(args.output, ".amc");
+  const bool to_c3d = HasExtension(args.output, ".c3d");
+  if (!to_bvh && !to_amc && !to_gltf && !to_c3d && !HasExtension(args.output, ".csv")) {
+    err << "keyfit bake: -o " << args.output
+        << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
+    return kExitUsage;
+  }
+  if (IsGltfPath(args.input)) {
+    if (to_amc) {
+      err << "keyfit bake: " << args.input << ": a glTF bakes to .bvh or .csv\n";
+      return kExitUsage;
+    }
+    return BakeGltf(args, out, err);
+  }
+  KeyFile file;
+  try {
+    file = ReadKeyFile(args.input);
+  } catch (const Error& e) {  // ParseError, IoError: they name the file
+    err << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::vector<double> times;
+  double frame_time = 0;
+  if (const int code = BakeTimes(args, file, to_bvh, &times, &frame_time, err); code != kExitOk)
+    return code;
+  return WriteBaked(args, file, times, frame_time, out, err);
 }
 
 }  // namespace

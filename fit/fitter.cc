@@ -78,6 +78,12 @@ std::vector<Group> MakeGroups(const Samples& samples, KeyMode mode) {
   return groups;
 }
 
+// A jump between two samples: a step of more than 10 tolerances (no curve within tolerance
+// could be blamed for it) and more than 5 times the steps on either side (motion that fast
+// around it is motion, not a cut).
+constexpr double kJumpOverTolerance = 10;
+constexpr double kJumpOverNeighbours = 5;
+
 // Indices i where a jump lies between sample i - 1 and i.
 std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
                                    const std::vector<double>& tol) {
@@ -88,7 +94,8 @@ std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
       const double step = std::fabs(y[c][i] - y[c][i - 1]);
       const double before = i >= 2 ? std::fabs(y[c][i - 1] - y[c][i - 2]) : 0.0;
       const double after = i + 1 < n ? std::fabs(y[c][i + 1] - y[c][i]) : 0.0;
-      if (step > 10 * tol[c] && step > 5 * std::max(before, after)) {
+      if (step > kJumpOverTolerance * tol[c] &&
+          step > kJumpOverNeighbours * std::max(before, after)) {
         jumps.push_back(i);
         break;
       }

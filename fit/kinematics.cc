@@ -182,8 +182,11 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
     Joint& joint = out.joints[j];
     joint.axis = {1, 0, 0, 0};
     std::vector<Dof> dofs;
-    for (Dof d : joint.channels)
-      if (!IsRotation(d) && QuaternionComponent(d) < 0) dofs.push_back(d);
+    for (Dof d : joint.channels) {
+      if (ScaleAxis(d) >= 0 || joint.has_scale())
+        throw InvalidArgument("joint '" + joint.name + "': BVH's Euler channels hold no scale");
+      if (PositionAxis(d) >= 0) dofs.push_back(d);
+    }
     if (rig.binding(j).rotates())
       dofs.insert(dofs.end(), {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation});
     joint.channels = dofs;
@@ -202,8 +205,8 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
     for (std::size_t j = 0; j < out.joints.size(); ++j) {
       const JointBinding& b = rig.binding(j);
       for (Dof d : out.joints[j].channels) {
-        if (IsRotation(d)) continue;
-        const int a = d == Dof::kXPosition ? 0 : d == Dof::kYPosition ? 1 : 2;
+        const int a = PositionAxis(d);  // the joint's non-rotation DOFs are positions alone
+        if (a < 0) continue;
         converted.values[f * n + c++] = v[b.position[static_cast<std::size_t>(a)]];
       }
       if (!b.rotates()) continue;

@@ -1,5 +1,7 @@
 // Forward kinematics: the world rotation and position of every joint and End Site of a skeleton,
-// frame by frame, from its channels. Rotations are Eigen quaternions; nothing is hand-rolled.
+// frame by frame, from its channels. Rotations are Eigen quaternions (Euler channels' half-angle
+// sines and cosines from a vectorized polynomial of keyfit's own, fit/detail/sincos.h); with
+// scale, the world's linear parts are 3x3 matrices.
 //
 // The convention is BVH's: a joint's local transform is a translation, then its rotation
 // channels applied in the order the file lists them (CHANNELS ... Zrotation Xrotation Yrotation
@@ -101,7 +103,8 @@ class Rig {
 // gets Zrotation Xrotation Yrotation channels (after its position channels), the values of its
 // local rotation decomposed in that order and made continuous by the Euler filter; positions as
 // they are. values: frames x channels in the rig's channel order; *out_values: frames x
-// out_skeleton's channels in skeleton order (as BVH lists them).
+// out_skeleton's channels in skeleton order (as BVH lists them). Throws InvalidArgument for a
+// joint that scales (a scale channel, or a rest scale other than 1): BVH holds no scale.
 void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
                      Skeleton* out_skeleton, std::vector<double>* out_values);
 

@@ -11,6 +11,16 @@ namespace keyfit {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The rounds' steps. A channel whose point misses its bound by a factor s (< 1: bound / error) is
+// refitted to 0.9 s of its tolerance: the error of a refit is not proportional to the tolerance,
+// and the 10% spare saves a round more often than it costs keys. Once everything is within, a
+// channel whose every point has slack above 5% (1.05) is loosened to 95% of its slack, and at
+// most fourfold a round: errors grow less than the tolerance does, and a larger step would
+// overshoot the bound on the next round and take two rounds back.
+constexpr double kTighten = 0.9;
+constexpr double kLoosenAbove = 1.05;
+constexpr double kLoosenInto = 0.95;
+constexpr double kLoosenAtMost = 4.0;
 constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
 
 // Each joint's largest translation from its parent over the frames (its OFFSET, or its position
@@ -51,18 +61,12 @@ std::vector<double> BoneLengths(const Samples& samples, const Rig& rig) {
   return length;
 }
 
-}  // namespace
-
-SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
-                        const SkeletalBounds& bounds, const std::vector<double>& caps,
-                        double optimism, const AsWritten& as_written) {
-  samples.Validate();
-  if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
-  if (!caps.empty() && caps.size() != samples.channels())
-    throw InvalidArgument("caps: one per channel expected");
+// The guaranteed split (step 1), per channel: the share of the bounds each channel gets so that
+// they hold by construction; infinity for a channel no bound reaches.
+std::vector<double> GuaranteedSplit(const Samples& samples, const Rig& rig,
+                                    const SkeletalBounds& bounds) {
   const std::size_t J = rig.joints(), C = samples.channels();
   const auto parent = [&](std::size_t j) { return rig.parent(j); };
-
   // The hierarchy: reach (the longest chain below a joint) and, per point, the error sources on
   // its path (rotations of strict ancestors, translations of itself and its ancestors).
   const std::vector<double> bone = BoneLengths(samples, rig);
@@ -131,7 +135,6 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
   }
 
-  // The guaranteed split, per channel.
   std::vector<double> guaranteed(C, kInf);
   for (std::size_t j = 0; j < J; ++j) {
     const JointBinding& b = rig.binding(j);
@@ -170,6 +173,56 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
                                                 (through_rotation[j] * reach[j] * std::sqrt(3.0));
     }
   }
+  return guaranteed;
+}
+
+// Which points (joints, End Sites) each channel moves, and whose angle it is part of (-1: none).
+struct Influence {
+  std::vector<std::vector<std::size_t>> moves;
+  std::vector<int> angle_of;
+};
+Influence InfluenceOf(const Rig& rig, std::size_t C) {
+  const std::size_t J = rig.joints();
+  const auto parent = [&](std::size_t j) { return rig.parent(j); };
+  Influence out;
+  std::vector<std::vector<std::size_t>>& moves = out.moves;
+  std::vector<int>& angle_of = out.angle_of;
+  moves.resize(C);
+  angle_of.assign(C, -1);
+  for (std::size_t p = 0; p < J; ++p) {
+    for (int a = static_cast<int>(p); a >= 0; a = parent(static_cast<std::size_t>(a))) {
+      const std::size_t ja = static_cast<std::size_t>(a);
+      const JointBinding& b = rig.binding(ja);
+      for (int k = 0; k < 3; ++k)
+        if (b.position[static_cast<std::size_t>(k)] >= 0)
+          moves[static_cast<std::size_t>(b.position[static_cast<std::size_t>(k)])].push_back(p);
+      std::vector<int> rotation(b.rotation.begin(), b.rotation.begin() + b.rotations);
+      if (b.has_quaternion()) rotation.assign(b.quaternion.begin(), b.quaternion.end());
+      if (ja == p) {
+        for (int c : rotation) angle_of[static_cast<std::size_t>(c)] = static_cast<int>(p);
+        continue;  // a point's own rotation and scale do not move it
+      }
+      for (int c : rotation) moves[static_cast<std::size_t>(c)].push_back(p);
+      for (int c : b.scale)
+        if (c >= 0) moves[static_cast<std::size_t>(c)].push_back(p);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
+                        const SkeletalBounds& bounds, const std::vector<double>& caps,
+                        double optimism, const AsWritten& as_written) {
+  samples.Validate();
+  if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
+  if (!caps.empty() && caps.size() != samples.channels())
+    throw InvalidArgument("caps: one per channel expected");
+  const std::size_t C = samples.channels();
+
+  // The guaranteed split, per channel.
+  std::vector<double> guaranteed = GuaranteedSplit(samples, rig, bounds);
   std::vector<double> cap(C);
   for (std::size_t c = 0; c < C; ++c) {
     cap[c] = caps.empty() ? kInf : caps[c];
@@ -223,26 +276,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
-  std::vector<std::vector<std::size_t>> moves(C);
-  std::vector<int> angle_of(C, -1);
-  for (std::size_t p = 0; p < J; ++p) {
-    for (int a = static_cast<int>(p); a >= 0; a = parent(static_cast<std::size_t>(a))) {
-      const std::size_t ja = static_cast<std::size_t>(a);
-      const JointBinding& b = rig.binding(ja);
-      for (int k = 0; k < 3; ++k)
-        if (b.position[static_cast<std::size_t>(k)] >= 0)
-          moves[static_cast<std::size_t>(b.position[static_cast<std::size_t>(k)])].push_back(p);
-      std::vector<int> rotation(b.rotation.begin(), b.rotation.begin() + b.rotations);
-      if (b.has_quaternion()) rotation.assign(b.quaternion.begin(), b.quaternion.end());
-      if (ja == p) {
-        for (int c : rotation) angle_of[static_cast<std::size_t>(c)] = static_cast<int>(p);
-        continue;  // a point's own rotation and scale do not move it
-      }
-      for (int c : rotation) moves[static_cast<std::size_t>(c)].push_back(p);
-      for (int c : b.scale)
-        if (c >= 0) moves[static_cast<std::size_t>(c)].push_back(p);
-    }
-  }
+  const Influence influence = InfluenceOf(rig, C);
+  const std::vector<std::vector<std::size_t>>& moves = influence.moves;
+  const std::vector<int>& angle_of = influence.angle_of;
   // How far each point (angle) is from its bound: bound / error, > 1 within.
   auto slack = [&](std::size_t c) {
     double s = kInf;
@@ -283,9 +319,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (!std::isfinite(s)) continue;
       double next = tol[c];
       if (s < 1)
-        next = std::max(guaranteed[c], tol[c] * 0.9 * s);  // tighten
-      else if (within && s > 1.05)
-        next = std::min(cap[c], tol[c] * std::min(4.0, 0.95 * s));  // loosen into the slack
+        next = std::max(guaranteed[c], tol[c] * kTighten * s);
+      else if (within && s > kLoosenAbove)
+        next = std::min(cap[c], tol[c] * std::min(kLoosenAtMost, kLoosenInto * s));
       if (next != tol[c]) tol[c] = next, changed = true;
     }
     if (!changed) break;

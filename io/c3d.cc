@@ -199,6 +199,69 @@ Parameters ReadParameters(const Bytes& b, std::size_t start, std::size_t end,
   return params;
 }
 
+// The labels of `points` points, in POINT:LABELS then LABELS2, LABELS3...; made unique, each
+// empty or repeated one numbered (and said).
+void ReadLabels(const Bytes& b, const Parameters& params, std::size_t points, C3dFile* c3d) {
+  std::vector<std::string> labels = Strings(b, params.Find("POINT:LABELS"));
+  for (int k = 2; labels.size() < points; ++k) {
+    const Parameter* more = params.Find("POINT:LABELS" + std::to_string(k));
+    if (!more) break;
+    for (std::string& s : Strings(b, more)) labels.push_back(std::move(s));
+  }
+  labels.resize(std::min(labels.size(), points));
+  std::set<std::string> seen;
+  std::size_t renamed = 0;
+  for (std::size_t i = 0; i < points; ++i) {
+    std::string l = i < labels.size() ? labels[i] : "";
+    if (l.empty() || seen.count(l)) {
+      l = fmt::format("{}_{}", l.empty() ? "point" : l, i + 1);
+      ++renamed;
+    }
+    seen.insert(l);
+    c3d->labels.push_back(l);
+  }
+  if (labels.empty() && points > 0)
+    c3d->repairs.push_back(
+        fmt::format("no POINT:LABELS: the points are named point_1 to point_{}", points));
+  else if (renamed)
+    c3d->repairs.push_back(fmt::format("{} point label(s) empty or repeated: numbered", renamed));
+}
+
+// Every frame's points (float, or int16 times |scale|) from byte data_at: a negative residual or
+// exactly (0, 0, 0) is missing (NaN), the latter said.
+void ReadPoints(const Bytes& b, std::size_t data_at, std::size_t frame_bytes, std::size_t points,
+                std::size_t frames, double scale, C3dFile* c3d) {
+  const std::size_t word = c3d->float_points ? 4 : 2;
+  c3d->xyz.assign(frames * points * 3, 0.0);
+  const double unit_scale = std::fabs(scale);
+  std::size_t zeros = 0;
+  for (std::size_t f = 0; f < frames; ++f) {
+    for (std::size_t p = 0; p < points; ++p) {
+      const std::size_t at = data_at + f * frame_bytes + p * 4 * word;
+      double xyz[3], residual;
+      if (c3d->float_points) {
+        for (int k = 0; k < 3; ++k) xyz[k] = b.F32(at + 4 * k);
+        residual = b.F32(at + 12);
+      } else {
+        for (int k = 0; k < 3; ++k) xyz[k] = b.I16(at + 2 * k) * unit_scale;
+        residual = b.I16(at + 6);
+      }
+      const bool zero = xyz[0] == 0 && xyz[1] == 0 && xyz[2] == 0;
+      zeros += zero && !(residual < 0) ? 1 : 0;
+      const bool missing = residual < 0 || zero || !std::isfinite(xyz[0]) ||
+                           !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]);
+      for (int k = 0; k < 3; ++k)
+        c3d->xyz[(f * points + p) * 3 + k] =
+            missing ? std::numeric_limits<double>::quiet_NaN() : xyz[k];
+    }
+  }
+  if (zeros)
+    c3d->repairs.push_back(
+        fmt::format("{} sample(s) at exactly (0, 0, 0) with a valid residual "
+                    "taken as missing",
+                    zeros));
+}
+
 }  // namespace
 
 C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
@@ -303,30 +366,7 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
                                 frames, frame_bytes, frames * frame_bytes, bytes.size() - data_at));
   if (frames == 0) b.Fail(8, "no frames of point data (the last frame is before the first)");
   if (points == 0) b.Fail(2, "no points (markers) in the file");
-  // Labels, in POINT:LABELS then LABELS2, LABELS3...; unique.
-  std::vector<std::string> labels = Strings(b, params.Find("POINT:LABELS"));
-  for (int k = 2; labels.size() < points; ++k) {
-    const Parameter* more = params.Find("POINT:LABELS" + std::to_string(k));
-    if (!more) break;
-    for (std::string& s : Strings(b, more)) labels.push_back(std::move(s));
-  }
-  labels.resize(std::min(labels.size(), points));
-  std::set<std::string> seen;
-  std::size_t renamed = 0;
-  for (std::size_t i = 0; i < points; ++i) {
-    std::string l = i < labels.size() ? labels[i] : "";
-    if (l.empty() || seen.count(l)) {
-      l = fmt::format("{}_{}", l.empty() ? "point" : l, i + 1);
-      ++renamed;
-    }
-    seen.insert(l);
-    c3d.labels.push_back(l);
-  }
-  if (labels.empty() && points > 0)
-    c3d.repairs.push_back(
-        fmt::format("no POINT:LABELS: the points are named point_1 to point_{}", points));
-  else if (renamed)
-    c3d.repairs.push_back(fmt::format("{} point label(s) empty or repeated: numbered", renamed));
+  ReadLabels(b, params, points, &c3d);
   const auto units = Strings(b, params.Find("POINT:UNITS"));
   if (!units.empty()) c3d.units = units[0];
 
@@ -337,34 +377,7 @@ C3dFile ParseC3d(std::string_view bytes, const std::string& path) {
         fmt::format("analog data ({} samples per frame{}) skipped", c3d.analog_per_frame,
                     analog_rate > 0 ? fmt::format(", {:g} Hz", analog_rate) : ""));
   }
-  c3d.xyz.assign(frames * points * 3, 0.0);
-  const double unit_scale = std::fabs(scale);
-  std::size_t zeros = 0;
-  for (std::size_t f = 0; f < frames; ++f) {
-    for (std::size_t p = 0; p < points; ++p) {
-      const std::size_t at = data_at + f * frame_bytes + p * 4 * word;
-      double xyz[3], residual;
-      if (c3d.float_points) {
-        for (int k = 0; k < 3; ++k) xyz[k] = b.F32(at + 4 * k);
-        residual = b.F32(at + 12);
-      } else {
-        for (int k = 0; k < 3; ++k) xyz[k] = b.I16(at + 2 * k) * unit_scale;
-        residual = b.I16(at + 6);
-      }
-      const bool zero = xyz[0] == 0 && xyz[1] == 0 && xyz[2] == 0;
-      zeros += zero && !(residual < 0) ? 1 : 0;
-      const bool missing = residual < 0 || zero || !std::isfinite(xyz[0]) ||
-                           !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]);
-      for (int k = 0; k < 3; ++k)
-        c3d.xyz[(f * points + p) * 3 + k] =
-            missing ? std::numeric_limits<double>::quiet_NaN() : xyz[k];
-    }
-  }
-  if (zeros)
-    c3d.repairs.push_back(
-        fmt::format("{} sample(s) at exactly (0, 0, 0) with a valid residual "
-                    "taken as missing",
-                    zeros));
+  ReadPoints(b, data_at, frame_bytes, points, frames, scale, &c3d);
   return c3d;
 }
 

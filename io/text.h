@@ -13,8 +13,9 @@ std::string ReadFile(const std::string& path);
 // 1-based line and column of byte offset `pos` in `text`.
 void LineColumn(std::string_view text, std::size_t pos, std::size_t* line, std::size_t* column);
 
-// Parses the whole of `token` as a finite double (fast_float: decimal, scientific notation, no
-// leading zero). False for anything else, including NaN, infinities and overflow.
+// Parses the whole of `token` as a finite double (fast_float: decimal or scientific notation, a
+// leading zero not needed: ".0083"). False for anything else, including NaN, infinities and
+// overflow.
 bool ParseDouble(std::string_view token, double* value) noexcept;
 
 // The shortest text that reads back as the identical double.

@@ -9,6 +9,11 @@
 namespace keyfit {
 namespace {
 
+// The largest coefficient the float path takes: a cubic's terms, each at most this, sum within
+// float's range (3.4e38) with room for the Horner steps' products; a clip with a larger number
+// plays exactly (in double) instead.
+constexpr double kFloatLimit = 1e30;
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 bool Cycles(Extrapolation mode) noexcept {
@@ -66,7 +71,7 @@ PlaybackClip::PlaybackClip(const Clip& clip) {
   for (const Record& r : records_)
     for (double v : {r.t0, r.a * r.inv_dt * r.inv_dt * r.inv_dt, r.b * r.inv_dt * r.inv_dt,
                      r.c * r.inv_dt, r.d})
-      float_ok_ = float_ok_ && std::fabs(v) <= 1e30;
+      float_ok_ = float_ok_ && std::fabs(v) <= kFloatLimit;
   std::stable_sort(records_.begin(), records_.end(), [](const Record& x, const Record& y) {
     return x.start < y.start || (x.start == y.start && x.channel < y.channel);
   });

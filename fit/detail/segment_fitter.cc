@@ -12,6 +12,8 @@
 namespace keyfit::detail {
 namespace {
 
+constexpr std::size_t kFirstGallop = 8;  // PlaceForward's first step, in samples
+
 double FiniteDifferenceSlope(const double* t, const double* y, std::size_t i, std::size_t first,
                              std::size_t last) {
   if (first == last) return 0;
@@ -117,7 +119,9 @@ class SegmentFitter {
   // put on while every sample since the last fixed key stays within tolerance (galloping, then
   // bisection). The `lookback` keys before the new one move with it; keys before them stay.
   void PlaceForward() {
-    std::size_t guess = 8;
+    // Galloping starts 8 samples on: keys of motion capture are most often tens of samples
+    // apart, so a few doublings reach them, and a key that is closer costs only a bisection.
+    std::size_t guess = kFirstGallop;
     std::vector<WindowKey> best, trial;
     while (keys_.time.back() < t1_) {
       const std::size_t j = keys_.time.size() - 1;

@@ -454,7 +454,9 @@ TEST(C3dTest, TheSampleFilesReadFitWithinToleranceAndBakeBack) {
     ASSERT_EQ(back.xyz.size(), c.xyz.size());
     for (std::size_t i = 0; i < c.xyz.size(); ++i) {
       ASSERT_EQ(std::isnan(back.xyz[i]), std::isnan(c.xyz[i])) << i;
-      if (!std::isnan(c.xyz[i])) ASSERT_NEAR(back.xyz[i], c.xyz[i], 1 + 1e-3) << i;
+      if (!std::isnan(c.xyz[i])) {
+        ASSERT_NEAR(back.xyz[i], c.xyz[i], 1 + 1e-3) << i;
+      }
     }
     // The same points from the other two processor types (rewritten here, by hand).
     if (!k.floats) {

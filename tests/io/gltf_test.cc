@@ -294,7 +294,9 @@ void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const S
     }
   }
   EXPECT_LE(worst_angle, angle_deg);
-  if (world_units > 0) EXPECT_LE(worst_distance, world_units);
+  if (world_units > 0) {
+    EXPECT_LE(worst_distance, world_units);
+  }
   EXPECT_GT(worst_angle, 0.2 * angle_deg);  // a real fit, not a key on every frame
 }
 
@@ -349,8 +351,9 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   // Values read back are those the writer rounded to: k / 32767 exactly.
   const GltfScene back = ReadGltf(dir.Path("q.glb"));
   for (const GltfTrack& t : back.animations[0].tracks)
-    if (t.path == GltfPath::kRotation)
+    if (t.path == GltfPath::kRotation) {
       for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);
+    }
   ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
   EXPECT_LT(quantized.animations[0].animation_bytes,
             0.75 * static_cast<double>(plain.animations[0].animation_bytes));
