@@ -125,6 +125,21 @@ target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
   PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json)
 
+# The HTML report's page, script and curve evaluator, each a file of its own (convert/), embedded
+# at build time as string constants.
+set(keyfit_html_assets
+  ${CMAKE_CURRENT_SOURCE_DIR}/convert/html_report.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/convert/html_evaluate.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/convert/html_report.js)
+set(keyfit_html_header ${CMAKE_CURRENT_BINARY_DIR}/include/keyfit/detail/html_report_assets.h)
+add_custom_command(OUTPUT ${keyfit_html_header}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${keyfit_html_header}
+          "-DINPUTS=kHtmlReportPage=${CMAKE_CURRENT_SOURCE_DIR}/convert/html_report.html|kHtmlReportEvaluate=${CMAKE_CURRENT_SOURCE_DIR}/convert/html_evaluate.js|kHtmlReportScript=${CMAKE_CURRENT_SOURCE_DIR}/convert/html_report.js"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${keyfit_html_assets} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "Embedding the HTML report's page and scripts"
+  VERBATIM)
+
 # keyfit_convert: the conversion layer between the command and fit/ + io/: what a request
 # (inputs, tolerances, options) becomes, the glTF fitting policy, reports.
 add_library(keyfit_convert STATIC
@@ -136,7 +151,8 @@ add_library(keyfit_convert STATIC
   convert/info.cc
   convert/report.cc
   convert/tolerances.cc
-  convert/verify.cc)
+  convert/verify.cc
+  ${keyfit_html_header})
 target_compile_options(keyfit_convert PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_convert
   PUBLIC keyfit_io

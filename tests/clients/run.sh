@@ -184,6 +184,19 @@ html_report() {
 }
 
 check html_report html_report
+
+# The page's curves are keyfit's: its evaluator on its keys against keyfit's bake at 240 fps (and
+# at the samples of a clip with uneven times).
+html_curve() {  # INPUT [BAKE OPTIONS]
+  local in=$1 stem
+  shift
+  stem=$(basename "$in")
+  "$KEYFIT" fit "$in" -o "$WORK/$stem.curve.keys.json" --html "$WORK/$stem.curve.html" -q &&
+    "$KEYFIT" bake "$WORK/$stem.curve.keys.json" -o "$WORK/$stem.curve.csv" "$@" -q &&
+    node tests/clients/html_curve.mjs "$WORK/$stem.curve.html" "$WORK/$stem.curve.csv"
+}
+check html_curve_walk html_curve testdata/walk.bvh --fps 240
+check html_curve_nonuniform html_curve testdata/csv/nonuniform.csv
 check blender_world_walk blender_world testdata/walk.bvh 0.5 5mm
 check blender_reduce_walk blender_reduce testdata/walk.bvh 0.1
 check blender_import_walk blender_import testdata/walk.bvh
