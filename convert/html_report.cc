@@ -31,7 +31,6 @@ std::string Base64(const std::vector<float>& v) {
   return out;
 }
 
-
 std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
