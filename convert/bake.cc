@@ -253,7 +253,7 @@ int WriteBakedC3d(const BakeRequest& args, const std::vector<std::string>& names
   }
   const double first = times.empty() ? 0 : times[0] / frame_time;
   if (!(frame_time > 0) || times.empty() || !(first > -0.5) ||
-      std::fabs(first - std::round(first)) > 1e-6) {
+      std::fabs(first - std::round(first)) > kOnFrame) {
     err << "keyfit bake: " << args.input
         << ": C3D frames are numbered from 1 at a uniform rate: the first frame's time must be a "
            "whole number of frames, 0 or more (--start)\n";

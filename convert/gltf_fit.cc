@@ -208,7 +208,7 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
     std::sort(times.begin(), times.end());
     std::vector<double> merged;
     for (double t : times)
-      if (merged.empty() || t - merged.back() >= 1e-6) merged.push_back(t);
+      if (merged.empty() || t - merged.back() >= kSameTimeS) merged.push_back(t);
     times = std::move(merged);
   }
   m.skeleton = SkeletonOf(m.scene, a, &m.samples.infos, true);

@@ -15,7 +15,7 @@ std::size_t FrameCount(double start_s, double end_s, double frame_time_s) {
                           std::to_string(start_s) + " s)");
   const double frames = (end_s - start_s) / frame_time_s;
   // float32 stores a time to 2^-24 of itself: a stored end may fall short of its frame by that.
-  const double slack = std::max(1e-6, std::ldexp(std::fabs(end_s), -22) / frame_time_s);
+  const double slack = std::max(kOnFrame, std::ldexp(std::fabs(end_s), -22) / frame_time_s);
   const double n = std::floor(frames + slack) + 1;
   if (n > 1e8) throw InvalidArgument("more than 100 million frames at that frame time");
   return static_cast<std::size_t>(n);

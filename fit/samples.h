@@ -9,8 +9,15 @@
 
 namespace keyfit {
 
+// A time within this fraction of a frame of a frame's time is on that frame (FrameCount, a bake's
+// first frame).
+inline constexpr double kOnFrame = 1e-6;
+// Two times closer than this (seconds) are one time where time lists are merged (measure times,
+// a glTF's keys and a frame grid).
+inline constexpr double kSameTimeS = 1e-6;
+
 // How many frames start + k * frame_time_s lie in [start, end] (at least 1): the last counted when
-// within a millionth of a frame of end, or within the float32 rounding of end (a time read from
+// within kOnFrame of a frame of end, or within the float32 rounding of end (a time read from
 // a float32 file). Throws InvalidArgument for a frame time that is not positive, an end before
 // the start, or more than 100 million frames.
 std::size_t FrameCount(double start_s, double end_s, double frame_time_s);

@@ -606,16 +606,16 @@ std::vector<double> MeasureTimes(const GltfAnimation& animation) {
   for (double f = std::ceil(keys.front() * 120 - 1e-9); f / 120 <= keys.back() + 1e-12; f += 1)
     points.push_back(f / 120);
   std::sort(points.begin(), points.end());
-  // A point within a microsecond of a key, or of the point kept before it, is left out.
+  // A point within kSameTimeS of a key, or of the point kept before it, is left out.
   std::vector<double> out;
   out.reserve(keys.size() + points.size());
   std::size_t k = 0;
   double last_point = -std::numeric_limits<double>::infinity();
   for (double p : points) {
-    while (k < keys.size() && keys[k] < p - 1e-6) out.push_back(keys[k++]);
-    const bool near_key =
-        (k < keys.size() && std::fabs(keys[k] - p) < 1e-6) || (k > 0 && p - keys[k - 1] < 1e-6);
-    if (near_key || p - last_point < 1e-6) continue;
+    while (k < keys.size() && keys[k] < p - kSameTimeS) out.push_back(keys[k++]);
+    const bool near_key = (k < keys.size() && std::fabs(keys[k] - p) < kSameTimeS) ||
+                          (k > 0 && p - keys[k - 1] < kSameTimeS);
+    if (near_key || p - last_point < kSameTimeS) continue;
     out.push_back(p);
     last_point = p;
   }
