@@ -145,6 +145,7 @@ add_custom_command(OUTPUT ${keyfit_html_header}
 add_library(keyfit_convert STATIC
   convert/bake.cc
   convert/fit.cc
+  convert/fitted.cc
   convert/formats.cc
   convert/gltf_fit.cc
   convert/html_report.cc

@@ -3,7 +3,8 @@
 #   make test           install what is missing, build, run every test (ctest), then install the
 #                       package and build examples/ against it (examples/check_install.sh)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
-#   make test-clients   keyfit's output checked by real clients (Blender), installed when missing
+#   make test-clients   keyfit's output checked by real clients (glTF-Validator, three.js, Blender,
+#                       Chromium), installed when missing
 #   make test-portable  everything built by clang too (tests, and the same files as g++'s); the
 #                       runtime and fitter core in plain C++17 (KEYFIT_PORTABLE) and cross-built
 #                       for aarch64, their tests run under qemu-user

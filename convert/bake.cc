@@ -420,6 +420,25 @@ int WriteBaked(const BakeRequest& args, const KeyFile& file, const std::vector<d
   return kExitOk;
 }
 
+// An output of a format bake writes, or exit 2.
+int CheckBakeOutput(const BakeRequest& args, std::ostream& err) {
+  for (const char* e : {".bvh", ".amc", ".csv", ".c3d", ".glb", ".gltf"})
+    if (HasExtension(args.output, e)) return kExitOk;
+  err << "keyfit bake: -o " << args.output
+      << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
+  return kExitUsage;
+}
+
+// Bakes keys (args.input names them) to args.output.
+int BakeKeys(const BakeRequest& args, const KeyFile& file, std::ostream& out, std::ostream& err) {
+  const bool to_bvh = HasExtension(args.output, ".bvh");
+  std::vector<double> times;
+  double frame_time = 0;
+  if (const int code = BakeTimes(args, file, to_bvh, &times, &frame_time, err); code != kExitOk)
+    return code;
+  return WriteBaked(args, file, times, frame_time, out, err);
+}
+
 int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
   const bool to_gltf = IsGltfPath(args.output);
   if (to_gltf && IsBvhPath(args.input)) {
@@ -436,16 +455,9 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
         args, file.skeleton, file.samples, std::filesystem::path(args.input).filename().string(),
         g.unit == LengthUnit::kUnknown ? "" : std::string(ToString(g.unit)), out, err);
   }
-  const bool to_bvh = HasExtension(args.output, ".bvh");
-  const bool to_amc = HasExtension(args.output, ".amc");
-  const bool to_c3d = HasExtension(args.output, ".c3d");
-  if (!to_bvh && !to_amc && !to_gltf && !to_c3d && !HasExtension(args.output, ".csv")) {
-    err << "keyfit bake: -o " << args.output
-        << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
-    return kExitUsage;
-  }
+  if (const int code = CheckBakeOutput(args, err); code != kExitOk) return code;
   if (IsGltfPath(args.input)) {
-    if (to_amc) {
+    if (HasExtension(args.output, ".amc")) {
       err << "keyfit bake: " << args.input << ": a glTF bakes to .bvh or .csv\n";
       return kExitUsage;
     }
@@ -458,23 +470,35 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
     err << e.what() << "\n";
     return kExitBadInput;
   }
-  std::vector<double> times;
-  double frame_time = 0;
-  if (const int code = BakeTimes(args, file, to_bvh, &times, &frame_time, err); code != kExitOk)
-    return code;
-  return WriteBaked(args, file, times, frame_time, out, err);
+  return BakeKeys(args, file, out, err);
+}
+
+}  // namespace
+
+namespace {
+
+template <typename F>
+BakeOutcome Outcome(F run) {
+  std::ostringstream out, err;
+  BakeOutcome outcome;
+  outcome.status = static_cast<Status>(run(out, err));
+  outcome.text = out.str();
+  outcome.message = err.str();
+  while (!outcome.message.empty() && outcome.message.back() == '\n') outcome.message.pop_back();
+  return outcome;
 }
 
 }  // namespace
 
 BakeOutcome Bake(const BakeRequest& request) {
-  std::ostringstream out, err;
-  BakeOutcome outcome;
-  outcome.status = static_cast<Status>(RunBake(request, out, err));
-  outcome.text = out.str();
-  outcome.message = err.str();
-  while (!outcome.message.empty() && outcome.message.back() == '\n') outcome.message.pop_back();
-  return outcome;
+  return Outcome([&](std::ostream& out, std::ostream& err) { return RunBake(request, out, err); });
+}
+
+BakeOutcome Bake(const BakeRequest& request, const KeyFile& keys) {
+  return Outcome([&](std::ostream& out, std::ostream& err) {
+    if (const int code = CheckBakeOutput(request, err); code != kExitOk) return code;
+    return BakeKeys(request, keys, out, err);
+  });
 }
 
 }  // namespace keyfit

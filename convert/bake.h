@@ -29,4 +29,8 @@ struct BakeOutcome {
 
 BakeOutcome Bake(const BakeRequest& request);
 
+// Bakes keys held in memory (a fit's, convert/fitted.h) as Bake bakes a keyframe file;
+// request.input names them in messages.
+BakeOutcome Bake(const BakeRequest& request, const KeyFile& keys);
+
 }  // namespace keyfit

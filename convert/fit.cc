@@ -214,61 +214,105 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
   }
 }
 
-// A sampled input fitted to a keyframe file (and the HTML page).
-void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
-                  FitOptions options, const std::string& input, const std::string& output,
-                  const std::string& input_note, FitOutcome* outcome) {
+// A sampled input's keys, fitted within the tolerances; not yet written.
+FittedKeys FitKeys(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
+                   FitOptions options) {
   if (r.quantize) throw UsageError("--quantize is for glTF output (-o OUT.glb or OUT.gltf)");
   if (r.embed) throw UsageError("--embed is for .gltf output");
   if (r.z_up) throw UsageError("--up is for glTF output");
+  FittedKeys f;
   Clip clip;
-  std::vector<double> tolerances;  // per channel, what the fit promises
   if (prepared.bounds.any()) {
     SkeletalFit fit =
         FitSkeletal(prepared.samples, *prepared.rig, options, prepared.bounds, prepared.caps);
     clip = std::move(fit.clip);
-    tolerances = std::move(fit.channel_tolerances);
+    f.tolerances = std::move(fit.channel_tolerances);
   } else {
     for (const ChannelInfo& info : prepared.samples.infos)
-      tolerances.push_back(prepared.tolerance.For(info));
+      f.tolerances.push_back(prepared.tolerance.For(info));
     if (file.format == SampleFormat::kC3d)  // a bake back to C3D stays within tolerance too
-      for (std::size_t c = 0; c < tolerances.size(); ++c)
+      for (std::size_t c = 0; c < f.tolerances.size(); ++c)
         options.channel_tolerances.push_back(
-            LessFloat32Room(tolerances[c], prepared.samples, c, /*times=*/false));
+            LessFloat32Room(f.tolerances[c], prepared.samples, c, /*times=*/false));
     clip = FitClip(prepared.samples, options);
   }
-  KeyFile keys{DescribeSource(file), std::move(clip)};
-  keys.source.skeleton = prepared.skeleton;
+  f.keys = KeyFile{DescribeSource(file), std::move(clip)};
+  f.keys.source.skeleton = prepared.skeleton;
   if (prepared.unit != LengthUnit::kUnknown)
-    keys.source.length_unit = std::string(ToString(prepared.unit));
-  keys.source.euler_filter = prepared.euler_filter;
-  for (const auto& j : prepared.filter.joints) keys.source.euler_filtered_joints.push_back(j.name);
+    f.keys.source.length_unit = std::string(ToString(prepared.unit));
+  f.keys.source.euler_filter = prepared.euler_filter;
+  for (const auto& j : prepared.filter.joints)
+    f.keys.source.euler_filtered_joints.push_back(j.name);
+  return f;
+}
+
+// The HTML page of a keyframe fit: a file (one input), or NAME.html in a directory.
+void WriteHtml(const FitRequest& r, const FileReport& fr, const PreparedFile& prepared,
+               const Clip& written, const std::string& input, FitOutcome* outcome) {
+  const bool one = FitInputs(r).size() == 1 && !fs::is_directory(r.html);
+  const std::string html =
+      one ? r.html : (fs::path(r.html) / (fs::path(input).stem().string() + ".html")).string();
+  Writing([&] {
+    std::error_code ec;
+    if (!one) fs::create_directories(r.html, ec);
+    WriteFileAtomically(html, FormatHtmlReport(fr, prepared.samples, written, "fit"), r.inputs);
+  });
+  outcome->written.push_back(html);
+}
+
+// A sampled input fitted to a keyframe file (and the HTML page), or held in memory (no output):
+// then measured on the file's text read back, as a written file is.
+void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
+                  const FitOptions& options, const std::string& input, const std::string& output,
+                  const std::string& input_note, FitOutcome* outcome) {
+  auto fitted = std::make_shared<FittedKeys>(FitKeys(r, file, prepared, options));
   FileReport fr = DescribeFile(input, output, prepared);
   fr.input_note = input_note;
   Clip written;
-  // The promise is checked on the file as written, read back, before it replaces OUT.
-  Writing([&] {
-    WriteKeyFile(output, keys, r.inputs, [&](const std::string& temporary) {
-      KeyFile back = ReadKeyFile(temporary);
-      fr.report = MeasureAll(back.clip, prepared, tolerances);
-      written = std::move(back.clip);
-      if (!fr.report.within()) throw OutsideTolerance(fr.report);
-    });
-  });
-  outcome->written.push_back(output);
-  if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
-  if (!r.html.empty()) {
-    const bool one = FitInputs(r).size() == 1 && !fs::is_directory(r.html);
-    const std::string html =
-        one ? r.html : (fs::path(r.html) / (fs::path(input).stem().string() + ".html")).string();
+  if (output.empty()) {
+    KeyFile back = ParseKeyFile(FormatKeyFile(fitted->keys), input);
+    fr.report = MeasureAll(back.clip, prepared, fitted->tolerances);
+    written = std::move(back.clip);
+    if (!fr.report.within()) throw OutsideTolerance(fr.report);
+  } else {
+    // The promise is checked on the file as written, read back, before it replaces OUT.
     Writing([&] {
-      std::error_code ec;
-      if (!one) fs::create_directories(r.html, ec);
-      WriteFileAtomically(html, FormatHtmlReport(fr, prepared.samples, written, "fit"), r.inputs);
+      WriteKeyFile(output, fitted->keys, r.inputs, [&](const std::string& temporary) {
+        KeyFile back = ReadKeyFile(temporary);
+        fr.report = MeasureAll(back.clip, prepared, fitted->tolerances);
+        written = std::move(back.clip);
+        if (!fr.report.within()) throw OutsideTolerance(fr.report);
+      });
     });
-    outcome->written.push_back(html);
+    outcome->written.push_back(output);
+  }
+  if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
+  if (!r.html.empty()) WriteHtml(r, fr, prepared, written, input, outcome);
+  if (output.empty()) {
+    fitted->request = r;
+    fitted->request.progress = nullptr;
+    fitted->file = file;
+    fitted->prepared = prepared;
+    fitted->input_note = input_note;
+    fitted->report = fr;
+    outcome->fitted = std::move(fitted);
   }
   outcome->files.push_back(std::move(fr));
+}
+
+// A sampled file (read, or made by a program) fitted as the request says.
+void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions options,
+                    const std::string& input, const std::string& output,
+                    const std::string& input_note, FitOutcome* outcome) {
+  const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
+  options.tolerance = prepared.tolerance;
+  if (IsGltfPath(output)) {
+    if (!r.animation.empty()) throw UsageError("--animation NAME picks a glTF input's animation");
+    FitToGltf(r, prepared, options, input, output, outcome);
+    AddNote(&outcome->files.back().input_note, input_note);
+  } else {
+    FitToKeyFile(r, file, prepared, options, input, output, input_note, outcome);
+  }
 }
 
 }  // namespace
@@ -283,7 +327,8 @@ std::vector<std::string> FitInputs(const FitRequest& request) {
 std::string FitOutputPath(const FitRequest& request, std::size_t index) {
   const std::vector<std::string> inputs = FitInputs(request);
   std::error_code ec;
-  if (inputs.size() == 1 && !fs::is_directory(request.output, ec)) return request.output;
+  if (request.output.empty() || (inputs.size() == 1 && !fs::is_directory(request.output, ec)))
+    return request.output;
   return (fs::path(request.output) / KeyFileName(inputs.at(index))).string();
 }
 
@@ -292,7 +337,7 @@ void CheckFitRequest(const FitRequest& r) {
   const std::vector<std::string> inputs = FitInputs(r);
   if (inputs.empty()) throw UsageError("an ASF alone has no motion: give its AMC after it");
   std::error_code ec;
-  if (inputs.size() > 1 || fs::is_directory(r.output, ec)) {
+  if (!r.output.empty() && (inputs.size() > 1 || fs::is_directory(r.output, ec))) {
     if (fs::exists(r.output, ec) && !fs::is_directory(r.output, ec))
       throw UsageError("-o " + r.output + ": with several inputs, the output must be a directory");
     std::map<std::string, std::string> seen;
@@ -312,55 +357,35 @@ void CheckFitRequest(const FitRequest& r) {
       if (!IsGltfPath(in)) throw UsageError("--animation NAME picks a glTF input's animation");
 }
 
-FitOutcome Fit(const FitRequest& r, std::size_t index) {
-  FitOutcome outcome;
-  const std::vector<std::string> inputs = FitInputs(r);
-  const std::string& input = inputs.at(index);
-  const std::string output = FitOutputPath(r, index);
-  outcome.output = output;
-  // The ASF before this input in the request, or --skeleton's.
-  std::string asf = IsAsf(r.tolerance.skeleton) ? r.tolerance.skeleton : "";
-  for (std::size_t i = 0, motion = 0; i < r.inputs.size(); ++i) {
-    if (IsAsf(r.inputs[i])) {
-      asf = r.inputs[i];
-      continue;
-    }
-    if (motion++ == index) break;
-  }
+namespace {
+
+FitOptions FitOptionsOf(const FitRequest& r, FitStats* stats) {
   FitOptions options;
   options.keys = r.keys;
   options.tangents = r.linear ? TangentMode::kLinear : r.tangents;
   options.threads = r.threads;
   options.polish = r.polish;
   options.progress = r.progress;
-  FitStats stats;
-  options.stats = &stats;
+  options.stats = stats;
+  return options;
+}
+
+// Runs one input's fit: every error becomes the outcome's status and message (naming `input`),
+// and the reports get the time and the fit's statistics.
+template <typename F>
+FitOutcome Guarded(const std::string& input, const std::string& output, const FitStats& stats,
+                   F fit) {
+  FitOutcome outcome;
+  outcome.output = output;
   const auto start = std::chrono::steady_clock::now();
   try {
-    if (inputs.size() > 1 || fs::is_directory(r.output)) {
-      std::error_code ec;
-      fs::create_directories(r.output, ec);
-      if (ec) throw WriteFailure(r.output + ": cannot create the directory: " + ec.message());
-    }
-    if (IsGltfPath(input)) {
-      RefitGltf(r, options, input, output, &outcome);
-    } else {
-      std::string input_note;
-      const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note);
-      const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
-      options.tolerance = prepared.tolerance;
-      if (IsGltfPath(output)) {
-        if (!r.animation.empty())
-          throw UsageError("--animation NAME picks a glTF input's animation");
-        FitToGltf(r, prepared, options, input, output, &outcome);
-        AddNote(&outcome.files.back().input_note, input_note);
-      } else {
-        FitToKeyFile(r, file, prepared, options, input, output, input_note, &outcome);
-      }
-    }
+    fit(&outcome);
   } catch (const OutsideTolerance& e) {
+    outcome.fitted.reset();
     outcome.status = Status::kOutsideTolerance;
-    outcome.message = output + ": not written: the fit is outside tolerance";
+    outcome.message = (output.empty() ? input : output) +
+                      (output.empty() ? ": the fit is outside tolerance"
+                                      : ": not written: the fit is outside tolerance");
     FileReport fr;
     fr.input = input;
     fr.output = output;
@@ -395,8 +420,53 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
     f.groups_fitted = stats.groups;
     f.last_resorts = stats.last_resorts;
   }
-  if (outcome.written.empty()) outcome.written.push_back(output);
+  if (outcome.written.empty() && !output.empty()) outcome.written.push_back(output);
   return outcome;
+}
+
+}  // namespace
+
+FitOutcome Fit(const FitRequest& r, std::size_t index) {
+  const std::vector<std::string> inputs = FitInputs(r);
+  const std::string& input = inputs.at(index);
+  const std::string output = FitOutputPath(r, index);
+  // The ASF before this input in the request, or --skeleton's.
+  std::string asf = IsAsf(r.tolerance.skeleton) ? r.tolerance.skeleton : "";
+  for (std::size_t i = 0, motion = 0; i < r.inputs.size(); ++i) {
+    if (IsAsf(r.inputs[i])) {
+      asf = r.inputs[i];
+      continue;
+    }
+    if (motion++ == index) break;
+  }
+  FitStats stats;
+  const FitOptions options = FitOptionsOf(r, &stats);
+  return Guarded(input, output, stats, [&](FitOutcome* outcome) {
+    if (!output.empty() && (inputs.size() > 1 || fs::is_directory(r.output))) {
+      std::error_code ec;
+      fs::create_directories(r.output, ec);
+      if (ec) throw WriteFailure(r.output + ": cannot create the directory: " + ec.message());
+    }
+    if (IsGltfPath(input)) {
+      if (output.empty())
+        throw UsageError("a glTF input is refitted to a glTF file: give its output");
+      RefitGltf(r, options, input, output, outcome);
+      return;
+    }
+    std::string input_note;
+    const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note);
+    FitSampledFile(r, file, options, input, output, input_note, outcome);
+  });
+}
+
+FitOutcome FitSamples(const FitRequest& r, const SampledFile& file, const std::string& input_note) {
+  const std::string output = r.output;
+  FitStats stats;
+  const FitOptions options = FitOptionsOf(r, &stats);
+  return Guarded(file.path, output, stats, [&](FitOutcome* outcome) {
+    file.samples.Validate();
+    FitSampledFile(r, file, options, file.path, output, input_note, outcome);
+  });
 }
 
 std::string FormatFitReport(const std::vector<FitOutcome>& outcomes) {

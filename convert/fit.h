@@ -12,12 +12,15 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "convert/report.h"
 #include "convert/tolerances.h"
 #include "fit/fitter.h"
+#include "io/keyfile.h"
+#include "io/sampled.h"
 
 namespace keyfit {
 
@@ -33,7 +36,9 @@ enum class Status {
 
 struct FitRequest {
   std::vector<std::string> inputs;  // BVH, CSV, C3D, glTF, or an ASF then its AMCs
-  std::string output;       // the file (one input; .glb/.gltf: glTF), or a directory for several
+  // The file (one input; .glb/.gltf: glTF), or a directory for several; "": the keys are held
+  // in memory (FitOutcome::fitted), as a keyframe file would hold them.
+  std::string output;
   double frame_time_s = 0;  // a CSV without a time column, an AMC; a glTF: also sample at it
   ToleranceArgs tolerance;
   KeyMode keys = KeyMode::kPerChannel;
@@ -52,6 +57,8 @@ struct FitRequest {
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
+struct FittedKeys;
+
 struct FitOutcome {
   Status status = Status::kOk;
   std::string message;  // why it did not end kOk, naming the file and place
@@ -61,6 +68,21 @@ struct FitOutcome {
   std::string output;                // the path written (or that would have been)
   std::vector<std::string> written;  // every path written (the .bin of a .gltf, the HTML page)
   std::vector<std::string> notes;    // what writing had to decide
+  // kOk with no output: the keys held in memory, measured on their file's text read back
+  // (convert/fitted.h writes them, evaluates and bakes them).
+  std::shared_ptr<const FittedKeys> fitted;
+};
+
+// A fit held in memory: the keyframe file it would write, and what writing it to another format
+// later needs (the request, the source, the source as fitted).
+struct FittedKeys {
+  KeyFile keys;                    // what -o OUT.keys.json writes
+  std::vector<double> tolerances;  // per channel, what the fit promises (its report's)
+  FitRequest request;              // as fitted (no progress callback)
+  SampledFile file;                // the source as read (or made by a program)
+  PreparedFile prepared;           // the source as fitted: filtered, its unit, bounds
+  std::string input_note;          // what reading had to assume
+  FileReport report;               // the fit's, measured on its file's text read back
 };
 
 // Checks what can be checked of a request before any file is read (lengths, overrides, the
@@ -73,8 +95,14 @@ void CheckFitRequest(const FitRequest& request);
 // outcome says. CheckFitRequest first.
 FitOutcome Fit(const FitRequest& request, std::size_t index);
 
+// Fits samples a program made (or read) as Fit fits a file of them: `file.path` names them in
+// messages and reports, `file.format` says which format's rules apply (a CSV's: every channel
+// by its name, the skeleton from request.tolerance.skeleton). request.inputs is not read.
+FitOutcome FitSamples(const FitRequest& request, const SampledFile& file,
+                      const std::string& input_note = "");
+
 // The motion inputs of a request (its ASFs are skeletons, not inputs) and, for each, the ASF
-// before it ("" where none); the output path of each.
+// before it ("" where none); the output path of each ("" for a fit held in memory).
 std::vector<std::string> FitInputs(const FitRequest& request);
 std::string FitOutputPath(const FitRequest& request, std::size_t index);
 

@@ -8,7 +8,7 @@ set(runtime_tests
   runtime/channel_test.cc
   runtime/clip_test.cc
   runtime/playback_test.cc
-  fit/runtime_doc_example_test.cc)
+  runtime/doc_example_test.cc)
 set(core_tests
   fit/euler_filter_test.cc
   fit/fitter_test.cc

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "runtime/channel.h"
+#include "runtime/channel.h"  // <keyfit/runtime/channel.h> installed
 
 namespace {
 
@@ -21,7 +21,9 @@ TEST(RuntimeDocExampleTest, BuildAndEvaluateAChannel) {
   Keyframe d{3.0, 8.0};
   d.has_jump = true;  // a cut: arrives at 6, leaves at 8
   d.in_value = 6.0;
-  Channel channel({a, b, c, d}, Extrapolation::kConstant, Extrapolation::kCycleOffset);
+  Channel channel;
+  const std::string error =  // "" or what is wrong, naming the key; no exception
+      Channel::Make({a, b, c, d}, Extrapolation::kConstant, Extrapolation::kCycleOffset, &channel);
 
   ChannelCursor cursor;  // one per channel and playback stream
   for (double t = 0; t < 6; t += 1.0 / 30) {
@@ -31,6 +33,7 @@ TEST(RuntimeDocExampleTest, BuildAndEvaluateAChannel) {
   }
   const double at_cut = channel.Evaluate(3.0);  // 8: exactly on a key, the value leaving it
   // --- end ---
+  EXPECT_EQ(error, "");
   EXPECT_EQ(at_cut, 8.0);
   EXPECT_NEAR(channel.Evaluate(3.0 - 1e-9), 6.0, 1e-6);
   EXPECT_DOUBLE_EQ(channel.keys()[1].in_slope_per_s, 2.5);  // Catmull-Rom: (5 - 0) / 2
