@@ -146,6 +146,7 @@ add_library(keyfit_convert STATIC
   convert/bake.cc
   convert/fit.cc
   convert/fitted.cc
+  convert/options.cc
   convert/formats.cc
   convert/gltf_fit.cc
   convert/html_report.cc

@@ -1,0 +1,198 @@
+#include "convert/options.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "io/text.h"
+
+namespace keyfit {
+
+const Choices<KeyMode>& KeyModeChoices() {
+  static const Choices<KeyMode> c{{"per-channel", KeyMode::kPerChannel},
+                                  {"per-joint", KeyMode::kPerJoint}};
+  return c;
+}
+const Choices<TangentMode>& TangentModeChoices() {
+  static const Choices<TangentMode> c{{"broken", TangentMode::kBroken},
+                                      {"smooth", TangentMode::kSmooth}};
+  return c;
+}
+const Choices<bool>& InterpolationChoices() {
+  static const Choices<bool> c{{"cubic", false}, {"linear", true}};
+  return c;
+}
+const Choices<RotationError>& RotationErrorChoices() {
+  static const Choices<RotationError> c{{"channel", RotationError::kChannel},
+                                        {"joint", RotationError::kJoint}};
+  return c;
+}
+const Choices<bool>& OnOffChoices() {
+  static const Choices<bool> c{{"on", true}, {"off", false}};
+  return c;
+}
+const Choices<bool>& UpChoices() {
+  static const Choices<bool> c{{"y", false}, {"z", true}};
+  return c;
+}
+
+namespace {
+
+template <typename T>
+T Choose(const std::string& name, const std::string& value, const Choices<T>& choices) {
+  std::string words;
+  for (const auto& [word, v] : choices) {
+    if (word == value) return v;
+    words += (words.empty() ? "" : ", ") + word;
+  }
+  throw UsageError(name + ": '" + value + "' is not one of " + words);
+}
+
+double Number(const std::string& name, const std::string& value) {
+  double v = 0;
+  if (!detail::ParseDouble(value, &v) || !std::isfinite(v))
+    throw UsageError(name + ": '" + value + "' is not a number");
+  return v;
+}
+
+double Positive(const std::string& name, const std::string& value) {
+  const double v = Number(name, value);
+  if (!(v > 0)) throw UsageError(name + ": " + value + " is not greater than 0");
+  return v;
+}
+
+bool Flag(const std::string& name, const std::string& value) {
+  if (value == "true" || value == "1") return true;
+  if (value == "false" || value == "0") return false;
+  throw UsageError(name + ": '" + value + "' is not true or false");
+}
+
+// The options fit and verify share: the sampling and the tolerances. False for another name.
+bool SetShared(const std::string& name, const std::string& value, double* frame_time_s,
+               ToleranceArgs* t) {
+  if (name == "frame-time") {
+    *frame_time_s = Positive(name, value);
+  } else if (name == "fps") {
+    *frame_time_s = 1.0 / Positive(name, value);
+  } else if (name == "rotation-tolerance") {
+    t->options.rotation_deg = Positive(name, value);
+    t->rotation_given = true;
+  } else if (name == "position-tolerance") {
+    t->position = value;
+  } else if (name == "rotation-error") {
+    t->rotation_error = Choose(name, value, RotationErrorChoices());
+  } else if (name == "world-tolerance") {
+    t->world = value;
+  } else if (name == "units") {
+    LengthUnit unit;
+    if (!ParseLengthUnit(value, &unit))
+      throw UsageError(name + ": '" + value + "' is not one of m, cm, mm, in");
+    t->units = value;
+  } else if (name == "skeleton") {
+    t->skeleton = value;
+  } else if (name == "scale") {
+    t->scale = Positive(name, value);
+  } else if (name == "weight-tolerance") {
+    t->weight_tolerance = Positive(name, value);
+  } else if (name == "tolerance") {
+    t->overrides.push_back(value);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::string Canonical(std::string name) {
+  std::replace(name.begin(), name.end(), '_', '-');
+  return name;
+}
+
+std::string Unknown(const std::string& name, const std::vector<std::string>& names) {
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  return "unknown option '" + name + "' (the options: " + list + ")";
+}
+
+const std::vector<std::string> kSharedNames{"frame-time",
+                                            "fps",
+                                            "rotation-tolerance",
+                                            "position-tolerance",
+                                            "rotation-error",
+                                            "world-tolerance",
+                                            "units",
+                                            "skeleton",
+                                            "scale",
+                                            "weight-tolerance",
+                                            "tolerance"};
+
+}  // namespace
+
+const std::vector<std::string>& FitOptionNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = kSharedNames;
+    for (const char* s : {"keys", "tangents", "interpolation", "threads", "euler-filter", "up",
+                          "animation", "html", "bound", "quantize", "embed", "polish"})
+      n.push_back(s);
+    return n;
+  }();
+  return names;
+}
+
+const std::vector<std::string>& VerifyOptionNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = kSharedNames;
+    for (const char* s : {"animation", "html", "bound"}) n.push_back(s);
+    return n;
+  }();
+  return names;
+}
+
+void SetFitOption(FitRequest* r, std::string name, const std::string& value) {
+  name = Canonical(name);
+  if (SetShared(name, value, &r->frame_time_s, &r->tolerance)) return;
+  if (name == "keys") {
+    r->keys = Choose(name, value, KeyModeChoices());
+  } else if (name == "tangents") {
+    r->tangents = Choose(name, value, TangentModeChoices());
+  } else if (name == "interpolation") {
+    r->linear = Choose(name, value, InterpolationChoices());
+  } else if (name == "threads") {
+    const double v = Number(name, value);
+    if (!(v >= 0 && v <= 1024) || v != std::floor(v))
+      throw UsageError(name + ": " + value + " is not a whole number from 0 to 1024");
+    r->threads = static_cast<int>(v);
+  } else if (name == "euler-filter") {
+    r->euler_filter = Choose(name, value, OnOffChoices());
+  } else if (name == "up") {
+    r->z_up = Choose(name, value, UpChoices());
+  } else if (name == "animation") {
+    r->animation = value;
+  } else if (name == "html") {
+    r->html = value;
+  } else if (name == "bound") {
+    r->bound = Flag(name, value);
+  } else if (name == "quantize") {
+    r->quantize = Flag(name, value);
+  } else if (name == "embed") {
+    r->embed = Flag(name, value);
+  } else if (name == "polish") {
+    r->polish = Flag(name, value);
+  } else {
+    throw UsageError(Unknown(name, FitOptionNames()));
+  }
+}
+
+void SetVerifyOption(VerifyRequest* r, std::string name, const std::string& value) {
+  name = Canonical(name);
+  if (SetShared(name, value, &r->frame_time_s, &r->tolerance)) return;
+  if (name == "animation") {
+    r->animation = value;
+  } else if (name == "html") {
+    r->html = value;
+  } else if (name == "bound") {
+    r->bound = Flag(name, value);
+  } else {
+    throw UsageError(Unknown(name, VerifyOptionNames()));
+  }
+}
+
+}  // namespace keyfit
