@@ -10,6 +10,7 @@
 #include <ostream>
 #include <set>
 
+#include "convert/options.h"
 #include "fit/error.h"
 
 namespace keyfit::cli {
@@ -54,10 +55,9 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
                   "0.002m, 0.1in) or plain file units; default 1mm in the file's unit, or 0.06% "
                   "of the skeleton's (or motion's) extent when the unit is unknown")
       ->type_name("LENGTH");
-  AddChoice<RotationError>(app, "--rotation-error", &args->rotation_error,
-                           {{"channel", RotationError::kChannel}, {"joint", RotationError::kJoint}},
-                           "channel: --rotation-tolerance bounds each Euler channel; joint: the "
-                           "angle of each joint's rotation against the source's");
+  AddChoice(app, "--rotation-error", &args->rotation_error, RotationErrorChoices(),
+            "channel: --rotation-tolerance bounds each Euler channel; joint: the "
+            "angle of each joint's rotation against the source's");
   app->add_option("--world-tolerance", args->world,
                   "Largest distance allowed between a fitted and a source joint or End Site in "
                   "world space, at every frame: a length (1mm, 0.5cm, 0.002m) or file units")

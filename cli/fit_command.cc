@@ -6,6 +6,7 @@
 
 #include "cli/commands.h"
 #include "convert/fit.h"
+#include "convert/options.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
 
@@ -25,28 +26,26 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
       ->required();
   AddFrameTimeOption(cmd, &r.frame_time_s);
   AddToleranceOptions(cmd, &r.tolerance);
-  AddChoice<KeyMode>(cmd, "--keys", &r.keys,
-                     {{"per-channel", KeyMode::kPerChannel}, {"per-joint", KeyMode::kPerJoint}},
-                     "per-channel: each channel its own key times; per-joint: the channels of a "
-                     "joint share key times");
-  AddChoice<TangentMode>(cmd, "--tangents", &r.tangents,
-                         {{"broken", TangentMode::kBroken}, {"smooth", TangentMode::kSmooth}},
-                         "broken: in and out slopes fitted apart (continuous value); smooth: one "
-                         "slope per key (continuous slope too, more keys)");
-  AddChoice<bool>(cmd, "--interpolation", &r.linear, {{"cubic", false}, {"linear", true}},
-                  "cubic: Hermite spans (glTF CUBICSPLINE); linear: straight lines between keys "
-                  "(glTF LINEAR, slerp for rotations), for engines that want them; more keys");
+  AddChoice(cmd, "--keys", &r.keys, KeyModeChoices(),
+            "per-channel: each channel its own key times; per-joint: the channels of a "
+            "joint share key times");
+  AddChoice(cmd, "--tangents", &r.tangents, TangentModeChoices(),
+            "broken: in and out slopes fitted apart (continuous value); smooth: one "
+            "slope per key (continuous slope too, more keys)");
+  AddChoice(cmd, "--interpolation", &r.linear, InterpolationChoices(),
+            "cubic: Hermite spans (glTF CUBICSPLINE); linear: straight lines between keys "
+            "(glTF LINEAR, slerp for rotations), for engines that want them; more keys");
   cmd->add_option("--threads", r.threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
-  AddChoice<bool>(cmd, "--euler-filter", &r.euler_filter, {{"on", true}, {"off", false}},
-                  "on: before fitting, replace each joint's Euler triple by the equivalent one "
-                  "nearest the previous frame's (needs a skeleton); off: fit the values as they "
-                  "are");
-  AddChoice<bool>(cmd, "--up", &r.z_up, {{"y", false}, {"z", true}},
-                  "glTF output of a skeleton: the source's up axis; z (some biomechanics "
-                  "exports) puts the skeleton under a node that turns it to glTF's Y-up");
+  AddChoice(cmd, "--euler-filter", &r.euler_filter, OnOffChoices(),
+            "on: before fitting, replace each joint's Euler triple by the equivalent one "
+            "nearest the previous frame's (needs a skeleton); off: fit the values as they "
+            "are");
+  AddChoice(cmd, "--up", &r.z_up, UpChoices(),
+            "glTF output of a skeleton: the source's up axis; z (some biomechanics "
+            "exports) puts the skeleton under a node that turns it to glTF's Y-up");
   cmd->add_option("--animation", r.animation,
                   "A glTF input: refit only the animation of this name (default: every one; the "
                   "others pass through)")
