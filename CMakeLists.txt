@@ -17,6 +17,11 @@ set(KEYFIT_COMPONENTS all CACHE STRING
 set_property(CACHE KEYFIT_COMPONENTS PROPERTY STRINGS all core runtime)
 option(KEYFIT_WITH_CERES "The fitter's step 5, the joint least-squares polish, with Ceres" ON)
 option(KEYFIT_PORTABLE "Plain C++17 only: no CPU clones, vector extensions or builtins" OFF)
+option(KEYFIT_PYTHON "The Python package (python/: pybind11 and numpy, when found)" ON)
+if(KEYFIT_PYTHON AND KEYFIT_COMPONENTS STREQUAL "all")
+  # The static libraries go into the Python extension module too.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 if(KEYFIT_FUZZ)
@@ -182,6 +187,9 @@ if(KEYFIT_FUZZ)
 endif()
 if(KEYFIT_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(KEYFIT_PYTHON)
+  add_subdirectory(python)
 endif()
 
 endif()  # all

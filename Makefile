@@ -3,6 +3,8 @@
 #   make test           install what is missing, build, run every test (ctest), then install the
 #                       package and build examples/ against it (examples/check_install.sh)
 #   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
+#   make python         the Python package (import keyfit), installed for the user (Debian's
+#                       python3 reads ~/.local); PYTHON_SITE=DIR installs it there instead
 #   make test-clients   keyfit's output checked by real clients (glTF-Validator, three.js, Blender,
 #                       Chromium), installed when missing
 #   make test-portable  everything built by clang too (tests, and the same files as g++'s); the
@@ -16,11 +18,11 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libeigen3-dev libcli11-dev libgtest-dev \
   libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev python3-numpy \
-  python3-scipy
+  python3-scipy python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test test-sanitize test-clients test-install test-portable fuzz demo \
+.PHONY: deps configure build test python test-sanitize test-clients test-install test-portable fuzz demo \
   bench format format-check clean
 
 deps:
@@ -42,10 +44,25 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 	examples/check_install.sh $(BUILD)
+	@$(MAKE) --no-print-directory python PYTHON_SITE=$(CURDIR)/$(BUILD)/python-site >/dev/null
+	cd / && PYTHONPATH=$(CURDIR)/$(BUILD)/python-site $(PYTHON) -c \
+	  "import keyfit; print('ok   make python installs keyfit', keyfit.__version__)"
+
+# The Python package, from the build, into the user's site-packages (or PYTHON_SITE): no pip,
+# nothing downloaded. For a virtual environment made with --system-site-packages (for Debian's
+# numpy), PYTHON_SITE is its site-packages.
+PYTHON ?= /usr/bin/python3
+python: build
+	@test -f $(BUILD)/python/keyfit/__init__.py || { echo "no Python package was built (see cmake's output)"; exit 1; }
+	@site="$${PYTHON_SITE:-$$($(PYTHON) -m site --user-site)}"; \
+	  rm -rf "$$site/keyfit" && mkdir -p "$$site/keyfit" && \
+	  cp $(BUILD)/python/keyfit/__init__.py $(BUILD)/python/keyfit/_keyfit.pyi \
+	    $(BUILD)/python/keyfit/py.typed $(BUILD)/python/keyfit/_keyfit*.so "$$site/keyfit/" && \
+	  echo "keyfit installed in $$site/keyfit"
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKEYFIT_SANITIZE=ON \
-	  -DKEYFIT_BUILD_BENCH=OFF
+	  -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
 	cmake --build $(BUILD)-sanitize -j $(JOBS)
 	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS)
@@ -65,7 +82,7 @@ test-portable: build
 	  { $(SUDO) dpkg --add-architecture arm64 && $(SUDO) apt-get update -qq; }
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="$(PORTABLE_PACKAGES)"
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-clang -DCMAKE_BUILD_TYPE=Release \
-	  -DKEYFIT_BUILD_BENCH=OFF
+	  -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
 	cmake --build $(BUILD)-clang -j $(JOBS)
 	cd $(BUILD)-clang && ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py
 	tests/portable/same_output.sh $(BUILD) $(BUILD)-clang
@@ -83,7 +100,7 @@ FUZZ_SECONDS ?= 60
 fuzz: deps
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="clang-14 libclang-rt-14-dev"
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DKEYFIT_FUZZ=ON -DKEYFIT_BUILD_TESTS=OFF -DKEYFIT_BUILD_BENCH=OFF
+	  -DKEYFIT_FUZZ=ON -DKEYFIT_BUILD_TESTS=OFF -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
 	cmake --build $(BUILD)-fuzz -j $(JOBS) --target keyfit_fuzz_bvh keyfit_fuzz_csv \
 	  keyfit_fuzz_asf keyfit_fuzz_amc keyfit_fuzz_keyfile keyfit_fuzz_gltf keyfit_fuzz_c3d
 	tests/fuzz/run.sh $(BUILD)-fuzz $(FUZZ_SECONDS)

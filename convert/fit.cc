@@ -335,7 +335,8 @@ std::string FitOutputPath(const FitRequest& request, std::size_t index) {
 void CheckFitRequest(const FitRequest& r) {
   CheckToleranceArgs(r.tolerance);
   const std::vector<std::string> inputs = FitInputs(r);
-  if (inputs.empty()) throw UsageError("an ASF alone has no motion: give its AMC after it");
+  if (inputs.empty() && !r.inputs.empty())
+    throw UsageError("an ASF alone has no motion: give its AMC after it");
   std::error_code ec;
   if (!r.output.empty() && (inputs.size() > 1 || fs::is_directory(r.output, ec))) {
     if (fs::exists(r.output, ec) && !fs::is_directory(r.output, ec))

@@ -86,7 +86,8 @@ struct FittedKeys {
 };
 
 // Checks what can be checked of a request before any file is read (lengths, overrides, the
-// output for several inputs, two inputs to one output); throws UsageError.
+// output for several inputs, two inputs to one output); throws UsageError. No inputs (FitSamples'
+// requests): only the options are checked.
 void CheckFitRequest(const FitRequest& request);
 
 // Fits input `index` of the request (an ASF before it is the skeleton of an AMC): reads it,

@@ -67,33 +67,33 @@ bool Flag(const std::string& name, const std::string& value) {
 }
 
 // The options fit and verify share: the sampling and the tolerances. False for another name.
-bool SetShared(const std::string& name, const std::string& value, double* frame_time_s,
-               ToleranceArgs* t) {
-  if (name == "frame-time") {
+bool SetShared(const std::string& key, const std::string& name, const std::string& value,
+               double* frame_time_s, ToleranceArgs* t) {
+  if (key == "frame-time") {
     *frame_time_s = Positive(name, value);
-  } else if (name == "fps") {
+  } else if (key == "fps") {
     *frame_time_s = 1.0 / Positive(name, value);
-  } else if (name == "rotation-tolerance") {
+  } else if (key == "rotation-tolerance") {
     t->options.rotation_deg = Positive(name, value);
     t->rotation_given = true;
-  } else if (name == "position-tolerance") {
+  } else if (key == "position-tolerance") {
     t->position = value;
-  } else if (name == "rotation-error") {
+  } else if (key == "rotation-error") {
     t->rotation_error = Choose(name, value, RotationErrorChoices());
-  } else if (name == "world-tolerance") {
+  } else if (key == "world-tolerance") {
     t->world = value;
-  } else if (name == "units") {
+  } else if (key == "units") {
     LengthUnit unit;
     if (!ParseLengthUnit(value, &unit))
       throw UsageError(name + ": '" + value + "' is not one of m, cm, mm, in");
     t->units = value;
-  } else if (name == "skeleton") {
+  } else if (key == "skeleton") {
     t->skeleton = value;
-  } else if (name == "scale") {
+  } else if (key == "scale") {
     t->scale = Positive(name, value);
-  } else if (name == "weight-tolerance") {
+  } else if (key == "weight-tolerance") {
     t->weight_tolerance = Positive(name, value);
-  } else if (name == "tolerance") {
+  } else if (key == "tolerance") {
     t->overrides.push_back(value);
   } else {
     return false;
@@ -147,34 +147,34 @@ const std::vector<std::string>& VerifyOptionNames() {
 }
 
 void SetFitOption(FitRequest* r, std::string name, const std::string& value) {
-  name = Canonical(name);
-  if (SetShared(name, value, &r->frame_time_s, &r->tolerance)) return;
-  if (name == "keys") {
+  const std::string key = Canonical(name);
+  if (SetShared(key, name, value, &r->frame_time_s, &r->tolerance)) return;
+  if (key == "keys") {
     r->keys = Choose(name, value, KeyModeChoices());
-  } else if (name == "tangents") {
+  } else if (key == "tangents") {
     r->tangents = Choose(name, value, TangentModeChoices());
-  } else if (name == "interpolation") {
+  } else if (key == "interpolation") {
     r->linear = Choose(name, value, InterpolationChoices());
-  } else if (name == "threads") {
+  } else if (key == "threads") {
     const double v = Number(name, value);
     if (!(v >= 0 && v <= 1024) || v != std::floor(v))
       throw UsageError(name + ": " + value + " is not a whole number from 0 to 1024");
     r->threads = static_cast<int>(v);
-  } else if (name == "euler-filter") {
+  } else if (key == "euler-filter") {
     r->euler_filter = Choose(name, value, OnOffChoices());
-  } else if (name == "up") {
+  } else if (key == "up") {
     r->z_up = Choose(name, value, UpChoices());
-  } else if (name == "animation") {
+  } else if (key == "animation") {
     r->animation = value;
-  } else if (name == "html") {
+  } else if (key == "html") {
     r->html = value;
-  } else if (name == "bound") {
+  } else if (key == "bound") {
     r->bound = Flag(name, value);
-  } else if (name == "quantize") {
+  } else if (key == "quantize") {
     r->quantize = Flag(name, value);
-  } else if (name == "embed") {
+  } else if (key == "embed") {
     r->embed = Flag(name, value);
-  } else if (name == "polish") {
+  } else if (key == "polish") {
     r->polish = Flag(name, value);
   } else {
     throw UsageError(Unknown(name, FitOptionNames()));
@@ -182,13 +182,13 @@ void SetFitOption(FitRequest* r, std::string name, const std::string& value) {
 }
 
 void SetVerifyOption(VerifyRequest* r, std::string name, const std::string& value) {
-  name = Canonical(name);
-  if (SetShared(name, value, &r->frame_time_s, &r->tolerance)) return;
-  if (name == "animation") {
+  const std::string key = Canonical(name);
+  if (SetShared(key, name, value, &r->frame_time_s, &r->tolerance)) return;
+  if (key == "animation") {
     r->animation = value;
-  } else if (name == "html") {
+  } else if (key == "html") {
     r->html = value;
-  } else if (name == "bound") {
+  } else if (key == "bound") {
     r->bound = Flag(name, value);
   } else {
     throw UsageError(Unknown(name, VerifyOptionNames()));

@@ -94,8 +94,9 @@ PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, boo
     try {
       p.rig.emplace(p.skeleton, p.samples.infos);
     } catch (const InvalidArgument& e) {
-      throw UsageError((args.skeleton.empty() ? file.path : "--skeleton " + args.skeleton) + ": " +
-                       e.what());
+      // The file's own skeleton: the caller names the file.
+      throw UsageError(args.skeleton.empty() ? std::string(e.what())
+                                             : "--skeleton " + args.skeleton + ": " + e.what());
     }
   }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <utility>
 
 #include "fit/detail/sincos.h"
@@ -50,6 +51,13 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
                             channels[static_cast<std::size_t>(it->second)].name + "'");
   }
   const std::size_t J = skeleton.joints.size();
+  // A channel of a joint the skeleton lacks would be fitted without the skeleton seeing it.
+  std::set<std::string> joints;
+  for (const Joint& j : skeleton.joints) joints.insert(j.name);
+  for (const ChannelInfo& c : channels)
+    if (c.dof != Dof::kOther && !joints.count(c.joint))
+      throw InvalidArgument("channel '" + c.name + "': the skeleton has no joint '" + c.joint +
+                            "'");
   bindings_.resize(J);
   offsets_.resize(J);
   axes_.resize(J);

@@ -195,16 +195,21 @@ SampledFile ParseCsv(std::string_view text, const std::string& path, double fram
 
   if (time_col < 0) {
     clip.frame_time_s = frame_time_s;
-  } else if (clip.times_s.size() >= 2) {
-    // Uniform when every step equals the mean step to 1e-9 of it.
-    const std::size_t n = clip.times_s.size();
-    const double step = (clip.times_s[n - 1] - clip.times_s[0]) / static_cast<double>(n - 1);
-    bool uniform = true;
-    for (std::size_t i = 1; i < n && uniform; ++i)
-      uniform = std::fabs(clip.times_s[i] - clip.times_s[i - 1] - step) <= 1e-9 * step;
-    clip.frame_time_s = uniform ? clip.times_s[1] - clip.times_s[0] : 0;
+  } else {
+    clip.frame_time_s = UniformStep(clip.times_s);
   }
   return file;
+}
+
+double UniformStep(const std::vector<double>& times_s) {
+  // Uniform when every step equals the mean step to 1e-9 of it.
+  const std::size_t n = times_s.size();
+  if (n < 2) return 0;
+  const double step = (times_s[n - 1] - times_s[0]) / static_cast<double>(n - 1);
+  if (!(step > 0)) return 0;
+  for (std::size_t i = 1; i < n; ++i)
+    if (!(std::fabs(times_s[i] - times_s[i - 1] - step) <= 1e-9 * step)) return 0;
+  return times_s[1] - times_s[0];
 }
 
 std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,

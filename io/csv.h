@@ -20,6 +20,10 @@ ChannelInfo CsvChannelInfo(std::string name);
 SampledFile ReadCsv(const std::string& path, double frame_time_s = 0);
 SampledFile ParseCsv(std::string_view text, const std::string& path, double frame_time_s = 0);
 
+// The frame time of sample times read from a file: the first step when every step equals the
+// mean step to 1e-9 of it, else 0 (not uniform).
+double UniformStep(const std::vector<double>& times_s);
+
 // A "time" column first, then one column per channel; numbers in shortest round-trip form, a
 // missing sample (NaN) as an empty cell.
 std::string FormatCsv(const std::vector<std::string>& names, const std::vector<double>& times_s,

@@ -101,3 +101,11 @@ foreach(reader bvh csv asf amc keyfile gltf c3d)
     ${PROJECT_SOURCE_DIR}/testdata ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader}
     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${reader})
 endforeach()
+
+# The Python package (python/): pytest from Debian, against the command built beside it.
+if(TARGET _keyfit)
+  add_test(NAME python COMMAND ${KEYFIT_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           ${PROJECT_SOURCE_DIR}/tests/python)
+  set_tests_properties(python PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${KEYFIT_PYTHON_DIR};KEYFIT_CLI=$<TARGET_FILE:keyfit_cli>;PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -143,6 +143,12 @@ TEST(KinematicsTest, BindingNamesWhatIsMissing) {
   c.infos.pop_back();  // child.Yrotation
   testing::ExpectThrowsWithMessage<InvalidArgument>(
       [&] { Rig(c.skeleton, c.infos); }, "joint 'child' has a DOF that no channel drives");
+  // A channel of a joint the skeleton has not: refused, not fitted unseen by the skeleton.
+  Chain d = MakeChain("ZXY", false);
+  d.infos.push_back(ChannelInfo("prop.Xrotation", "prop", Dof::kXRotation, "deg"));
+  testing::ExpectThrowsWithMessage<InvalidArgument>(
+      [&] { Rig(d.skeleton, d.infos); },
+      "channel 'prop.Xrotation': the skeleton has no joint 'prop'");
 }
 
 }  // namespace

@@ -1,0 +1,81 @@
+"""keyfit.fit(path).write(out) writes what `keyfit fit path -o out` writes, byte for byte, for
+every clip of ../shared/mocap (BVH, ASF/AMC, C3D, glTF) and testdata's walk, with default and
+other options; where the command refuses, the package raises the error of the same status."""
+import subprocess
+
+import pytest
+
+import keyfit
+
+
+def command(cli, inputs, out, flags):
+    return subprocess.run([cli, "fit", *map(str, inputs), "-o", str(out), "-q", *flags],
+                          capture_output=True, text=True)
+
+
+def same(cli, tmp_path, source, out_name, flags, **options):
+    """Each writes out_name in a directory of its own (a .gltf names its .bin)."""
+    (tmp_path / "command").mkdir(exist_ok=True)
+    (tmp_path / "package").mkdir(exist_ok=True)
+    theirs = tmp_path / "command" / out_name
+    ran = command(cli, [source] if not isinstance(source, list) else source, theirs, flags)
+    mine = tmp_path / "package" / out_name
+    try:
+        if isinstance(source, list):  # an ASF, then its AMC
+            fit = keyfit.fit(source[1], skeleton=source[0], **options)
+        elif out_name.endswith((".glb", ".gltf")) and str(source).endswith((".glb", ".gltf")):
+            fit = keyfit.fit(source, output=mine, **options)
+        else:
+            fit = keyfit.fit(source, **options)
+        if not mine.exists():
+            fit.write(mine)
+    except keyfit.Error as e:
+        assert ran.returncode == e.status, (source, ran.stderr, str(e))
+        assert str(e) in ran.stderr, (ran.stderr, str(e))
+        return
+    assert ran.returncode == 0, (source, ran.stderr)
+    assert mine.read_bytes() == theirs.read_bytes(), source
+
+
+def test_every_bvh_clip_keys_and_gltf(cli, mocap, walk, tmp_path):
+    for clip in sorted(mocap.glob("*.bvh")) + [walk]:
+        same(cli, tmp_path, clip, clip.stem + ".keys.json", [])
+        same(cli, tmp_path, clip, clip.stem + ".other.keys.json",
+             ["--rotation-tolerance", "0.25", "--keys", "per-joint", "--euler-filter", "off"],
+             rotation_tolerance=0.25, keys="per-joint", euler_filter=False)
+        # The command's refusal where the unit is unknown is the package's too.
+        same(cli, tmp_path, clip, clip.stem + ".glb", ["--world-tolerance", "2mm"],
+             world_tolerance="2mm")
+        same(cli, tmp_path, clip, clip.stem + ".cm.glb",
+             ["--units", "cm", "--world-tolerance", "2mm", "--interpolation", "linear"],
+             units="cm", world_tolerance="2mm", interpolation="linear")
+
+
+def test_asf_amc_c3d_and_gltf(cli, mocap, tmp_path):
+    other = mocap / "other"
+    same(cli, tmp_path, [other / "cmu_01.asf", other / "cmu_01_01.amc"], "amc.keys.json",
+         ["--rotation-error", "joint"],
+         rotation_error="joint")
+    for c3d in sorted(other.glob("*.c3d")):
+        same(cli, tmp_path, c3d, c3d.stem + ".keys.json", [])
+        same(cli, tmp_path, c3d, c3d.stem + ".tol.keys.json", ["--position-tolerance", "0.5mm"],
+             position_tolerance="0.5mm")
+    for gltf in sorted(mocap.glob("gltf/*.glb")) + sorted(mocap.glob("gltf/*/*.gltf")):
+        same(cli, tmp_path, gltf, gltf.stem + ".glb", [])
+        same(cli, tmp_path, gltf, gltf.stem + ".linear.glb", ["--interpolation", "linear"],
+             interpolation="linear")
+
+
+def test_a_glb_from_a_fit_in_memory_is_the_command_s(cli, walk, tmp_path):
+    fit = keyfit.fit(walk, world_tolerance="1mm", keys="per-joint")
+    (tmp_path / "package").mkdir()
+    (tmp_path / "command").mkdir()
+    report = fit.write(tmp_path / "package" / "walk.gltf")
+    ran = command(cli, [walk], tmp_path / "command" / "walk.gltf",
+                  ["--world-tolerance", "1mm", "--keys", "per-joint"])
+    assert ran.returncode == 0, ran.stderr
+    for name in ("walk.gltf", "walk.bin"):
+        assert (tmp_path / "package" / name).read_bytes() == \
+            (tmp_path / "command" / name).read_bytes()
+    assert report["totals"]["within"]
+    assert report["output"].endswith("walk.gltf")
