@@ -46,6 +46,8 @@ def test_options(walk):
         keyfit.fit(walk, keys="per-frame")
     with pytest.raises(keyfit.UsageError, match="--world-tolerance"):
         keyfit.fit(walk, world_tolerance="1 furlong")
+    with pytest.raises(keyfit.UsageError, match="units: 'furlong' is not one of m, cm, mm, in"):
+        keyfit.fit(walk, units="furlong")
     with pytest.raises(keyfit.UsageError, match="threads"):
         keyfit.fit(walk, threads=2.5)
     with pytest.raises(keyfit.UsageError, match="not both"):
