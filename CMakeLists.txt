@@ -111,6 +111,7 @@ if(KEYFIT_COMPONENTS STREQUAL "all")
 find_package(fmt REQUIRED)
 find_package(FastFloat REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of a batch's inputs and outputs
 find_package(CLI11 REQUIRED)
 
 add_library(keyfit_io STATIC
@@ -149,6 +150,7 @@ add_custom_command(OUTPUT ${keyfit_html_header}
 # (inputs, tolerances, options) becomes, the glTF fitting policy, reports.
 add_library(keyfit_convert STATIC
   convert/bake.cc
+  convert/batch.cc
   convert/fit.cc
   convert/fitted.cc
   convert/options.cc
@@ -163,7 +165,7 @@ add_library(keyfit_convert STATIC
 target_compile_options(keyfit_convert PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_convert
   PUBLIC keyfit_io
-  PRIVATE fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE fmt::fmt nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
 add_library(keyfit INTERFACE)
 target_link_libraries(keyfit INTERFACE keyfit_runtime keyfit_fit keyfit_io keyfit_convert)
@@ -171,7 +173,7 @@ add_library(keyfit::keyfit ALIAS keyfit)
 
 add_executable(keyfit_cli
   cli/main.cc cli/common.cc cli/fit_command.cc cli/bake_command.cc cli/verify_command.cc
-  cli/info_command.cc)
+  cli/info_command.cc cli/batch_command.cc)
 set_target_properties(keyfit_cli PROPERTIES OUTPUT_NAME keyfit)
 target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -7,6 +7,7 @@
 #                       python3 reads ~/.local); PYTHON_SITE=DIR installs it there instead
 #   make test-clients   keyfit's output checked by real clients (glTF-Validator, three.js, Blender,
 #                       Chromium), installed when missing
+#   make test-cluster   keyfit batch as a Slurm job array on a one-node cluster (slurm-wlm, munge)
 #   make test-portable  everything built by clang too (tests, and the same files as g++'s); the
 #                       runtime and fitter core in plain C++17 (KEYFIT_PORTABLE) and cross-built
 #                       for aarch64, their tests run under qemu-user
@@ -17,12 +18,12 @@
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libeigen3-dev libcli11-dev libgtest-dev \
-  libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev python3-numpy \
+  libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev libssl-dev python3-numpy \
   python3-scipy python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo
 
-.PHONY: deps configure build test python test-sanitize test-clients test-install test-portable fuzz demo \
+.PHONY: deps configure build test python test-cluster test-sanitize test-clients test-install test-portable fuzz demo \
   bench format format-check clean
 
 deps:
@@ -71,6 +72,12 @@ test-sanitize: deps
 test-clients: build
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="blender chromium"
 	tests/clients/run.sh $(BUILD)
+
+# A one-node Slurm cluster on this machine (Debian's slurm-wlm and munge, daemons started and
+# stopped by the test) runs keyfit batch as a job array; merged, it equals a one-machine run.
+test-cluster: build
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="slurm-wlm munge"
+	tests/cluster/run.sh $(BUILD)/keyfit $(BUILD)/cluster
 
 # clang 14, the aarch64 cross compiler, qemu-user and the arm64 libraries the fitter core needs
 # (multiarch; Ceres cannot be installed for two architectures at once, so the cross build has no

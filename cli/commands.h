@@ -10,6 +10,7 @@
 
 #include "cli/common.h"
 #include "convert/bake.h"
+#include "convert/batch.h"
 #include "convert/fit.h"
 #include "convert/info.h"
 #include "convert/verify.h"
@@ -24,6 +25,9 @@ struct FitArgs {
   bool no_polish = false;
 };
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args);
+// The options that say how to fit, shared by fit and batch: --keys, --tangents,
+// --interpolation, --euler-filter, --up, --animation, --quantize, --embed, --no-polish.
+void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish);
 int RunFit(const FitArgs& args, std::ostream& out, std::ostream& err);
 
 struct BakeArgs {
@@ -49,5 +53,19 @@ struct InfoArgs {
 };
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args);
 int RunInfo(const InfoArgs& args, std::ostream& out, std::ostream& err);
+
+struct BatchArgs {
+  BatchRequest request;  // what the library runs (convert/batch.h)
+  std::string format = "keys";
+  std::string shard;             // I/N
+  std::string merge;             // OUT_DIR to merge
+  std::vector<std::string> set;  // --set GLOB:OPTION=VALUE
+  bool refresh = false, retry_failed = false, resume = false;
+  bool quiet = false;
+  bool no_polish = false;
+  CLI::App* cmd = nullptr;  // to tell which options the command line gave (--options)
+};
+CLI::App* RegisterBatch(CLI::App& app, BatchArgs* args);
+int RunBatch(BatchArgs& args, std::ostream& out, std::ostream& err);
 
 }  // namespace keyfit::cli

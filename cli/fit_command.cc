@@ -12,6 +12,37 @@
 
 namespace keyfit::cli {
 
+void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish) {
+  FitRequest& r = *request;
+  AddChoice(cmd, "--keys", &r.keys, KeyModeChoices(),
+            "per-channel: each channel its own key times; per-joint: the channels of a "
+            "joint share key times");
+  AddChoice(cmd, "--tangents", &r.tangents, TangentModeChoices(),
+            "broken: in and out slopes fitted apart (continuous value); smooth: one "
+            "slope per key (continuous slope too, more keys)");
+  AddChoice(cmd, "--interpolation", &r.linear, InterpolationChoices(),
+            "cubic: Hermite spans (glTF CUBICSPLINE); linear: straight lines between keys "
+            "(glTF LINEAR, slerp for rotations), for engines that want them; more keys");
+  AddChoice(cmd, "--euler-filter", &r.euler_filter, OnOffChoices(),
+            "on: before fitting, replace each joint's Euler triple by the equivalent one "
+            "nearest the previous frame's (needs a skeleton); off: fit the values as they "
+            "are");
+  AddChoice(cmd, "--up", &r.z_up, UpChoices(),
+            "glTF output of a skeleton: the source's up axis; z (some biomechanics "
+            "exports) puts the skeleton under a node that turns it to glTF's Y-up");
+  cmd->add_option("--animation", r.animation,
+                  "A glTF input: refit only the animation of this name (default: every one; the "
+                  "others pass through)")
+      ->type_name("NAME");
+  cmd->add_flag("--quantize", r.quantize,
+                "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
+                "rounding held within the tolerance with everything else");
+  cmd->add_flag("--embed", r.embed,
+                "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
+  cmd->add_flag("--no-polish", *no_polish,
+                "Skip the joint least-squares pass (step 5): a little faster, same keys");
+}
+
 CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   FitRequest& r = args->request;
   CLI::App* cmd = app.add_subcommand(
@@ -26,44 +57,18 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
       ->required();
   AddFrameTimeOption(cmd, &r.frame_time_s);
   AddToleranceOptions(cmd, &r.tolerance);
-  AddChoice(cmd, "--keys", &r.keys, KeyModeChoices(),
-            "per-channel: each channel its own key times; per-joint: the channels of a "
-            "joint share key times");
-  AddChoice(cmd, "--tangents", &r.tangents, TangentModeChoices(),
-            "broken: in and out slopes fitted apart (continuous value); smooth: one "
-            "slope per key (continuous slope too, more keys)");
-  AddChoice(cmd, "--interpolation", &r.linear, InterpolationChoices(),
-            "cubic: Hermite spans (glTF CUBICSPLINE); linear: straight lines between keys "
-            "(glTF LINEAR, slerp for rotations), for engines that want them; more keys");
+  AddFitModeOptions(cmd, &r, &args->no_polish);
   cmd->add_option("--threads", r.threads, "Channels fitted in parallel; 0: all cores")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Also write the error report as JSON to this file");
-  AddChoice(cmd, "--euler-filter", &r.euler_filter, OnOffChoices(),
-            "on: before fitting, replace each joint's Euler triple by the equivalent one "
-            "nearest the previous frame's (needs a skeleton); off: fit the values as they "
-            "are");
-  AddChoice(cmd, "--up", &r.z_up, UpChoices(),
-            "glTF output of a skeleton: the source's up axis; z (some biomechanics "
-            "exports) puts the skeleton under a node that turns it to glTF's Y-up");
-  cmd->add_option("--animation", r.animation,
-                  "A glTF input: refit only the animation of this name (default: every one; the "
-                  "others pass through)")
-      ->type_name("NAME");
   cmd->add_option("--html", r.html,
                   "Also write the report as one self-contained HTML page with a plot per channel "
                   "(keyframe-file fits; with several inputs, a directory for NAME.html)");
   cmd->add_flag("--bound", r.bound,
                 "Also compute each channel's lower bound: the fewest spans any piecewise cubic "
                 "within its tolerance needs (keyframe-file fits; costs more than the fit)");
-  cmd->add_flag("--quantize", r.quantize,
-                "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
-                "rounding held within the tolerance with everything else");
-  cmd->add_flag("--embed", r.embed,
-                "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
   AddQuietFlag(cmd, &args->quiet);
-  cmd->add_flag("--no-polish", args->no_polish,
-                "Skip the joint least-squares pass (step 5): a little faster, same keys");
   return cmd;
 }
 

@@ -28,12 +28,14 @@ int Run(int argc, char** argv) {
   VerifyArgs verify;
   InfoArgs info;
   VerifyArgs report;
+  BatchArgs batch;
   CLI::App* fit_cmd = RegisterFit(app, &fit);
   CLI::App* bake_cmd = RegisterBake(app, &bake);
   CLI::App* verify_cmd = RegisterVerify(app, &verify);
   CLI::App* info_cmd = RegisterInfo(app, &info);
   CLI::App* report_cmd = RegisterReport(app, &report);
-  for (CLI::App* cmd : {fit_cmd, bake_cmd, verify_cmd, info_cmd, report_cmd})
+  CLI::App* batch_cmd = RegisterBatch(app, &batch);
+  for (CLI::App* cmd : {fit_cmd, bake_cmd, verify_cmd, info_cmd, report_cmd, batch_cmd})
     cmd->footer(kExitCodesHelp);
   try {
     app.parse(argc, argv);
@@ -48,6 +50,7 @@ int Run(int argc, char** argv) {
   if (verify_cmd->parsed()) return RunVerify(verify, std::cout, std::cerr);
   if (info_cmd->parsed()) return RunInfo(info, std::cout, std::cerr);
   if (report_cmd->parsed()) return RunVerify(report, std::cout, std::cerr);
+  if (batch_cmd->parsed()) return RunBatch(batch, std::cout, std::cerr);
   return kExitUsage;
 }
 

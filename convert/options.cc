@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "io/text.h"
 
@@ -144,6 +145,42 @@ const std::vector<std::string>& VerifyOptionNames() {
     return n;
   }();
   return names;
+}
+
+namespace {
+
+template <typename T>
+std::string Word(const Choices<T>& choices, T value) {
+  for (const auto& [word, v] : choices)
+    if (v == value) return word;
+  return "";
+}
+
+}  // namespace
+
+std::string DescribeFitOptions(const FitRequest& r) {
+  const ToleranceArgs& t = r.tolerance;
+  const nlohmann::json j = {{"frame-time", r.frame_time_s},
+                            {"rotation-tolerance", t.rotation_given ? t.options.rotation_deg : 0.0},
+                            {"position-tolerance", t.position},
+                            {"rotation-error", Word(RotationErrorChoices(), t.rotation_error)},
+                            {"world-tolerance", t.world},
+                            {"units", t.units},
+                            {"skeleton", t.skeleton},
+                            {"scale", t.scale},
+                            {"weight-tolerance", t.weight_tolerance},
+                            {"tolerance", t.overrides},
+                            {"keys", Word(KeyModeChoices(), r.keys)},
+                            {"tangents", Word(TangentModeChoices(), r.tangents)},
+                            {"interpolation", Word(InterpolationChoices(), r.linear)},
+                            {"euler-filter", Word(OnOffChoices(), r.euler_filter)},
+                            {"up", Word(UpChoices(), r.z_up)},
+                            {"animation", r.animation},
+                            {"bound", r.bound},
+                            {"quantize", r.quantize},
+                            {"embed", r.embed},
+                            {"polish", r.polish}};
+  return j.dump();
 }
 
 void SetFitOption(FitRequest* r, std::string name, const std::string& value) {

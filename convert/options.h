@@ -31,6 +31,10 @@ const Choices<bool>& UpChoices();                      // y (false), z (true)
 void SetFitOption(FitRequest* request, std::string name, const std::string& value);
 void SetVerifyOption(VerifyRequest* request, std::string name, const std::string& value);
 
+// Every option of a fit request by its command-line name with its value as set, as one JSON
+// object's text (the settings a batch hashes to know whether a clip was fitted as it would be now).
+std::string DescribeFitOptions(const FitRequest& request);
+
 // The names SetFitOption and SetVerifyOption take ('-' spelling), in the command's order.
 const std::vector<std::string>& FitOptionNames();
 const std::vector<std::string>& VerifyOptionNames();

@@ -24,6 +24,7 @@ set(core_tests
   test_kinematics.cc
   test_util.cc)
 set(all_tests
+  convert/batch_test.cc
   convert/gltf_refit_test.cc
   convert/library_cli_test.cc
   convert/readme_example_test.cc
@@ -72,6 +73,11 @@ add_test(NAME lower_bound_equals_lower_bound_py
   COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/lower_bound_check.sh $<TARGET_FILE:keyfit_cli>
           ${CMAKE_CURRENT_BINARY_DIR}/lower_bound_work)
 set_tests_properties(lower_bound_equals_lower_bound_py PROPERTIES SKIP_RETURN_CODE 77)
+
+# keyfit batch end to end: resumed after SIGKILL, sharded and merged, bad input.
+add_test(NAME batch
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/batch_test.sh $<TARGET_FILE:keyfit_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/batch_work)
 
 # verify X X on every mocap file, and against the bake of an unfiltered fit.
 add_test(NAME verify_every_mocap_file_against_itself
