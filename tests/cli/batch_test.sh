@@ -168,4 +168,17 @@ echo '{"rotation-tolerance": 0.3, "paths": {"deep/*": {"keys": "per-joint"}}}' >
 check "a profile's per-path options are those the clip was fitted with" \
   same "$WORK/deep.keys.json" "$WORK/profiled/deep/walk.keys.json"
 
+# Per-clip HTML reports, linked from the summary; glTF outputs.
+"$KEYFIT" batch "$D/a" -o "$WORK/html" --html -q
+check "--html writes each clip's report" [ -f "$WORK/html/reports/deep/walk.html" ]
+check "the summary links the worst clips to their reports" \
+  grep -q 'href="reports/deep/walk.html"' "$WORK/html/summary.html"
+"$KEYFIT" batch "$D/a/deep" "$D/b" -o "$WORK/glb" --format glb --units cm -q
+check "--format glb: glTF at the mirrored paths (several inputs under their names)" \
+  [ -f "$WORK/glb/deep/walk.glb" ]
+"$KEYFIT" verify "$D/a/deep/walk.bvh" "$WORK/glb/deep/walk.glb" --units cm -q
+check "and the glTF verifies against its input" [ $? -eq 0 ]
+check "a CSV without a skeleton cannot be glTF: its line says why" \
+  grep -q '"status":"failed"' <(grep nonuniform "$WORK/glb/manifest.jsonl")
+
 exit $failed
