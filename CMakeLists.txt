@@ -113,6 +113,7 @@ find_package(FastFloat REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of a batch's inputs and outputs
 find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)  # FBX's compressed arrays
 
 add_library(keyfit_io STATIC
   io/asf.cc
@@ -120,16 +121,18 @@ add_library(keyfit_io STATIC
   io/bvh.cc
   io/c3d.cc
   io/csv.cc
+  io/fbx.cc
   io/formats.cc
   io/gltf.cc
   io/keyfile.cc
   io/sampled.cc
   io/text.cc
+  io/detail/fbx_document.cc
   io/detail/gltf_document.cc)
 target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
-  PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json)
+  PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 # The HTML report's page, script and curve evaluator, each a file of its own (convert/), embedded
 # at build time as string constants.
@@ -179,7 +182,7 @@ target_compile_options(keyfit_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_cli PRIVATE keyfit CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 if(KEYFIT_FUZZ)
-  foreach(reader bvh csv asf amc keyfile gltf c3d)
+  foreach(reader bvh csv asf amc keyfile gltf c3d fbx)
     string(TOUPPER ${reader} upper)
     add_executable(keyfit_fuzz_${reader} tests/fuzz/fuzz_targets.cc)
     target_compile_definitions(keyfit_fuzz_${reader} PRIVATE KEYFIT_FUZZ_${upper})

@@ -71,6 +71,10 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
                   "The ASF of an AMC input, or a BVH (or ASF) whose skeleton a CSV's channels "
                   "drive (matched by name), for joint and world errors")
       ->type_name("FILE.bvh|FILE.asf");
+  app->add_option("--take", args->take,
+                  "An FBX input's take (animation stack) by name (default: its only one, or the "
+                  "one the file marks active); keyfit info lists them")
+      ->type_name("NAME");
   app->add_option("--scale", args->scale,
                   "glTF output of a skeleton: metres per file unit, for a file whose unit is "
                   "unknown (instead of --units)")

@@ -8,13 +8,16 @@ namespace keyfit::cli {
 
 CLI::App* RegisterInfo(CLI::App& app, InfoArgs* args) {
   CLI::App* cmd = app.add_subcommand("info",
-                                     "Describe a BVH, CSV, C3D, ASF/AMC, keyframe or glTF file: "
-                                     "joints, channels, frames, rates, keys");
+                                     "Describe a BVH, CSV, C3D, ASF/AMC, FBX, keyframe or glTF "
+                                     "file: joints, channels, frames, rates, takes, keys");
   cmd->add_option("FILE", args->request.input,
-                  "A .bvh, .csv, .c3d, .asf, .amc, .json (keyframe), .glb or .gltf file")
+                  "A .bvh, .csv, .c3d, .asf, .amc, .fbx, .json (keyframe), .glb or .gltf file")
       ->required();
   AddFrameTimeOption(cmd, &args->request.frame_time_s);
   cmd->add_option("--skeleton", args->request.skeleton, "The ASF of an AMC")->type_name("FILE.asf");
+  cmd->add_option("--take", args->request.take,
+                  "An FBX's take to describe (default: its only or active one)")
+      ->type_name("NAME");
   AddQuietFlag(cmd, &args->quiet);
   return cmd;
 }

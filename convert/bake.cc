@@ -78,7 +78,9 @@ int BakeAxesToBvh(const BakeRequest& args, const KeyFile& file, const std::vecto
         *values = Bake(file.clip, times).values();
         return Rig(file.source.skeleton, file.clip.infos);
       },
-      "the source's axis frames (ASF) are folded into each joint's rotation", out, err);
+      "the source's axis frames (ASF), pre- and post-rotations (FBX) and rest rotations are folded "
+      "into each joint's rotation",
+      out, err);
 }
 
 // An ASF/AMC fit back to AMC, with its ASF next to it (OUT.asf): the skeleton as the fit kept it.
@@ -355,8 +357,9 @@ int WriteBaked(const BakeRequest& args, const KeyFile& file, const std::vector<d
           << ": no skeleton in the keyframe file (its source was not a BVH); bake to .csv\n";
       return kExitUsage;
     }
-    const bool axes = std::any_of(src.skeleton.joints.begin(), src.skeleton.joints.end(),
-                                  [](const Joint& j) { return j.has_axis(); });
+    const bool axes = std::any_of(
+        src.skeleton.joints.begin(), src.skeleton.joints.end(),
+        [](const Joint& j) { return j.has_axis() || j.has_frame() || j.has_rest_rotation(); });
     if (axes) return BakeAxesToBvh(args, file, times, frame_time, out, err);
     std::unordered_map<std::string, std::size_t> by_name;
     for (std::size_t c = 0; c < file.clip.size(); ++c) by_name.emplace(file.clip.infos[c].name, c);

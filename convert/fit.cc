@@ -455,7 +455,7 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
       return;
     }
     std::string input_note;
-    const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note);
+    const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note, r.tolerance.take);
     FitSampledFile(r, file, options, input, output, input_note, outcome);
   });
 }

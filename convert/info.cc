@@ -11,9 +11,11 @@
 #include "fit/units.h"
 #include "io/asf.h"
 #include "io/error.h"
+#include "io/fbx.h"
 #include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
+#include "io/text.h"
 
 namespace keyfit {
 namespace {
@@ -164,6 +166,27 @@ InfoOutcome Info(const InfoRequest& r) {
       PrintSkeleton(out, asf.skeleton);
       out << fmt::format("channels: {} (an AMC of this skeleton has these per frame)\n",
                          asf.channels.size());
+    } else if (FormatOf(r.input) == FileFormat::kFbx) {
+      const FbxInfo info = ReadFbxInfo(r.input);
+      out << fmt::format("format: FBX {}.{} {}\n", info.version / 1000, info.version / 100 % 10,
+                         info.binary ? "binary" : "ASCII");
+      out << fmt::format("unit: {} cm per unit (UnitScaleFactor); axes: {}\n",
+                         detail::FormatShortest(info.unit_cm), info.axes);
+      out << fmt::format("frame rate: {} fps ({})\nnodes: {}\ntakes: {}\n",
+                         detail::FormatShortest(info.fps), info.fps_source, info.nodes,
+                         info.takes.size());
+      for (const FbxTakeInfo& t : info.takes)
+        out << fmt::format("  '{}': {} s to {} s, {} frames\n", t.name,
+                           detail::FormatShortest(t.start_s), detail::FormatShortest(t.stop_s),
+                           t.frames);
+      std::string note;
+      try {
+        PrintSampled(out, ReadInput(r.input, r.frame_time_s, r.skeleton, &note, r.take));
+      } catch (const ParseError& e) {
+        if (e.message().rfind("no animation", 0) != 0) throw;
+        out << "animation: none (" << e.message() << ")\n";
+      }
+      if (!note.empty()) out << "note: " << note << "\n";
     } else {
       std::string note;
       PrintSampled(out, ReadInput(r.input, r.frame_time_s, r.skeleton, &note));

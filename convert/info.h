@@ -13,6 +13,7 @@ struct InfoRequest {
   std::string input;        // any file keyfit reads
   double frame_time_s = 0;  // a CSV without a time column, an AMC
   std::string skeleton;     // the ASF of an AMC
+  std::string take;         // an FBX's take ("": its only or active one)
 };
 
 struct InfoOutcome {

@@ -90,6 +90,8 @@ bool SetShared(const std::string& key, const std::string& name, const std::strin
     t->units = value;
   } else if (key == "skeleton") {
     t->skeleton = value;
+  } else if (key == "take") {
+    t->take = value;
   } else if (key == "scale") {
     t->scale = Positive(name, value);
   } else if (key == "weight-tolerance") {
@@ -121,6 +123,7 @@ const std::vector<std::string> kSharedNames{"frame-time",
                                             "world-tolerance",
                                             "units",
                                             "skeleton",
+                                            "take",
                                             "scale",
                                             "weight-tolerance",
                                             "tolerance"};
@@ -167,6 +170,7 @@ std::string DescribeFitOptions(const FitRequest& r) {
                             {"world-tolerance", t.world},
                             {"units", t.units},
                             {"skeleton", t.skeleton},
+                            {"take", t.take},
                             {"scale", t.scale},
                             {"weight-tolerance", t.weight_tolerance},
                             {"tolerance", t.overrides},

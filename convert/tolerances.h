@@ -37,6 +37,7 @@ struct ToleranceArgs {
   std::string world;                // a length; "" for none
   std::string units;                // m, cm, mm, in; "" to infer
   std::string skeleton;             // a BVH whose skeleton a CSV's channels drive
+  std::string take;                 // an FBX's take (animation stack); "": its only or active one
   double scale = 0;                 // glTF output: metres per file unit (--scale); 0: from the unit
   double weight_tolerance = 0.001;  // morph weights (glTF)
 };

@@ -1,13 +1,16 @@
 #include "convert/verify.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "convert/formats.h"
 #include "convert/gltf_fit.h"
 #include "convert/html_report.h"
 #include "fit/error.h"
 #include "fit/euler_filter.h"
+#include "fit/kinematics.h"
 #include "fit/units.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
@@ -18,23 +21,83 @@
 namespace keyfit {
 namespace {
 
+// Whether joint `a` (of the source) and `b` (of the sampled file) write rotations alike: the
+// same rotation channels in the same order, no axis frames or pre- and post-rotations.
+bool SameRotationChannels(const Joint& a, const Joint& b) {
+  if (a.has_axis() || a.has_frame() || b.has_axis() || b.has_frame()) return false;
+  std::vector<Dof> ra, rb;
+  for (Dof d : a.channels)
+    if (IsRotation(d)) ra.push_back(d);
+  for (Dof d : b.channels)
+    if (IsRotation(d)) rb.push_back(d);
+  return ra == rb;
+}
+
 // `clip` at the source's sample times, each joint's Euler triples replaced by the equivalent ones
-// nearest the source's (AlignEulerTo), as a clip with a key on every sample. Throws
-// InvalidArgument naming a source channel the clip lacks.
-Clip AlignedToSource(const Clip& clip, const PreparedFile& source) {
+// nearest the source's (AlignEulerTo), as a clip with a key on every sample. A joint of
+// `clip_skeleton` (the sampled file's) that writes its rotation otherwise than the source's
+// (another order, the source's axis frames or pre-rotations folded in: a baked BVH of an ASF or
+// FBX fit) has its local rotation re-expressed as the source's channels. Throws InvalidArgument
+// naming a source channel the clip lacks.
+Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const PreparedFile& source) {
   const Samples& s = source.samples;
-  std::map<std::string, std::size_t> by_name;
+  const Rig& rig = *source.rig;
+  std::map<std::string, std::size_t> by_name, joint_of;
   for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
+  for (std::size_t j = 0; j < clip_skeleton.joints.size(); ++j)
+    joint_of.emplace(clip_skeleton.joints[j].name, j);
+  // Source joints re-expressed: source joint -> the clip's.
+  std::vector<std::pair<std::size_t, std::size_t>> converted;
+  std::vector<bool> by_rotation(s.channels(), false);
+  std::optional<Rig> clip_rig;
+  const Skeleton& skeleton = rig.skeleton();
+  for (std::size_t j = 0; j < skeleton.joints.size() && !clip_skeleton.empty(); ++j) {
+    const JointBinding& b = rig.binding(j);
+    const auto it = joint_of.find(skeleton.joints[j].name);
+    if (b.rotations != 3 || it == joint_of.end() ||
+        SameRotationChannels(skeleton.joints[j], clip_skeleton.joints[it->second]))
+      continue;
+    if (!clip_rig) clip_rig.emplace(clip_skeleton, clip.infos);
+    if (!clip_rig->binding(it->second).rotates()) continue;
+    converted.push_back({j, it->second});
+    for (int r = 0; r < 3; ++r)
+      by_rotation[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)])] = true;
+  }
   PoseArray poses(s.times_s, s.channels());
   std::vector<double>& v = poses.values();
   for (std::size_t c = 0; c < s.channels(); ++c) {
+    if (by_rotation[c]) continue;
     const auto it = by_name.find(s.infos[c].name);
     if (it == by_name.end())
       throw InvalidArgument("the keyframes have no channel '" + s.infos[c].name + "'");
     for (std::size_t f = 0; f < s.frames(); ++f)
       v[f * s.channels() + c] = clip.channels[it->second].Evaluate(s.times_s[f]);
   }
-  AlignEulerTo(*source.rig, s, &v);
+  if (!converted.empty()) {
+    std::vector<double> cv(clip.size());
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      for (std::size_t c = 0; c < clip.size(); ++c) cv[c] = clip.channels[c].Evaluate(s.times_s[f]);
+      for (const auto& [j, k] : converted) {
+        // L = P (A R A^-1) Q: R = A^-1 P^-1 L Q^-1 A, then R's angles about the listed axes.
+        const Joint& joint = skeleton.joints[j];
+        const auto q = [](const std::array<double, 4>& w) {
+          return Eigen::Quaterniond(w[0], w[1], w[2], w[3]);
+        };
+        const Eigen::Quaterniond a = q(joint.axis), p = q(joint.pre_rotation),
+                                 o = q(joint.post_rotation);
+        const Eigen::Quaterniond r = a.conjugate() * p.conjugate() *
+                                     clip_rig->LocalRotation(k, cv.data()) * o.conjugate() * a;
+        const JointBinding& b = rig.binding(j);
+        const Eigen::Vector3d e =
+            r.toRotationMatrix().eulerAngles(b.axis[0], b.axis[1], b.axis[2]) *
+            (180 / 3.14159265358979323846);
+        for (int i = 0; i < 3; ++i)
+          v[f * s.channels() + static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(i)])] =
+              e[i];
+      }
+    }
+  }
+  AlignEulerTo(rig, s, &v);
   return ToKeyframes(poses, s.infos);
 }
 
@@ -121,7 +184,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       GltfAgainstGltf(r, &out);
     } else {
       std::string input_note;
-      SampledFile source = ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note);
+      SampledFile source =
+          ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
       if (IsGltfPath(r.keys)) {
         GltfAgainstSamples(r, source, input_note, &out);
       } else {
@@ -134,7 +198,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           // joint's triples made continuous and joined linearly, against the source as it is,
           // with rotations compared as rotations: the same motion written with other Euler
           // triples is the same motion.
-          const SampledFile other = ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr);
+          const SampledFile other =
+              ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
           Samples frames = other.samples;
           if (!other.skeleton.empty()) ApplyEulerFilter(Rig(other.skeleton, frames.infos), &frames);
           PoseArray poses(frames.times_s, frames.channels());
@@ -156,7 +221,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           tolerances.push_back(prepared.bounds.any()
                                    ? prepared.caps[c]
                                    : prepared.tolerance.For(prepared.samples.infos[c]));
-        if (sampled && prepared.rig) keys.clip = AlignedToSource(keys.clip, prepared);
+        if (sampled && prepared.rig)
+          keys.clip = AlignedToSource(keys.clip, keys.source.skeleton, prepared);
         FileReport fr = DescribeFile(r.source, "", prepared);
         fr.input_note = input_note;
         fr.report = MeasureAll(keys.clip, prepared, tolerances);

@@ -62,6 +62,9 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
   offsets_.resize(J);
   axes_.resize(J);
   has_axis_.resize(J);
+  pre_.resize(J);
+  post_.resize(J);
+  has_frame_.resize(J);
   rest_rotation_.resize(J);
   rest_scale_.resize(J);
   for (std::size_t j = 0; j < J; ++j) {
@@ -69,6 +72,11 @@ Rig::Rig(const Skeleton& skeleton, const std::vector<ChannelInfo>& channels) : s
     offsets_[j] = Eigen::Vector3d(joint.offset[0], joint.offset[1], joint.offset[2]);
     axes_[j] = Eigen::Quaterniond(joint.axis[0], joint.axis[1], joint.axis[2], joint.axis[3]);
     has_axis_[j] = joint.has_axis();
+    pre_[j] = Eigen::Quaterniond(joint.pre_rotation[0], joint.pre_rotation[1],
+                                 joint.pre_rotation[2], joint.pre_rotation[3]);
+    post_[j] = Eigen::Quaterniond(joint.post_rotation[0], joint.post_rotation[1],
+                                  joint.post_rotation[2], joint.post_rotation[3]);
+    has_frame_[j] = joint.has_frame();
     rest_rotation_[j] = Eigen::Quaterniond(joint.rotation[0], joint.rotation[1], joint.rotation[2],
                                            joint.rotation[3]);
     rest_scale_[j] = Eigen::Vector3d(joint.scale[0], joint.scale[1], joint.scale[2]);
@@ -132,8 +140,9 @@ Eigen::Quaterniond Rig::LocalRotation(std::size_t j, const double* values) const
   double deg[3], sin[3], cos[3];
   for (int r = 0; r < b.rotations; ++r) deg[r] = values[b.rotation[static_cast<std::size_t>(r)]];
   detail::SinCosHalfDegrees(deg, sin, cos, static_cast<std::size_t>(b.rotations));
-  const Eigen::Quaterniond q = Compose(b, sin, cos);
-  return has_axis_[j] ? axes_[j] * q * axes_[j].conjugate() : q;
+  Eigen::Quaterniond q = Compose(b, sin, cos);
+  if (has_axis_[j]) q = axes_[j] * q * axes_[j].conjugate();
+  return has_frame_[j] ? pre_[j] * q * post_[j] : q;
 }
 
 void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
@@ -153,8 +162,10 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
         b.has_quaternion() ? QuaternionOf(b, values)
         : b.rotations == 0 ? rest_rotation_[j]
                            : Compose(b, scratch.sin_.data() + next, scratch.cos_.data() + next);
-    if (has_axis_[j] && !b.has_quaternion() && b.rotations > 0)
-      local = axes_[j] * local * axes_[j].conjugate();
+    if (!b.has_quaternion() && b.rotations > 0) {
+      if (has_axis_[j]) local = axes_[j] * local * axes_[j].conjugate();
+      if (has_frame_[j]) local = pre_[j] * local * post_[j];
+    }
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;
     const int p = skeleton_.joints[j].parent;
@@ -189,14 +200,16 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
   for (std::size_t j = 0; j < out.joints.size(); ++j) {
     Joint& joint = out.joints[j];
     joint.axis = {1, 0, 0, 0};
+    joint.pre_rotation = joint.post_rotation = {1, 0, 0, 0};
+    const bool rotates = rig.binding(j).rotates() || joint.has_rest_rotation();
+    joint.rotation = {1, 0, 0, 0};
     std::vector<Dof> dofs;
     for (Dof d : joint.channels) {
       if (ScaleAxis(d) >= 0 || joint.has_scale())
         throw InvalidArgument("joint '" + joint.name + "': BVH's Euler channels hold no scale");
       if (PositionAxis(d) >= 0) dofs.push_back(d);
     }
-    if (rig.binding(j).rotates())
-      dofs.insert(dofs.end(), {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation});
+    if (rotates) dofs.insert(dofs.end(), {Dof::kZRotation, Dof::kXRotation, Dof::kYRotation});
     joint.channels = dofs;
     for (Dof d : dofs)
       infos.push_back({joint.name + "." + std::to_string(static_cast<int>(d)), joint.name, d,
@@ -217,7 +230,7 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
         if (a < 0) continue;
         converted.values[f * n + c++] = v[b.position[static_cast<std::size_t>(a)]];
       }
-      if (!b.rotates()) continue;
+      if (!b.rotates() && !rig.skeleton().joints[j].has_rest_rotation()) continue;
       // R = Rz(a) Rx(b) Ry(c): Eigen's angles about axes 2, 0, 1 in that order.
       const Eigen::Vector3d e =
           rig.LocalRotation(j, v).toRotationMatrix().eulerAngles(2, 0, 1) * (180 / kPi);
@@ -261,6 +274,7 @@ void ToQuaternionSkeleton(const Rig& rig, const double* values, std::size_t fram
   for (std::size_t j = 0; j < out.joints.size(); ++j) {
     Joint& joint = out.joints[j];
     joint.axis = {1, 0, 0, 0};
+    joint.pre_rotation = joint.post_rotation = {1, 0, 0, 0};
     std::vector<Dof> dofs;
     for (Dof d : joint.channels)
       if (PositionAxis(d) >= 0) dofs.push_back(d);

@@ -94,6 +94,8 @@ class Rig {
   std::vector<int> rotation_channels_;    // every joint's, in joint order then listed order
   std::vector<Eigen::Quaterniond> axes_;  // per joint, its axis frame
   std::vector<std::uint8_t> has_axis_;
+  std::vector<Eigen::Quaterniond> pre_, post_;  // per joint, FBX's pre- and inverse post-rotation
+  std::vector<std::uint8_t> has_frame_;
   std::vector<Eigen::Quaterniond> rest_rotation_;  // per joint, where no channel rotates it
   std::vector<Eigen::Vector3d> rest_scale_;        // per joint, where no channel scales it
   bool scaled_ = false;

@@ -21,6 +21,15 @@ struct Joint {
   // product of its rotation channels. Identity for BVH; an ASF bone's `axis`.
   std::array<double, 4> axis{1, 0, 0, 0};
   bool has_axis() const noexcept { return axis != std::array<double, 4>{1, 0, 0, 0}; }
+  // Constant rotations either side of the channels' (unit quaternions w, x, y, z), FBX's
+  // pre-rotation and inverse post-rotation: the local rotation of a joint with rotation channels is
+  // pre_rotation (A R A^-1) post_rotation. Identity for BVH, ASF and glTF.
+  std::array<double, 4> pre_rotation{1, 0, 0, 0};
+  std::array<double, 4> post_rotation{1, 0, 0, 0};
+  bool has_frame() const noexcept {
+    return pre_rotation != std::array<double, 4>{1, 0, 0, 0} ||
+           post_rotation != std::array<double, 4>{1, 0, 0, 0};
+  }
   // The joint's rotation (a unit quaternion w, x, y, z) where no channel rotates it, and its scale
   // along its own axes where no channel scales it: a glTF node's rest rotation and scale.
   // Identity and 1 for BVH and ASF.

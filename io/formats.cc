@@ -15,6 +15,7 @@ constexpr FormatInfo kFormats[] = {
     {FileFormat::kC3d, "c3d", "C3D"},
     {FileFormat::kAsf, "asf", "ASF"},
     {FileFormat::kKeyFile, "keyfit", "keyfit keyframe file"},
+    {FileFormat::kFbx, "fbx", "FBX"},
     {FileFormat::kUnknown, "", "unknown"},
 };
 
@@ -25,7 +26,7 @@ struct Extension {
 constexpr Extension kExtensions[] = {
     {".bvh", FileFormat::kBvh},  {".csv", FileFormat::kCsv},      {".amc", FileFormat::kAmc},
     {".glb", FileFormat::kGltf}, {".gltf", FileFormat::kGltf},    {".c3d", FileFormat::kC3d},
-    {".asf", FileFormat::kAsf},  {".json", FileFormat::kKeyFile},
+    {".asf", FileFormat::kAsf},  {".json", FileFormat::kKeyFile}, {".fbx", FileFormat::kFbx},
 };
 
 // The format a file's first bytes say; kUnknown when they say none keyfit knows.
@@ -36,6 +37,8 @@ FileFormat Sniff(const std::string& path) {
   in.read(head, sizeof head);
   const std::string_view bytes(head, static_cast<std::size_t>(in.gcount()));
   if (bytes.substr(0, 4) == "glTF") return FileFormat::kGltf;
+  if (bytes.substr(0, 18) == "Kaydara FBX Binary" || bytes.substr(0, 6) == "; FBX ")
+    return FileFormat::kFbx;
   if (bytes.size() >= 512 && static_cast<unsigned char>(bytes[1]) == 0x50) return FileFormat::kC3d;
   std::size_t i = 0;
   while (i < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[i]))) ++i;

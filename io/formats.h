@@ -15,6 +15,7 @@ enum class FileFormat {
   kC3d,      // .c3d
   kAsf,      // .asf: a skeleton
   kKeyFile,  // .json: keyfit's keyframe file (.keys.json)
+  kFbx,      // .fbx: binary or ASCII
   kUnknown,
 };
 
@@ -28,9 +29,9 @@ const FormatInfo& InfoOf(FileFormat format) noexcept;
 FileFormat FormatOfKey(std::string_view key) noexcept;
 
 // The format of `path`: its extension (any case), else its first bytes when the file exists
-// ("glTF": a .glb; byte 2 of 80: a C3D; "HIERARCHY": a BVH; a JSON object whose "format" is
-// "keyfit": a keyframe file; "{": a glTF's JSON), else kCsv for a file of text and kUnknown for
-// one that does not exist.
+// ("glTF": a .glb; "Kaydara FBX Binary" or "; FBX": an FBX; byte 2 of 80: a C3D; "HIERARCHY": a
+// BVH; a JSON object whose "format" is "keyfit": a keyframe file; "{": a glTF's JSON), else kCsv
+// for a file of text and kUnknown for one that does not exist.
 FileFormat FormatOf(const std::string& path);
 
 // Whether `path` ends in `extension` (".bvh"), ignoring case.

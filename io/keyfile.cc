@@ -1,5 +1,6 @@
 #include "io/keyfile.h"
 
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -15,6 +16,8 @@ namespace {
 
 using nlohmann::json;
 
+constexpr std::array<double, 4> kIdentity{1, 0, 0, 0};
+
 json SkeletonToJson(const Skeleton& skeleton) {
   json joints = json::array();
   for (const Joint& j : skeleton.joints) {
@@ -23,6 +26,10 @@ json SkeletonToJson(const Skeleton& skeleton) {
     o["parent"] = j.parent;
     o["offset"] = {j.offset[0], j.offset[1], j.offset[2]};
     if (j.has_axis()) o["axis"] = {j.axis[0], j.axis[1], j.axis[2], j.axis[3]};
+    if (j.pre_rotation != kIdentity) o["pre_rotation"] = j.pre_rotation;
+    if (j.post_rotation != kIdentity) o["post_rotation"] = j.post_rotation;
+    if (j.has_rest_rotation()) o["rotation"] = j.rotation;
+    if (j.has_scale()) o["scale"] = j.scale;
     if (j.end_site) {
       o["end_site"] = true;
     } else {
@@ -108,16 +115,22 @@ Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& whe
       if (!off[k].is_number()) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
       j.offset[k] = off[k].get<double>();
     }
-    if (o.contains("axis")) {
-      const json& axis = o["axis"];
-      if (!axis.is_array() || axis.size() != 4)
-        r.Fail(Reader::Join(w, "axis"), "expected 4 numbers (a unit quaternion w, x, y, z)");
-      for (int k = 0; k < 4; ++k) {
-        if (!axis[k].is_number())
-          r.Fail(Reader::Join(w, "axis"), "expected 4 numbers (a unit quaternion w, x, y, z)");
-        j.axis[static_cast<std::size_t>(k)] = axis[k].get<double>();
+    // Optional unit quaternions (w, x, y, z) and the rest scale.
+    const auto numbers = [&](const char* key, auto* out, const char* what) {
+      if (!o.contains(key)) return;
+      const json& a = o[key];
+      if (!a.is_array() || a.size() != out->size()) r.Fail(Reader::Join(w, key), what);
+      for (std::size_t k = 0; k < out->size(); ++k) {
+        if (!a[k].is_number()) r.Fail(Reader::Join(w, key), what);
+        (*out)[k] = a[k].get<double>();
       }
-    }
+    };
+    const char* quaternion = "expected 4 numbers (a unit quaternion w, x, y, z)";
+    numbers("axis", &j.axis, quaternion);
+    numbers("pre_rotation", &j.pre_rotation, quaternion);
+    numbers("post_rotation", &j.post_rotation, quaternion);
+    numbers("rotation", &j.rotation, quaternion);
+    numbers("scale", &j.scale, "expected 3 numbers");
     j.end_site = o.value("end_site", false);
     if (!j.end_site) {
       const json& ch = r.Member(o, "channels", w);
@@ -277,8 +290,8 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   SourceInfo& s = file.source;
   s.file = r.String(src, "file", "source");
   const std::string format = r.String(src, "format", "source");
-  if (format != "bvh" && format != "csv" && format != "amc" && format != "c3d")
-    r.Fail("source.format", "expected \"bvh\", \"csv\", \"amc\" or \"c3d\"");
+  if (format != "bvh" && format != "csv" && format != "amc" && format != "c3d" && format != "fbx")
+    r.Fail("source.format", "expected \"bvh\", \"csv\", \"amc\", \"c3d\" or \"fbx\"");
   s.format = FormatOfKey(format);
   s.frame_time_s = r.Number(src, "frame_time_s", "source");
   if (s.frame_time_s < 0) r.Fail("source.frame_time_s", "must not be negative");

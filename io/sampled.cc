@@ -3,6 +3,7 @@
 #include "io/bvh.h"
 #include "io/c3d.h"
 #include "io/csv.h"
+#include "io/fbx.h"
 
 namespace keyfit {
 
@@ -12,6 +13,8 @@ SampledFile ReadSampled(const std::string& path, double frame_time_s) {
       return ReadBvh(path);
     case FileFormat::kC3d:
       return ReadC3d(path);
+    case FileFormat::kFbx:
+      return ReadFbx(path, "", frame_time_s);
     default:
       return ReadCsv(path, frame_time_s);
   }

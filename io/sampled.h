@@ -23,9 +23,9 @@ struct SampledFile {
   std::vector<std::string> notes;  // what reading repaired or skipped (C3D)
 };
 
-// Reads a BVH, C3D or CSV file, as FormatOf(path) says (a format of no samples is read as CSV,
-// whose errors then say why). frame_time_s is used for a CSV with no time column (0: none given).
-// Throws ParseError / IoError naming the path.
+// Reads a BVH, C3D, FBX (its only or active take) or CSV file, as FormatOf(path) says (a format of
+// no samples is read as CSV, whose errors then say why). frame_time_s is used for a CSV with no
+// time column (0: none given). Throws ParseError / IoError naming the path.
 SampledFile ReadSampled(const std::string& path, double frame_time_s = 0);
 
 }  // namespace keyfit

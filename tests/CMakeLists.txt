@@ -33,6 +33,7 @@ set(all_tests
   io/bvh_test.cc
   io/c3d_test.cc
   io/csv_test.cc
+  io/fbx_test.cc
   io/gltf_test.cc
   io/keyfile_test.cc
   io/mocap_test.cc
@@ -45,7 +46,7 @@ elseif(KEYFIT_COMPONENTS STREQUAL "core")
   target_link_libraries(keyfit_tests PRIVATE keyfit_fit)
 else()
   add_executable(keyfit_tests ${runtime_tests} ${core_tests} ${all_tests})
-  target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json)
+  target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json ZLIB::ZLIB)
   # The command, for the tests that compare it with the library.
   add_dependencies(keyfit_tests keyfit_cli)
   target_compile_definitions(keyfit_tests PRIVATE KEYFIT_CLI="$<TARGET_FILE:keyfit_cli>")
@@ -102,7 +103,7 @@ add_test(NAME layering_check_passes_on_the_project COMMAND ${CMAKE_COMMAND}
 # make test-sanitize.
 add_executable(keyfit_fuzz_replay fuzz/fuzz_targets.cc fuzz/replay.cc)
 target_link_libraries(keyfit_fuzz_replay PRIVATE keyfit)
-foreach(reader bvh csv asf amc keyfile gltf c3d)
+foreach(reader bvh csv asf amc keyfile gltf c3d fbx)
   add_test(NAME fuzz_replay_${reader} COMMAND keyfit_fuzz_replay ${reader}
     ${PROJECT_SOURCE_DIR}/testdata ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${reader}
     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${reader})

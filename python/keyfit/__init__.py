@@ -283,6 +283,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         world_tolerance: Optional[Length] = None,
         units: Optional[str] = None,
         skeleton: Optional[Path] = None,
+        take: Optional[str] = None,
         scale: Optional[float] = None,
         weight_tolerance: float = 0.001,
         tolerance: Union[None, Mapping[str, float], Iterable[str]] = None,
@@ -304,7 +305,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
     """Fits keyframe channels to sampled motion within tolerance: ``keyfit fit``, with the same
     options under the same names (``-`` as ``_``), the same defaults and the same errors.
 
-    source: a file (BVH, CSV, C3D, AMC with `skeleton` its ASF, or a glTF, which needs
+    source: a file (BVH, CSV, C3D, FBX, AMC with `skeleton` its ASF, or a glTF, which needs
     `output`), or Samples (read, or made from arrays). output: None holds the keys in memory
     (write them later with Fit.write, in any format); a path writes the file now, as ``keyfit
     fit SOURCE -o output`` does (a glTF input is refitted to a glTF output).
@@ -321,6 +322,8 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
     units: the file's length unit, "m", "cm", "mm" or "in" (default: inferred from a human
         skeleton's height).
     skeleton: the ASF of an AMC, or a BVH (or ASF) whose skeleton a CSV's channels drive.
+    take: an FBX source's take (animation stack) by name (default: its only one, or the one the
+        file marks active).
     scale: glTF output of a skeleton: metres per file unit, where the unit is unknown.
     weight_tolerance: a glTF refit's largest error on morph target weights (default 0.001).
     tolerance: per-channel tolerances by glob, {"*Hand*": 0.2} or ["*Hand*=0.2"], in the
@@ -351,7 +354,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
     options = _options(
         rotation_tolerance=rotation_tolerance, position_tolerance=position_tolerance,
         rotation_error=rotation_error, world_tolerance=world_tolerance, units=units,
-        skeleton=skeleton, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
+        skeleton=skeleton, take=take, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
         keys=keys, tangents=tangents, interpolation=interpolation, threads=threads,
         euler_filter=euler_filter, up=up, animation=animation, html=html, bound=bound,
         quantize=quantize, embed=embed, polish=polish, frame_time=frame_time, fps=fps)
@@ -370,6 +373,7 @@ def verify(source: Path, keys: Path, *,
            world_tolerance: Optional[Length] = None,
            units: Optional[str] = None,
            skeleton: Optional[Path] = None,
+           take: Optional[str] = None,
            scale: Optional[float] = None,
            weight_tolerance: float = 0.001,
            tolerance: Union[None, Mapping[str, float], Iterable[str]] = None,
@@ -390,7 +394,7 @@ def verify(source: Path, keys: Path, *,
     options = _options(
         rotation_tolerance=rotation_tolerance, position_tolerance=position_tolerance,
         rotation_error=rotation_error, world_tolerance=world_tolerance, units=units,
-        skeleton=skeleton, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
+        skeleton=skeleton, take=take, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
         animation=animation, html=html, bound=bound, frame_time=frame_time, fps=fps)
     within, report = _keyfit.verify(_os.fspath(source), _os.fspath(keys), options)
     files = _json.loads(report)["files"]

@@ -29,7 +29,8 @@ self() {  # FILE [OPTIONS...]
   fi
 }
 self testdata/walk.bvh
-for f in "$M"/*.bvh "$M"/other/*.c3d "$M"/gltf/*.glb "$M"/gltf/*/*.gltf; do
+for f in "$M"/*.bvh "$M"/other/*.c3d "$M"/gltf/*.glb "$M"/gltf/*/*.gltf "$M"/fbx/mixamo_*.fbx \
+  "$M"/fbx/ufbx_maya_anim_*.fbx; do
   [ -f "$f" ] && self "$f"
 done
 self "$M/other/cmu_01_01.amc" --skeleton "$M/other/cmu_01.asf"
@@ -40,6 +41,38 @@ for f in "$M"/*.bvh; do
     "$KEYFIT" bake "$WORK/$stem.off.keys.json" -o "$WORK/$stem.off.bvh" -q &&
     "$KEYFIT" verify "$f" "$WORK/$stem.off.bvh" -q ||
     { echo "FAIL verify $stem against the bake of an unfiltered fit"; status=1; }
+done
+# FBX: a fit verifies against its source, and so does a 1 mm world fit baked to BVH (pre-rotations
+# folded into ZXY triples, re-expressed by verify in the source's channels; BVH's 6 decimals get
+# 0.1% of room); a file with nothing animated is refused with exit 3 and a message naming it, and
+# nothing is written.
+for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
+  stem=$(basename "$f" .fbx)
+  "$KEYFIT" fit "$f" -o "$WORK/$stem.keys.json" -q &&
+    "$KEYFIT" verify "$f" "$WORK/$stem.keys.json" -q &&
+    { [[ $stem != mixamo_* ]] ||
+      { "$KEYFIT" fit "$f" -o "$WORK/$stem.1mm.keys.json" --world-tolerance 1mm -q &&
+        "$KEYFIT" bake "$WORK/$stem.1mm.keys.json" -o "$WORK/$stem.bvh" -q &&
+        "$KEYFIT" verify "$f" "$WORK/$stem.bvh" --world-tolerance 1.001mm -q; }; } &&
+    echo "ok   fit, verify $stem.fbx" || { echo "FAIL fit, verify $stem.fbx"; status=1; }
+done
+# ... and one 5 mm off is not within 1 mm.
+"$KEYFIT" fit "$M/fbx/mixamo_jump.fbx" -o "$WORK/jump.5mm.keys.json" --world-tolerance 5mm -q &&
+  "$KEYFIT" bake "$WORK/jump.5mm.keys.json" -o "$WORK/jump.5mm.bvh" -q
+"$KEYFIT" verify "$M/fbx/mixamo_jump.fbx" "$WORK/jump.5mm.bvh" --world-tolerance 1.001mm -q >/dev/null
+code=$?
+[ $code -eq 1 ] && echo "ok   a 5 mm bake of mixamo_jump is outside 1 mm" ||
+  { echo "FAIL a 5 mm bake of mixamo_jump: verify exit $code, not 1"; status=1; }
+for f in "$M"/fbx/ufbx_maya_human_ik_7400_binary.fbx "$M"/fbx/ufbx_blender_279_ball_6100_ascii.fbx; do
+  rm -f "$WORK/none.glb"
+  out=$("$KEYFIT" fit "$f" -o "$WORK/none.glb" 2>&1)
+  code=$?
+  if [ $code -eq 3 ] && echo "$out" | grep -q "^$f: no animation: " && [ ! -e "$WORK/none.glb" ]; then
+    echo "ok   $(basename "$f"): $out"
+  else
+    echo "FAIL $(basename "$f"): exit $code: $out"
+    status=1
+  fi
 done
 [ $status -eq 0 ] && echo "every file verifies against itself"
 exit $status

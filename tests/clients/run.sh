@@ -27,7 +27,7 @@ if ! cmp -s tests/clients/node/package-lock.json "$NODE/package-lock.json" ||
     { echo "FAIL npm ci of the glTF clients"; exit 1; }
 fi
 cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs tests/clients/gltf_compare.mjs \
-  tests/clients/gltf_same_issues.cjs "$NODE/"
+  tests/clients/gltf_same_issues.cjs tests/clients/gltf_load.mjs tests/clients/fbx_reference.mjs "$NODE/"
 passed=0
 failed=0
 
@@ -37,7 +37,7 @@ check() {  # NAME COMMAND...
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
     echo "ok   $name"
-    grep -h '^blender:\|^three:\|^chromium:\|^c3d:\|^validator:' "$WORK/$name.log" | sed 's/^/       /'
+    grep -h '^blender:\|^three:\|^chromium:\|^c3d:\|^validator:\|^fbx:' "$WORK/$name.log" | sed 's/^/       /'
   else
     failed=$((failed + 1))
     echo "FAIL $name"
@@ -219,6 +219,25 @@ if [ -d "$M" ]; then
   done
   check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
     --interpolation linear --quantize
+  # FBX: the FBX SDK's own evaluation of every animated shared FBX (FBX2glTF, npm fbx2gltf: a key
+  # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.001 mm: every node
+  # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
+  # glTFs pass the validator.
+  FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
+  chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
+  fbx_reference() {  # FBX
+    local in=$1 stem
+    stem=$(basename "$in" .fbx)
+    "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.sdk" >/dev/null &&
+      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.read.glb" --world-tolerance 0.001mm -q &&
+      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.1mm.glb" --world-tolerance 1mm -q &&
+      node "$NODE/gltf_validate.cjs" "$WORK/$stem.read.glb" "$WORK/$stem.1mm.glb" &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk.glb" "$WORK/$stem.read.glb" 1e-4 &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk.glb" "$WORK/$stem.1mm.glb" 0 0.001
+  }
+  for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
+    check "fbx_reference_$(basename "$f" .fbx)" fbx_reference "$f"
+  done
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"

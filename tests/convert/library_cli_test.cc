@@ -68,6 +68,18 @@ TEST(LibraryAndCommandTest, WriteTheSameBytesForEveryClip) {
                   dir);
   for (const char* c3d : {"c3dorg_eb015pi_pc_int16.c3d", "c3dorg_phasespace_30hz.c3d"})
     ExpectSameBytes({{m + "/other/" + c3d}, std::string(c3d) + ".keys.json", {}, {}}, dir);
+  for (const char* fbx : {"mixamo_jump.fbx", "mixamo_sitting_clap.fbx",
+                          "ufbx_maya_anim_interpolation_7700_ascii.fbx"}) {
+    ExpectSameBytes({{m + "/fbx/" + fbx}, std::string(fbx) + ".keys.json", {}, {}}, dir);
+    ExpectSameBytes({{m + "/fbx/" + fbx},
+                     std::string(fbx) + ".glb",
+                     {"--world-tolerance", "1mm", "--fps", "30"},
+                     [](FitRequest* r) {
+                       r->tolerance.world = "1mm";
+                       r->frame_time_s = 1.0 / 30;
+                     }},
+                    dir);
+  }
   for (const char* gltf : {"robot_expressive.glb", "blio_03_all_animations/03_all_animations.gltf"})
     ExpectSameBytes({{m + "/gltf/" + gltf},
                      fs::path(gltf).stem().string() + ".glb",

@@ -13,6 +13,7 @@
 #include "io/c3d.h"
 #include "io/csv.h"
 #include "io/error.h"
+#include "io/fbx.h"
 #include "io/gltf.h"
 #include "io/keyfile.h"
 
@@ -142,11 +143,24 @@ void C3d(const std::uint8_t* data, std::size_t size) {
   }
 }
 
+// FBX, binary or ASCII: samples whose shape is what the reader promises, or its errors (a
+// malformed file, one keyfit cannot carry, a take that is not there).
+void Fbx(const std::uint8_t* data, std::size_t size) {
+  try {
+    const SampledFile f = ParseFbx(Text(data, size), "fuzz.fbx");
+    if (f.samples.values.size() != f.samples.frames() * f.samples.channels()) __builtin_trap();
+    const Rig rig(f.skeleton, f.samples.infos);
+  } catch (const ParseError&) {
+  } catch (const UnsupportedError&) {
+  } catch (const InvalidArgument&) {
+  }
+}
+
 }  // namespace keyfit::fuzz
 
 #if defined(KEYFIT_FUZZ_BVH) || defined(KEYFIT_FUZZ_CSV) || defined(KEYFIT_FUZZ_KEYFILE) || \
     defined(KEYFIT_FUZZ_ASF) || defined(KEYFIT_FUZZ_AMC) || defined(KEYFIT_FUZZ_GLTF) ||    \
-    defined(KEYFIT_FUZZ_C3D)
+    defined(KEYFIT_FUZZ_C3D) || defined(KEYFIT_FUZZ_FBX)
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
 #if defined(KEYFIT_FUZZ_BVH)
   keyfit::fuzz::Bvh(data, size);
@@ -160,6 +174,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   keyfit::fuzz::Gltf(data, size);
 #elif defined(KEYFIT_FUZZ_C3D)
   keyfit::fuzz::C3d(data, size);
+#elif defined(KEYFIT_FUZZ_FBX)
+  keyfit::fuzz::Fbx(data, size);
 #else
   keyfit::fuzz::KeyFileReader(data, size);
 #endif

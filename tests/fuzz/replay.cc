@@ -18,12 +18,14 @@ void Asf(const std::uint8_t* data, std::size_t size);
 void Amc(const std::uint8_t* data, std::size_t size);
 void Gltf(const std::uint8_t* data, std::size_t size);
 void C3d(const std::uint8_t* data, std::size_t size);
+void Fbx(const std::uint8_t* data, std::size_t size);
 }  // namespace keyfit::fuzz
 
 int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile|gltf|c3d FILE_OR_DIR...\n", argv[0]);
+    std::fprintf(stderr, "usage: %s bvh|csv|asf|amc|keyfile|gltf|c3d|fbx FILE_OR_DIR...\n",
+                 argv[0]);
     return 2;
   }
   const std::string reader = argv[1];
@@ -33,6 +35,7 @@ int main(int argc, char** argv) {
                                                   : reader == "amc"  ? keyfit::fuzz::Amc
                                                   : reader == "gltf" ? keyfit::fuzz::Gltf
                                                   : reader == "c3d"  ? keyfit::fuzz::C3d
+                                                  : reader == "fbx"  ? keyfit::fuzz::Fbx
                                                                      : keyfit::fuzz::KeyFileReader;
   std::vector<fs::path> files;
   for (int i = 2; i < argc; ++i) {

@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 BUILD=$1
 SECONDS_EACH=${2:-60}
 status=0
-for reader in ${READERS:-bvh csv asf amc keyfile gltf c3d}; do
+for reader in ${READERS:-bvh csv asf amc keyfile gltf c3d fbx}; do
   corpus="$BUILD/corpus/$reader"
   kept="tests/fuzz/corpus/$reader"
   crashes="tests/fuzz/regressions/$reader"

@@ -1,0 +1,816 @@
+#include "io/fbx.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <set>
+#include <unordered_map>
+
+#include "fit/error.h"
+#include "io/bvh.h"
+#include "io/detail/fbx_document.h"
+#include "io/error.h"
+#include "io/text.h"
+
+namespace keyfit {
+
+namespace {
+
+using detail::FbxDocument;
+using detail::FbxNode;
+using detail::FbxProperty;
+
+constexpr double kTicksPerSecond = 46186158000.0;  // FBX's KTime
+constexpr double kPi = 3.14159265358979323846;
+
+// FBX's curve key flags (FbxAnimCurveDef).
+constexpr std::uint32_t kInterpolationConstant = 0x2, kInterpolationLinear = 0x4,
+                        kInterpolationCubic = 0x8, kConstantNext = 0x100,
+                        kWeightedRight = 0x01000000, kWeightedNextLeft = 0x02000000;
+
+struct Object {
+  const FbxNode* node = nullptr;
+  std::int64_t id = 0;
+  std::string name;     // "Hips"
+  std::string subtype;  // "LimbNode", "Mesh", ...
+};
+
+// The object's name: binary "name\0\1Class", ASCII "Class::name".
+std::string ObjectName(const std::string& s, bool binary) {
+  if (binary) {
+    const std::size_t sep = s.find(std::string_view("\0\1", 2));
+    return sep == std::string::npos ? s : s.substr(0, sep);
+  }
+  const std::size_t sep = s.find("::");
+  return sep == std::string::npos ? s : s.substr(sep + 2);
+}
+
+// A Properties70 block (P: name, type, label, flags, values...) by name.
+class Properties {
+ public:
+  Properties() = default;
+  explicit Properties(const FbxNode* owner) {
+    if (!owner) return;
+    const FbxNode* p70 = owner->Child("Properties70");
+    if (!p70) return;
+    for (const FbxNode& p : p70->children)
+      if (p.name == "P" && !p.properties.empty() &&
+          p.properties[0].kind == FbxProperty::Kind::kString)
+        by_name_.emplace(p.properties[0].s, &p);
+  }
+  const FbxNode* Find(const std::string& name) const {
+    const auto it = by_name_.find(name);
+    return it == by_name_.end() ? nullptr : it->second;
+  }
+
+ private:
+  std::map<std::string, const FbxNode*> by_name_;
+};
+
+// A model's property with the template's as fallback.
+struct PropertyLookup {
+  Properties own, fallback;
+  const FbxNode* Find(const std::string& name) const {
+    const FbxNode* p = own.Find(name);
+    return p ? p : fallback.Find(name);
+  }
+  double Number(const std::string& name, double otherwise) const {
+    const FbxNode* p = Find(name);
+    if (!p || p->properties.size() < 5 || p->properties[4].kind != FbxProperty::Kind::kNumber)
+      return otherwise;
+    return p->properties[4].d;
+  }
+  std::array<double, 3> Vector(const std::string& name, std::array<double, 3> otherwise) const {
+    const FbxNode* p = Find(name);
+    if (!p || p->properties.size() < 7) return otherwise;
+    std::array<double, 3> v;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (p->properties[4 + k].kind != FbxProperty::Kind::kNumber) return otherwise;
+      v[k] = p->properties[4 + k].d;
+    }
+    return v;
+  }
+};
+
+// ---- curves ----
+
+struct Extrapolation {
+  // 'C' constant, 'R' repetition, 'A' repetition with offset (each cycle starts where the last
+  // ended), 'M' mirror repetition, 'K' keep slope.
+  char type = 'C';
+  int repetitions = -1;  // -1: for ever
+};
+
+struct Curve {
+  std::vector<double> t, v;                   // seconds, values
+  std::vector<std::int64_t> ticks;            // the key times as the file has them (KTime)
+  std::vector<std::uint32_t> flags;           // per key
+  std::vector<std::array<float, 2>> slope;    // right, next-left (units per second)
+  std::vector<std::array<double, 2>> weight;  // right, next-left (share of the span)
+  Extrapolation pre, post;
+  double default_value = 0;
+  std::string where;
+
+  double Span(std::size_t k, double time) const {
+    const double t0 = t[k], t1 = t[k + 1], v0 = v[k], v1 = v[k + 1];
+    const std::uint32_t f = flags[k];
+    if (f & kInterpolationConstant) return (f & kConstantNext) ? v1 : v0;
+    const double dt = t1 - t0;
+    if (!(dt > 0)) return v1;
+    const double x = (time - t0) / dt;
+    if (f & kInterpolationLinear || !(f & kInterpolationCubic)) return v0 + (v1 - v0) * x;
+    // Cubic Bezier through (0, v0), (wr, v0 + sr wr dt), (1 - wl, v1 - sl wl dt), (1, v1).
+    const double wr = weight[k][0], wl = weight[k][1];
+    const double y1 = v0 + slope[k][0] * wr * dt, y2 = v1 - slope[k][1] * wl * dt;
+    const double x1 = wr, x2 = 1 - wl;
+    double u = x;
+    if (!(std::abs(wr - 1.0 / 3) < 1e-12 && std::abs(wl - 1.0 / 3) < 1e-12)) {
+      // Time is not linear in u: solve x(u) = x by bisection (x(u) rises where weights are in
+      // [0, 1]), then a Newton step or two.
+      double lo = 0, hi = 1;
+      for (int i = 0; i < 60; ++i) {
+        u = 0.5 * (lo + hi);
+        const double s = 1 - u;
+        const double xu = 3 * s * s * u * x1 + 3 * s * u * u * x2 + u * u * u;
+        (xu < x ? lo : hi) = u;
+      }
+    }
+    const double s = 1 - u;
+    return s * s * s * v0 + 3 * s * s * u * y1 + 3 * s * u * u * y2 + u * u * u * v1;
+  }
+
+  // The slope at the first key (going right) and at the last (coming from the left).
+  double EndSlope(bool last) const {
+    if (t.size() < 2) return 0;
+    const std::size_t k = last ? t.size() - 2 : 0;
+    const std::uint32_t f = flags[k];
+    if (f & kInterpolationConstant) return 0;
+    if (f & kInterpolationCubic && !(f & kInterpolationLinear)) return slope[k][last ? 1 : 0];
+    return (v[k + 1] - v[k]) / (t[k + 1] - t[k]);
+  }
+
+  // As the SDK evaluates: at the time in whole ticks, a key's own value on its tick (a
+  // "constant next" key too), the span's after it.
+  double Inside(double time) const {
+    const std::int64_t tick = std::llround(time * kTicksPerSecond);
+    if (tick <= ticks.front()) return v.front();
+    if (tick >= ticks.back()) return v.back();
+    const std::size_t k = static_cast<std::size_t>(
+                              std::upper_bound(ticks.begin(), ticks.end(), tick) - ticks.begin()) -
+                          1;
+    if (ticks[k] == tick) return v[k];
+    return Span(k, static_cast<double>(tick) / kTicksPerSecond);
+  }
+
+  double Evaluate(double time) const {
+    if (t.empty()) return default_value;
+    if (t.size() == 1) return v[0];
+    const double first = t.front(), last = t.back(), length = last - first;
+    const bool before = time<first, after = time> last;
+    if (!before && !after) return Inside(time);
+    const Extrapolation& e = before ? pre : post;
+    if (e.type == 'K')
+      return before ? v.front() - EndSlope(false) * (first - time)
+                    : v.back() + EndSlope(true) * (time - last);
+    if (e.type != 'R' && e.type != 'M' && e.type != 'A') return before ? v.front() : v.back();
+    if (!(length > 0)) return before ? v.front() : v.back();
+    const double cycles =
+        before ? std::floor((first - time) / length) : std::floor((time - last) / length);
+    if (e.repetitions >= 0 && cycles >= e.repetitions) {
+      // After its repetitions the curve holds the value the last one ended on.
+      const bool mirrored = e.type == 'M' && (e.repetitions % 2 == 1);
+      const double offset = e.type == 'A' ? (v.back() - v.front()) * e.repetitions : 0;
+      return before ? (mirrored ? v.back() : v.front()) - offset
+                    : (mirrored ? v.front() : v.back()) + offset;
+    }
+    double u = std::fmod(time - first, length);
+    if (u < 0) u += length;
+    const long long n = static_cast<long long>(std::floor((time - first) / length));
+    if (e.type == 'M' && (n % 2 != 0)) u = length - u;
+    const double offset = e.type == 'A' ? (v.back() - v.front()) * static_cast<double>(n) : 0;
+    return Inside(first + u) + offset;
+  }
+};
+
+float FloatBits(std::uint32_t bits) {
+  float f;
+  std::memcpy(&f, &bits, 4);
+  return f;
+}
+
+const FbxProperty* ArrayOf(const FbxNode& node, const char* name) {
+  const FbxNode* c = node.Child(name);
+  if (!c || c->properties.empty() || c->properties[0].kind != FbxProperty::Kind::kArray)
+    return nullptr;
+  return &c->properties[0];
+}
+
+Curve ReadCurve(const FbxNode& node, const std::string& path) {
+  Curve c;
+  c.where = node.where;
+  auto fail = [&](const std::string& what) -> void {
+    throw ParseError(path, 0, 0, node.where + ": AnimationCurve: " + what);
+  };
+  if (const FbxNode* d = node.Child("Default"))
+    if (!d->properties.empty()) c.default_value = d->properties[0].d;
+  const FbxProperty* times = ArrayOf(node, "KeyTime");
+  const FbxProperty* values = ArrayOf(node, "KeyValueFloat");
+  if (!values) values = ArrayOf(node, "KeyValueDouble");
+  if (!times && !values) return c;
+  if (!times || !values) fail("KeyTime and KeyValueFloat must both be there");
+  if (!times->integer) fail("KeyTime is not an array of integers");
+  if (times->integers.size() != values->numbers.size())
+    fail(std::to_string(times->integers.size()) + " key times and " +
+         std::to_string(values->numbers.size()) + " key values");
+  const std::size_t n = times->integers.size();
+  c.t.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    c.t[k] = static_cast<double>(times->integers[k]) / kTicksPerSecond;
+    if (k > 0 && !(times->integers[k] > times->integers[k - 1]))
+      fail("key " + std::to_string(k) + " is not after key " + std::to_string(k - 1));
+    if (!std::isfinite(values->numbers[k])) fail("key " + std::to_string(k) + " is not a number");
+  }
+  c.v = values->numbers;
+  c.ticks = times->integers;
+  // Attributes: groups of keys (KeyAttrRefCount) sharing flags and four floats.
+  c.flags.assign(n, kInterpolationCubic);
+  c.slope.assign(n, {0.f, 0.f});
+  c.weight.assign(n, {1.0 / 3, 1.0 / 3});
+  const FbxProperty* flags = ArrayOf(node, "KeyAttrFlags");
+  const FbxProperty* data = ArrayOf(node, "KeyAttrDataFloat");
+  const FbxProperty* counts = ArrayOf(node, "KeyAttrRefCount");
+  if (n > 0 && flags && data && counts) {
+    const std::size_t groups = flags->numbers.size();
+    if (data->numbers.size() != 4 * groups || counts->numbers.size() != groups)
+      fail(std::to_string(groups) + " key attributes with " + std::to_string(data->numbers.size()) +
+           " floats and " + std::to_string(counts->numbers.size()) +
+           " counts (4 floats and a count each)");
+    std::size_t key = 0;
+    for (std::size_t g = 0; g < groups; ++g) {
+      std::uint32_t bits[4];
+      for (std::size_t k = 0; k < 4; ++k) {
+        const double x = data->numbers[4 * g + k];
+        if (data->integer) {  // ASCII writes the floats' bits as integers
+          bits[k] =
+              static_cast<std::uint32_t>(static_cast<std::int32_t>(data->integers[4 * g + k]));
+        } else {
+          const float f = static_cast<float>(x);
+          std::memcpy(&bits[k], &f, 4);
+        }
+      }
+      const std::uint32_t f = static_cast<std::uint32_t>(
+          flags->integer ? flags->integers[g] : static_cast<std::int64_t>(flags->numbers[g]));
+      const double count = counts->numbers[g];
+      if (!(count >= 0) || count > static_cast<double>(n - key))
+        fail("key attribute " + std::to_string(g) + " covers more keys than the curve holds");
+      const double right_weight = static_cast<std::int16_t>(bits[2] & 0xffff) / 9999.0;
+      const double left_weight = static_cast<std::int16_t>(bits[2] >> 16) / 9999.0;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(count); ++k, ++key) {
+        c.flags[key] = f;
+        c.slope[key] = {FloatBits(bits[0]), FloatBits(bits[1])};
+        if (f & kWeightedRight) c.weight[key][0] = right_weight;
+        if (f & kWeightedNextLeft) c.weight[key][1] = left_weight;
+        for (double& w : c.weight[key])
+          if (!(w >= 0 && w <= 1))
+            fail("key " + std::to_string(key) + ": a tangent weight outside 0 to 1");
+      }
+    }
+    if (key != n)
+      fail("key attributes cover " + std::to_string(key) + " of " + std::to_string(n) + " keys");
+  }
+  for (const char* side : {"Pre-Extrapolation", "Post-Extrapolation"}) {
+    const FbxNode* e = node.Child(side);
+    if (!e) continue;
+    Extrapolation& x = side[1] == 'r' ? c.pre : c.post;
+    if (const FbxNode* type = e->Child("Type"); type && !type->properties.empty()) {
+      const FbxProperty& p = type->properties[0];
+      x.type =
+          p.kind == FbxProperty::Kind::kString && !p.s.empty() ? p.s[0] : static_cast<char>(p.i);
+      if (x.type != 'C' && x.type != 'R' && x.type != 'A' && x.type != 'M' && x.type != 'K')
+        throw UnsupportedError(path + ": " + e->where + ": unsupported: " + side + " type '" +
+                               std::string(1, x.type) + "' (keyfit reads C, R, A, M and K)");
+    }
+    if (const FbxNode* r = e->Child("Repetition"); r && !r->properties.empty())
+      x.repetitions = static_cast<int>(r->properties[0].i);
+  }
+  return c;
+}
+
+// ---- the scene ----
+
+double FrameRate(int mode, double custom, std::string* source) {
+  static const std::map<int, std::pair<double, const char*>> kModes = {
+      {1, {120, "120"}},
+      {2, {100, "100"}},
+      {3, {60, "60"}},
+      {4, {50, "50"}},
+      {5, {48, "48"}},
+      {6, {30, "30"}},
+      {7, {30, "30 drop"}},
+      {8, {30000.0 / 1001, "29.97 drop"}},
+      {9, {30000.0 / 1001, "29.97"}},
+      {10, {25, "25 (PAL)"}},
+      {11, {24, "24"}},
+      {12, {1000, "1000"}},
+      {13, {24000.0 / 1001, "23.976"}},
+      {15, {96, "96"}},
+      {16, {72, "72"}},
+      {17, {60000.0 / 1001, "59.94"}},
+      {18, {120000.0 / 1001, "119.88"}}};
+  if (mode == 14 && custom > 0) {
+    *source = "CustomFrameRate " + detail::FormatShortest(custom) + " fps";
+    return custom;
+  }
+  const auto it = kModes.find(mode);
+  if (it == kModes.end()) {
+    *source = "TimeMode " + std::to_string(mode) + ": 30 fps (the FBX default)";
+    return 30;
+  }
+  *source = "TimeMode " + std::to_string(mode) + " (" + it->second.second + " fps)";
+  return it->second.first;
+}
+
+struct Scene {
+  FbxDocument doc;
+  std::unordered_map<std::int64_t, Object> objects;
+  std::vector<std::int64_t> models;  // in file order
+  struct Link {
+    std::int64_t child, parent;
+    std::string property;  // "" for OO
+  };
+  std::vector<Link> links;
+  std::unordered_map<std::int64_t, std::vector<const Link*>> to_parent, to_child;
+  Properties model_template;
+  Properties globals;
+  std::vector<std::int64_t> stacks;
+  double fps = 30;
+  std::string fps_source;
+};
+
+Scene Load(std::string_view bytes, const std::string& path) {
+  Scene s;
+  s.doc = detail::ParseFbxDocument(bytes, path);
+  const bool binary = s.doc.binary;
+  if (const FbxNode* objects = s.doc.Child("Objects")) {
+    for (const FbxNode& o : objects->children) {
+      if (o.properties.size() < 2 || !o.properties[0].integer) continue;
+      Object obj;
+      obj.node = &o;
+      obj.id = o.properties[0].i;
+      obj.name = ObjectName(o.properties[1].s, binary);
+      if (o.properties.size() > 2) obj.subtype = o.properties[2].s;
+      if (o.name == "Model") s.models.push_back(obj.id);
+      if (o.name == "AnimationStack") s.stacks.push_back(obj.id);
+      s.objects.emplace(obj.id, std::move(obj));
+    }
+  }
+  if (const FbxNode* connections = s.doc.Child("Connections")) {
+    for (const FbxNode& c : connections->children) {
+      if (c.name != "C" || c.properties.size() < 3 || !c.properties[1].integer ||
+          !c.properties[2].integer)
+        continue;
+      Scene::Link l{c.properties[1].i, c.properties[2].i,
+                    c.properties.size() > 3 ? c.properties[3].s : std::string()};
+      if (c.properties[0].s != "OP") l.property.clear();
+      s.links.push_back(std::move(l));
+    }
+  }
+  for (const Scene::Link& l : s.links) {
+    s.to_parent[l.child].push_back(&l);
+    s.to_child[l.parent].push_back(&l);
+  }
+  if (const FbxNode* defs = s.doc.Child("Definitions"))
+    for (const FbxNode& t : defs->children)
+      if (t.name == "ObjectType" && !t.properties.empty() && t.properties[0].s == "Model")
+        if (const FbxNode* pt = t.Child("PropertyTemplate")) s.model_template = Properties(pt);
+  s.globals = Properties(s.doc.Child("GlobalSettings"));
+  PropertyLookup g{s.globals, {}};
+  s.fps = FrameRate(static_cast<int>(g.Number("TimeMode", 0)), g.Number("CustomFrameRate", -1),
+                    &s.fps_source);
+  return s;
+}
+
+const Object* Get(const Scene& s, std::int64_t id, const char* kind) {
+  const auto it = s.objects.find(id);
+  if (it == s.objects.end() || it->second.node->name != kind) return nullptr;
+  return &it->second;
+}
+
+double KTime(const PropertyLookup& p, const char* name) {
+  const FbxNode* n = p.Find(name);
+  if (!n || n->properties.size() < 5) return 0;
+  const FbxProperty& v = n->properties[4];
+  return (v.integer ? static_cast<double>(v.i) : v.d) / kTicksPerSecond;
+}
+
+// The curve nodes of a stack's layers, and how many layers hold any.
+std::vector<std::int64_t> LayersOf(const Scene& s, std::int64_t stack) {
+  std::vector<std::int64_t> layers;
+  const auto it = s.to_child.find(stack);
+  if (it == s.to_child.end()) return layers;
+  for (const Scene::Link* l : it->second)
+    if (Get(s, l->child, "AnimationLayer")) layers.push_back(l->child);
+  return layers;
+}
+
+std::vector<const Object*> CurveNodesOf(const Scene& s, std::int64_t layer) {
+  std::vector<const Object*> nodes;
+  const auto it = s.to_child.find(layer);
+  if (it == s.to_child.end()) return nodes;
+  for (const Scene::Link* l : it->second)
+    if (const Object* o = Get(s, l->child, "AnimationCurveNode")) nodes.push_back(o);
+  return nodes;
+}
+
+std::string Axes(const PropertyLookup& g) {
+  const char* names = "XYZ";
+  const int up = static_cast<int>(g.Number("UpAxis", 1)),
+            front = static_cast<int>(g.Number("FrontAxis", 2)),
+            coord = static_cast<int>(g.Number("CoordAxis", 0));
+  auto axis = [&](int a, double sign) {
+    if (a < 0 || a > 2) return std::string("?");
+    return std::string(sign < 0 ? "-" : "+") + names[a];
+  };
+  return axis(up, g.Number("UpAxisSign", 1)) + " up, " + axis(front, g.Number("FrontAxisSign", 1)) +
+         " front, " + axis(coord, g.Number("CoordAxisSign", 1)) + " right";
+}
+
+struct TakeRange {
+  double start = 0, stop = 0;
+};
+
+// The stack's frame range: LocalStart/LocalStop, else ReferenceStart/ReferenceStop, else its keys.
+TakeRange RangeOf(const Scene& s, const Object& stack, const std::vector<Curve>* curves) {
+  PropertyLookup p{Properties(stack.node), {}};
+  TakeRange r{KTime(p, "LocalStart"), KTime(p, "LocalStop")};
+  if (!(r.stop > r.start)) r = {KTime(p, "ReferenceStart"), KTime(p, "ReferenceStop")};
+  if (!(r.stop > r.start) && curves) {
+    bool any = false;
+    for (const Curve& c : *curves) {
+      if (c.t.empty()) continue;
+      r.start = any ? std::min(r.start, c.t.front()) : c.t.front();
+      r.stop = any ? std::max(r.stop, c.t.back()) : c.t.back();
+      any = true;
+    }
+  }
+  (void)s;
+  return r;
+}
+
+std::size_t FramesIn(const TakeRange& r, double frame_time) {
+  if (!(r.stop > r.start)) return 1;
+  return static_cast<std::size_t>(std::floor((r.stop - r.start) / frame_time + 1e-6)) + 1;
+}
+
+Eigen::Quaterniond EulerXyz(const std::array<double, 3>& deg, int order) {
+  // FBX's order "ABC" applies A first: R = R_C R_B R_A.
+  static const int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 2, 0},
+                                    {1, 0, 2}, {2, 0, 1}, {2, 1, 0}};
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  for (int k = 0; k < 3; ++k) {
+    const int a = kOrders[order][k];
+    q = Eigen::Quaterniond(Eigen::AngleAxisd(deg[static_cast<std::size_t>(a)] * kPi / 180,
+                                             Eigen::Vector3d::Unit(a))) *
+        q;
+  }
+  return q;
+}
+
+std::array<double, 4> Wxyz(const Eigen::Quaterniond& q) {
+  Eigen::Quaterniond n = q.normalized();
+  if (n.w() < 0) n.coeffs() = -n.coeffs();
+  std::array<double, 4> a{n.w(), n.x(), n.y(), n.z()};
+  for (double& x : a)
+    if (std::abs(x) < 1e-15) x = 0;  // exact identity where the file's angles are 0
+  if (std::abs(a[0] - 1) < 1e-15) a = {1, 0, 0, 0};
+  return a;
+}
+
+}  // namespace
+
+FbxInfo ParseFbxInfo(std::string_view bytes, const std::string& path) {
+  const Scene s = Load(bytes, path);
+  FbxInfo info;
+  info.version = s.doc.version;
+  info.binary = s.doc.binary;
+  info.fps = s.fps;
+  info.fps_source = s.fps_source;
+  PropertyLookup g{s.globals, {}};
+  info.unit_cm = g.Number("UnitScaleFactor", 1);
+  info.axes = Axes(g);
+  info.nodes = s.models.size();
+  for (std::int64_t id : s.stacks) {
+    const Object& stack = s.objects.at(id);
+    std::vector<Curve> curves;
+    for (std::int64_t layer : LayersOf(s, id))
+      for (const Object* cn : CurveNodesOf(s, layer)) {
+        const auto it = s.to_child.find(cn->id);
+        if (it == s.to_child.end()) continue;
+        for (const Scene::Link* l : it->second)
+          if (const Object* c = Get(s, l->child, "AnimationCurve"))
+            curves.push_back(ReadCurve(*c->node, path));
+      }
+    const TakeRange r = RangeOf(s, stack, &curves);
+    info.takes.push_back({stack.name, r.start, r.stop, FramesIn(r, 1 / s.fps)});
+  }
+  return info;
+}
+
+FbxInfo ReadFbxInfo(const std::string& path) { return ParseFbxInfo(detail::ReadFile(path), path); }
+
+SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std::string& take,
+                     double frame_time_s) {
+  const Scene s = Load(bytes, path);
+  auto no_animation = [&](const std::string& why) -> void {
+    throw ParseError(path, 0, 0, "no animation: " + why);
+  };
+  if (s.doc.version > 0 && s.doc.version < 7000) {
+    // FBX 6: takes hold their curves per model; keyfit reads them only to say there are none.
+    // A channel of one key holds still; more keys may move.
+    bool keys = false;
+    std::function<void(const FbxNode&)> scan = [&](const FbxNode& n) {
+      if (n.name == "KeyCount" && !n.properties.empty() && n.properties[0].d > 1) keys = true;
+      for (const FbxNode& c : n.children) scan(c);
+    };
+    if (const FbxNode* takes = s.doc.Child("Takes")) scan(*takes);
+    if (keys)
+      throw UnsupportedError(
+          path + ": Takes: unsupported: FBX " + std::to_string(s.doc.version / 1000) + "." +
+          std::to_string(s.doc.version / 100 % 10) +
+          " animation (keyfit reads FBX 7.x animation stacks; re-export as 7.4 or later)");
+    std::size_t models = 0;
+    if (const FbxNode* objects = s.doc.Child("Objects"))
+      for (const FbxNode& o : objects->children) models += o.name == "Model" ? 1 : 0;
+    no_animation("an FBX " + std::to_string(s.doc.version / 1000) + "." +
+                 std::to_string(s.doc.version / 100 % 10) + " file whose takes animate nothing (" +
+                 std::to_string(models) + " nodes)");
+  }
+  if (s.stacks.empty())
+    no_animation("no animation stack (take) in the file (" + std::to_string(s.models.size()) +
+                 " nodes)");
+  // The take.
+  const Object* stack = nullptr;
+  std::string names;
+  for (std::int64_t id : s.stacks) {
+    const Object& o = s.objects.at(id);
+    names += (names.empty() ? "'" : ", '") + o.name + "'";
+    if (!take.empty() ? o.name == take : stack == nullptr) stack = &o;
+  }
+  if (take.empty() && s.stacks.size() > 1) {
+    // The active one, as the file names it.
+    if (const FbxNode* docs = s.doc.Child("Documents"))
+      for (const FbxNode& d : docs->children) {
+        const FbxNode* active = PropertyLookup{Properties(&d), {}}.Find("ActiveAnimStackName");
+        if (active && active->properties.size() > 4)
+          for (std::int64_t id : s.stacks)
+            if (s.objects.at(id).name == active->properties[4].s) stack = &s.objects.at(id);
+      }
+  }
+  if (!stack)
+    throw InvalidArgument("no take '" + take + "' in " + path + " (its takes: " + names + ")");
+  // Its curves, by model and property.
+  const std::vector<std::int64_t> layers = LayersOf(s, stack->id);
+  struct Animated {
+    std::array<const Curve*, 3> axis{nullptr, nullptr, nullptr};
+    std::array<double, 3> value{0, 0, 0};  // the curve node's d|X, d|Y, d|Z
+    bool has_value = false;
+  };
+  std::map<std::pair<std::int64_t, std::string>, Animated> animated;
+  std::vector<Curve> curves;
+  curves.reserve(1024);
+  std::vector<std::pair<std::pair<std::int64_t, std::string>, std::pair<int, std::size_t>>> wiring;
+  int layers_with_curves = 0;
+  for (std::int64_t layer : layers) {
+    bool any = false;
+    for (const Object* cn : CurveNodesOf(s, layer)) {
+      // The model property it drives.
+      std::int64_t model = 0;
+      std::string property;
+      if (const auto up = s.to_parent.find(cn->id); up != s.to_parent.end())
+        for (const Scene::Link* l : up->second)
+          if (!l->property.empty() && Get(s, l->parent, "Model"))
+            model = l->parent, property = l->property;
+      if (!model) continue;
+      if (property != "Lcl Translation" && property != "Lcl Rotation" && property != "Lcl Scaling")
+        continue;
+      Animated& a = animated[{model, property}];
+      PropertyLookup cp{Properties(cn->node), {}};
+      for (int k = 0; k < 3; ++k) {
+        const char* d[] = {"d|X", "d|Y", "d|Z"};
+        if (cp.Find(d[k]))
+          a.value[static_cast<std::size_t>(k)] = cp.Number(d[k], 0), a.has_value = true;
+      }
+      const auto down = s.to_child.find(cn->id);
+      if (down == s.to_child.end()) continue;
+      for (const Scene::Link* l : down->second) {
+        const Object* c = Get(s, l->child, "AnimationCurve");
+        if (!c) continue;
+        const int axis = l->property == "d|X"   ? 0
+                         : l->property == "d|Y" ? 1
+                         : l->property == "d|Z" ? 2
+                                                : -1;
+        if (axis < 0) continue;
+        curves.push_back(ReadCurve(*c->node, path));
+        wiring.push_back({{model, property}, {axis, curves.size() - 1}});
+        any = true;
+      }
+    }
+    layers_with_curves += any ? 1 : 0;
+  }
+  if (layers_with_curves > 1)
+    throw UnsupportedError(
+        path + ": take '" + stack->name + "': unsupported: " + std::to_string(layers_with_curves) +
+        " animation layers with curves (keyfit reads one; bake the layers into one)");
+  for (const auto& [key, at] : wiring)
+    animated[key].axis[static_cast<std::size_t>(at.first)] = &curves[at.second];
+  std::set<std::int64_t> moving;
+  for (const auto& [key, a] : animated)
+    if (a.axis[0] || a.axis[1] || a.axis[2]) moving.insert(key.first);
+  if (moving.empty())
+    no_animation("take '" + stack->name + "' animates none of the file's " +
+                 std::to_string(s.models.size()) + " nodes");
+
+  // The skeleton: limb nodes, animated nodes, and the nodes above them; parents first.
+  std::unordered_map<std::int64_t, std::int64_t> parent_of;
+  for (std::int64_t m : s.models) {
+    parent_of[m] = 0;
+    if (const auto up = s.to_parent.find(m); up != s.to_parent.end())
+      for (const Scene::Link* l : up->second)
+        if (l->property.empty() && Get(s, l->parent, "Model")) parent_of[m] = l->parent;
+  }
+  std::set<std::int64_t> keep;
+  for (std::int64_t m : s.models) {
+    const Object& o = s.objects.at(m);
+    if (o.subtype != "LimbNode" && !moving.count(m)) continue;
+    for (std::int64_t up = m; up != 0 && keep.insert(up).second;) {
+      const auto it = parent_of.find(up);
+      up = it == parent_of.end() ? 0 : it->second;
+    }
+  }
+  std::unordered_map<std::int64_t, std::vector<std::int64_t>> children;
+  std::vector<std::int64_t> roots;
+  for (std::int64_t m : s.models) {
+    if (!keep.count(m)) continue;
+    const std::int64_t p = parent_of[m];
+    (p != 0 && keep.count(p) ? children[p] : roots).push_back(m);
+  }
+  std::vector<std::pair<std::int64_t, int>> order;  // model, parent joint
+  std::function<void(std::int64_t, int, int)> visit = [&](std::int64_t m, int parent, int depth) {
+    if (depth > 1000) throw ParseError(path, 0, 0, "nodes nested more than 1000 deep (a cycle?)");
+    const int index = static_cast<int>(order.size());
+    order.push_back({m, parent});
+    for (std::int64_t c : children[m]) visit(c, index, depth + 1);
+  };
+  for (std::int64_t r : roots) visit(r, -1, 0);
+  if (order.size() != keep.size()) throw ParseError(path, 0, 0, "the node hierarchy has a cycle");
+
+  const double frame_time = frame_time_s > 0 ? frame_time_s : 1 / s.fps;
+  const TakeRange range = RangeOf(s, *stack, &curves);
+  const std::size_t frames = FramesIn(range, frame_time);
+  std::vector<double> times(frames);
+  for (std::size_t f = 0; f < frames; ++f)
+    times[f] = range.start + static_cast<double>(f) * frame_time;
+
+  SampledFile file;
+  file.path = path;
+  file.format = FileFormat::kFbx;
+  Skeleton& skeleton = file.skeleton;
+  std::set<std::string> used;
+  // Each kept model's channels and their curves, in channel order.
+  struct Source {
+    const Curve* curve;
+    double value;
+  };
+  std::vector<Source> sources;
+  std::vector<std::array<double, 3>> still_scale;
+  for (const auto& [m, parent] : order) {
+    const Object& o = s.objects.at(m);
+    PropertyLookup p{Properties(o.node), s.model_template};
+    Joint j;
+    j.name = o.name.empty() ? "node" : o.name;
+    for (int k = 2; !used.insert(j.name).second; ++k) j.name = o.name + "#" + std::to_string(k);
+    j.parent = parent;
+    auto unsupported = [&](const std::string& what) -> void {
+      throw UnsupportedError(path + ": " + o.node->where + ": node '" + o.name +
+                             "': unsupported: " + what);
+    };
+    for (const char* pivot : {"RotationOffset", "RotationPivot", "ScalingOffset", "ScalingPivot"}) {
+      const std::array<double, 3> v = p.Vector(pivot, {0, 0, 0});
+      if (v != std::array<double, 3>{0, 0, 0})
+        unsupported(std::string(pivot) + " (" + detail::FormatShortest(v[0]) + ", " +
+                    detail::FormatShortest(v[1]) + ", " + detail::FormatShortest(v[2]) +
+                    "): keyfit reads nodes without pivots and offsets");
+    }
+    const bool active = p.Number("RotationActive", 0) != 0;
+    const int rotation_order = active ? static_cast<int>(p.Number("RotationOrder", 0)) : 0;
+    if (rotation_order < 0 || rotation_order > 5)
+      unsupported("rotation order " + std::to_string(rotation_order) +
+                  (rotation_order == 6 ? " (spheric XYZ)" : ""));
+    const Eigen::Quaterniond pre =
+        active ? EulerXyz(p.Vector("PreRotation", {0, 0, 0}), 0) : Eigen::Quaterniond::Identity();
+    const Eigen::Quaterniond post =
+        active ? EulerXyz(p.Vector("PostRotation", {0, 0, 0}), 0) : Eigen::Quaterniond::Identity();
+    const std::array<double, 3> t = p.Vector("Lcl Translation", {0, 0, 0});
+    const std::array<double, 3> r = p.Vector("Lcl Rotation", {0, 0, 0});
+    std::array<double, 3> scale = p.Vector("Lcl Scaling", {1, 1, 1});
+    j.offset = t;
+    auto track = [&](const char* property) -> const Animated* {
+      const auto it = animated.find({m, property});
+      if (it == animated.end() || !(it->second.axis[0] || it->second.axis[1] || it->second.axis[2]))
+        return nullptr;
+      return &it->second;
+    };
+    auto add = [&](const Animated& a, const std::array<double, 3>& still, std::array<int, 3> axes,
+                   Dof base) {
+      for (int axis : axes) {
+        j.channels.push_back(static_cast<Dof>(static_cast<int>(base) + axis));
+        const std::size_t k = static_cast<std::size_t>(axis);
+        sources.push_back({a.axis[k], a.has_value ? a.value[k] : still[k]});
+      }
+    };
+    if (const Animated* a = track("Lcl Translation")) add(*a, t, {0, 1, 2}, Dof::kXPosition);
+    if (const Animated* a = track("Lcl Rotation")) {
+      static const int kListed[6][3] = {{2, 1, 0}, {1, 2, 0}, {0, 2, 1},
+                                        {2, 0, 1}, {1, 0, 2}, {0, 1, 2}};
+      const int* l = kListed[rotation_order];
+      add(*a, r, {l[0], l[1], l[2]}, Dof::kXRotation);
+      j.pre_rotation = Wxyz(pre);
+      j.post_rotation = Wxyz(post.conjugate());
+    } else {
+      j.rotation = Wxyz(pre * EulerXyz(r, rotation_order) * post.conjugate());
+    }
+    if (const Animated* a = track("Lcl Scaling")) {
+      // Scale held over the take is the node's scale; scale that changes is not carried.
+      for (std::size_t k = 0; k < 3; ++k) {
+        const double v0 =
+            a->axis[k] ? a->axis[k]->Evaluate(times[0]) : (a->has_value ? a->value[k] : scale[k]);
+        for (double time : times)
+          if (a->axis[k] &&
+              std::abs(a->axis[k]->Evaluate(time) - v0) > 1e-9 * std::max(1.0, std::abs(v0)))
+            unsupported("scale animated over the take (keyfit fits translations and rotations)");
+        scale[k] = v0;
+      }
+    }
+    j.scale = scale;
+    for (double x : scale)
+      if (!(x > 0)) unsupported("a scale of 0 or below");
+    const int inherit = static_cast<int>(p.Number("InheritType", 1));
+    if (inherit != 1 && parent >= 0) {
+      for (int up = parent; up >= 0; up = skeleton.joints[static_cast<std::size_t>(up)].parent) {
+        const std::array<double, 3>& ps = skeleton.joints[static_cast<std::size_t>(up)].scale;
+        const bool uniform = ps[0] == ps[1] && ps[1] == ps[2];
+        if ((inherit == 2 && ps != std::array<double, 3>{1, 1, 1}) || (inherit == 0 && !uniform))
+          unsupported("inherit type " + std::to_string(inherit) +
+                      " under a scaled parent (keyfit reads RSrs, type 1)");
+      }
+    }
+    skeleton.joints.push_back(std::move(j));
+  }
+
+  Samples& samples = file.samples;
+  samples.infos = BvhChannelInfos(skeleton);
+  samples.times_s = times;
+  samples.frame_time_s = frames > 1 ? frame_time : 0;
+  const std::size_t n = sources.size();
+  samples.values.resize(frames * n);
+  for (std::size_t c = 0; c < n; ++c) {
+    const Source& src = sources[c];
+    for (std::size_t f = 0; f < frames; ++f)
+      samples.values[f * n + c] = src.curve ? src.curve->Evaluate(times[f]) : src.value;
+  }
+  PropertyLookup g{s.globals, {}};
+  const double unit = g.Number("UnitScaleFactor", 1);
+  static const std::pair<double, const char*> kUnits[] = {
+      {1, "cm"}, {100, "m"}, {0.1, "mm"}, {2.54, "in"}};
+  for (const auto& [cm, name] : kUnits)
+    if (std::abs(unit - cm) <= 1e-9 * cm) file.length_unit = name;
+  const std::string version =
+      std::to_string(s.doc.version / 1000) + "." + std::to_string(s.doc.version / 100 % 10);
+  file.notes.push_back(
+      "FBX " + version + (s.doc.binary ? " binary" : " ASCII") + ", take '" + stack->name + "'" +
+      (s.stacks.size() > 1 ? " of " + std::to_string(s.stacks.size()) + " (" + names + ")" : "") +
+      ", " + std::to_string(frames) + " frames at " +
+      (frame_time_s > 0 ? detail::FormatShortest(1 / frame_time_s) + " fps (given)"
+                        : s.fps_source) +
+      ", " + Axes(g));
+  if (file.length_unit.empty())
+    file.notes.push_back(
+        "UnitScaleFactor " + detail::FormatShortest(unit) +
+        " cm per unit is not a unit keyfit names: lengths are in the file's units");
+  if (keep.size() < s.models.size())
+    file.notes.push_back(
+        "the scene's " + std::to_string(s.models.size() - keep.size()) +
+        " other nodes (meshes, cameras, lights; and skins, materials) are not carried");
+  return file;
+}
+
+SampledFile ReadFbx(const std::string& path, const std::string& take, double frame_time_s) {
+  return ParseFbx(detail::ReadFile(path), path, take, frame_time_s);
+}
+
+}  // namespace keyfit

@@ -1,0 +1,53 @@
+// FBX in: binary (6.1 to 7.7) and ASCII files, read by keyfit's own parser
+// (io/detail/fbx_document.h). A take (animation stack) becomes samples at every frame of its
+// range, a channel per animated DOF named after its node as BVH names them ("Hips.Xrotation",
+// the rotations listed so that their product is the node's rotation in its rotation order), and
+// the node hierarchy becomes the skeleton, each node's local transform as FBX defines it:
+// translation, pre-rotation, rotation, inverse post-rotation, scaling. Curves are evaluated as the
+// FBX SDK evaluates them: constant (standard or next), linear, and cubic Bezier with the keys'
+// slopes and weights; before the first key and after the last, the curve's extrapolation
+// (constant, repetition, repetition with offset, mirror, keep slope).
+//
+// Not carried (UnsupportedError, "unsupported"): rotation and scaling pivots and offsets that are
+// not zero, spheric-XYZ rotation order, scale animated over the take, more than one animation
+// layer with curves, an inherit type other than RSrs under a scaled parent, FBX 6.x takes with
+// keys. The rest of the scene (meshes, skins, materials, cameras) is left out, said in a note.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/sampled.h"
+
+namespace keyfit {
+
+struct FbxTakeInfo {
+  std::string name;
+  double start_s = 0, stop_s = 0;  // its frame range (LocalStart, LocalStop)
+  std::size_t frames = 0;          // samples at the file's rate from start to stop
+};
+
+struct FbxInfo {
+  int version = 0;  // 7400 for 7.4
+  bool binary = true;
+  double fps = 0;
+  std::string fps_source;  // "TimeMode 11 (24 fps)", "CustomFrameRate"
+  double unit_cm = 1;      // UnitScaleFactor: centimetres per unit
+  std::string axes;        // "Y up, Z front (right-handed)"
+  std::size_t nodes = 0;   // Models in the file
+  std::vector<FbxTakeInfo> takes;
+};
+
+// What a file holds, for `keyfit info`. Throws ParseError for a malformed file.
+FbxInfo ParseFbxInfo(std::string_view bytes, const std::string& path);
+FbxInfo ReadFbxInfo(const std::string& path);
+
+// The samples of one take: `take` by name ("" for the only one, or the active one where there are
+// several; an unknown name is a UsageError listing them), at frame_time_s (0: the file's rate).
+// A file with no animated node: ParseError "path: no animation: ...".
+SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std::string& take = "",
+                     double frame_time_s = 0);
+SampledFile ReadFbx(const std::string& path, const std::string& take = "", double frame_time_s = 0);
+
+}  // namespace keyfit

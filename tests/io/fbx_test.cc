@@ -1,0 +1,464 @@
+#include "io/fbx.h"
+
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "fit/kinematics.h"
+#include "io/bvh.h"
+#include "io/error.h"
+#include "io/keyfile.h"
+#include "io/text.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+constexpr double kTicks = 46186158000.0;
+constexpr double kPi = 3.14159265358979323846;
+
+std::string Ticks(double seconds) { return std::to_string(std::llround(seconds * kTicks)); }
+
+// --- an ASCII FBX 7.4 written here, as the FBX SDK writes one -----------------------------------
+
+struct Key {
+  double t, v;
+  std::uint32_t flags;  // 4 linear, 8 cubic, 2 constant (| 0x100 next)
+  float right_slope = 0, left_slope = 0;
+  double right_weight = 1.0 / 3, left_weight = 1.0 / 3;  // with flags 0x01000000 / 0x02000000
+};
+
+std::int32_t Bits(float f) {
+  std::int32_t i;
+  std::memcpy(&i, &f, 4);
+  return i;
+}
+
+std::string CurveText(long long id, const std::vector<Key>& keys) {
+  std::string times, values, flags, data, counts;
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    const std::string sep = k ? "," : "";
+    times += sep + Ticks(keys[k].t);
+    values += sep + detail::FormatShortest(keys[k].v);
+    flags += sep + std::to_string(keys[k].flags);
+    const std::uint32_t w = static_cast<std::uint32_t>(std::lround(keys[k].right_weight * 9999)) |
+                            static_cast<std::uint32_t>(std::lround(keys[k].left_weight * 9999))
+                                << 16;
+    data += sep + std::to_string(Bits(keys[k].right_slope)) + "," +
+            std::to_string(Bits(keys[k].left_slope)) + "," +
+            std::to_string(static_cast<std::int32_t>(w)) + ",0";
+    counts += sep + "1";
+  }
+  const std::string n = std::to_string(keys.size());
+  return "\tAnimationCurve: " + std::to_string(id) + ", \"AnimCurve::\", \"\" {\n\t\tDefault: 0\n" +
+         "\t\tKeyVer: 4009\n\t\tKeyTime: *" + n + " {\n\t\t\ta: " + times + "\n\t\t}\n" +
+         "\t\tKeyValueFloat: *" + n + " {\n\t\t\ta: " + values + "\n\t\t}\n" +
+         "\t\tKeyAttrFlags: *" + n + " {\n\t\t\ta: " + flags + "\n\t\t}\n" +
+         "\t\tKeyAttrDataFloat: *" + std::to_string(4 * keys.size()) + " {\n\t\t\ta: " + data +
+         "\n\t\t}\n\t\tKeyAttrRefCount: *" + n + " {\n\t\t\ta: " + counts + "\n\t\t}\n\t}\n";
+}
+
+// Root (pre-rotated 90 degrees about Z, translated along X by a linear curve) > Arm (10 along X,
+// rotation order ZXY, rotated about Z by a cubic curve, about X by constant keys) > Tip (5 along
+// X). 24 fps, a take of 1 s. `extra` goes into Root's Properties70; `layers` 2 adds a second layer
+// with a curve of its own.
+std::string Scene(const std::vector<Key>& root_x, const std::vector<Key>& arm_z,
+                  const std::vector<Key>& arm_x, const std::string& extra = "", int layers = 1,
+                  const std::string& takes = "") {
+  std::string s = "; FBX 7.4.0 project file\nFBXHeaderExtension:  {\n\tFBXVersion: 7400\n}\n";
+  s += "GlobalSettings:  {\n\tVersion: 1000\n\tProperties70:  {\n"
+       "\t\tP: \"UpAxis\", \"int\", \"Integer\", \"\",1\n"
+       "\t\tP: \"UnitScaleFactor\", \"double\", \"Number\", \"\",1\n"
+       "\t\tP: \"TimeMode\", \"enum\", \"\", \"\",11\n\t}\n}\n";
+  s += "Objects:  {\n";
+  s += "\tModel: 1, \"Model::Root\", \"LimbNode\" {\n\t\tProperties70:  {\n"
+       "\t\t\tP: \"RotationActive\", \"bool\", \"\", \"\",1\n"
+       "\t\t\tP: \"PreRotation\", \"Vector3D\", \"Vector\", \"\",0,0,90\n" +
+       extra + "\t\t}\n\t}\n";
+  s += "\tModel: 2, \"Model::Arm\", \"LimbNode\" {\n\t\tProperties70:  {\n"
+       "\t\t\tP: \"RotationActive\", \"bool\", \"\", \"\",1\n"
+       "\t\t\tP: \"RotationOrder\", \"enum\", \"\", \"\",4\n"
+       "\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", \"\", \"A\",10,0,0\n\t\t}\n\t}\n";
+  s += "\tModel: 3, \"Model::Tip\", \"LimbNode\" {\n\t\tProperties70:  {\n"
+       "\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", \"\", \"A\",5,0,0\n\t\t}\n\t}\n";
+  s += "\tModel: 4, \"Model::Camera\", \"Camera\" {\n\t}\n";
+  s += "\tAnimationStack: 10, \"AnimStack::Take 001\", \"\" {\n\t\tProperties70:  {\n"
+       "\t\t\tP: \"LocalStop\", \"KTime\", \"Time\", \"\"," +
+       Ticks(1) + "\n\t\t}\n\t}\n";
+  s += takes;
+  s += "\tAnimationLayer: 11, \"AnimLayer::BaseLayer\", \"\" {\n\t}\n";
+  if (layers > 1) s += "\tAnimationLayer: 12, \"AnimLayer::Second\", \"\" {\n\t}\n";
+  s += "\tAnimationCurveNode: 20, \"AnimCurveNode::T\", \"\" {\n\t}\n";
+  s += "\tAnimationCurveNode: 21, \"AnimCurveNode::R\", \"\" {\n\t}\n";
+  if (layers > 1) s += "\tAnimationCurveNode: 22, \"AnimCurveNode::R\", \"\" {\n\t}\n";
+  s += CurveText(30, root_x) + CurveText(31, arm_z) + CurveText(32, arm_x);
+  if (layers > 1) s += CurveText(33, arm_x);
+  s += "}\nConnections:  {\n"
+       "\tC: \"OO\",1,0\n\tC: \"OO\",2,1\n\tC: \"OO\",3,2\n\tC: \"OO\",4,0\n"
+       "\tC: \"OO\",11,10\n\tC: \"OO\",20,11\n\tC: \"OO\",21,11\n"
+       "\tC: \"OP\",20,1, \"Lcl Translation\"\n\tC: \"OP\",21,2, \"Lcl Rotation\"\n"
+       "\tC: \"OP\",30,20, \"d|X\"\n\tC: \"OP\",31,21, \"d|Z\"\n\tC: \"OP\",32,21, \"d|X\"\n";
+  if (layers > 1)
+    s += "\tC: \"OO\",12,10\n\tC: \"OO\",22,12\n\tC: \"OP\",22,2, \"Lcl Rotation\"\n"
+         "\tC: \"OP\",33,22, \"d|Y\"\n";
+  s += "}\n";
+  return s;
+}
+
+const std::vector<Key> kRootX = {{0, 0, 4}, {0.5, 10, 4}, {1, 4, 4}};
+const std::vector<Key> kArmZ = {{0, 0, 8, 30, -60}, {1, 45, 8, 0, 0}};
+const std::vector<Key> kArmX = {{0, 5, 2 | 0x100}, {0.25, 7, 2}, {0.75, -3, 2}};
+
+// The cubic span from (0, v0) to (1, v1) with slopes per second over dt seconds, unweighted: the
+// Hermite form.
+double Hermite(double v0, double v1, double s0, double s1, double dt, double x) {
+  const double h00 = 2 * x * x * x - 3 * x * x + 1, h10 = x * x * x - 2 * x * x + x;
+  const double h01 = -2 * x * x * x + 3 * x * x, h11 = x * x * x - x * x;
+  return h00 * v0 + h10 * s0 * dt + h01 * v1 + h11 * s1 * dt;
+}
+
+std::size_t Channel(const SampledFile& f, const std::string& name) {
+  for (std::size_t c = 0; c < f.samples.infos.size(); ++c)
+    if (f.samples.infos[c].name == name) return c;
+  ADD_FAILURE() << "no channel " << name;
+  return 0;
+}
+
+TEST(FbxTest, ReadsTheSkeletonChannelsAndCurvesAsTheFormatDefinesThem) {
+  const SampledFile f = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
+  ASSERT_EQ(f.skeleton.joints.size(), 3u);  // the camera is not a joint
+  EXPECT_EQ(f.skeleton.joints[1].name, "Arm");
+  EXPECT_EQ(f.skeleton.joints[2].parent, 1);
+  EXPECT_EQ(f.length_unit, "cm");
+  ASSERT_EQ(f.samples.frames(), 25u);  // 0 to 1 s at 24 fps
+  EXPECT_DOUBLE_EQ(f.samples.frame_time_s, 1.0 / 24);
+  // ZXY (Z applied first): R = Ry Rx Rz, listed Y X Z.
+  std::vector<std::string> names;
+  for (const ChannelInfo& c : f.samples.infos) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"Root.Xposition", "Root.Yposition", "Root.Zposition",
+                                             "Arm.Yrotation", "Arm.Xrotation", "Arm.Zrotation"}));
+  const std::size_t n = f.samples.channels();
+  for (std::size_t k = 0; k < f.samples.frames(); ++k) {
+    const double t = static_cast<double>(k) / 24;
+    const double* v = &f.samples.values[k * n];
+    const double x = t <= 0.5 ? 20 * t : 10 - 12 * (t - 0.5);
+    EXPECT_NEAR(v[Channel(f, "Root.Xposition")], x, 1e-9) << t;
+    EXPECT_NEAR(v[Channel(f, "Arm.Zrotation")], Hermite(0, 45, 30, -60, 1, t), 1e-5) << t;
+    // Constant next: the next key's value after the key, its own on it; standard: its own.
+    const double held = t == 0 ? 5 : t < 0.25 ? 7 : t < 0.75 ? 7 : -3;
+    EXPECT_DOUBLE_EQ(v[Channel(f, "Arm.Xrotation")], held) << t;
+    EXPECT_DOUBLE_EQ(v[Channel(f, "Arm.Yrotation")], 0);
+  }
+}
+
+TEST(FbxTest, WorldPositionsFollowPreRotationsAndTheRotationOrder) {
+  const SampledFile f = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
+  const Rig rig(f.skeleton, f.samples.infos);
+  PoseScratch scratch(rig);
+  std::vector<Eigen::Quaterniond> q(3);
+  std::vector<Eigen::Vector3d> p(3);
+  const std::size_t n = f.samples.channels();
+  for (std::size_t k = 0; k < f.samples.frames(); k += 3) {
+    const double* v = &f.samples.values[k * n];
+    rig.Pose(v, scratch, q.data(), p.data());
+    // By hand: Root at (x, 0, 0) turned 90 degrees about Z; Arm's R = Ry(0) Rx(a) Rz(b).
+    const double a = v[Channel(f, "Arm.Xrotation")] * kPi / 180;
+    const double b = v[Channel(f, "Arm.Zrotation")] * kPi / 180;
+    const Eigen::Matrix3d root =
+        Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d arm = (Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(b, Eigen::Vector3d::UnitZ()))
+                                    .toRotationMatrix();
+    const Eigen::Vector3d at(v[Channel(f, "Root.Xposition")], 0, 0);
+    const Eigen::Vector3d arm_at = at + root * Eigen::Vector3d(10, 0, 0);
+    const Eigen::Vector3d tip = arm_at + root * arm * Eigen::Vector3d(5, 0, 0);
+    EXPECT_LT((p[1] - arm_at).norm(), 1e-9) << k;
+    EXPECT_LT((p[2] - tip).norm(), 1e-9) << k;
+  }
+}
+
+TEST(FbxTest, WeightedTangentsSolveTimeOnTheBezier) {
+  // Weights 0.1 and 0.6: time is not linear in the curve parameter. The value at each frame is
+  // found here by walking the Bezier densely and interpolating at the frame's time.
+  std::vector<Key> z = {{0, 0, 8 | 0x03000000, 200, -50, 0.1, 0.6}, {1, 45, 8}};
+  const SampledFile f = ParseFbx(Scene(kRootX, z, kArmX), "weighted.fbx");
+  const std::size_t c = Channel(f, "Arm.Zrotation"), n = f.samples.channels();
+  const double w0 = std::lround(0.1 * 9999) / 9999.0, w1 = std::lround(0.6 * 9999) / 9999.0;
+  const double x1 = w0, x2 = 1 - w1, y1 = 200 * w0, y2 = 45 + 50 * w1;
+  std::vector<double> xs, ys;
+  for (int i = 0; i <= 200000; ++i) {
+    const double u = i / 200000.0, s = 1 - u;
+    xs.push_back(3 * s * s * u * x1 + 3 * s * u * u * x2 + u * u * u);
+    ys.push_back(3 * s * s * u * y1 + 3 * s * u * u * y2 + u * u * u * 45);
+  }
+  for (std::size_t k = 1; k + 1 < f.samples.frames(); ++k) {
+    const double t = static_cast<double>(k) / 24;
+    std::size_t i = 0;
+    while (xs[i + 1] < t) ++i;
+    const double expected = ys[i] + (ys[i + 1] - ys[i]) * (t - xs[i]) / (xs[i + 1] - xs[i]);
+    EXPECT_NEAR(f.samples.values[k * n + c], expected, 1e-3) << t;
+    // Not the unweighted curve: the weights change the shape.
+    EXPECT_GT(std::abs(expected - Hermite(0, 45, 200, -50, 1, t)), 1e-3) << t;
+  }
+}
+
+TEST(FbxTest, ExtrapolationRepeatsMirrorsAndKeepsTheSlope) {
+  // The arm's X keys span 0.25 s to 0.75 s of the 1 s take: before and after, the curve's
+  // extrapolation. Linear keys 0 -> 10 over 0.25 s to 0.75 s.
+  auto with = [](const std::string& pre, const std::string& post) {
+    std::string s = Scene(kRootX, kArmZ, {{0.25, 0, 4}, {0.75, 10, 4}});
+    const std::string tail = "\t\tKeyAttrRefCount: *2 {\n\t\t\ta: 1,1\n\t\t}\n";
+    const std::size_t at = s.rfind(tail) + tail.size();
+    s.insert(at, "\t\tPre-Extrapolation:  {\n\t\t\tType: " + pre +
+                     "\n\t\t\tRepetition: -1\n\t\t}\n" +
+                     "\t\tPost-Extrapolation:  {\n\t\t\tType: " + post +
+                     "\n\t\t\tRepetition: -1\n\t\t}\n");
+    return ParseFbx(s, "extrapolated.fbx");
+  };
+  const auto at = [](const SampledFile& f, double t) {
+    return f.samples.values[static_cast<std::size_t>(std::lround(t * 24)) * f.samples.channels() +
+                            Channel(f, "Arm.Xrotation")];
+  };
+  const SampledFile constant = with("C", "C");
+  EXPECT_NEAR(at(constant, 0), 0, 1e-9);
+  EXPECT_NEAR(at(constant, 1), 10, 1e-9);
+  const SampledFile repeat = with("R", "R");  // period 0.5 s
+  EXPECT_NEAR(at(repeat, 1), 5, 1e-9);        // 1 s is 0.75 + 0.25: halfway through a cycle
+  EXPECT_NEAR(at(repeat, 0), 5, 1e-9);
+  const SampledFile mirror = with("M", "M");
+  EXPECT_NEAR(at(mirror, 0.875), 7.5, 1e-9);  // going back down: 10 - 2.5
+  const SampledFile offset = with("A", "A");
+  EXPECT_NEAR(at(offset, 1), 15, 1e-9);  // the second cycle starts at 10
+  const SampledFile slope = with("K", "K");
+  EXPECT_NEAR(at(slope, 1), 15, 1e-9);  // 20 per second for 0.25 s past 10
+  EXPECT_NEAR(at(slope, 0), -5, 1e-9);
+  EXPECT_THROW(with("Q", "C"), UnsupportedError);
+}
+
+TEST(FbxTest, WhatKeyfitCannotCarryIsUnsupported) {
+  try {
+    ParseFbx(Scene(kRootX, kArmZ, kArmX,
+                   "\t\t\tP: \"RotationPivot\", \"Vector3D\", \"Vector\", \"\",1,0,0\n"),
+             "pivot.fbx");
+    FAIL() << "no exception";
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("pivot.fbx: line "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("node 'Root': unsupported: RotationPivot (1, 0, 0)"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    ParseFbx(Scene(kRootX, kArmZ, kArmX, "", 2), "layers.fbx");
+    FAIL() << "no exception";
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("2 animation layers with curves"), std::string::npos);
+  }
+}
+
+TEST(FbxTest, TakesAreChosenByName) {
+  const std::string second = "\tAnimationStack: 13, \"AnimStack::Other\", \"\" {\n\t}\n";
+  const std::string text = Scene(kRootX, kArmZ, kArmX, "", 1, second);
+  const FbxInfo info = ParseFbxInfo(text, "takes.fbx");
+  ASSERT_EQ(info.takes.size(), 2u);
+  EXPECT_EQ(info.takes[0].name, "Take 001");
+  EXPECT_EQ(info.takes[0].frames, 25u);
+  EXPECT_EQ(ParseFbx(text, "takes.fbx", "Take 001").samples.frames(), 25u);
+  // A take with no layer animates nothing.
+  try {
+    ParseFbx(text, "takes.fbx", "Other");
+    FAIL() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message(), "no animation: take 'Other' animates none of the file's 4 nodes");
+  }
+  try {
+    ParseFbx(text, "takes.fbx", "Missing");
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("'Take 001', 'Other'"), std::string::npos) << e.what();
+  }
+}
+
+// --- malformed files -----------------------------------------------------------------------------
+
+// A binary FBX 7.4 record: end offset, property count, property bytes, name, properties, children.
+std::string Record(std::size_t at, const std::string& name, const std::string& props,
+                   std::size_t count, const std::string& children = "") {
+  std::string r(13, '\0');
+  const std::uint32_t end = static_cast<std::uint32_t>(
+      at + 13 + name.size() + props.size() + children.size() + (children.empty() ? 0 : 13));
+  const std::uint32_t n = static_cast<std::uint32_t>(count),
+                      len = static_cast<std::uint32_t>(props.size());
+  std::memcpy(&r[0], &end, 4);
+  std::memcpy(&r[4], &n, 4);
+  std::memcpy(&r[8], &len, 4);
+  r[12] = static_cast<char>(name.size());
+  r += name + props + children;
+  if (!children.empty()) r += std::string(13, '\0');
+  return r;
+}
+
+std::string BinaryHeader() {
+  std::string h("Kaydara FBX Binary  \0\x1a\0", 23);
+  const std::uint32_t version = 7400;
+  h.append(reinterpret_cast<const char*>(&version), 4);
+  return h;
+}
+
+std::string FloatArray(const std::vector<float>& values, bool compress, bool corrupt) {
+  std::string raw(reinterpret_cast<const char*>(values.data()), values.size() * 4);
+  std::string stored = raw;
+  if (compress) {
+    uLongf size = compressBound(static_cast<uLong>(raw.size()));
+    stored.resize(size);
+    compress2(reinterpret_cast<Bytef*>(stored.data()), &size,
+              reinterpret_cast<const Bytef*>(raw.data()), static_cast<uLong>(raw.size()), 6);
+    stored.resize(size);
+    if (corrupt) stored[stored.size() / 2] ^= 0x5a, stored[stored.size() - 1] ^= 0x33;
+  }
+  std::string p = "f";
+  const std::uint32_t header[3] = {static_cast<std::uint32_t>(values.size()), compress ? 1u : 0u,
+                                   static_cast<std::uint32_t>(stored.size())};
+  p.append(reinterpret_cast<const char*>(header), 12);
+  return p + stored;
+}
+
+TEST(FbxTest, MalformedBinaryFilesNameTheByte) {
+  const std::string header = BinaryHeader();
+  const std::vector<float> v = {1, 2, 3, 4, 5, 6, 7, 8};
+  // A good array parses: the document holds it.
+  const std::string good = header + Record(header.size(), "Values", FloatArray(v, true, false), 1) +
+                           std::string(13, '\0');
+  EXPECT_THROW(ParseFbx(good, "good.fbx"), ParseError);  // valid, but no animation
+  try {
+    ParseFbx(good, "good.fbx");
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.message().rfind("no animation", 0), 0u) << e.what();
+  }
+  const std::string bad = header + Record(header.size(), "Values", FloatArray(v, true, true), 1) +
+                          std::string(13, '\0');
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseFbx(bad, "bad.fbx"); },
+      "bad.fbx: byte 46: node 'Values': the zlib data of an array of 8 does not inflate to its "
+      "length (" +
+          std::string(zError(Z_DATA_ERROR)) + ")");
+  // Cut short anywhere: an error naming a byte, never a crash.
+  for (std::size_t cut = 10; cut < good.size() - 13; cut += 3) {
+    try {
+      ParseFbx(good.substr(0, cut), "cut.fbx");
+      ADD_FAILURE() << "no error at " << cut;
+    } catch (const ParseError& e) {
+      const std::string m = e.message();
+      EXPECT_TRUE(m.rfind("byte ", 0) == 0 || m.rfind("no animation", 0) == 0) << cut << ": " << m;
+    }
+  }
+  // A record that claims to end past its parent.
+  std::string outside = good;
+  const std::uint32_t far = 100000;
+  std::memcpy(&outside[header.size()], &far, 4);
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseFbx(outside, "outside.fbx"); },
+      "outside.fbx: byte 27: a record ends at byte 100000, outside its parent (27 to " +
+          std::to_string(outside.size()) + ")");
+}
+
+TEST(FbxTest, MalformedAsciiFilesNameTheLine) {
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [] {
+        ParseFbx("; FBX 7.4.0 project file\nObjects:  {\n\tModel: 1, \"Model::A\", \"\" {\n",
+                 "open.fbx");
+      },
+      "open.fbx:3:2: node 'Model' is never closed (no '}' before the end)");
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [] {
+        ParseFbx("; FBX 7.4.0 project file\nObjects:  {\n\tKeyTime: *3 {\n\t\ta: 1,2\n\t}\n}\n",
+                 "count.fbx");
+      },
+      "count.fbx:3:11: node 'KeyTime': *3 declares 3 values and holds 2");
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [] { ParseFbx("; FBX 7.4.0 project file\nObjects: 1, 2x\n", "number.fbx"); },
+      "number.fbx:2:15: expected ':' after 'x'");
+  // Curves whose keys are out of order.
+  std::vector<Key> backwards = {{0.5, 0, 4}, {0.25, 1, 4}};
+  try {
+    ParseFbx(Scene(backwards, kArmZ, kArmX), "order.fbx");
+    FAIL() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_NE(e.message().find("AnimationCurve: key 1 is not after key 0"), std::string::npos)
+        << e.what();
+  }
+}
+
+// --- the shared files ----------------------------------------------------------------------------
+
+TEST(FbxTest, EverySharedFileReadsOrSaysWhyNot) {
+  KEYFIT_NEEDS_MOCAP();
+  const std::string dir = testing::MocapDir() + "/fbx/";
+  for (const char* name : {"mixamo_jump", "mixamo_running", "mixamo_sitting_clap"}) {
+    const SampledFile f = ReadFbx(dir + name + ".fbx");
+    EXPECT_EQ(f.skeleton.joints.size(), 65u) << name;
+    EXPECT_EQ(f.length_unit, "cm") << name;
+    EXPECT_EQ(f.samples.infos[0].name, "mixamorig:Hips.Xposition") << name;
+    EXPECT_TRUE(std::any_of(f.skeleton.joints.begin(), f.skeleton.joints.end(),
+                            [](const Joint& j) { return j.has_frame(); }))
+        << name << ": Mixamo rigs have pre-rotations";
+  }
+  for (const char* name :
+       {"ufbx_maya_anim_interpolation_7700_ascii", "ufbx_maya_anim_extrapolation_7700_binary"}) {
+    const SampledFile f = ReadFbx(dir + name + ".fbx");
+    EXPECT_EQ(f.skeleton.joints.size(), 1u) << name;
+    EXPECT_EQ(f.skeleton.joints[0].name, "pCube1") << name;
+  }
+  for (const char* name : {"ufbx_maya_human_ik_7400_binary", "ufbx_blender_279_ball_6100_ascii"}) {
+    try {
+      ReadFbx(dir + name + ".fbx");
+      ADD_FAILURE() << name << ": no error";
+    } catch (const ParseError& e) {
+      EXPECT_EQ(e.message().rfind("no animation: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+// A Mixamo fit baked to BVH (pre-rotations folded into the Euler channels) plays as the FBX does:
+// every joint within the fit's world bound, by forward kinematics of both files.
+TEST(FbxTest, AMixamoFitBakedToBvhKeepsTheWorldBound) {
+  KEYFIT_NEEDS_MOCAP();
+  const std::string in = testing::MocapDir() + "/fbx/mixamo_jump.fbx";
+  const std::string dir = ::testing::TempDir();
+  const std::string keys = dir + "fbx_jump.keys.json", bvh = dir + "fbx_jump.bvh";
+  ASSERT_EQ(std::system((std::string(KEYFIT_CLI) + " fit '" + in + "' -o '" + keys +
+                         "' --world-tolerance 1mm -q && " + KEYFIT_CLI + " bake '" + keys +
+                         "' -o '" + bvh + "' -q")
+                            .c_str()),
+            0);
+  const KeyFile file = ReadKeyFile(keys);
+  EXPECT_TRUE(std::any_of(file.source.skeleton.joints.begin(), file.source.skeleton.joints.end(),
+                          [](const Joint& j) { return j.has_frame(); }))
+      << "the keyframe file keeps the pre-rotations";
+  const SampledFile source = ReadFbx(in), baked = ReadBvh(bvh);
+  ASSERT_EQ(baked.samples.frames(), source.samples.frames());
+  ASSERT_EQ(baked.skeleton.joints.size(), source.skeleton.joints.size());
+  const Rig a(source.skeleton, source.samples.infos), b(baked.skeleton, baked.samples.infos);
+  PoseScratch sa(a), sb(b);
+  const std::size_t J = source.skeleton.joints.size();
+  std::vector<Eigen::Quaterniond> qa(J), qb(J);
+  std::vector<Eigen::Vector3d> pa(J), pb(J);
+  double worst = 0;
+  for (std::size_t f = 0; f < source.samples.frames(); ++f) {
+    a.Pose(&source.samples.values[f * source.samples.channels()], sa, qa.data(), pa.data());
+    b.Pose(&baked.samples.values[f * baked.samples.channels()], sb, qb.data(), pb.data());
+    for (std::size_t j = 0; j < J; ++j) worst = std::max(worst, (pa[j] - pb[j]).norm());
+  }
+  EXPECT_LE(worst, 0.1 * (1 + 1e-6) + 1e-5);  // 1 mm in centimetres, and BVH's 6 decimals
+  EXPECT_GT(worst, 0);
+}
+
+}  // namespace
+}  // namespace keyfit
