@@ -122,6 +122,7 @@ add_library(keyfit_io STATIC
   io/c3d.cc
   io/csv.cc
   io/fbx.cc
+  io/fbx_write.cc
   io/formats.cc
   io/gltf.cc
   io/keyfile.cc

@@ -15,8 +15,8 @@ CLI::App* RegisterBake(CLI::App& app, BakeArgs* args) {
                   "dense glTF")
       ->required();
   cmd->add_option("-o,--output", args->request.output,
-                  "OUT.bvh, OUT.csv, OUT.amc, OUT.c3d (points LABEL.x/.y/.z, float), or OUT.glb / "
-                  "OUT.gltf (a LINEAR key on every frame)")
+                  "OUT.bvh, OUT.csv, OUT.amc, OUT.c3d (points LABEL.x/.y/.z, float), or OUT.fbx, "
+                  "OUT.glb / OUT.gltf (a linear key on every frame)")
       ->required();
   auto* ft = cmd->add_option("--frame-time", args->request.frame_time_s,
                              "Seconds between frames (default: the source's)")

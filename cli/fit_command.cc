@@ -52,7 +52,8 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
                   "Files to fit: BVH, CSV, C3D, glTF (.glb, .gltf), or an ASF then its AMCs")
       ->required();
   cmd->add_option("-o,--output", r.output,
-                  "The keyframe file (one input; .gltf or .glb writes glTF 2.0), or a directory "
+                  "The keyframe file (one input; .gltf or .glb writes glTF 2.0, .fbx FBX), or a "
+                  "directory "
                   "for NAME.keys.json (several)")
       ->required();
   AddFrameTimeOption(cmd, &r.frame_time_s);

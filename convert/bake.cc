@@ -21,9 +21,11 @@
 #include "io/c3d.h"
 #include "io/csv.h"
 #include "io/error.h"
+#include "io/fbx.h"
 #include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
+#include "keyfit/version.h"
 #include "runtime/clip.h"
 
 namespace keyfit {
@@ -349,6 +351,43 @@ int WriteBaked(const BakeRequest& args, const KeyFile& file, const std::vector<d
     return WriteDenseGltf(args, src.skeleton, samples, src.file, src.length_unit, out, err);
   }
 
+  if (HasExtension(args.output, ".fbx")) {
+    // A key on every frame, joined linearly.
+    if (src.skeleton.empty()) {
+      err << "keyfit bake: " << args.input << ": FBX needs the source's skeleton, which this "
+          << "keyframe file has not (its source was not a BVH, FBX or ASF/AMC)\n";
+      return kExitUsage;
+    }
+    if (!(frame_time > 0)) {
+      err << "keyfit bake: " << args.input << ": an FBX take has a frame rate: give --fps\n";
+      return kExitUsage;
+    }
+    const Clip dense = ToKeyframes(Bake(file.clip, times), file.clip.infos);
+    FbxOutput o;
+    o.path = args.output;
+    o.skeleton = src.skeleton;
+    o.clip = &dense;
+    o.take = std::filesystem::path(src.file).stem().string();
+    o.start_s = times.front();
+    o.stop_s = times.back();
+    o.fps = 1 / frame_time;
+    o.unit_cm = FbxCentimetresPer(src.length_unit);
+    if (!(o.unit_cm > 0)) o.unit_cm = 1;
+    o.creator = std::string("keyfit ") + KEYFIT_VERSION;
+    try {
+      WriteFbx(args.output, o, {args.input});
+    } catch (const UnsupportedError& e) {
+      err << e.what() << "\n";
+      return kExitUnsupported;
+    } catch (const IoError& e) {
+      err << e.what() << "\n";
+      return kExitWriteFailed;
+    }
+    out << fmt::format("{}: {} frames x {} channels at {:g} fps\n", args.output, times.size(),
+                       dense.size(), 1.0 / frame_time);
+    return kExitOk;
+  }
+
   // Channel order of the output: the skeleton's for BVH, the file's for CSV.
   std::vector<std::size_t> order;
   if (to_bvh) {
@@ -425,10 +464,10 @@ int WriteBaked(const BakeRequest& args, const KeyFile& file, const std::vector<d
 
 // An output of a format bake writes, or exit 2.
 int CheckBakeOutput(const BakeRequest& args, std::ostream& err) {
-  for (const char* e : {".bvh", ".amc", ".csv", ".c3d", ".glb", ".gltf"})
+  for (const char* e : {".bvh", ".amc", ".csv", ".c3d", ".fbx", ".glb", ".gltf"})
     if (HasExtension(args.output, e)) return kExitOk;
   err << "keyfit bake: -o " << args.output
-      << ": the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf\n";
+      << ": the output must end in .bvh, .amc, .csv, .c3d, .fbx, .glb or .gltf\n";
   return kExitUsage;
 }
 

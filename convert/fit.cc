@@ -11,13 +11,16 @@
 #include "convert/formats.h"
 #include "convert/gltf_fit.h"
 #include "convert/html_report.h"
+#include "convert/verify.h"
 #include "fit/error.h"
 #include "fit/skeletal_fit.h"
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/fbx.h"
 #include "io/gltf.h"
 #include "io/keyfile.h"
 #include "io/sampled.h"
+#include "keyfit/version.h"
 
 namespace keyfit {
 namespace {
@@ -260,6 +263,95 @@ void WriteHtml(const FitRequest& r, const FileReport& fr, const PreparedFile& pr
   outcome->written.push_back(html);
 }
 
+// A sampled input fitted to FBX: the keys as FBX curves (io/fbx.h), measured on the file as
+// written (read back by keyfit's FBX reader at the source's frames) before it replaces OUT.
+void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
+              FitOptions options, const std::string& input, const std::string& output,
+              const std::string& input_note, FitOutcome* outcome) {
+  if (prepared.skeleton.empty())
+    throw UsageError(
+        "FBX output needs a skeleton: a BVH, FBX or ASF/AMC input, or a CSV with "
+        "--skeleton");
+  const Samples& s = prepared.samples;
+  if (!(s.frame_time_s > 0) || s.frames() < 1)
+    throw UnsupportedError(input +
+                           ": unsupported in FBX output: samples at uneven times (an FBX "
+                           "take is sampled at a frame rate)");
+  // Room for KeyValueFloat's float32 values: per channel, a float's step at its largest value
+  // off each tolerance; with joint or world bounds, 0.1% off each bound and the same room off
+  // each channel's cap, and the channels' allocated tolerances read with that room back.
+  std::vector<double> room(s.channels(), 0);
+  PreparedFile tight = prepared;
+  for (std::size_t c = 0; c < s.channels(); ++c) {
+    double largest = 0;
+    for (std::size_t f = 0; f < s.frames(); ++f) largest = std::max(largest, std::fabs(s.at(f, c)));
+    room[c] = largest * std::ldexp(1.0, -22);
+    const double t = prepared.bounds.any() ? prepared.caps[c] : prepared.tolerance.For(s.infos[c]);
+    if (!std::isfinite(t)) continue;  // no cap: the bounds decide
+    const double less = std::max(0.5 * t, t - room[c]);
+    if (prepared.bounds.any())
+      tight.caps[c] = less;
+    else
+      options.channel_tolerances.push_back(less);
+  }
+  for (double* b :
+       {&tight.bounds.world_distance, &tight.bounds.joint_angle_deg, &tight.bounds.leaf_angle_deg})
+    *b *= 1 - 1e-3;
+  auto fitted = std::make_shared<FittedKeys>(FitKeys(r, file, tight, options));
+  std::vector<double> tolerances = fitted->tolerances;
+  if (prepared.bounds.any())
+    for (std::size_t c = 0; c < tolerances.size(); ++c) tolerances[c] += room[c];
+  FileReport fr = DescribeFile(input, output, prepared);
+  fr.input_note = input_note;
+  FbxOutput out;
+  out.path = output;
+  out.skeleton = prepared.skeleton;
+  out.clip = &fitted->keys.clip;
+  out.take = file.format == FileFormat::kFbx && !r.tolerance.take.empty()
+                 ? r.tolerance.take
+                 : fs::path(input).stem().string();
+  out.start_s = s.times_s.front();
+  out.stop_s = s.times_s.back();
+  out.fps = 1 / s.frame_time_s;
+  out.unit_cm = FbxCentimetresPer(std::string(ToString(prepared.unit)));
+  if (!(out.unit_cm > 0)) {
+    out.unit_cm = 1;
+    outcome->notes.push_back(output +
+                             ": the source's length unit is unknown: the FBX says "
+                             "centimetres (its default), lengths as the source's");
+  }
+  out.creator = std::string("keyfit ") + KEYFIT_VERSION;
+  Clip written;
+  Writing([&] {
+    WriteFbx(output, out, r.inputs, [&](const std::string& temporary) {
+      SampledFile back = ReadFbx(temporary, "", s.frame_time_s);
+      // FBX names channels as BVH does; the source's names (an ASF's "root.tx") by joint and DOF.
+      std::map<std::pair<std::string, Dof>, std::string> name_of;
+      for (const ChannelInfo& info : s.infos)
+        name_of.emplace(std::make_pair(info.joint, info.dof), info.name);
+      for (ChannelInfo& info : back.samples.infos)
+        if (const auto it = name_of.find({info.joint, info.dof}); it != name_of.end())
+          info.name = it->second;
+      PoseArray poses(back.samples.times_s, back.samples.channels());
+      poses.values() = back.samples.values;
+      Clip read = ToKeyframes(poses, back.samples.infos);
+      written = prepared.rig ? AlignedToSource(read, back.skeleton, prepared) : read;
+      fr.report = MeasureAll(written, prepared, tolerances);
+      // The errors are the file's (read back at every frame); its keys are the fit's.
+      const Clip& keys = fitted->keys.clip;
+      for (std::size_t c = 0; c < fr.report.channels.size() && c < keys.size(); ++c) {
+        fr.report.channels[c].keys = keys.channels[c].keys().size();
+        fr.report.channels[c].spans = std::max<std::size_t>(1, fr.report.channels[c].keys - 1);
+      }
+      if (!fr.report.within()) throw OutsideTolerance(fr.report);
+    });
+  });
+  outcome->written.push_back(output);
+  if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
+  if (!r.html.empty()) WriteHtml(r, fr, prepared, fitted->keys.clip, input, outcome);
+  outcome->files.push_back(std::move(fr));
+}
+
 // A sampled input fitted to a keyframe file (and the HTML page), or held in memory (no output):
 // then measured on the file's text read back, as a written file is.
 void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
@@ -310,6 +402,8 @@ void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions opt
     if (!r.animation.empty()) throw UsageError("--animation NAME picks a glTF input's animation");
     FitToGltf(r, prepared, options, input, output, outcome);
     AddNote(&outcome->files.back().input_note, input_note);
+  } else if (FormatOf(output) == FileFormat::kFbx) {
+    FitToFbx(r, file, prepared, options, input, output, input_note, outcome);
   } else {
     FitToKeyFile(r, file, prepared, options, input, output, input_note, outcome);
   }

@@ -39,6 +39,8 @@ bool SameRotationChannels(const Joint& a, const Joint& b) {
 // (another order, the source's axis frames or pre-rotations folded in: a baked BVH of an ASF or
 // FBX fit) has its local rotation re-expressed as the source's channels. Throws InvalidArgument
 // naming a source channel the clip lacks.
+}  // namespace
+
 Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const PreparedFile& source) {
   const Samples& s = source.samples;
   const Rig& rig = *source.rig;
@@ -100,6 +102,8 @@ Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const Prep
   AlignEulerTo(rig, s, &v);
   return ToKeyframes(poses, s.infos);
 }
+
+namespace {
 
 std::string AsfOf(const VerifyRequest& r) {
   return HasExtension(r.tolerance.skeleton, ".asf") ? r.tolerance.skeleton : "";

@@ -38,4 +38,11 @@ struct VerifyOutcome {
 //  - a sampled file: its frames joined linearly, rotations compared as rotations.
 VerifyOutcome Verify(const VerifyRequest& request);
 
+// A sampled file's frames (`clip`, a key on every frame, its skeleton `clip_skeleton`) as the
+// source's channels at the source's times: each joint's Euler triples the equivalent ones nearest
+// the source's, and a joint that writes its rotation otherwise (another order, axis frames or
+// pre-rotations folded in) re-expressed in the source's channels. Throws InvalidArgument naming
+// a source channel the clip lacks.
+Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const PreparedFile& source);
+
 }  // namespace keyfit

@@ -14,11 +14,13 @@
 // keys. The rest of the scene (meshes, skins, materials, cameras) is left out, said in a note.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "io/sampled.h"
+#include "runtime/clip.h"
 
 namespace keyfit {
 
@@ -49,5 +51,32 @@ FbxInfo ReadFbxInfo(const std::string& path);
 SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std::string& take = "",
                      double frame_time_s = 0);
 SampledFile ReadFbx(const std::string& path, const std::string& take = "", double frame_time_s = 0);
+
+// FBX out: a binary FBX 7.4 of a skeleton and the keys of its channels (named JOINT.DOF as BVH
+// names them): a LimbNode a joint (an End Site as PARENT_End), each joint's rotation channels as
+// Lcl Rotation curves in the rotation order their listing makes, its axis frame and pre- and
+// post-rotation as PreRotation and PostRotation, its rest rotation and scale as Lcl Rotation and
+// Lcl Scaling; keys as cubic keys with user, broken tangents (each side's slope; weights 1/3, so
+// the spans are keyfit's Hermite spans), linear spans as linear keys, steps as constant keys,
+// extrapolations as FBX's; values as float32 (KeyValueFloat). One take, one layer.
+// UnsupportedError for what FBX curves cannot hold here: quaternion or scale channels, two
+// rotation channels about one axis.
+struct FbxOutput {
+  std::string path;  // for messages
+  Skeleton skeleton;
+  const Clip* clip = nullptr;
+  std::string take = "Take 001";
+  double start_s = 0, stop_s = 0, fps = 30;  // the take's range and rate
+  double unit_cm = 1;                        // UnitScaleFactor
+  int up_axis = 1, up_sign = 1, front_axis = 2, front_sign = 1, coord_axis = 0, coord_sign = 1;
+  std::string creator = "keyfit";
+};
+std::string FormatFbx(const FbxOutput& out);
+// FBX's UnitScaleFactor (centimetres per unit) of a length unit keyfit names ("m", "cm", "mm",
+// "in"); 0 for any other.
+double FbxCentimetresPer(const std::string& length_unit) noexcept;
+// Written atomically; `check` runs on the complete temporary file before it replaces `path`.
+void WriteFbx(const std::string& path, const FbxOutput& out, const std::vector<std::string>& inputs,
+              const std::function<void(const std::string& temporary)>& check = {});
 
 }  // namespace keyfit

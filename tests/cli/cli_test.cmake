@@ -93,7 +93,7 @@ run(length_with_unit_in_unknown_units 2 STDERR_EXACT
     "keyfit fit: csv/nonuniform.csv: --position-tolerance: the file's length unit is unknown: give --units (m, cm, mm or in) to use a length in mm"
     ARGS fit csv/nonuniform.csv -o ${WORK}/x.json --position-tolerance 1mm)
 run(bake_bad_extension 2 STDERR_EXACT
-    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc, .csv, .c3d, .glb or .gltf"
+    "keyfit bake: -o ${WORK}/out.txt: the output must end in .bvh, .amc, .csv, .c3d, .fbx, .glb or .gltf"
     ARGS bake bad/missing_member.keys.json -o ${WORK}/out.txt)
 
 # --- bad input: exit 3, the file and line named, nothing written ------------------------------

@@ -1,4 +1,5 @@
 // node gltf_world.mjs SOURCE.bvh FILE.glb|FILE.gltf METRES_PER_UNIT BOUND_M [REPORT.json]
+// (FILE: keyfit's glTF, or FBX2glTF's of keyfit's FBX)
 // node gltf_world.mjs SOURCE.bvh FILE.glb|FILE.gltf METRES_PER_UNIT measure
 //   (measure: print one JSON line with the worst distance, keys and animation bytes of any glTF,
 //   joints the file lacks left out and counted; for comparing glTF tools)
@@ -119,14 +120,22 @@ new GLTFLoader().parse(data, '', (gltf) => {
   action.play();
   const byName = new Map();
   gltf.scene.traverse((o) => { if (o.userData.name || o.name) byName.set(o.userData.name || o.name, o); });
+  // An End Site is 'PARENT/End Site' in keyfit's glTF, 'PARENT_End' in its FBX (as FBX2glTF
+  // converts it).
   const nodes = bvh.joints.map((j) => {
-    const o = byName.get(j.name);
+    const o = byName.get(j.name) || (j.end ? byName.get(bvh.joints[j.parent].name + '_End') : undefined);
     if (!o && !measure) { console.error(`three: no node '${j.name}' in ${gltfPath}`); process.exit(1); }
     return o;
   });
-  let worst = 0, where = '';
+  let worst = 0, where = '', compared = 0;
   const v = new THREE.Vector3();
+  // AT_KEYS=1: only the frames the file has keys at (FBX2glTF's glTF of an FBX: the FBX SDK's
+  // samples at 24, 30 or 60 fps, joined linearly between).
+  const keyTimes = process.env.AT_KEYS
+    ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))] : null;
   for (let f = 0; f < bvh.frames; f++) {
+    if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
+    compared++;
     mixer.setTime(f * bvh.frameTime);
     gltf.scene.updateMatrixWorld(true);
     const src = sourcePositions(bvh, f);
@@ -143,7 +152,8 @@ new GLTFLoader().parse(data, '', (gltf) => {
                                  ...animationStats(json || glbJson(fs.readFileSync(gltfPath))) }));
     process.exit(0);
   }
-  console.log(`three: ${nodes.length} joints and End Sites, ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
+  if (compared === 0) { console.error('three: no frame compared'); process.exit(1); }
+  console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
   if (reportPath) {
     const report = JSON.parse(fs.readFileSync(reportPath, 'utf8'));

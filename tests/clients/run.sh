@@ -168,6 +168,26 @@ c3d_bake() {  # C3D
     python3 tests/clients/c3d_check.py "$WORK/$stem.baked.c3d" "$WORK/$stem.baked.csv"
 }
 
+# FBX out: a BVH fitted to a world bound and written as FBX; the FBX SDK (FBX2glTF, at 60 fps)
+# plays it, and every joint and End Site at each of its frames is within the bound of the
+# source's forward kinematics (gltf_world.mjs); the same fit with --interpolation linear,
+# imported by Blender's FBX importer, is within the bound at every frame.
+# CLIP UNITS WORLD(file units) METRES_PER_UNIT BOUND_M
+fbx_out_bvh() {
+  local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
+  stem=$(basename "$clip" .bvh)
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.fbx" --units "$units" --world-tolerance "$world" -q &&
+    "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.fbx" -o "$WORK/$stem.fbx.sdk" >/dev/null &&
+    AT_KEYS=1 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.fbx.sdk.glb" "$scale" "$bound" &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.fbx" --units "$units" --world-tolerance "$world" \
+      --interpolation linear -q &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_fbx.py -- "$clip" "$WORK/$stem.linear.fbx" "$scale" "$bound"
+}
+FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
+chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
+check fbx_out_walk fbx_out_bvh testdata/walk.bvh cm 0.1 0.01 0.001
+
 # The HTML report: valid HTML (html-validate), and rendered by headless Chromium with its plots
 # drawn, no script error, and the JSON report's numbers.
 html_report() {
@@ -223,8 +243,6 @@ if [ -d "$M" ]; then
   # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.001 mm: every node
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
   # glTFs pass the validator.
-  FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
-  chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
   fbx_reference() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
@@ -238,6 +256,21 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
     check "fbx_reference_$(basename "$f" .fbx)" fbx_reference "$f"
   done
+  # FBX in and out: a Mixamo clip fitted to 1 mm and written as FBX, read by the FBX SDK, within
+  # 1 mm of the SDK's reading of the source at every frame.
+  fbx_out_fbx() {  # FBX
+    local in=$1 stem
+    stem=$(basename "$in" .fbx)
+    "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.source.sdk" >/dev/null &&
+      "$KEYFIT" fit "$in" -o "$WORK/$stem.1mm.fbx" --world-tolerance 1mm -q &&
+      "$FBX2GLTF" -b -i "$WORK/$stem.1mm.fbx" -o "$WORK/$stem.1mm.fbx.sdk" >/dev/null &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk.glb" "$WORK/$stem.1mm.fbx.sdk.glb" 0 0.001
+  }
+  for f in "$M"/fbx/mixamo_*.fbx; do
+    check "fbx_out_$(basename "$f" .fbx)" fbx_out_fbx "$f"
+  done
+  check fbx_out_cmu_05_20 fbx_out_bvh "$M/cmu_05_20_cgspeed_daz.bvh" cm 0.1 0.01 0.001
+  check fbx_out_pybvh_mixed_orders fbx_out_bvh "$M/pybvh_test3_mixed_orders_fingers.bvh" in 0.03937 0.0254 0.001
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"

@@ -53,6 +53,11 @@ TEST(LibraryAndCommandTest, WriteTheSameBytesForEveryClip) {
     const std::string stem = fs::path(clip).stem().string();
     ExpectSameBytes({{clip}, stem + ".keys.json", {}, {}}, dir);
     ExpectSameBytes({{clip},
+                     stem + ".fbx",
+                     {"--units", "cm"},
+                     [](FitRequest* r) { r->tolerance.units = "cm"; }},
+                    dir);
+    ExpectSameBytes({{clip},
                      stem + ".glb",
                      {"--units", "cm", "--world-tolerance", "2mm"},
                      [](FitRequest* r) {
@@ -71,6 +76,7 @@ TEST(LibraryAndCommandTest, WriteTheSameBytesForEveryClip) {
   for (const char* fbx : {"mixamo_jump.fbx", "mixamo_sitting_clap.fbx",
                           "ufbx_maya_anim_interpolation_7700_ascii.fbx"}) {
     ExpectSameBytes({{m + "/fbx/" + fbx}, std::string(fbx) + ".keys.json", {}, {}}, dir);
+    ExpectSameBytes({{m + "/fbx/" + fbx}, std::string(fbx) + ".out.fbx", {}, {}}, dir);
     ExpectSameBytes({{m + "/fbx/" + fbx},
                      std::string(fbx) + ".glb",
                      {"--world-tolerance", "1mm", "--fps", "30"},

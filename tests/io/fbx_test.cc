@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fit/kinematics.h"
+#include "io/asf.h"
 #include "io/bvh.h"
 #include "io/error.h"
 #include "io/keyfile.h"
@@ -458,6 +459,138 @@ TEST(FbxTest, AMixamoFitBakedToBvhKeepsTheWorldBound) {
   }
   EXPECT_LE(worst, 0.1 * (1 + 1e-6) + 1e-5);  // 1 mm in centimetres, and BVH's 6 decimals
   EXPECT_GT(worst, 0);
+}
+
+}  // namespace
+}  // namespace keyfit
+
+namespace keyfit {
+namespace {
+
+// --- FBX out -------------------------------------------------------------------------------------
+
+// Keys written as FBX and read back by keyfit's reader: at every frame, the curves' values are the
+// clip's to float32 (the file's KeyValueFloat), pre-rotations and rotation orders kept, a jump kept
+// at the frames, a step a step.
+TEST(FbxWriteTest, WrittenCurvesReadBackAsTheClipAtEveryFrame) {
+  SampledFile src = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
+  // The clip: the source's channels as keys, with a step and a jump put in by hand.
+  PoseArray poses(src.samples.times_s, src.samples.channels());
+  poses.values() = src.samples.values;
+  Clip clip = ToKeyframes(poses, src.samples.infos);
+  std::vector<Keyframe> keys = clip.channels[0].keys();  // Root.Xposition
+  keys[12].has_jump = true;
+  keys[12].in_value = keys[12].value - 3;
+  keys[5].out_rule = TangentRule::kStep;
+  keys[6].in_rule = TangentRule::kStep;
+  clip.channels[0].SetKeys(keys);
+  FbxOutput out;
+  out.path = "out.fbx";
+  out.skeleton = src.skeleton;
+  out.clip = &clip;
+  out.take = "written";
+  out.start_s = 0;
+  out.stop_s = 1;
+  out.fps = 24;
+  const std::string bytes = FormatFbx(out);
+  const SampledFile back = ParseFbx(bytes, "out.fbx");
+  ASSERT_EQ(back.samples.frames(), src.samples.frames());
+  ASSERT_EQ(back.samples.channels(), src.samples.channels());
+  for (std::size_t c = 0; c < src.samples.channels(); ++c) {
+    EXPECT_EQ(back.samples.infos[c].name, src.samples.infos[c].name);
+    for (std::size_t f = 0; f < src.samples.frames(); ++f) {
+      const double t = src.samples.times_s[f], want = clip.channels[c].Evaluate(t);
+      EXPECT_NEAR(back.samples.values[f * back.samples.channels() + c], want,
+                  1e-6 * std::max(1.0, std::abs(want)))
+          << back.samples.infos[c].name << " at " << t;
+    }
+  }
+  // Between frames (read at 48 fps): the step holds key 5's value up to key 6, the jump's
+  // arriving value is reached just before key 12.
+  const SampledFile fine = ParseFbx(bytes, "out.fbx", "", 1.0 / 48);
+  const std::size_t n = fine.samples.channels();
+  EXPECT_EQ(fine.samples.values[11 * n], static_cast<float>(keys[5].value));
+  EXPECT_NE(keys[5].value, keys[6].value);
+  EXPECT_NEAR(fine.samples.values[23 * n], clip.channels[0].Evaluate(23.0 / 48), 1e-5);
+  const Rig a(src.skeleton, src.samples.infos), b(back.skeleton, back.samples.infos);
+  PoseScratch sa(a), sb(b);
+  std::vector<Eigen::Quaterniond> qa(3), qb(3);
+  std::vector<Eigen::Vector3d> pa(3), pb(3);
+  for (std::size_t f = 0; f < src.samples.frames(); ++f) {
+    a.Pose(&back.samples.values[f * 6], sa, qa.data(), pa.data());
+    b.Pose(&back.samples.values[f * 6], sb, qb.data(), pb.data());
+    for (std::size_t j = 0; j < 3; ++j) EXPECT_LT((pa[j] - pb[j]).norm(), 1e-9) << f;
+  }
+  // The take, its frame rate and the unit.
+  const FbxInfo info = ParseFbxInfo(bytes, "out.fbx");
+  ASSERT_EQ(info.takes.size(), 1u);
+  EXPECT_EQ(info.takes[0].name, "written");
+  EXPECT_EQ(info.fps, 24);
+  EXPECT_EQ(info.version, 7400);
+  EXPECT_EQ(back.length_unit, "cm");
+}
+
+// A BVH's joints (an ASF's axis frames folded into pre- and post-rotations) written as FBX: the
+// same world positions at every frame, by keyfit's forward kinematics of both skeletons.
+TEST(FbxWriteTest, BvhAndAsfSkeletonsKeepTheirWorldPositions) {
+  KEYFIT_NEEDS_MOCAP();
+  const std::string m = testing::MocapDir();
+  std::vector<SampledFile> sources = {
+      ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh"),
+      ReadBvh(m + "/pybvh_test3_mixed_orders_fingers.bvh"),
+      ReadAmc(m + "/other/cmu_01_01.amc", ReadAsf(m + "/other/cmu_01.asf"), 1.0 / 120)};
+  for (const SampledFile& src : sources) {
+    const std::string& in = src.path;
+    PoseArray poses(src.samples.times_s, src.samples.channels());
+    poses.values() = src.samples.values;
+    const Clip clip = ToKeyframes(poses, src.samples.infos);
+    FbxOutput out;
+    out.skeleton = src.skeleton;
+    out.clip = &clip;
+    out.start_s = src.samples.times_s.front();
+    out.stop_s = src.samples.times_s.back();
+    out.fps = 1 / src.samples.frame_time_s;
+    const SampledFile back = ParseFbx(FormatFbx(out), "out.fbx", "", src.samples.frame_time_s);
+    ASSERT_EQ(back.samples.frames(), src.samples.frames()) << in;
+    const Rig a(src.skeleton, src.samples.infos), b(back.skeleton, back.samples.infos);
+    PoseScratch sa(a), sb(b);
+    const std::size_t J = src.skeleton.joints.size();
+    ASSERT_EQ(back.skeleton.joints.size(), J) << in;  // End Sites as PARENT_End nodes
+    std::vector<Eigen::Quaterniond> qa(J), qb(J);
+    std::vector<Eigen::Vector3d> pa(J), pb(J);
+    double worst = 0, extent = 0;
+    for (std::size_t f = 0; f < src.samples.frames(); ++f) {
+      a.Pose(&src.samples.values[f * src.samples.channels()], sa, qa.data(), pa.data());
+      b.Pose(&back.samples.values[f * back.samples.channels()], sb, qb.data(), pb.data());
+      for (std::size_t j = 0; j < J; ++j) {
+        worst = std::max(worst, (pa[j] - pb[j]).norm());
+        extent = std::max(extent, pa[j].norm());
+      }
+    }
+    EXPECT_LT(worst, 1e-5 * extent) << in;  // float32 keys
+  }
+}
+
+TEST(FbxWriteTest, WhatFbxCurvesCannotHoldIsUnsupported) {
+  Skeleton s;
+  Joint j;
+  j.name = "Root";
+  j.channels = {Dof::kQuatW, Dof::kQuatX, Dof::kQuatY, Dof::kQuatZ};
+  s.joints.push_back(j);
+  Clip clip;
+  for (const char* n : {"Root.qw", "Root.qx", "Root.qy", "Root.qz"}) {
+    clip.infos.push_back({n, "Root", Dof::kOther});
+    clip.channels.emplace_back(std::vector<Keyframe>{{0, 1}});
+  }
+  clip.infos[0].dof = Dof::kQuatW;
+  clip.infos[1].dof = Dof::kQuatX;
+  clip.infos[2].dof = Dof::kQuatY;
+  clip.infos[3].dof = Dof::kQuatZ;
+  FbxOutput out;
+  out.path = "q.fbx";
+  out.skeleton = s;
+  out.clip = &clip;
+  EXPECT_THROW(FormatFbx(out), UnsupportedError);
 }
 
 }  // namespace
