@@ -2,7 +2,8 @@
 #   make demo           install what is missing, build Release, fit/bake/verify the example clip
 #   make test           install what is missing, build, run every test (ctest), then install the
 #                       package and build examples/ against it (examples/check_install.sh)
-#   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer
+#   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer (but the
+#                       comparison with the Python lower bound, a check of numbers run by make test)
 #   make python         the Python package (import keyfit), installed for the user (Debian's
 #                       python3 reads ~/.local); PYTHON_SITE=DIR installs it there instead
 #   make test-clients   keyfit's output checked by real clients (glTF-Validator, three.js, Blender,
@@ -66,7 +67,7 @@ test-sanitize: deps
 	  -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
 	cmake --build $(BUILD)-sanitize -j $(JOBS)
 	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure -j $(JOBS)
+	  ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py
 
 # The clients: Debian's Blender 3.4 (headless, -b), without its recommends.
 test-clients: build
@@ -109,7 +110,7 @@ fuzz: deps
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DKEYFIT_FUZZ=ON -DKEYFIT_BUILD_TESTS=OFF -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
 	cmake --build $(BUILD)-fuzz -j $(JOBS) --target keyfit_fuzz_bvh keyfit_fuzz_csv \
-	  keyfit_fuzz_asf keyfit_fuzz_amc keyfit_fuzz_keyfile keyfit_fuzz_gltf keyfit_fuzz_c3d
+	  keyfit_fuzz_asf keyfit_fuzz_amc keyfit_fuzz_keyfile keyfit_fuzz_gltf keyfit_fuzz_c3d keyfit_fuzz_fbx
 	tests/fuzz/run.sh $(BUILD)-fuzz $(FUZZ_SECONDS)
 
 demo: build

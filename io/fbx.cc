@@ -462,10 +462,16 @@ TakeRange RangeOf(const Scene& s, const Object& stack, const std::vector<Curve>*
   return r;
 }
 
-std::size_t FramesIn(const TakeRange& r, double frame_time) {
+// The samples from start to stop every frame_time (at least 1), as a double: a hostile range
+// need not fit a size_t.
+double FramesIn(const TakeRange& r, double frame_time) {
   if (!(r.stop > r.start)) return 1;
-  return static_cast<std::size_t>(std::floor((r.stop - r.start) / frame_time + 1e-6)) + 1;
+  return std::floor((r.stop - r.start) / frame_time + 1e-6) + 1;
 }
+
+// The most values (frames x channels) a take may be sampled into: 1 GiB of doubles, an hour of
+// 300 channels at 120 fps.
+constexpr double kMaxValues = 134217728;
 
 Eigen::Quaterniond EulerXyz(const std::array<double, 3>& deg, int order) {
   // FBX's order "ABC" applies A first: R = R_C R_B R_A.
@@ -516,7 +522,9 @@ FbxInfo ParseFbxInfo(std::string_view bytes, const std::string& path) {
             curves.push_back(ReadCurve(*c->node, path));
       }
     const TakeRange r = RangeOf(s, stack, &curves);
-    info.takes.push_back({stack.name, r.start, r.stop, FramesIn(r, 1 / s.fps)});
+    const double frames = FramesIn(r, 1 / s.fps);
+    info.takes.push_back({stack.name, r.start, r.stop,
+                          frames <= kMaxValues ? static_cast<std::size_t>(frames) : 0});
   }
   return info;
 }
@@ -671,7 +679,21 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
 
   const double frame_time = frame_time_s > 0 ? frame_time_s : 1 / s.fps;
   const TakeRange range = RangeOf(s, *stack, &curves);
-  const std::size_t frames = FramesIn(range, frame_time);
+  std::size_t channels = 0;
+  for (const auto& entry : order)
+    for (const char* property : {"Lcl Translation", "Lcl Rotation"})
+      if (const auto it = animated.find({entry.first, property}); it != animated.end())
+        channels += (it->second.axis[0] || it->second.axis[1] || it->second.axis[2]) ? 3 : 0;
+  const double count = FramesIn(range, frame_time);
+  if (!(count * static_cast<double>(std::max<std::size_t>(channels, 1)) <= kMaxValues))
+    throw ParseError(path, 0, 0,
+                     "take '" + stack->name + "' from " + detail::FormatShortest(range.start) +
+                         " s to " + detail::FormatShortest(range.stop) + " s at " +
+                         detail::FormatShortest(1 / frame_time) + " fps: " +
+                         detail::FormatShortest(count) + " frames of " + std::to_string(channels) +
+                         " channels, more than keyfit samples a take into (" +
+                         detail::FormatShortest(kMaxValues) + " values); give a lower --fps");
+  const std::size_t frames = static_cast<std::size_t>(count);
   std::vector<double> times(frames);
   for (std::size_t f = 0; f < frames; ++f)
     times[f] = range.start + static_cast<double>(f) * frame_time;
@@ -687,8 +709,9 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
     double value;
   };
   std::vector<Source> sources;
-  std::vector<std::array<double, 3>> still_scale;
-  for (const auto& [m, parent] : order) {
+  for (const auto& entry : order) {
+    const std::int64_t m = entry.first;  // not a structured binding: lambdas below use it
+    const int parent = entry.second;
     const Object& o = s.objects.at(m);
     PropertyLookup p{Properties(o.node), s.model_template};
     Joint j;

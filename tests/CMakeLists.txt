@@ -116,3 +116,11 @@ if(TARGET _keyfit)
   set_tests_properties(python PROPERTIES ENVIRONMENT
     "PYTHONPATH=${KEYFIT_PYTHON_DIR};KEYFIT_CLI=$<TARGET_FILE:keyfit_cli>;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# The longest tests first (ctest starts higher costs first), so that none of them is the last
+# to start; without this, a fresh build's first ctest runs them in the order they were added.
+foreach(long cli batch verify_every_mocap_file_against_itself lower_bound_equals_lower_bound_py python)
+  if(TEST ${long})
+    set_tests_properties(${long} PROPERTIES COST 1000)
+  endif()
+endforeach()

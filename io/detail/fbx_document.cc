@@ -263,9 +263,9 @@ class AsciiParser {
     if (tag != std::string_view::npos && tag < 16) {
       int major = 0, minor = 0;
       std::size_t k = tag + 6;
-      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9') major = major * 10 + (t_[k++] - '0');
+      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && major < 100) major = major * 10 + (t_[k++] - '0');
       if (k < t_.size() && t_[k] == '.') ++k;
-      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9') minor = minor * 10 + (t_[k++] - '0');
+      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && minor < 100) minor = minor * 10 + (t_[k++] - '0');
       doc.version = major * 1000 + minor * 100;
     }
     for (;;) {
@@ -364,6 +364,7 @@ class AsciiParser {
 
   FbxProperty Value(const std::string& node, int depth) {
     FbxProperty v;
+    if (p_ >= t_.size()) Fail(p_, "node '" + node + "': a value is missing at the end");
     const char c = t_[p_];
     if (c == '"') {
       const std::size_t close = t_.find('"', p_ + 1);
