@@ -2,7 +2,7 @@
 #   make demo           install what is missing, build Release, fit/bake/verify the example clip
 #   make test           install what is missing, build, run every test (ctest), then install the
 #                       package and build examples/ against it (examples/check_install.sh)
-#   make test-sanitize  the same under AddressSanitizer and UndefinedBehaviorSanitizer (but the
+#   make test-sanitize  the same in a clang build under AddressSanitizer and UBSan (but the
 #                       comparison with the Python lower bound, a check of numbers run by make test)
 #   make python         the Python package (import keyfit), installed for the user (Debian's
 #                       python3 reads ~/.local); PYTHON_SITE=DIR installs it there instead
@@ -62,11 +62,14 @@ python: build
 	    $(BUILD)/python/keyfit/py.typed $(BUILD)/python/keyfit/_keyfit*.so "$$site/keyfit/" && \
 	  echo "keyfit installed in $$site/keyfit"
 
+# ASan and UBSan in a clang 14 build, which is also make test-portable's clang build (it reuses
+# this one when it is there): CI compiles the project with clang once, and g++ once (make test).
 test-sanitize: deps
-	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKEYFIT_SANITIZE=ON \
-	  -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
-	cmake --build $(BUILD)-sanitize -j $(JOBS)
-	cd $(BUILD)-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="clang-14 libclang-rt-14-dev"
+	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-clang -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DKEYFIT_SANITIZE=ON -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
+	cmake --build $(BUILD)-clang -j $(JOBS)
+	cd $(BUILD)-clang && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py
 
 # The clients: Debian's Blender 3.4 (headless, -b), without its recommends.
@@ -89,10 +92,12 @@ test-portable: build
 	@dpkg --print-foreign-architectures | grep -qx arm64 || \
 	  { $(SUDO) dpkg --add-architecture arm64 && $(SUDO) apt-get update -qq; }
 	@$(MAKE) --no-print-directory deps DEBIAN_PACKAGES="$(PORTABLE_PACKAGES)"
-	CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-clang -DCMAKE_BUILD_TYPE=Release \
-	  -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF
+	@test -f $(BUILD)-clang/CMakeCache.txt || { CC=clang-14 CXX=clang++-14 cmake -S . -B $(BUILD)-clang \
+	  -DCMAKE_BUILD_TYPE=Release -DKEYFIT_BUILD_BENCH=OFF -DKEYFIT_PYTHON=OFF; }
 	cmake --build $(BUILD)-clang -j $(JOBS)
-	cd $(BUILD)-clang && ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py
+	@if grep -qx 'KEYFIT_SANITIZE:BOOL=ON' $(BUILD)-clang/CMakeCache.txt; then \
+	  echo "the clang build is make test-sanitize's: its tests run there, under ASan and UBSan"; \
+	else cd $(BUILD)-clang && ctest --output-on-failure -j $(JOBS) -E lower_bound_equals_lower_bound_py; fi
 	tests/portable/same_output.sh $(BUILD) $(BUILD)-clang
 	cmake -S . -B $(BUILD)-plain -DCMAKE_BUILD_TYPE=Release -DKEYFIT_COMPONENTS=core \
 	  -DKEYFIT_PORTABLE=ON
@@ -137,4 +142,4 @@ format-check:
 	git ls-files '*.cc' '*.h' | xargs clang-format --dry-run -Werror
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-sanitize $(BUILD)-fuzz $(BUILD)-clang $(BUILD)-plain $(BUILD)-aarch64 out
+	rm -rf $(BUILD) $(BUILD)-fuzz $(BUILD)-clang $(BUILD)-plain $(BUILD)-aarch64 out

@@ -22,7 +22,7 @@ CLI::App* RegisterBatch(CLI::App& app, BatchArgs* args) {
       "that makes the run resumable, shards for a cluster, and a summary");
   args->cmd = cmd;
   cmd->add_option("INPUT", r.inputs,
-                  "Files and directories (searched recursively for BVH, CSV, C3D, AMC, glTF)");
+                  "Files and directories (searched recursively for BVH, CSV, C3D, AMC, FBX, glTF)");
   cmd->add_option("-o,--output", r.output,
                   "OUT_DIR: the outputs at the inputs' relative paths, manifest.jsonl, "
                   "summary.csv, summary.html");

@@ -72,8 +72,8 @@ void AddToleranceOptions(CLI::App* app, ToleranceArgs* args) {
                   "drive (matched by name), for joint and world errors")
       ->type_name("FILE.bvh|FILE.asf");
   app->add_option("--take", args->take,
-                  "An FBX input's take (animation stack) by name (default: its only one, or the "
-                  "one the file marks active); keyfit info lists them")
+                  "An FBX input's take (animation stack) by name (default: fit every take, each to "
+                  "OUT.TAKE.*; verify: the only or active one); keyfit info lists them")
       ->type_name("NAME");
   app->add_option("--scale", args->scale,
                   "glTF output of a skeleton: metres per file unit, for a file whose unit is "

@@ -43,7 +43,7 @@ struct Found {
 
 bool IsMotion(const fs::path& p) {
   const std::string s = p.string();
-  for (const char* e : {".bvh", ".csv", ".c3d", ".amc", ".glb", ".gltf"})
+  for (const char* e : {".bvh", ".csv", ".c3d", ".amc", ".fbx", ".glb", ".gltf"})
     if (HasExtension(s, e)) return true;
   return false;
 }
@@ -388,6 +388,7 @@ ClipRecord RunClip(const BatchRequest& r, const Found& f, const std::string& set
     fit.inputs =
         f.asf.empty() ? std::vector<std::string>{f.path} : std::vector<std::string>{f.asf, f.path};
     fit.output = out.string();
+    fit.every_take = false;  // one output a clip: an FBX of several takes gives its active one
     fit.threads = static_cast<int>(fit_threads);
     fit.progress = nullptr;
     fit.html.clear();

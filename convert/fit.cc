@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "convert/formats.h"
 #include "convert/gltf_fit.h"
@@ -307,9 +309,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
   out.path = output;
   out.skeleton = prepared.skeleton;
   out.clip = &fitted->keys.clip;
-  out.take = file.format == FileFormat::kFbx && !r.tolerance.take.empty()
-                 ? r.tolerance.take
-                 : fs::path(input).stem().string();
+  out.take = file.take.empty() ? fs::path(input).stem().string() : file.take;
   out.start_s = s.times_s.front();
   out.stop_s = s.times_s.back();
   out.fps = 1 / s.frame_time_s;
@@ -521,6 +521,19 @@ FitOutcome Guarded(const std::string& input, const std::string& output, const Fi
 
 }  // namespace
 
+std::string TakeOutputPath(const std::string& output, const std::string& take) {
+  std::string safe;
+  for (char c : take)
+    safe +=
+        std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_' ? c : '_';
+  if (safe.empty()) safe = "take";
+  const fs::path p(output);
+  const std::string name = p.filename().string();
+  std::size_t dot = HasExtension(name, ".keys.json") ? name.size() - 10 : name.rfind('.');
+  if (dot == std::string::npos || dot == 0) dot = name.size();
+  return (p.parent_path() / (name.substr(0, dot) + "." + safe + name.substr(dot))).string();
+}
+
 FitOutcome Fit(const FitRequest& r, std::size_t index) {
   const std::vector<std::string> inputs = FitInputs(r);
   const std::string& input = inputs.at(index);
@@ -547,6 +560,36 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
         throw UsageError("a glTF input is refitted to a glTF file: give its output");
       RefitGltf(r, options, input, output, outcome);
       return;
+    }
+    if (r.every_take && !output.empty() && r.tolerance.take.empty() &&
+        FormatOf(input) == FileFormat::kFbx) {
+      const FbxInfo info = ReadFbxInfo(input);
+      if (info.takes.size() > 1) {
+        // Each take its own clip, as several inputs are.
+        std::set<std::string> paths;
+        for (const FbxTakeInfo& take : info.takes) {
+          FitRequest one = r;
+          one.tolerance.take = take.name;
+          std::string path = TakeOutputPath(output, take.name);
+          for (int k = 2; !paths.insert(path).second; ++k)
+            path = TakeOutputPath(output, take.name + "_" + std::to_string(k));
+          std::string note;
+          SampledFile file;
+          try {
+            file = ReadInput(input, r.frame_time_s, asf, &note, take.name);
+          } catch (const ParseError& e) {  // a take that animates nothing is left out, said
+            if (e.message().rfind("no animation", 0) != 0) throw;
+            outcome->notes.push_back(input + ": take '" + take.name + "' left out: " + e.message());
+            continue;
+          }
+          FitSampledFile(one, file, options, input, path, note, outcome);
+        }
+        if (outcome->files.empty())
+          throw ParseError(input, 0, 0,
+                           "no animation: none of its " + std::to_string(info.takes.size()) +
+                               " takes animates a node");
+        return;
+      }
     }
     std::string input_note;
     const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note, r.tolerance.take);

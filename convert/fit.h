@@ -53,11 +53,19 @@ struct FitRequest {
   bool bound = false;     // each channel's lower bound of spans (keyframe files)
   std::string html;       // also the HTML report: a file (one input) or a directory
   std::string animation;  // a glTF input: only this animation ("" every one)
+  // An FBX input of several takes and no --take (tolerance.take), with an output: every take
+  // fitted, each to its own output (TakeOutputPath); false: only the only or active one.
+  bool every_take = true;
   // Called from the fitting threads with channels done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
 struct FittedKeys;
+
+// The output of one take of an FBX of several: `output` with ".TAKE" before its extension
+// (".keys.json" counts as one), the take's name made safe for a file name (characters other than
+// letters, digits, '.', '-' and '_' become '_').
+std::string TakeOutputPath(const std::string& output, const std::string& take);
 
 struct FitOutcome {
   Status status = Status::kOk;

@@ -81,7 +81,7 @@ FitOutcome WriteKeysOrPage(const FittedKeys& f, const std::string& path, bool pa
 }  // namespace
 
 FitOutcome WriteFitted(const FittedKeys& f, const std::string& path, const BakeRequest& bake) {
-  if (IsGltfPath(path)) {
+  if (IsGltfPath(path) || HasExtension(path, ".fbx")) {
     FitRequest r = f.request;
     r.output = path;
     r.html.clear();
@@ -97,8 +97,8 @@ FitOutcome WriteFitted(const FittedKeys& f, const std::string& path, const BakeR
     outcome.output = path;
     outcome.status = Status::kUsage;
     outcome.message = path +
-                      ": the output must end in .json (keys), .glb or .gltf, .html (the report), "
-                      "or .bvh, .csv, .c3d, .amc (a bake)";
+                      ": the output must end in .json (keys), .glb or .gltf, .fbx, .html (the "
+                      "report), or .bvh, .csv, .c3d, .amc (a bake)";
     return outcome;
   }
   if (HasExtension(path, ".html")) return WriteKeysOrPage(f, path, true);

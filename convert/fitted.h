@@ -27,6 +27,7 @@ std::vector<double> BakeTimesOf(const FittedKeys& fitted, double frame_time_s,
 //  - .html: the report page (`keyfit fit --html`);
 //  - .glb, .gltf: the source fitted to glTF as `keyfit fit SOURCE -o path` fits it (in glTF's
 //    curve space: its own keys and report, checked as written);
+//  - .fbx: likewise fitted to FBX (with room for its float32 values, checked as written);
 //  - .bvh, .csv, .c3d, .amc: the keys baked (`keyfit bake KEYS -o path`, with `bake`'s
 //    frame time, start and end).
 // The outcome's files hold the report of what was written (a bake's: the fit's). Never throws

@@ -523,8 +523,8 @@ FbxInfo ParseFbxInfo(std::string_view bytes, const std::string& path) {
       }
     const TakeRange r = RangeOf(s, stack, &curves);
     const double frames = FramesIn(r, 1 / s.fps);
-    info.takes.push_back({stack.name, r.start, r.stop,
-                          frames <= kMaxValues ? static_cast<std::size_t>(frames) : 0});
+    info.takes.push_back(
+        {stack.name, r.start, r.stop, frames <= kMaxValues ? static_cast<std::size_t>(frames) : 0});
   }
   return info;
 }
@@ -686,13 +686,13 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
         channels += (it->second.axis[0] || it->second.axis[1] || it->second.axis[2]) ? 3 : 0;
   const double count = FramesIn(range, frame_time);
   if (!(count * static_cast<double>(std::max<std::size_t>(channels, 1)) <= kMaxValues))
-    throw ParseError(path, 0, 0,
-                     "take '" + stack->name + "' from " + detail::FormatShortest(range.start) +
-                         " s to " + detail::FormatShortest(range.stop) + " s at " +
-                         detail::FormatShortest(1 / frame_time) + " fps: " +
-                         detail::FormatShortest(count) + " frames of " + std::to_string(channels) +
-                         " channels, more than keyfit samples a take into (" +
-                         detail::FormatShortest(kMaxValues) + " values); give a lower --fps");
+    throw ParseError(
+        path, 0, 0,
+        "take '" + stack->name + "' from " + detail::FormatShortest(range.start) + " s to " +
+            detail::FormatShortest(range.stop) + " s at " + detail::FormatShortest(1 / frame_time) +
+            " fps: " + detail::FormatShortest(count) + " frames of " + std::to_string(channels) +
+            " channels, more than keyfit samples a take into (" +
+            detail::FormatShortest(kMaxValues) + " values); give a lower --fps");
   const std::size_t frames = static_cast<std::size_t>(count);
   std::vector<double> times(frames);
   for (std::size_t f = 0; f < frames; ++f)
@@ -701,6 +701,7 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
   SampledFile file;
   file.path = path;
   file.format = FileFormat::kFbx;
+  file.take = stack->name;
   Skeleton& skeleton = file.skeleton;
   std::set<std::string> used;
   // Each kept model's channels and their curves, in channel order.

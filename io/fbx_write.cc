@@ -115,8 +115,8 @@ Node& P(Node& p70, const std::string& name, const std::string& type, const std::
         const std::string& flags) {
   return p70.Add("P").S(name).S(type).S(label).S(flags);
 }
-void PVector(Node& p70, const std::string& name, const std::string& type,
-             const std::string& label, const std::string& flags, const std::array<double, 3>& v) {
+void PVector(Node& p70, const std::string& name, const std::string& type, const std::string& label,
+             const std::string& flags, const std::array<double, 3>& v) {
   P(p70, name, type, label, flags).D(v[0]).D(v[1]).D(v[2]);
 }
 
@@ -142,8 +142,8 @@ Eigen::Quaterniond Q(const std::array<double, 4>& w) { return {w[0], w[1], w[2],
 std::int64_t Ticks(double seconds) { return std::llround(seconds * kTicksPerSecond); }
 
 int TimeMode(double fps) {
-  static const std::pair<double, int> kModes[] = {{120, 1}, {100, 2}, {60, 3}, {50, 4},
-                                                  {48, 5},  {30, 6},  {25, 10}, {24, 11},
+  static const std::pair<double, int> kModes[] = {{120, 1},   {100, 2}, {60, 3},  {50, 4},
+                                                  {48, 5},    {30, 6},  {25, 10}, {24, 11},
                                                   {1000, 12}, {96, 15}, {72, 16}};
   for (const auto& [rate, mode] : kModes)
     if (std::abs(fps - rate) <= 1e-9 * rate) return mode;
@@ -167,7 +167,8 @@ Node Curve(std::int64_t id, const Channel& channel, double default_value) {
     times.push_back(tick);
     values.push_back(static_cast<float>(value));
     flags.push_back(static_cast<std::int32_t>(f));
-    data.insert(data.end(), {static_cast<float>(right), static_cast<float>(next_left), weights, 0.f});
+    data.insert(data.end(),
+                {static_cast<float>(right), static_cast<float>(next_left), weights, 0.f});
     counts.push_back(1);
   };
   for (std::size_t k = 0; k < keys.size(); ++k) {
@@ -249,14 +250,16 @@ std::string FormatFbx(const FbxOutput& out) {
                            : joint.name;
     for (int k = 2; !names.insert(name).second; ++k) name = joint.name + "_" + std::to_string(k);
     auto unsupported = [&](const std::string& what) -> void {
-      throw UnsupportedError(out.path + ": joint '" + joint.name + "': unsupported in FBX output: " + what);
+      throw UnsupportedError(out.path + ": joint '" + joint.name +
+                             "': unsupported in FBX output: " + what);
     };
     Pending t{0, "Lcl Translation"}, r{0, "Lcl Rotation"};
     std::vector<int> listed;  // rotation axes in listed order
     for (Dof d : joint.channels) {
       const auto it = channel_of.find({joint.name, d});
       if (ScaleAxis(d) >= 0) unsupported("scale channels");
-      if (QuaternionComponent(d) >= 0) unsupported("quaternion channels (FBX curves are Euler angles)");
+      if (QuaternionComponent(d) >= 0)
+        unsupported("quaternion channels (FBX curves are Euler angles)");
       if (it == channel_of.end()) unsupported("no keys for its " + std::string(BvhChannelName(d)));
       const int c = static_cast<int>(it->second);
       if (PositionAxis(d) >= 0) t.channel[static_cast<std::size_t>(PositionAxis(d))] = c;
@@ -272,7 +275,8 @@ std::string FormatFbx(const FbxOutput& out) {
     // R_l0 R_l1 R_l2 is the order (l2, l1, l0); axes not listed are 0 and go last.
     static const char* kOrders[6] = {"XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX"};
     std::string order;
-    for (auto it = listed.rbegin(); it != listed.rend(); ++it) order += static_cast<char>('X' + *it);
+    for (auto it = listed.rbegin(); it != listed.rend(); ++it)
+      order += static_cast<char>('X' + *it);
     for (char a : std::string("XYZ"))
       if (order.find(a) == std::string::npos) order += a;
     int rotation_order = 0;
@@ -296,15 +300,21 @@ std::string FormatFbx(const FbxOutput& out) {
       const Eigen::Quaterniond axis = Q(joint.axis);
       const std::array<double, 3> pre = EulerXyzDegrees(Q(joint.pre_rotation) * axis);
       const std::array<double, 3> post = EulerXyzDegrees(Q(joint.post_rotation).conjugate() * axis);
-      if (pre != std::array<double, 3>{0, 0, 0}) PVector(p70, "PreRotation", "Vector3D", "Vector", "", pre);
-      if (post != std::array<double, 3>{0, 0, 0}) PVector(p70, "PostRotation", "Vector3D", "Vector", "", post);
+      if (pre != std::array<double, 3>{0, 0, 0})
+        PVector(p70, "PreRotation", "Vector3D", "Vector", "", pre);
+      if (post != std::array<double, 3>{0, 0, 0})
+        PVector(p70, "PostRotation", "Vector3D", "Vector", "", post);
     } else if (joint.has_rest_rotation()) {
       rest_rotation = EulerXyzDegrees(Q(joint.rotation));
     }
     std::array<double, 3> translation = joint.offset;
     for (std::size_t k = 0; k < 3; ++k) {
-      if (t.channel[k] >= 0) translation[k] = clip.channels[static_cast<std::size_t>(t.channel[k])].Evaluate(clip.start_time_s());
-      if (r.channel[k] >= 0) rest_rotation[k] = clip.channels[static_cast<std::size_t>(r.channel[k])].Evaluate(clip.start_time_s());
+      if (t.channel[k] >= 0)
+        translation[k] =
+            clip.channels[static_cast<std::size_t>(t.channel[k])].Evaluate(clip.start_time_s());
+      if (r.channel[k] >= 0)
+        rest_rotation[k] =
+            clip.channels[static_cast<std::size_t>(r.channel[k])].Evaluate(clip.start_time_s());
     }
     t.still = translation;
     r.still = rest_rotation;
@@ -340,7 +350,8 @@ std::string FormatFbx(const FbxOutput& out) {
     cn.L(node).S(Named(p.property == "Lcl Translation" ? "T" : "R", "AnimCurveNode")).S("");
     Node& p70 = cn.Add("Properties70");
     const char* axes[3] = {"d|X", "d|Y", "d|Z"};
-    for (int k = 0; k < 3; ++k) P(p70, axes[k], "Number", "", "A").D(p.still[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < 3; ++k)
+      P(p70, axes[k], "Number", "", "A").D(p.still[static_cast<std::size_t>(k)]);
     oo(node, layer);
     op(node, p.model, p.property);
     counts[2] += 1;
@@ -348,7 +359,8 @@ std::string FormatFbx(const FbxOutput& out) {
       const int c = p.channel[static_cast<std::size_t>(k)];
       if (c < 0) continue;
       const std::int64_t curve = id();
-      objects.Add(Curve(curve, clip.channels[static_cast<std::size_t>(c)], p.still[static_cast<std::size_t>(k)]));
+      objects.Add(Curve(curve, clip.channels[static_cast<std::size_t>(c)],
+                        p.still[static_cast<std::size_t>(k)]));
       op(curve, node, axes[k]);
       counts[3] += 1;
     }
@@ -364,7 +376,9 @@ std::string FormatFbx(const FbxOutput& out) {
     Node& stamp = h.Add("CreationTimeStamp");
     stamp.Add("Version").I(1000);
     for (const char* f : {"Year", "Month", "Day", "Hour", "Minute", "Second", "Millisecond"})
-      stamp.Add(f).I(std::string(f) == "Year" ? 1970 : std::string(f) == "Month" || std::string(f) == "Day" ? 1 : 0);
+      stamp.Add(f).I(std::string(f) == "Year"                               ? 1970
+                     : std::string(f) == "Month" || std::string(f) == "Day" ? 1
+                                                                            : 0);
     h.Add("Creator").S(out.creator);
     top.push_back(std::move(h));
   }
@@ -411,8 +425,8 @@ std::string FormatFbx(const FbxOutput& out) {
     Node defs("Definitions");
     defs.Add("Version").I(100);
     const std::pair<const char*, std::size_t> types[] = {
-        {"GlobalSettings", 1},        {"Model", counts[0]},      {"NodeAttribute", counts[1]},
-        {"AnimationStack", 1},        {"AnimationLayer", 1},     {"AnimationCurveNode", counts[2]},
+        {"GlobalSettings", 1},        {"Model", counts[0]},  {"NodeAttribute", counts[1]},
+        {"AnimationStack", 1},        {"AnimationLayer", 1}, {"AnimationCurveNode", counts[2]},
         {"AnimationCurve", counts[3]}};
     std::size_t total = 0;
     for (const auto& [type, n] : types) total += n;

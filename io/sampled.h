@@ -21,6 +21,7 @@ struct SampledFile {
   Skeleton skeleton;               // BVH only
   std::string length_unit;         // "mm" etc. when the file says (C3D's POINT:UNITS); "" else
   std::vector<std::string> notes;  // what reading repaired or skipped (C3D)
+  std::string take;                // an FBX's take (animation stack) that was read
 };
 
 // Reads a BVH, C3D, FBX (its only or active take) or CSV file, as FormatOf(path) says (a format of

@@ -129,6 +129,7 @@ void SetOptions(Request* r, const py::dict& options, Set set) {
 
 FitRequest FitRequestOf(const py::dict& options) {
   FitRequest r;
+  r.every_take = false;  // one result: an FBX of several takes gives its only or active one
   try {
     SetOptions(&r, options, SetFitOption);
   } catch (const UsageError& e) {

@@ -263,9 +263,11 @@ class AsciiParser {
     if (tag != std::string_view::npos && tag < 16) {
       int major = 0, minor = 0;
       std::size_t k = tag + 6;
-      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && major < 100) major = major * 10 + (t_[k++] - '0');
+      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && major < 100)
+        major = major * 10 + (t_[k++] - '0');
       if (k < t_.size() && t_[k] == '.') ++k;
-      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && minor < 100) minor = minor * 10 + (t_[k++] - '0');
+      while (k < t_.size() && t_[k] >= '0' && t_[k] <= '9' && minor < 100)
+        minor = minor * 10 + (t_[k++] - '0');
       doc.version = major * 1000 + minor * 100;
     }
     for (;;) {

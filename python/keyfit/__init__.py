@@ -8,7 +8,7 @@ degrees, lengths in the file's units, times in seconds).
     fit = keyfit.fit("walk.bvh", world_tolerance="1mm")  # every joint within 1 mm
     print(fit.report["totals"]["keys"], fit.within)
     values = fit.evaluate(fit.source.times)             # frames x channels
-    fit.write("walk.glb")                               # or .keys.json, .bvh, .csv, .c3d, .html
+    fit.write("walk.glb")                               # or .keys.json, .fbx, .bvh, .csv, .c3d, .html
 
 Errors are ``keyfit.Error`` subclasses whose message names the file and the place, and whose
 ``status`` is the command's exit code: ``UsageError`` (2: options that do not fit together or do
@@ -227,6 +227,7 @@ class Fit:
           -o path`` writes with the same options, checked as written before it replaces anything;
         - ``.glb``, ``.gltf``: the source fitted to glTF as ``keyfit fit SOURCE -o path`` fits it
           (glTF's curves are fitted in glTF's own curve space: its own keys and report);
+        - ``.fbx``: likewise fitted to FBX (float32 curves: with their room, checked as written);
         - ``.html``: the report page, a plot per channel;
         - ``.bvh``, ``.csv``, ``.c3d``, ``.amc``: the keys baked (``keyfit bake``) at the source's
           frames, or at `fps` / `frame_time` from `start` to `end`.
@@ -262,10 +263,10 @@ class Verification(NamedTuple):
 
 def read(path: Path, *, frame_time: Optional[float] = None, fps: Optional[float] = None,
          skeleton: Optional[Path] = None, animation: Optional[str] = None) -> Samples:
-    """Reads sampled motion: BVH, CSV, C3D, an AMC (give its ASF as `skeleton`), or a glTF's
-    animation (`animation`: its name; default the first), which reads as keyfit measures it:
-    glTF's curve space (quaternion rotations, positions in metres, scales, weights) at its
-    keys, 3 points inside each span and every 1/120 s.
+    """Reads sampled motion: BVH, CSV, C3D, FBX (its only or active take), an AMC (give its ASF
+    as `skeleton`), or a glTF's animation (`animation`: its name; default the first), which
+    reads as keyfit measures it: glTF's curve space (quaternion rotations, positions in metres,
+    scales, weights) at its keys, 3 points inside each span and every 1/120 s.
 
     frame_time (s) or fps: the sampling of a CSV without a time column, or of an AMC (default
     1/120 s). Raises InputError for an unreadable or malformed file (naming the file and the

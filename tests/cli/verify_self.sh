@@ -44,7 +44,7 @@ for f in "$M"/*.bvh; do
 done
 # FBX: a fit verifies against its source, and so does a 1 mm world fit baked to BVH (pre-rotations
 # folded into ZXY triples, re-expressed by verify in the source's channels; BVH's 6 decimals get
-# 0.1% of room); a file with nothing animated is refused with exit 3 and a message naming it, and
+# 0.1% of room) and one written as FBX (read back by keyfit's reader); a file with nothing animated is refused with exit 3 and a message naming it, and
 # nothing is written.
 for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
   stem=$(basename "$f" .fbx)
@@ -53,13 +53,15 @@ for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
     { [[ $stem != mixamo_* ]] ||
       { "$KEYFIT" fit "$f" -o "$WORK/$stem.1mm.keys.json" --world-tolerance 1mm -q &&
         "$KEYFIT" bake "$WORK/$stem.1mm.keys.json" -o "$WORK/$stem.bvh" -q &&
-        "$KEYFIT" verify "$f" "$WORK/$stem.bvh" --world-tolerance 1.001mm -q; }; } &&
+        "$KEYFIT" verify "$f" "$WORK/$stem.bvh" --world-tolerance 1.001mm -q &&
+        "$KEYFIT" fit "$f" -o "$WORK/$stem.1mm.fbx" --world-tolerance 1mm -q &&
+        "$KEYFIT" verify "$f" "$WORK/$stem.1mm.fbx" --world-tolerance 1mm -q; }; } &&
     echo "ok   fit, verify $stem.fbx" || { echo "FAIL fit, verify $stem.fbx"; status=1; }
 done
 # ... and one 5 mm off is not within 1 mm.
 "$KEYFIT" fit "$M/fbx/mixamo_jump.fbx" -o "$WORK/jump.5mm.keys.json" --world-tolerance 5mm -q &&
   "$KEYFIT" bake "$WORK/jump.5mm.keys.json" -o "$WORK/jump.5mm.bvh" -q
-"$KEYFIT" verify "$M/fbx/mixamo_jump.fbx" "$WORK/jump.5mm.bvh" --world-tolerance 1.001mm -q >/dev/null
+"$KEYFIT" verify "$M/fbx/mixamo_jump.fbx" "$WORK/jump.5mm.bvh" --world-tolerance 1.001mm -q >/dev/null 2>&1
 code=$?
 [ $code -eq 1 ] && echo "ok   a 5 mm bake of mixamo_jump is outside 1 mm" ||
   { echo "FAIL a 5 mm bake of mixamo_jump: verify exit $code, not 1"; status=1; }

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "convert/fit.h"
 #include "fit/kinematics.h"
 #include "io/asf.h"
 #include "io/bvh.h"
@@ -591,6 +592,60 @@ TEST(FbxWriteTest, WhatFbxCurvesCannotHoldIsUnsupported) {
   out.skeleton = s;
   out.clip = &clip;
   EXPECT_THROW(FormatFbx(out), UnsupportedError);
+}
+
+}  // namespace
+}  // namespace keyfit
+
+namespace keyfit {
+namespace {
+
+// An FBX of two takes (the scene's, and one moving the root up) with no --take: each take fitted
+// to its own output, FILE.TAKE.keys.json; with --take, the one named, to OUT itself.
+TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
+  std::string text = Scene(kRootX, kArmZ, kArmX);
+  const std::string objects =
+      "\tAnimationStack: 40, \"AnimStack::Up high\", \"\" {\n\t\tProperties70:  {\n"
+      "\t\t\tP: \"LocalStop\", \"KTime\", \"Time\", \"\"," +
+      Ticks(0.5) +
+      "\n\t\t}\n\t}\n"
+      "\tAnimationLayer: 41, \"AnimLayer::Up\", \"\" {\n\t}\n"
+      "\tAnimationCurveNode: 42, \"AnimCurveNode::T\", \"\" {\n\t}\n" +
+      CurveText(43, {{0, 0, 4}, {0.5, 30, 4}});
+  text.insert(text.find("}\nConnections:"), objects);
+  text.insert(text.rfind("}\n"),
+              "\tC: \"OO\",41,40\n\tC: \"OO\",42,41\n"
+              "\tC: \"OP\",42,1, \"Lcl Translation\"\n\tC: \"OP\",43,42, \"d|Y\"\n");
+  const testing::TempDir dir;
+  const std::string in = dir.Path("two.fbx");
+  std::ofstream(in, std::ios::binary) << text;
+  ASSERT_EQ(ParseFbxInfo(text, in).takes.size(), 2u);
+  FitRequest r;
+  r.inputs = {in};
+  r.output = dir.Path("two.keys.json");
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  ASSERT_EQ(o.files.size(), 2u);
+  EXPECT_EQ(TakeOutputPath(r.output, "Up high"), dir.Path("two.Up_high.keys.json"));
+  const KeyFile first = ReadKeyFile(dir.Path("two.Take_001.keys.json"));
+  const KeyFile second = ReadKeyFile(dir.Path("two.Up_high.keys.json"));
+  EXPECT_FALSE(std::ifstream(r.output).good()) << "no file at OUT itself";
+  // The second take moves the root up 30 in 0.5 s; the first holds it at 0.
+  const auto y = [](const KeyFile& f, double t) {
+    for (std::size_t c = 0; c < f.clip.size(); ++c)
+      if (f.clip.infos[c].name == "Root.Yposition") return f.clip.channels[c].Evaluate(t);
+    return std::nan("");
+  };
+  EXPECT_NEAR(y(first, 0.5), 0, 1e-9);
+  EXPECT_NEAR(y(second, 0.5), 30, 0.1);
+  EXPECT_NEAR(second.clip.end_time_s(), 0.5, 1e-9);
+  // --take: that one, to OUT.
+  r.tolerance.take = "Up high";
+  r.output = dir.Path("up.keys.json");
+  const FitOutcome one = Fit(r, 0);
+  ASSERT_EQ(one.status, Status::kOk) << one.message;
+  EXPECT_NEAR(y(ReadKeyFile(r.output), 0.5), 30, 0.1);
 }
 
 }  // namespace

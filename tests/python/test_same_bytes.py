@@ -1,5 +1,5 @@
 """keyfit.fit(path).write(out) writes what `keyfit fit path -o out` writes, byte for byte, for
-every clip of ../shared/mocap (BVH, ASF/AMC, C3D, glTF) and testdata's walk, with default and
+every clip of ../shared/mocap (BVH, ASF/AMC, C3D, FBX, glTF) and testdata's walk, with default and
 other options; where the command refuses, the package raises the error of the same status."""
 import subprocess
 
@@ -64,6 +64,17 @@ def test_asf_amc_c3d_and_gltf(cli, mocap, tmp_path):
         same(cli, tmp_path, gltf, gltf.stem + ".glb", [])
         same(cli, tmp_path, gltf, gltf.stem + ".linear.glb", ["--interpolation", "linear"],
              interpolation="linear")
+
+
+def test_fbx_keys_and_fbx(cli, mocap, walk, tmp_path):
+    for fbx in sorted(mocap.glob("fbx/mixamo_*.fbx")) + sorted(mocap.glob("fbx/ufbx_maya_anim_*.fbx")):
+        same(cli, tmp_path, fbx, fbx.stem + ".keys.json", [])
+        same(cli, tmp_path, fbx, fbx.stem + ".fbx", [])
+        same(cli, tmp_path, fbx, fbx.stem + ".1mm.fbx", ["--world-tolerance", "1mm"],
+             world_tolerance="1mm")
+    same(cli, tmp_path, walk, "walk.fbx", ["--units", "cm"], units="cm")
+    # Nothing animated: the command's exit 3 is the package's InputError.
+    same(cli, tmp_path, mocap / "fbx" / "ufbx_maya_human_ik_7400_binary.fbx", "none.fbx", [])
 
 
 def test_a_glb_from_a_fit_in_memory_is_the_command_s(cli, walk, tmp_path):
