@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "convert/html_report.h"
 #include "convert/options.h"
 #include "fit/tolerance.h"
 #include "io/atomic_file.h"
@@ -728,23 +729,6 @@ BatchOutcome MergeBatch(const std::string& dir) {
 
 namespace {
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
-
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
@@ -760,7 +744,7 @@ std::string Histogram(const std::vector<double>& values, double top, const std::
     ++count[static_cast<std::size_t>(std::clamp(static_cast<int>(v / top * kBins), 0, kBins - 1))];
   const std::size_t most = std::max<std::size_t>(1, *std::max_element(count.begin(), count.end()));
   std::string svg = fmt::format("<svg width=\"{}\" height=\"{}\" role=\"img\" aria-label=\"{}\">",
-                                kWidth, kHeight + 20, Escape(label));
+                                kWidth, kHeight + 20, HtmlEscape(label));
   for (int b = 0; b < kBins; ++b) {
     const double h = static_cast<double>(count[static_cast<std::size_t>(b)]) /
                      static_cast<double>(most) * kHeight;
@@ -817,7 +801,7 @@ void WriteSummaries(const std::string& dir, const std::string& suffix,
       "{}</title>\n<style>body{{font:13px system-ui,sans-serif;margin:16px}} td,th{{padding:1px "
       "8px;text-align:left}} .bad{{color:#b00}}</style>\n</head>\n<body>\n<h1>keyfit batch: "
       "{}</h1>\n",
-      Escape(dir), Escape(dir));
+      HtmlEscape(dir), HtmlEscape(dir));
   html += fmt::format(
       "<table>\n<tr><td>clips</td><td>{} ({} ok, {} outside tolerance, {} failed)</td></tr>\n"
       "<tr><td>bytes</td><td>{} in, {} out: {:.1f}:1</td></tr>\n<tr><td>keys</td><td>{} for {} "
@@ -834,17 +818,17 @@ void WriteSummaries(const std::string& dir, const std::string& suffix,
       "<h2>The 20 worst clips</h2>\n<table>\n<tr><th>clip</th><th>status</th><th>worst "
       "channel</th><th>error / tolerance</th><th>keys</th></tr>\n";
   for (const ClipRecord* c : worst) {
-    std::string name = Escape(c->input);
+    std::string name = HtmlEscape(c->input);
     if (!c->output.empty() && HasExtension(c->output, ".keys.json")) {
       const std::string page = "reports/" + c->output.substr(0, c->output.size() - 10) + ".html";
       std::error_code ec;
       if (fs::exists(fs::path(dir) / page, ec))
-        name = "<a href=\"" + Escape(page) + "\">" + name + "</a>";
+        name = "<a href=\"" + HtmlEscape(page) + "\">" + name + "</a>";
     }
     html += fmt::format("<tr><td>{}</td><td{}>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td></tr>\n",
-                        name, c->status == "ok" ? "" : " class=\"bad\"", Escape(c->status),
-                        Escape(c->status == "ok" ? c->worst_channel : c->message), c->worst_ratio,
-                        c->keys);
+                        name, c->status == "ok" ? "" : " class=\"bad\"", HtmlEscape(c->status),
+                        HtmlEscape(c->status == "ok" ? c->worst_channel : c->message),
+                        c->worst_ratio, c->keys);
   }
   html += "</table>\n</body>\n</html>\n";
   WriteFileAtomically((fs::path(dir) / ("summary" + suffix + ".html")).string(), html);

@@ -31,7 +31,9 @@ std::string Base64(const std::vector<float>& v) {
   return out;
 }
 
-std::string Escape(const std::string& s) {
+}  // namespace
+
+std::string HtmlEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
     if (c == '<')
@@ -40,13 +42,13 @@ std::string Escape(const std::string& s) {
       out += "&gt;";
     else if (c == '&')
       out += "&amp;";
+    else if (c == '"')
+      out += "&quot;";
     else
       out += c;
   }
   return out;
 }
-
-}  // namespace
 
 std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const Clip& clip,
                              const std::string& command) {
@@ -56,7 +58,9 @@ std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const 
   std::vector<float> times(samples.times_s.begin(), samples.times_s.end());
   data["times"] = Base64(times);
   json summary = json::array();
-  auto row = [&](const std::string& k, const std::string& v) { summary.push_back({k, Escape(v)}); };
+  auto row = [&](const std::string& k, const std::string& v) {
+    summary.push_back({k, HtmlEscape(v)});
+  };
   row("input", f.input);
   if (!f.output.empty()) row("output", f.output);
   row("command", command);
@@ -166,7 +170,7 @@ std::string FormatHtmlReport(const FileReport& f, const Samples& samples, const 
   // The page (convert/html_report.html, embedded at build time) around the title, the data and
   // the script (html_evaluate.js, then html_report.js): split at its markers once, then joined.
   const std::string_view html = detail::kHtmlReportPage;
-  const std::string title = Escape(f.input);
+  const std::string title = HtmlEscape(f.input);
   std::string page;
   std::size_t from = 0;
   for (std::size_t at = html.find('@'); at != std::string_view::npos; at = html.find('@', from)) {

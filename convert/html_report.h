@@ -13,6 +13,9 @@ namespace keyfit {
 
 // The page for one fit or verification: `report` measured of `clip` (the keys as written) against
 // `samples` (the source as fitted), their channels in the same order as the report's.
+// Text made safe inside HTML elements and quoted attributes (< > & ").
+std::string HtmlEscape(const std::string& s);
+
 std::string FormatHtmlReport(const FileReport& report, const Samples& samples, const Clip& clip,
                              const std::string& command);
 
