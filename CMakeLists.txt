@@ -114,6 +114,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of a batch's inputs and outputs
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)  # FBX's compressed arrays
+find_package(meshoptimizer REQUIRED)  # glTF's EXT_meshopt_compression
 
 add_library(keyfit_io STATIC
   io/asf.cc
@@ -129,11 +130,13 @@ add_library(keyfit_io STATIC
   io/sampled.cc
   io/text.cc
   io/detail/fbx_document.cc
-  io/detail/gltf_document.cc)
+  io/detail/gltf_document.cc
+  io/detail/meshopt.cc)
 target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
-  PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json ZLIB::ZLIB
+          meshoptimizer::meshoptimizer)
 
 # The HTML report's page, script and curve evaluator, each a file of its own (convert/), embedded
 # at build time as string constants.

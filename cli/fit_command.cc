@@ -37,6 +37,11 @@ void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish) {
   cmd->add_flag("--quantize", r.quantize,
                 "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
                 "rounding held within the tolerance with everything else");
+  AddChoice(cmd, "--compress", &r.meshopt, CompressChoices(),
+            "glTF: meshopt writes the animation data with EXT_meshopt_compression "
+            "(meshoptimizer's codec and filters, the filters' rounding held within the "
+            "tolerance; three.js and engines with a meshopt decoder read it, Blender 3.4 does "
+            "not); none (default)");
   cmd->add_flag("--embed", r.embed,
                 "A .gltf output holds its buffer as a data: URI (default: a .bin beside it)");
   cmd->add_flag("--no-polish", *no_polish,

@@ -94,6 +94,7 @@ GltfFitOptions FitOptionsFor(const FitRequest& r, const FitOptions& fit, const G
   o.caps = plan.caps;
   o.interpolation = r.linear ? GltfInterpolation::kLinear : GltfInterpolation::kCubicSpline;
   o.quantize = r.quantize;
+  o.meshopt = r.meshopt;
   return o;
 }
 
@@ -223,6 +224,7 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
 FittedKeys FitKeys(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
                    FitOptions options) {
   if (r.quantize) throw UsageError("--quantize is for glTF output (-o OUT.glb or OUT.gltf)");
+  if (r.meshopt) throw UsageError("--compress is for glTF output (-o OUT.glb or OUT.gltf)");
   if (r.embed) throw UsageError("--embed is for .gltf output");
   if (r.z_up) throw UsageError("--up is for glTF output");
   FittedKeys f;

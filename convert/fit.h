@@ -49,6 +49,7 @@ struct FitRequest {
   bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
   bool linear = false;    // straight lines between keys (glTF LINEAR)
   bool quantize = false;  // glTF: LINEAR rotations as normalized int16
+  bool meshopt = false;   // glTF: animation data with EXT_meshopt_compression (--compress meshopt)
   bool z_up = false;      // glTF output of a Z-up source (--up z)
   bool bound = false;     // each channel's lower bound of spans (keyframe files)
   std::string html;       // also the HTML report: a file (one input) or a directory

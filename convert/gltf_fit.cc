@@ -52,11 +52,27 @@ GltfTrack WithoutRepeats(const GltfTrack& t) {
 
 std::size_t Bytes(const std::vector<GltfTrack>& tracks) { return AnimationBytes(tracks); }
 
-// Marks the LINEAR rotations to be written as int16.
-void Quantize(std::vector<GltfTrack>* tracks) {
-  for (GltfTrack& t : *tracks)
-    t.quantized =
-        t.path == GltfPath::kRotation && t.interpolation != GltfInterpolation::kCubicSpline;
+constexpr int kFinestQuaternionBits = 16;  // the QUATERNION filter's range: 4 to 16
+constexpr int kCoarsestQuaternionBits = 6;
+constexpr int kFinestMantissaBits = 24;  // the EXPONENTIAL filter's: 1 to 24
+constexpr int kCoarsestMantissaBits = 4;
+// With meshopt, the fit leaves this fraction of every bound to the filters.
+constexpr double kFilterRoom = 0.1;
+
+// Marks the tracks as the options write them: LINEAR and STEP rotations as int16 (quantize, or
+// meshopt's QUATERNION filter), with meshopt compressed and (with `filters`) filtered at the
+// finest bits. The fit itself runs without the filters (int16 and float32 values, about as
+// fine as the finest filters, and much faster to round): they are set after it.
+void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters = false) {
+  for (GltfTrack& t : *tracks) {
+    t.quantized = (o.quantize || o.meshopt) && t.path == GltfPath::kRotation &&
+                  t.interpolation != GltfInterpolation::kCubicSpline;
+    t.meshopt = o.meshopt;
+    t.filter_bits = !o.meshopt || !filters || t.path == GltfPath::kWeights ? 0
+                    : t.quantized                                          ? kFinestQuaternionBits
+                                                                           : kFinestMantissaBits;
+    t.filtered.clear();
+  }
 }
 
 // Whether every joint of the tracks (as written) meets the bounds, and every channel its
@@ -92,11 +108,18 @@ std::vector<double> Held(const GltfMotion& motion, const GltfFitOptions& options
 
 // Each track's own source, exact at the samples: a glTF source's track, or a key on every sample.
 std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMotion& motion,
-                                                                   bool quantize) {
+                                                                   const GltfFitOptions& options) {
   std::map<std::pair<std::size_t, GltfPath>, GltfTrack> out;
   if (motion.from_gltf()) {
-    for (const GltfTrack& t : motion.scene.animations[motion.animation].tracks)
-      out[{t.node, t.path}] = t.interpolation == GltfInterpolation::kStep ? WithoutRepeats(t) : t;
+    for (const GltfTrack& t : motion.scene.animations[motion.animation].tracks) {
+      GltfTrack& s = out[{t.node, t.path}];
+      s = t.interpolation == GltfInterpolation::kStep ? WithoutRepeats(t) : t;
+      if (options.meshopt) {  // as it would be written: compressed (and filtered)
+        std::vector<GltfTrack> one{s};
+        Mark(&one, options);
+        s = one.front();
+      }
+    }
     return out;
   }
   const Samples& s = motion.samples;
@@ -104,7 +127,7 @@ std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMot
   poses.values() = s.values;
   std::vector<GltfTrack> dense = TracksOf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
                                           GltfInterpolation::kLinear, motion.metres_per_unit);
-  if (quantize) Quantize(&dense);
+  Mark(&dense, options);
   for (GltfTrack& t : dense) out[{t.node, t.path}] = std::move(t);
   return out;
 }
@@ -118,7 +141,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   if (caps.empty()) caps.assign(s.channels(), kInf);
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
-  const auto sources = SourceTracks(motion, options.quantize);
+  const auto sources = SourceTracks(motion, options);
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
@@ -126,7 +149,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     auto to_gltf = [&](const Clip& clip) {
       std::vector<GltfTrack> tracks =
           TracksOf(motion.skeleton, clip, s.times_s, interpolation, motion.metres_per_unit);
-      if (options.quantize) Quantize(&tracks);
+      Mark(&tracks, options);
       for (GltfTrack& t : tracks) {
         const auto it = sources.find({t.node, t.path});
         if (it == sources.end()) continue;
@@ -242,15 +265,108 @@ std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMot
   return out;
 }
 
+namespace {
+
+// The options with every bound and cap less the filters' room.
+GltfFitOptions LessFilterRoom(const GltfFitOptions& options) {
+  GltfFitOptions o = options;
+  const double keep = 1 - kFilterRoom;
+  o.bounds.joint_angle_deg *= keep;
+  o.bounds.world_distance *= keep;
+  o.bounds.leaf_angle_deg *= keep;
+  for (double& c : o.caps)
+    if (std::isfinite(c) && c < kStepCap) c *= keep;
+  o.fit.tolerance.position *= keep;
+  return o;
+}
+
+// Lowers the meshopt filters' bits while the tracks still meet the bounds and get smaller: for
+// each kind (QUATERNION, EXPONENTIAL) the fewest bits all its tracks can take (bisection), then
+// for each track, largest first, one or two bits fewer.
+void LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
+                     const SkeletalBounds& bounds, const std::vector<double>& held) {
+  const std::vector<GltfTrack> unrounded = *tracks;
+  auto filtered = [](const GltfTrack& t) { return t.meshopt && t.filter_bits > 0; };
+  // Each track as written with some bits, rounded once (RoundToFloat keeps a rounded track).
+  std::map<std::pair<std::size_t, int>, GltfTrack> rounded;
+  auto with = [&](const std::vector<int>& bits) {
+    std::vector<GltfTrack> out(unrounded.size());
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      auto [it, fresh] = rounded.emplace(std::make_pair(k, bits[k]), unrounded[k]);
+      if (fresh) {
+        it->second.filter_bits = bits[k];
+        std::vector<GltfTrack> one{it->second};
+        RoundToFloat(&one, motion.scene.nodes);
+        it->second = std::move(one.front());
+      }
+      out[k] = it->second;
+    }
+    return out;
+  };
+  std::vector<int> bits(tracks->size());
+  for (std::size_t k = 0; k < bits.size(); ++k) bits[k] = (*tracks)[k].filter_bits;
+  if (!Within(with(bits), motion, bounds, held)) return;
+  for (const bool quaternion : {true, false}) {
+    int lo = quaternion ? kCoarsestQuaternionBits : kCoarsestMantissaBits;
+    int hi = quaternion ? kFinestQuaternionBits : kFinestMantissaBits;  // meets the bounds
+    auto of_kind = [&](int b) {
+      std::vector<int> v = bits;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (filtered(unrounded[k]) && unrounded[k].quantized == quaternion) v[k] = b;
+      return v;
+    };
+    while (lo < hi) {
+      const int mid = (lo + hi) / 2;
+      if (Within(with(of_kind(mid)), motion, bounds, held))
+        hi = mid;
+      else
+        lo = mid + 1;
+    }
+    bits = of_kind(hi);
+  }
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < tracks->size(); ++k)
+    if (filtered(unrounded[k])) order.push_back(k);
+  std::vector<GltfTrack> now = with(bits);
+  std::vector<std::size_t> bytes(now.size());
+  for (std::size_t k = 0; k < now.size(); ++k) bytes[k] = TrackBytes(now[k]);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return bytes[a] > bytes[b]; });
+  for (std::size_t k : order)
+    for (const int less : {2, 1}) {
+      const int lowest = unrounded[k].quantized ? 4 : 1;
+      if (bits[k] - less < lowest) continue;
+      std::vector<int> v = bits;
+      v[k] -= less;
+      const std::vector<GltfTrack> next = with(v);
+      const std::size_t b = TrackBytes(next[k]);
+      if (b >= bytes[k] || !Within(next, motion, bounds, held)) continue;
+      bits = v;
+      bytes[k] = b;
+      break;
+    }
+  *tracks = with(bits);
+}
+
+}  // namespace
+
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note) {
-  std::vector<GltfTrack> out = FitOnce(motion, options);
-  if (options.quantize && !Within(out, motion, options.bounds, Held(motion, options))) {
+  const std::vector<double> held = Held(motion, options);
+  std::vector<GltfTrack> out = FitOnce(motion, options.meshopt ? LessFilterRoom(options) : options);
+  if ((options.quantize || options.meshopt) && !Within(out, motion, options.bounds, held)) {
     // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
     GltfFitOptions plain = options;
     plain.quantize = false;
+    plain.meshopt = false;
     out = FitOnce(motion, plain);
-    if (note) *note = "--quantize: int16 rotations cannot meet these bounds; written as float32";
+    if (note)
+      *note = options.meshopt
+                  ? "--compress meshopt: the filters cannot meet these bounds; written uncompressed"
+                  : "--quantize: int16 rotations cannot meet these bounds; written as float32";
+  } else if (options.meshopt) {
+    Mark(&out, options, /*filters=*/true);
+    LowerFilterBits(&out, motion, options.bounds, held);
   }
   return out;
 }

@@ -51,15 +51,21 @@ struct GltfFitOptions {
   // Rotations of LINEAR tracks written as normalized int16 (half the bytes); the quantization
   // is measured with everything else.
   bool quantize = false;
+  // EXT_meshopt_compression: every track compressed, LINEAR and STEP rotations as int16 through
+  // the QUATERNION filter (as with quantize), the other tracks' floats through the EXPONENTIAL
+  // filter; the fit leaves room in every bound for the filters, whose bits are then lowered, a
+  // kind of track at a time and then a track at a time, while the tracks as written still meet
+  // every bound and get smaller.
+  bool meshopt = false;
 };
 
 // Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
 // options.interpolation (LINEAR fits straight lines), every round measured on the tracks as the
 // file will hold them. A track that would take more bytes than its source's (a glTF source's own
 // track, or a key on every sample) is the source's. STEP tracks of a glTF source stay as they are
-// (less keys that repeat the value before them). With quantize, when int16 rotations cannot meet
-// the bounds, the fit is repeated without (and *note says so). The tracks target the motion's
-// scene's nodes.
+// (less keys that repeat the value before them). With quantize (or meshopt), when int16 rotations
+// cannot meet the bounds, the fit is repeated without (and *note says so). The tracks target the
+// motion's scene's nodes.
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note);
 

@@ -31,6 +31,10 @@ const Choices<bool>& OnOffChoices() {
   static const Choices<bool> c{{"on", true}, {"off", false}};
   return c;
 }
+const Choices<bool>& CompressChoices() {
+  static const Choices<bool> c{{"none", false}, {"meshopt", true}};
+  return c;
+}
 const Choices<bool>& UpChoices() {
   static const Choices<bool> c{{"y", false}, {"z", true}};
   return c;
@@ -134,7 +138,7 @@ const std::vector<std::string>& FitOptionNames() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n = kSharedNames;
     for (const char* s : {"keys", "tangents", "interpolation", "threads", "euler-filter", "up",
-                          "animation", "html", "bound", "quantize", "embed", "polish"})
+                          "animation", "html", "bound", "quantize", "compress", "embed", "polish"})
       n.push_back(s);
     return n;
   }();
@@ -182,6 +186,7 @@ std::string DescribeFitOptions(const FitRequest& r) {
                             {"animation", r.animation},
                             {"bound", r.bound},
                             {"quantize", r.quantize},
+                            {"compress", Word(CompressChoices(), r.meshopt)},
                             {"embed", r.embed},
                             {"polish", r.polish}};
   return j.dump();
@@ -213,6 +218,8 @@ void SetFitOption(FitRequest* r, std::string name, const std::string& value) {
     r->bound = Flag(name, value);
   } else if (key == "quantize") {
     r->quantize = Flag(name, value);
+  } else if (key == "compress") {
+    r->meshopt = Choose(name, value, CompressChoices());
   } else if (key == "embed") {
     r->embed = Flag(name, value);
   } else if (key == "polish") {

@@ -21,6 +21,7 @@ const Choices<TangentMode>& TangentModeChoices();      // broken, smooth
 const Choices<bool>& InterpolationChoices();           // cubic (false), linear (true)
 const Choices<RotationError>& RotationErrorChoices();  // channel, joint
 const Choices<bool>& OnOffChoices();                   // on, off
+const Choices<bool>& CompressChoices();                // none (false), meshopt (true)
 const Choices<bool>& UpChoices();                      // y (false), z (true)
 
 // Sets option `name` of a request from `value`'s text: "rotation-tolerance" (or

@@ -14,6 +14,7 @@
 #include "fit/kinematics.h"
 #include "io/atomic_file.h"
 #include "io/detail/gltf_document.h"
+#include "io/detail/meshopt.h"
 #include "io/error.h"
 #include "io/sampled.h"
 #include "runtime/hermite.h"
@@ -115,15 +116,107 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
 }
 
 namespace {
+// The normalized int16 nearest x in [-1, 1].
+std::int16_t QuantizeShort(double x) {
+  return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
+}
+double F32(double x) { return static_cast<double>(static_cast<float>(x)); }
+
+template <typename T>
+std::string BytesOf(const std::vector<T>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+// The filter's words for a meshopt track's values (filter_bits > 0), and the values they decode to.
+std::string FilterWords(const GltfTrack& t, std::vector<double>* decoded) {
+  const std::size_t n = t.components();
+  if (t.quantized) {
+    if (t.filter_bits < 4 || t.filter_bits > 16)
+      throw InvalidArgument("QUATERNION filter bits " + std::to_string(t.filter_bits) +
+                            " (4 to 16)");
+    const std::vector<std::int16_t> words = detail::QuaternionFilter(t.values, t.filter_bits);
+    if (decoded) {
+      const std::vector<std::int16_t> q = detail::UnfilterQuaternion(words);
+      decoded->resize(q.size());
+      for (std::size_t i = 0; i < q.size(); ++i) (*decoded)[i] = std::max(q[i] / 32767.0, -1.0);
+    }
+    return BytesOf(words);
+  }
+  if (t.filter_bits < 1 || t.filter_bits > 24)
+    throw InvalidArgument("EXPONENTIAL filter bits " + std::to_string(t.filter_bits) +
+                          " (1 to 24)");
+  const std::vector<std::uint32_t> words = detail::ExponentialFilter(t.values, n, t.filter_bits);
+  if (decoded) {
+    const std::vector<float> f = detail::UnfilterExponential(words, n);
+    decoded->assign(f.begin(), f.end());
+  }
+  return BytesOf(words);
+}
+
+// A values accessor as the writer writes it: its elements (a one-key track: its value alone),
+// their bytes, the element size, and the meshopt filter.
+struct ValueStream {
+  std::string bytes;
+  std::size_t count = 0;  // elements of `stride` bytes
+  std::size_t stride = 0;
+  const char* filter = "NONE";
+};
+ValueStream StreamOf(const GltfTrack& t) {
+  const std::size_t n = t.components();
+  const std::size_t width = (t.quantized ? 2 : 4) * n;
+  // A one-key CUBICSPLINE track is written as its value (the middle element of three).
+  const bool middle = t.keys() == 1 && t.interpolation == GltfInterpolation::kCubicSpline;
+  ValueStream out;
+  out.stride = width;
+  out.count = t.keys() * (t.keys() == 1 ? 1 : t.elements());
+  if (t.meshopt && t.filter_bits > 0 && t.path != GltfPath::kWeights) {
+    out.filter = t.quantized ? "QUATERNION" : "EXPONENTIAL";
+    const std::string words = t.filtered.size() == t.values.size() * (t.quantized ? 2 : 4)
+                                  ? t.filtered
+                                  : FilterWords(t, nullptr);
+    out.bytes = middle ? words.substr(width, width) : words;
+  } else {
+    std::vector<double> v = t.values;
+    if (middle)
+      v.assign(t.values.begin() + static_cast<long>(n),
+               t.values.begin() + 2 * static_cast<long>(n));
+    if (t.quantized) {
+      std::vector<std::int16_t> q(v.size());
+      for (std::size_t i = 0; i < v.size(); ++i) q[i] = QuantizeShort(v[i]);
+      out.bytes = BytesOf(q);
+    } else {
+      out.bytes = BytesOf(std::vector<float>(v.begin(), v.end()));
+    }
+  }
+  // Morph weights are one SCALAR per target: elements of one float (never filtered).
+  if (t.path == GltfPath::kWeights) {
+    out.count *= n;
+    out.stride /= n;
+  }
+  return out;
+}
+
+std::size_t Padded(std::size_t bytes) { return (bytes + 3) / 4 * 4; }
+
 // The bytes of a track's values accessor, padded as the writer pads every buffer view.
 std::size_t ValueBytes(const GltfTrack& t) {
-  const std::size_t elements = t.keys() == 1 ? 1 : t.elements();
-  const std::size_t bytes = t.keys() * elements * t.components() * (t.quantized ? 2 : 4);
-  return (bytes + 3) / 4 * 4;
+  if (!t.meshopt) {
+    const std::size_t elements = t.keys() == 1 ? 1 : t.elements();
+    return Padded(t.keys() * elements * t.components() * (t.quantized ? 2 : 4));
+  }
+  const ValueStream v = StreamOf(t);
+  return Padded(detail::MeshoptEncodeAttributes(v.bytes, v.count, v.stride).size());
+}
+
+std::size_t TimeBytes(const GltfTrack& t) {
+  if (!t.meshopt) return t.keys() * 4;
+  return Padded(detail::MeshoptEncodeAttributes(
+                    BytesOf(std::vector<float>(t.times.begin(), t.times.end())), t.keys(), 4)
+                    .size());
 }
 }  // namespace
 
-std::size_t TrackBytes(const GltfTrack& t) { return t.keys() * 4 + ValueBytes(t); }
+std::size_t TrackBytes(const GltfTrack& t) { return TimeBytes(t) + ValueBytes(t); }
 
 std::size_t AnimationBytes(const std::vector<GltfTrack>& tracks) {
   std::set<std::vector<float>> inputs;
@@ -131,7 +224,7 @@ std::size_t AnimationBytes(const std::vector<GltfTrack>& tracks) {
   for (const GltfTrack& t : tracks) {
     if (t.keys() == 0) continue;
     if (inputs.insert(std::vector<float>(t.times.begin(), t.times.end())).second)
-      bytes += t.keys() * 4;
+      bytes += TimeBytes(t);
     bytes += ValueBytes(t);
   }
   return bytes;
@@ -382,21 +475,26 @@ GltfScene ToGltf(const Skeleton& skeleton, const Clip& clip,
   return out;
 }
 
-namespace {
-// The normalized int16 nearest x in [-1, 1].
-std::int16_t QuantizeShort(double x) {
-  return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
-}
-double F32(double x) { return static_cast<double>(static_cast<float>(x)); }
-}  // namespace
-
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes) {
   for (GltfTrack& t : *tracks) {
     const std::string node = t.node < nodes.size() ? nodes[t.node].name : std::to_string(t.node);
-    if (t.quantized) {
-      if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
-        throw InvalidArgument("node '" + node +
-                              "': only LINEAR and STEP rotations are written as int16");
+    if (t.quantized &&
+        (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline))
+      throw InvalidArgument("node '" + node +
+                            "': only LINEAR and STEP rotations are written as int16");
+    if (t.meshopt && t.filter_bits > 0 && t.path != GltfPath::kWeights) {
+      // Through the filter, once: its words kept as the writer writes them.
+      if (t.filtered.size() != t.values.size() * (t.quantized ? 2 : 4)) {
+        for (double& x : t.values) x = F32(x);
+        std::vector<double> decoded;
+        try {
+          t.filtered = FilterWords(t, &decoded);
+        } catch (const InvalidArgument& e) {
+          throw InvalidArgument("node '" + node + "': " + e.what());
+        }
+        t.values = std::move(decoded);
+      }
+    } else if (t.quantized) {
       // Each quaternion's int16 components rounded up or down, whichever of the 16 choices is
       // nearest unit length: clients that do not normalize after slerp (three.js) then see the
       // rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4.
@@ -464,9 +562,14 @@ Skeleton SkeletonOf(const GltfScene& scene, const GltfAnimation& animation,
   infos->clear();
   const double scale = animation.source.metres_per_unit;
   const std::size_t N = scene.nodes.size();
-  std::vector<std::array<bool, 4>> animated(N, {every_path, every_path, every_path, false});
+  // With every_path, every node but an End Site (a leaf keyfit names "End Site": it has no DOF
+  // unless a track drives it).
+  std::vector<std::array<bool, 4>> animated(N, {false, false, false, false});
   std::vector<std::size_t> morphs(N, 0);
-  for (std::size_t j = 0; j < N && every_path; ++j) morphs[j] = scene.nodes[j].morph_targets;
+  for (std::size_t j = 0; j < N && every_path; ++j) {
+    morphs[j] = scene.nodes[j].morph_targets;
+    if (!scene.nodes[j].end_site) animated[j] = {true, true, true, false};
+  }
   for (const GltfTrack& t : animation.tracks) {
     animated[t.node][static_cast<std::size_t>(t.path)] = true;
     if (t.path == GltfPath::kWeights) morphs[t.node] = t.components();
@@ -1015,6 +1118,32 @@ class AccessorWriter {
     return static_cast<int>(doc_["accessors"].size()) - 1;
   }
 
+  // A values or times stream through meshoptimizer's vertex codec (EXT_meshopt_compression): the
+  // view's own bytes are in the fallback buffer (1, which has none), its compressed bytes in
+  // buffer 0. `accessor` has the accessor's members but its bufferView.
+  int Compressed(const std::string& raw, std::size_t count, std::size_t stride, const char* filter,
+                 json accessor) {
+    const std::string packed = detail::MeshoptEncodeAttributes(raw, count, stride);
+    while (bin_.size() % 4) bin_.push_back('\0');
+    json e = {{"buffer", 0},
+              {"byteOffset", bin_.size()},
+              {"byteLength", packed.size()},
+              {"byteStride", stride},
+              {"count", count},
+              {"mode", "ATTRIBUTES"}};
+    if (std::string(filter) != "NONE") e["filter"] = filter;
+    bin_ += packed;
+    while (bin_.size() % 4) bin_.push_back('\0');  // counted with the view, as AnimationBytes does
+    doc_["bufferViews"].push_back({{"buffer", 1},
+                                   {"byteOffset", fallback_},
+                                   {"byteLength", raw.size()},
+                                   {"extensions", {{"EXT_meshopt_compression", e}}}});
+    fallback_ += Padded(raw.size());
+    accessor["bufferView"] = doc_["bufferViews"].size() - 1;
+    doc_["accessors"].push_back(accessor);
+    return static_cast<int>(doc_["accessors"].size()) - 1;
+  }
+
   std::size_t bytes() const noexcept { return bin_.size(); }
 
  private:
@@ -1028,6 +1157,7 @@ class AccessorWriter {
 
   json& doc_;
   std::string& bin_;
+  std::size_t fallback_ = 0;  // bytes of the fallback buffer so far
 };
 
 json Extras(const GltfSourceInfo& s, bool z_up) {
@@ -1048,7 +1178,17 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
   for (const GltfTrack& t : a.tracks) {
     if (t.keys() == 0) continue;
     auto [it, fresh] = inputs.emplace(t.times, -1);
-    if (fresh) it->second = w.Floats(t.times, "SCALAR", t.keys(), true);
+    if (fresh && t.meshopt) {
+      const std::vector<float> f(t.times.begin(), t.times.end());
+      it->second = w.Compressed(BytesOf(f), f.size(), 4, "NONE",
+                                {{"componentType", 5126},
+                                 {"count", f.size()},
+                                 {"type", "SCALAR"},
+                                 {"min", {f.front()}},
+                                 {"max", {f.back()}}});
+    } else if (fresh) {
+      it->second = w.Floats(t.times, "SCALAR", t.keys(), true);
+    }
     // One key holds its value whatever the interpolation; CUBICSPLINE needs two.
     const GltfInterpolation interpolation =
         t.keys() == 1 ? GltfInterpolation::kLinear : t.interpolation;
@@ -1059,8 +1199,16 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
     const bool weights = t.path == GltfPath::kWeights;
     const char* type = weights ? "SCALAR" : t.components() == 4 ? "VEC4" : "VEC3";
     const std::size_t count = weights ? values.size() : values.size() / t.components();
-    const int output =
-        t.quantized ? w.Shorts(values, type, count) : w.Floats(values, type, count, false);
+    int output = -1;
+    if (t.meshopt) {
+      const ValueStream v = StreamOf(t);
+      json accessor = {
+          {"componentType", t.quantized ? 5122 : 5126}, {"count", count}, {"type", type}};
+      if (t.quantized) accessor["normalized"] = true;
+      output = w.Compressed(v.bytes, v.count, v.stride, v.filter, accessor);
+    } else {
+      output = t.quantized ? w.Shorts(values, type, count) : w.Floats(values, type, count, false);
+    }
     (*anim)["samplers"].push_back({{"input", it->second},
                                    {"output", output},
                                    {"interpolation", InterpolationName(interpolation)}});
@@ -1320,6 +1468,23 @@ std::string FinishDocument(json* doc, const std::string& bin, const std::string&
   json buffer = {{"byteLength", bin.size()}};
   if (!uri.empty()) buffer["uri"] = uri;
   (*doc)["buffers"] = json::array({buffer});
+  // Views compressed with EXT_meshopt_compression: their fallback buffer (no bytes: the extension
+  // is required), buffer 1.
+  std::size_t fallback = 0;
+  if (doc->contains("bufferViews"))
+    for (const json& v : (*doc)["bufferViews"])
+      if (v.contains("extensions") && v["extensions"].contains("EXT_meshopt_compression"))
+        fallback = std::max<std::size_t>(fallback, Padded(v["byteOffset"].get<std::size_t>() +
+                                                          v["byteLength"].get<std::size_t>()));
+  if (fallback > 0) {
+    (*doc)["buffers"].push_back(
+        {{"byteLength", fallback},
+         {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+    for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+      if (!doc->contains(key)) (*doc)[key] = json::array();
+      (*doc)[key].push_back("EXT_meshopt_compression");
+    }
+  }
   return bin;
 }
 

@@ -40,6 +40,15 @@ struct GltfTrack {
   // Written as normalized int16 (rotations of LINEAR and STEP samplers only, as the core spec
   // allows): RoundToFloat rounds the values to what the file then holds.
   bool quantized = false;
+  // Written with EXT_meshopt_compression (meshoptimizer's vertex codec; TrackBytes counts the
+  // compressed bytes). With filter_bits > 0 the values go through a lossy filter first: a quantized
+  // rotation through the QUATERNION filter with that many bits (4 to 16), floats through the
+  // EXPONENTIAL filter with that many mantissa bits (1 to 24). RoundToFloat rounds the values to
+  // what the filter's decoder gives and keeps the filter's words in `filtered`, which the writer
+  // writes (cleared: computed again from the values).
+  bool meshopt = false;
+  int filter_bits = 0;
+  std::string filtered;
 
   std::size_t components() const noexcept {
     return width ? width : path == GltfPath::kRotation ? 4 : 3;
@@ -54,7 +63,8 @@ struct GltfTrack {
 };
 
 // The bytes of a track's accessors as WriteGltf writes them alone: times (float) and values
-// (float, or int16 padded to 4 bytes; a one-key track its value alone).
+// (float, or int16 padded to 4 bytes; a one-key track its value alone), compressed for a meshopt
+// track.
 std::size_t TrackBytes(const GltfTrack& track);
 // The bytes of an animation's accessors as WriteGltf writes them: each track's values, and one
 // time accessor for every set of equal key times (compared as float32). The one count: the
@@ -147,9 +157,10 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
                                 GltfInterpolation interpolation, double metres_per_unit,
                                 const std::vector<std::size_t>& node_of = {});
 
-// Every value rounded to float32 (to int16 / 32767 where quantized), as the file holds it. Throws
-// InvalidArgument when two key times of a track become equal, or a quantized track is not a
-// LINEAR or STEP rotation.
+// Every value rounded to float32 (to int16 / 32767 where quantized; through the filter of a
+// meshopt track with filter_bits), as the file holds it. Throws InvalidArgument when two key times
+// of a track become equal, a quantized track is not a LINEAR or STEP rotation, or filter_bits is
+// out of its filter's range.
 void RoundToFloat(GltfScene* scene);
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes);
 

@@ -46,7 +46,8 @@ elseif(KEYFIT_COMPONENTS STREQUAL "core")
   target_link_libraries(keyfit_tests PRIVATE keyfit_fit)
 else()
   add_executable(keyfit_tests ${runtime_tests} ${core_tests} ${all_tests})
-  target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  target_link_libraries(keyfit_tests PRIVATE keyfit nlohmann_json::nlohmann_json ZLIB::ZLIB
+                                             meshoptimizer::meshoptimizer)
   # The command, for the tests that compare it with the library.
   add_dependencies(keyfit_tests keyfit_cli)
   target_compile_definitions(keyfit_tests PRIVATE KEYFIT_CLI="$<TARGET_FILE:keyfit_cli>")

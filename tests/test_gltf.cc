@@ -1,5 +1,7 @@
 #include "test_gltf.h"
 
+#include <meshoptimizer.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -65,6 +67,10 @@ TestGltf ReadTestGltf(const std::string& path) {
     g.json = json::parse(bytes);
   }
   for (const json& b : g.json.value("buffers", json::array())) {
+    if (b.contains("extensions") && b["extensions"].contains("EXT_meshopt_compression")) {
+      g.buffers.emplace_back(b["byteLength"].get<std::size_t>(), '\0');  // filled below
+      continue;
+    }
     if (!b.contains("uri")) {
       g.buffers.push_back(bin);
       continue;
@@ -74,6 +80,25 @@ TestGltf ReadTestGltf(const std::string& path) {
       g.buffers.push_back(DecodeBase64(uri.substr(uri.find(',') + 1)));
     else
       g.buffers.push_back(Slurp((std::filesystem::path(path).parent_path() / uri).string()));
+  }
+  // EXT_meshopt_compression (ATTRIBUTES): meshoptimizer's decoder and filters, as the extension's
+  // reference decoder is, each view into its place in the fallback buffer.
+  for (const json& v : g.json.value("bufferViews", json::array())) {
+    if (!v.contains("extensions") || !v["extensions"].contains("EXT_meshopt_compression")) continue;
+    const json& e = v["extensions"]["EXT_meshopt_compression"];
+    if (e.value("mode", "") != "ATTRIBUTES") throw std::runtime_error("test: meshopt mode");
+    const std::size_t count = e["count"], stride = e["byteStride"];
+    std::string& to = g.buffers[v["buffer"].get<std::size_t>()];
+    unsigned char* dest = reinterpret_cast<unsigned char*>(&to[v.value("byteOffset", 0)]);
+    const std::string& from = g.buffers[e["buffer"].get<std::size_t>()];
+    if (meshopt_decodeVertexBuffer(
+            dest, count, stride,
+            reinterpret_cast<const unsigned char*>(from.data()) + e.value("byteOffset", 0),
+            e["byteLength"]) != 0)
+      throw std::runtime_error("test: meshopt bytes do not decode");
+    const std::string filter = e.value("filter", "NONE");
+    if (filter == "QUATERNION") meshopt_decodeFilterQuat(dest, count, stride);
+    if (filter == "EXPONENTIAL") meshopt_decodeFilterExp(dest, count, stride);
   }
   return g;
 }

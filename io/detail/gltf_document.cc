@@ -9,6 +9,7 @@
 #include <fstream>
 #include <set>
 
+#include "io/detail/meshopt.h"
 #include "io/error.h"
 
 namespace keyfit::detail {
@@ -23,6 +24,8 @@ constexpr std::uint32_t kChunkBin = 0x004E4942;
 
 // Extensions that may be required and still pass through untouched: they concern meshes,
 // textures and materials, never the node transforms or the animation data keyfit rewrites.
+constexpr const char* kMeshopt = "EXT_meshopt_compression";
+
 const std::set<std::string> kPassThroughRequired = {
     "KHR_draco_mesh_compression", "KHR_mesh_quantization",
     "KHR_texture_basisu",         "EXT_texture_webp",
@@ -105,31 +108,36 @@ void CheckShape(const GltfDocument& d) {
   if (d.json.contains("extensionsRequired"))
     for (const json& e : d.json["extensionsRequired"]) {
       const std::string name = e.is_string() ? e.get<std::string>() : e.dump();
-      if (name == "EXT_meshopt_compression")
-        Unsupported(d, "extensionsRequired",
-                    "EXT_meshopt_compression (buffer views keyfit would have to decode and "
-                    "re-encode)");
+      if (name == kMeshopt) continue;  // decoded as the file is read
       if (!kPassThroughRequired.count(name))
         Unsupported(d, "extensionsRequired",
                     "the extension " + name + " (keyfit cannot tell what it changes)");
     }
-  if (d.json.contains("extensionsUsed"))
-    for (const json& e : d.json["extensionsUsed"])
-      if (e.is_string() && e.get<std::string>() == "EXT_meshopt_compression")
-        Unsupported(d, "extensionsUsed",
-                    "EXT_meshopt_compression (buffer views keyfit would have to decode and "
-                    "re-encode)");
+}
+
+// Whether a buffer is EXT_meshopt_compression's fallback (its bytes are those its compressed views
+// decode to).
+bool MeshoptFallback(const json& buffer) {
+  const auto e = buffer.find("extensions");
+  if (e == buffer.end() || !e->is_object()) return false;
+  const auto m = e->find(kMeshopt);
+  return m != e->end() && m->is_object() && m->value("fallback", false) == true;
 }
 
 void ResolveBuffers(GltfDocument* d, const std::string* bin, const ResourceReader& read) {
   const json& buffers = Array(*d, "buffers");
   d->buffers.resize(buffers.size());
+  std::vector<std::size_t> fallback;
   for (std::size_t i = 0; i < buffers.size(); ++i) {
     const std::string where = "buffers[" + std::to_string(i) + "]";
     const json& b = buffers[i];
     const long long length = Integer(*d, b, "byteLength", -1, where, 1);
     if (length < 0) Fail(*d, where, "byteLength is missing");
     std::string data;
+    if (!b.contains("uri") && MeshoptFallback(b) && (i != 0 || !bin)) {
+      fallback.push_back(i);  // filled by its compressed views (DecodeMeshopt)
+      continue;
+    }
     if (!b.contains("uri")) {
       if (i != 0 || !bin) Fail(*d, where, "no uri (only a .glb's first buffer may have none)");
       data = *bin;
@@ -154,6 +162,85 @@ void ResolveBuffers(GltfDocument* d, const std::string* bin, const ResourceReade
                std::to_string(length));
     data.resize(static_cast<std::size_t>(length));
     d->buffers[i] = std::move(data);
+  }
+  // A fallback buffer's bytes come from views that meshoptimizer's codecs compress by at most
+  // about 64 to 1: a length beyond that is refused before it is allocated.
+  std::size_t stored = 0;
+  for (const std::string& b : d->buffers) stored += b.size();
+  for (std::size_t i : fallback) {
+    const std::size_t length = static_cast<std::size_t>(buffers[i]["byteLength"].get<long long>());
+    if (length > 128 * stored + 65536)
+      Fail(*d, "buffers[" + std::to_string(i) + "]",
+           "a fallback of " + std::to_string(length) + " bytes is more than the " +
+               std::to_string(stored) + " compressed bytes can decode to");
+    d->buffers[i].assign(length, '\0');
+  }
+}
+
+// Every buffer view that EXT_meshopt_compression compresses, decoded into its place in its
+// fallback buffer; the document then reads (and is written back) as if it never was compressed.
+void DecodeMeshopt(GltfDocument* d) {
+  json none = json::array();
+  json& views = d->json.contains("bufferViews") ? d->json["bufferViews"] : none;
+  d->compressed_view_bytes.assign(views.size(), 0);
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    json& v = views[i];
+    if (!v.contains("extensions") || !v["extensions"].is_object() ||
+        !v["extensions"].contains(kMeshopt))
+      continue;
+    const std::string where = "bufferViews[" + std::to_string(i) + "].extensions." + kMeshopt;
+    const json& e = v["extensions"][kMeshopt];
+    if (!e.is_object()) Fail(*d, where, "must be an object");
+    const long long buffer = Integer(*d, e, "buffer", -1, where);
+    if (buffer < 0 || static_cast<std::size_t>(buffer) >= d->buffers.size())
+      Fail(*d, where, "buffer " + std::to_string(buffer) + " does not exist");
+    const std::string& from = d->buffers[static_cast<std::size_t>(buffer)];
+    const std::size_t offset = static_cast<std::size_t>(Integer(*d, e, "byteOffset", 0, where));
+    const std::size_t length = static_cast<std::size_t>(Integer(*d, e, "byteLength", -1, where));
+    const std::size_t stride = static_cast<std::size_t>(Integer(*d, e, "byteStride", 0, where));
+    const std::size_t count = static_cast<std::size_t>(Integer(*d, e, "count", 0, where));
+    if (offset > from.size() || length > from.size() - offset)
+      Fail(*d, where, "its bytes run past buffer " + std::to_string(buffer));
+    const long long target = Integer(*d, v, "buffer", -1, "bufferViews[" + std::to_string(i) + "]");
+    if (target < 0 || static_cast<std::size_t>(target) >= d->buffers.size() || target == buffer)
+      Fail(*d, where, "the view's own buffer " + std::to_string(target) + " cannot hold it");
+    std::string& to = d->buffers[static_cast<std::size_t>(target)];
+    const std::size_t to_offset = static_cast<std::size_t>(v.value("byteOffset", 0LL));
+    const std::size_t to_length = static_cast<std::size_t>(v.value("byteLength", 0LL));
+    const std::string mode = String(*d, e, "mode", where);
+    const std::string filter = e.contains("filter") ? String(*d, e, "filter", where) : "NONE";
+    const std::string wrong = MeshoptCheck(mode, filter, count, stride);
+    if (!wrong.empty()) Fail(*d, where, wrong);
+    if (stride == 0 || count > to_length / stride || to_offset > to.size() ||
+        to_length > to.size() - to_offset)
+      Fail(*d, where,
+           std::to_string(count) + " elements of " + std::to_string(stride) +
+               " bytes do not fit the view's " + std::to_string(to_length) + " bytes");
+    std::string decoded(count * stride, '\0');
+    const std::string error =
+        MeshoptDecode(mode, filter, reinterpret_cast<const unsigned char*>(from.data()) + offset,
+                      length, count, stride, reinterpret_cast<unsigned char*>(decoded.data()));
+    if (!error.empty()) Fail(*d, where, error);
+    std::copy(decoded.begin(), decoded.end(), to.begin() + static_cast<long>(to_offset));
+    d->compressed_view_bytes[i] = length;
+    v["extensions"].erase(kMeshopt);
+    if (v["extensions"].empty()) v.erase("extensions");
+  }
+  if (d->json.contains("buffers"))
+    for (json& b : d->json["buffers"])
+      if (MeshoptFallback(b)) {
+        b["extensions"].erase(kMeshopt);
+        if (b["extensions"].empty()) b.erase("extensions");
+      }
+  for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+    if (!d->json.contains(key)) continue;
+    json kept = json::array();
+    for (const json& x : d->json[key])
+      if (!(x.is_string() && x.get<std::string>() == kMeshopt)) kept.push_back(x);
+    if (kept.empty())
+      d->json.erase(key);
+    else
+      d->json[key] = std::move(kept);
   }
 }
 
@@ -334,6 +421,7 @@ GltfDocument ParseGltfDocument(const std::string& bytes, const std::string& path
   try {
     CheckShape(d);
     ResolveBuffers(&d, has_bin ? &bin : nullptr, read);
+    DecodeMeshopt(&d);
   } catch (const json::exception& e) {
     throw ParseError(path, 0, 0, std::string("a member of the wrong JSON type: ") + e.what());
   }
@@ -451,8 +539,19 @@ std::size_t AccessorBytes(const GltfDocument& d, long long index) {
   if (type == a.end() || !type->is_string() || ct == a.end() || !ct->is_number_integer() ||
       count == a.end() || !count->is_number_integer())
     return 0;
-  return count->get<std::size_t>() * Components(type->get<std::string>()) *
-         ComponentSize(ct->get<long long>());
+  const std::size_t bytes = count->get<std::size_t>() * Components(type->get<std::string>()) *
+                            ComponentSize(ct->get<long long>());
+  // In a view that was compressed: its share of the compressed bytes.
+  const auto view = a.find("bufferView");
+  if (view == a.end() || !view->is_number_integer() || view->get<long long>() < 0 ||
+      view->get<std::size_t>() >= d.compressed_view_bytes.size() ||
+      d.compressed_view_bytes[view->get<std::size_t>()] == 0)
+    return bytes;
+  const json& v = Array(d, "bufferViews")[view->get<std::size_t>()];
+  const double length = std::max<double>(1, v.value("byteLength", 1.0));
+  return static_cast<std::size_t>(
+      std::ceil(static_cast<double>(d.compressed_view_bytes[view->get<std::size_t>()]) *
+                std::min(1.0, static_cast<double>(bytes) / length)));
 }
 
 std::string SerializeGlb(const json& doc, const std::string& bin) {

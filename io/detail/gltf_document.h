@@ -16,6 +16,9 @@ struct GltfDocument {
   nlohmann::json json;               // the whole document, as read
   std::vector<std::string> buffers;  // each buffer's bytes (the .glb BIN chunk, data: or a file)
   std::string path;                  // what errors name
+  // Per buffer view, the bytes it took compressed (EXT_meshopt_compression, decoded as the file
+  // is read: the document no longer has the extension); 0 for a view that was not.
+  std::vector<std::size_t> compressed_view_bytes;
 };
 
 // Throws ParseError "path: where: what" (a malformed file).
@@ -31,6 +34,8 @@ using ResourceReader = std::function<std::string(const std::string& uri)>;
 // Parses .glb (magic "glTF") or .gltf bytes and resolves every buffer (the BIN chunk, data: URIs,
 // files through `read`). Checks the document's shape where keyfit relies on it: arrays are
 // arrays, objects objects; asset.version "2.x"; extensionsRequired all known to pass through.
+// EXT_meshopt_compression's views are decoded into their fallback buffers and the extension
+// removed from the document.
 GltfDocument ParseGltfDocument(const std::string& bytes, const std::string& path,
                                const ResourceReader& read);
 // Reads a file, with external resources beside it.

@@ -60,6 +60,8 @@ let size = 0;
 {
   a.scene.updateMatrixWorld(true);
   const box = new THREE.Box3().setFromObject(a.scene);
+  // A scene of nodes alone (no mesh): the box of their positions.
+  if (box.isEmpty()) a.scene.traverse((o) => box.expandByPoint(o.getWorldPosition(new THREE.Vector3())));
   size = Math.max(box.getSize(new THREE.Vector3()).length(), 1e-9);
 }
 // float32 noise: 1e-6 of the scene's size; with int16 rotations (--quantize) 1e-5, as their

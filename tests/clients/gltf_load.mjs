@@ -3,6 +3,7 @@ import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { MeshoptDecoder } from 'three/examples/jsm/libs/meshopt_decoder.module.js';
 import draco3d from 'draco3dgltf';
 
 globalThis.ProgressEvent ??= class extends Event {
@@ -73,6 +74,8 @@ const nodeDraco = {
 export function load(file) {
   const loader = new GLTFLoader();
   loader.setDRACOLoader(nodeDraco);
+  // EXT_meshopt_compression: three.js's own decoder (meshoptimizer's, as WebAssembly).
+  loader.setMeshoptDecoder(MeshoptDecoder);
   return new Promise((resolve, reject) => loader.parse(loadable(file), '', resolve, reject));
 }
 

@@ -15,6 +15,9 @@ async function issues(file) {
   });
   const count = {};
   for (const m of report.issues.messages) {
+    // The validator cannot read EXT_meshopt_compression (an info, no error): three.js's
+    // MeshoptDecoder plays those files in gltf_compare.mjs instead.
+    if (m.code === 'UNSUPPORTED_EXTENSION' && m.message.includes('EXT_meshopt_compression')) continue;
     const key = ['error', 'warning', 'info', 'hint'][m.severity] + ' ' + m.code;
     count[key] = (count[key] || 0) + 1;
   }

@@ -11,7 +11,7 @@
 import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
-import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { load } from './gltf_load.mjs';
 
 globalThis.ProgressEvent ??= class extends Event {
   constructor(type, init = {}) { super(type); Object.assign(this, init); }
@@ -75,11 +75,12 @@ function sourcePositions(bvh, f) {
   return out;
 }
 
-// Keys (input elements of every channel's sampler) and bytes of the animation's accessors.
+// Keys (input elements of every channel's sampler) and bytes of the animation's accessors (of a
+// view compressed with EXT_meshopt_compression, its compressed bytes, once).
 function animationStats(json) {
   const size = { 5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4 };
   const n = { SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4 };
-  const seen = new Set();
+  const seen = new Set(), views = new Set();
   let keys = 0, bytes = 0;
   for (const a of json.animations || [])
     for (const c of a.channels) {
@@ -89,7 +90,10 @@ function animationStats(json) {
         if (!seen.has(i)) {
           seen.add(i);
           const acc = json.accessors[i];
-          bytes += acc.count * n[acc.type] * size[acc.componentType];
+          const view = json.bufferViews?.[acc.bufferView];
+          const meshopt = view?.extensions?.EXT_meshopt_compression;
+          if (!meshopt) bytes += acc.count * n[acc.type] * size[acc.componentType];
+          else if (!views.has(acc.bufferView)) views.add(acc.bufferView), bytes += meshopt.byteLength;
         }
     }
   return { keys, animation_bytes: bytes };
@@ -100,19 +104,8 @@ function glbJson(buffer) {
 }
 
 // --- the client: three.js ---
-let data = fs.readFileSync(gltfPath);
-if (gltfPath.endsWith('.gltf')) {  // external buffers inlined: the loader then needs no fetch
-  const json = JSON.parse(data.toString('utf8'));
-  for (const b of json.buffers || [])
-    if (b.uri && !b.uri.startsWith('data:'))
-      b.uri = 'data:application/octet-stream;base64,' +
-              fs.readFileSync(path.join(path.dirname(gltfPath), decodeURIComponent(b.uri))).toString('base64');
-  data = JSON.stringify(json);
-} else {
-  data = data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength);
-}
 const bvh = parseBvh(fs.readFileSync(bvhPath, 'utf8'));
-new GLTFLoader().parse(data, '', (gltf) => {
+load(gltfPath).then((gltf) => {
   const mixer = new THREE.AnimationMixer(gltf.scene);
   const action = mixer.clipAction(gltf.animations[0]);
   action.setLoop(THREE.LoopOnce);

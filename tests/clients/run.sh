@@ -58,9 +58,9 @@ blender_world() {
 }
 
 # CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
-# A CUBICSPLINE .glb, a LINEAR .gltf (+ .bin) and a --quantize .glb, fitted to the world bound:
-# validated and played by three.js against the source; an angle-only fit and the LINEAR one
-# imported by Blender.
+# A CUBICSPLINE .glb, a LINEAR .gltf (+ .bin), a --quantize .glb and a --compress meshopt .glb,
+# fitted to the world bound: validated and played by three.js (with its MeshoptDecoder) against the
+# source; an angle-only fit and the LINEAR one imported by Blender.
 gltf_clients() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
@@ -71,9 +71,12 @@ gltf_clients() {
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.angle.gltf" --units "$units" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.q.glb" --units "$units" --world-tolerance "$world" \
       --quantize --report "$WORK/$stem.q.json" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.mo.glb" --units "$units" --world-tolerance "$world" \
+      --compress meshopt --report "$WORK/$stem.mo.json" -q &&
     node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" \
-      "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" &&
+      "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" "$WORK/$stem.mo.glb" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.q.glb" "$scale" "$bound" "$WORK/$stem.q.json" &&
+    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.mo.glb" "$scale" "$bound" "$WORK/$stem.mo.json" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
       "$WORK/$stem.linear.json" &&
@@ -231,6 +234,17 @@ for f in testdata/gltf/*.gltf; do
 done
 check gltf_refit_cubic_as_linear gltf_refit_clients testdata/gltf/cubic.gltf --interpolation linear
 check gltf_refit_soldier_1mm gltf_refit_clients testdata/gltf/soldier_mixamo.gltf --world-tolerance 1mm
+check gltf_refit_soldier_meshopt gltf_refit_clients testdata/gltf/soldier_mixamo.gltf --compress meshopt
+check gltf_refit_morph_meshopt gltf_refit_clients testdata/gltf/morph.gltf --compress meshopt
+# A file gltfpack compressed (EXT_meshopt_compression, quantized): keyfit decodes it as three.js's
+# MeshoptDecoder does, refits it, and three.js finds the refit within the bound at 120 fps.
+gltf_refit_gltfpack() {
+  "$KEYFIT" bake testdata/walk.bvh -o "$WORK/walk.bake.glb" >/dev/null &&
+    gltfpack -i "$WORK/walk.bake.glb" -o "$WORK/walk.gltfpack.glb" -cc >/dev/null &&
+    gltf_refit_clients "$WORK/walk.gltfpack.glb" "$@"
+}
+check gltf_refit_gltfpack_cc gltf_refit_gltfpack
+check gltf_refit_gltfpack_cc_meshopt gltf_refit_gltfpack --compress meshopt
 M=../shared/mocap
 if [ -d "$M" ]; then
   check c3d_bake_phasespace c3d_bake "$M/other/c3dorg_phasespace_30hz.c3d"
@@ -239,6 +253,7 @@ if [ -d "$M" ]; then
   done
   check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
     --interpolation linear --quantize
+  check gltf_refit_robot_meshopt gltf_refit_clients "$M/gltf/robot_expressive.glb" --compress meshopt
   # FBX: the FBX SDK's own evaluation of every animated shared FBX (FBX2glTF, npm fbx2gltf: a key
   # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.001 mm: every node
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both

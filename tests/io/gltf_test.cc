@@ -1,6 +1,7 @@
 #include "io/gltf.h"
 
 #include <gtest/gtest.h>
+#include <meshoptimizer.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -8,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 
 #include "convert/gltf_fit.h"
 #include "fit/kinematics.h"
 #include "fit/units.h"
 #include "io/bvh.h"
+#include "io/detail/meshopt.h"
 #include "io/error.h"
 #include "test_gltf.h"
 #include "test_kinematics.h"
@@ -370,6 +373,189 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   WriteGltf(dir.Path("d.glb"), &dense, GltfWriteOptions{});
   EXPECT_EQ(dense.animations[0].animation_bytes,
             DenseGltfBytes(dense.animations[0].tracks, motion.samples.frames()));
+}
+
+// The animation accessors' buffer views of a written glTF, and their EXT_meshopt_compression.
+std::vector<nlohmann::json> AnimationViews(const testing::TestGltf& g) {
+  std::vector<nlohmann::json> out;
+  for (const nlohmann::json& anim : g.json["animations"])
+    for (const nlohmann::json& s : anim["samplers"])
+      for (const char* key : {"input", "output"})
+        out.push_back(
+            g.json["bufferViews"][g.json["accessors"][s[key].get<std::size_t>()]["bufferView"]
+                                      .get<std::size_t>()]);
+  return out;
+}
+
+TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpecification) {
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const Rig rig(bvh.skeleton, bvh.samples.infos);
+  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  for (double world : {0.1, 1.0}) {
+    GltfFitOptions o;
+    o.bounds.joint_angle_deg = 0.5;
+    o.bounds.world_distance = world;
+    const GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
+    o.meshopt = true;
+    const GltfScene packed = FitAndWrite(dir.Path("m.glb"), motion, o);
+    EXPECT_EQ(packed.animations[0].note, "");
+    // The file: every animation view compressed, the extension required, its fallback buffer
+    // without bytes of its own; LINEAR rotations through the QUATERNION filter, with fewer bits
+    // than the finest somewhere (the bits were lowered).
+    const testing::TestGltf g = testing::ReadTestGltf(dir.Path("m.glb"));
+    EXPECT_EQ(g.json["extensionsRequired"], nlohmann::json::array({"EXT_meshopt_compression"}));
+    ASSERT_EQ(g.json["buffers"].size(), 2u);
+    EXPECT_FALSE(g.json["buffers"][1].contains("uri"));
+    EXPECT_EQ(g.json["buffers"][1]["extensions"]["EXT_meshopt_compression"]["fallback"], true);
+    std::set<std::string> filters;
+    for (const nlohmann::json& v : AnimationViews(g)) {
+      ASSERT_TRUE(v.contains("extensions"));
+      EXPECT_EQ(v["buffer"], 1);
+      filters.insert(v["extensions"]["EXT_meshopt_compression"].value("filter", "NONE"));
+    }
+    EXPECT_TRUE(filters.count("QUATERNION")) << world;
+    EXPECT_TRUE(filters.count("NONE"));  // the key times
+    bool lowered = false;
+    for (const GltfTrack& t : packed.animations[0].tracks) {
+      EXPECT_TRUE(t.meshopt);
+      lowered =
+          lowered || (t.quantized && t.filter_bits < 16) || (!t.quantized && t.filter_bits < 24);
+    }
+    EXPECT_TRUE(lowered) << world;
+    // Played by the test's own reader (meshoptimizer's decoder, Appendix C): within the bounds.
+    ExpectWithinBySpec(dir.Path("m.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01);
+    // keyfit's reader decodes the values the writer rounded to, bit for bit.
+    const GltfScene back = ReadGltf(dir.Path("m.glb"));
+    ASSERT_EQ(back.animations[0].tracks.size(), packed.animations[0].tracks.size());
+    for (std::size_t k = 0; k < back.animations[0].tracks.size(); ++k) {
+      EXPECT_EQ(back.animations[0].tracks[k].times, packed.animations[0].tracks[k].times);
+      EXPECT_EQ(back.animations[0].tracks[k].values, packed.animations[0].tracks[k].values);
+    }
+    // One count of bytes (compressed), read back too; well under the uncompressed fit's.
+    EXPECT_EQ(packed.animations[0].animation_bytes, AnimationBytes(packed.animations[0].tracks));
+    EXPECT_NEAR(static_cast<double>(back.animations[0].animation_bytes),
+                static_cast<double>(packed.animations[0].animation_bytes),
+                4.0 * static_cast<double>(back.animations[0].tracks.size()));
+    EXPECT_LT(packed.animations[0].animation_bytes,
+              0.7 * static_cast<double>(plain.animations[0].animation_bytes))
+        << world;
+  }
+}
+
+TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
+  std::mt19937_64 rng(24);
+  std::normal_distribution<double> n(0, 1);
+  for (int bits : {8, 12, 16}) {
+    std::vector<double> q(4000);
+    for (std::size_t k = 0; k < q.size(); k += 4) {
+      double len = 0;
+      for (std::size_t c = 0; c < 4; ++c) len += (q[k + c] = n(rng)) * q[k + c];
+      for (std::size_t c = 0; c < 4; ++c) q[k + c] /= std::sqrt(len);
+    }
+    const std::vector<std::int16_t> d =
+        detail::UnfilterQuaternion(detail::QuaternionFilter(q, bits));
+    // meshoptimizer's own words, for comparison: the choice is never worse in length.
+    std::vector<float> f(q.begin(), q.end());
+    std::vector<std::int16_t> own(q.size());
+    meshopt_encodeFilterQuat(own.data(), q.size() / 4, 8, bits, f.data());
+    own = detail::UnfilterQuaternion(own);
+    double worst_len = 0, worst_own_len = 0, worst_angle = 0;
+    for (std::size_t k = 0; k < q.size(); k += 4) {
+      double len = 0, own_len = 0, dot = 0;
+      for (std::size_t c = 0; c < 4; ++c) {
+        len += d[k + c] / 32767.0 * (d[k + c] / 32767.0);
+        own_len += own[k + c] / 32767.0 * (own[k + c] / 32767.0);
+        dot += d[k + c] / 32767.0 * q[k + c];
+      }
+      worst_len = std::max(worst_len, std::abs(std::sqrt(len) - 1));
+      worst_own_len = std::max(worst_own_len, std::abs(std::sqrt(own_len) - 1));
+      worst_angle =
+          std::max(worst_angle, 2 * std::acos(std::min(1.0, std::abs(dot) / std::sqrt(len))));
+    }
+    EXPECT_LE(worst_len, worst_own_len) << bits;
+    EXPECT_LT(worst_len, 3e-5) << bits;
+    // A component's step is 1/sqrt(2) / (2^(bits-1) - 1); the rotation within about two steps.
+    EXPECT_LT(worst_angle, 4.0 / std::sqrt(2) / ((1 << (bits - 1)) - 1)) << bits;
+    EXPECT_GT(worst_angle, 0.1 / std::sqrt(2) / ((1 << (bits - 1)) - 1))
+        << bits;  // really quantized
+  }
+}
+
+TEST(GltfReadTest, MeshoptViewsDecodeToWhatGltfpackWroteUncompressed) {
+  if (std::system("command -v gltfpack >/dev/null 2>&1") != 0) GTEST_SKIP() << "no gltfpack";
+  const TempDir dir;
+  GltfScene dense;
+  FitWalk(dir.Path("walk.glb"), GltfInterpolation::kLinear, 0, &dense);
+  for (const char* flags : {"", "-c", "-cc"}) {
+    const std::string out = dir.Path(std::string("pack") + flags + ".glb");
+    ASSERT_EQ(std::system(("gltfpack -i " + dir.Path("walk.glb") + " -o " + out + " " + flags +
+                           " >/dev/null 2>&1")
+                              .c_str()),
+              0);
+  }
+  const GltfScene plain = ReadGltf(dir.Path("pack.glb"));
+  const GltfScene c = ReadGltf(dir.Path("pack-c.glb"));
+  ASSERT_EQ(plain.animations.size(), 1u);
+  ASSERT_EQ(c.animations[0].tracks.size(), plain.animations[0].tracks.size());
+  for (std::size_t k = 0; k < c.animations[0].tracks.size(); ++k) {
+    EXPECT_EQ(c.animations[0].tracks[k].times, plain.animations[0].tracks[k].times);
+    EXPECT_EQ(c.animations[0].tracks[k].values, plain.animations[0].tracks[k].values);
+  }
+  EXPECT_LT(c.animations[0].animation_bytes, plain.animations[0].animation_bytes);
+  // -cc: another quantization, compressed harder; as played by the test's reader, keyfit's
+  // reading of it is the same curve at every key.
+  const GltfScene cc = ReadGltf(dir.Path("pack-cc.glb"));
+  const testing::TestGltf g = testing::ReadTestGltf(dir.Path("pack-cc.glb"));
+  const std::vector<testing::TestSampler> samplers = testing::TestSamplers(g, 0);
+  ASSERT_EQ(samplers.size(), cc.animations[0].tracks.size());
+  for (std::size_t k = 0; k < samplers.size(); ++k) {
+    EXPECT_EQ(samplers[k].times, cc.animations[0].tracks[k].times);
+    ASSERT_EQ(samplers[k].values.size(), cc.animations[0].tracks[k].values.size());
+    for (std::size_t i = 0; i < samplers[k].values.size(); ++i)
+      EXPECT_NEAR(samplers[k].values[i], cc.animations[0].tracks[k].values[i], 1e-7);
+  }
+}
+
+TEST(GltfReadTest, BadMeshoptViewsAreErrorsThatNameTheView) {
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const Rig rig(bvh.skeleton, bvh.samples.infos);
+  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 1;
+  o.meshopt = true;
+  FitAndWrite(dir.Path("m.gltf"), motion, o);
+  const nlohmann::json good = nlohmann::json::parse(Bytes(dir.Path("m.gltf")));
+  std::size_t view = 0;
+  while (!good["bufferViews"][view].contains("extensions")) ++view;
+  const std::string at =
+      "bufferViews[" + std::to_string(view) + "].extensions.EXT_meshopt_compression";
+  struct Case {
+    const char* member;
+    nlohmann::json value;
+    std::string message;
+  };
+  const std::vector<Case> cases = {{"byteLength", 3, at + ": the compressed bytes do not decode"},
+                                   {"byteStride", 6, at + ": byteStride 6"},
+                                   {"mode", "STRIPS", at + ": mode 'STRIPS'"},
+                                   {"filter", "WAVELET", at + ": filter 'WAVELET'"},
+                                   {"count", 1000000, "do not fit the view's"},
+                                   {"byteOffset", 1 << 30, at + ": its bytes run past buffer 0"},
+                                   {"buffer", 1, "the view's own buffer 1 cannot hold it"}};
+  for (const Case& c : cases) {
+    nlohmann::json bad = good;
+    bad["bufferViews"][view]["extensions"]["EXT_meshopt_compression"][c.member] = c.value;
+    std::ofstream(dir.Path("bad.gltf")) << bad.dump();
+    std::filesystem::copy_file(dir.Path("m.bin"), dir.Path("bad.bin"),
+                               std::filesystem::copy_options::overwrite_existing);
+    ExpectParseError(dir.Path("bad.gltf"), c.message);
+  }
+  nlohmann::json huge = good;
+  huge["buffers"][1]["byteLength"] = 1LL << 40;
+  std::ofstream(dir.Path("huge.gltf")) << huge.dump();
+  std::filesystem::copy_file(dir.Path("m.bin"), dir.Path("huge.bin"));
+  ExpectParseError(dir.Path("huge.gltf"), "buffers[1]: a fallback of 1099511627776 bytes");
 }
 
 TEST(GltfFileTest, AZUpSourceGoesUnderANodeThatTurnsItToYUpAndComesBackWithout) {
