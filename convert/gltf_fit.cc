@@ -65,7 +65,8 @@ constexpr double kFilterRoom = 0.1;
 // fine as the finest filters, and much faster to round): they are set after it.
 void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters = false) {
   for (GltfTrack& t : *tracks) {
-    t.quantized = (o.quantize || o.meshopt) && t.path == GltfPath::kRotation &&
+    t.quantized = (o.quantize || (o.meshopt && o.int16_rotations)) &&
+                  t.path == GltfPath::kRotation &&
                   t.interpolation != GltfInterpolation::kCubicSpline;
     t.meshopt = o.meshopt;
     t.filter_bits = !o.meshopt || !filters || t.path == GltfPath::kWeights ? 0
@@ -353,19 +354,28 @@ void LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note) {
   const std::vector<double> held = Held(motion, options);
-  std::vector<GltfTrack> out = FitOnce(motion, options.meshopt ? LessFilterRoom(options) : options);
-  if ((options.quantize || options.meshopt) && !Within(out, motion, options.bounds, held)) {
+  GltfFitOptions used = options;
+  std::vector<GltfTrack> out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used);
+  const bool int16 = options.quantize || (options.meshopt && options.int16_rotations);
+  if (int16 && !Within(out, motion, options.bounds, held)) {
     // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
-    GltfFitOptions plain = options;
-    plain.quantize = false;
-    plain.meshopt = false;
-    out = FitOnce(motion, plain);
+    used.quantize = false;
+    used.int16_rotations = false;
+    out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used);
     if (note)
       *note = options.meshopt
-                  ? "--compress meshopt: the filters cannot meet these bounds; written uncompressed"
+                  ? "--compress meshopt: int16 rotations cannot meet these bounds; "
+                    "rotations written as float32 through the EXPONENTIAL filter"
                   : "--quantize: int16 rotations cannot meet these bounds; written as float32";
-  } else if (options.meshopt) {
-    Mark(&out, options, /*filters=*/true);
+  }
+  if (used.meshopt && !Within(out, motion, options.bounds, held)) {
+    used.meshopt = false;
+    out = FitOnce(motion, used);
+    if (note)
+      *note = "--compress meshopt: the bounds cannot be met compressed; written uncompressed";
+  }
+  if (used.meshopt) {
+    Mark(&out, used, /*filters=*/true);
     LowerFilterBits(&out, motion, options.bounds, held);
   }
   return out;

@@ -57,6 +57,9 @@ struct GltfFitOptions {
   // kind of track at a time and then a track at a time, while the tracks as written still meet
   // every bound and get smaller.
   bool meshopt = false;
+  // meshopt: LINEAR and STEP rotations as int16 (the QUATERNION filter); false: floats (the
+  // EXPONENTIAL filter), which FitGltf falls back to where int16 cannot meet the bounds.
+  bool int16_rotations = true;
 };
 
 // Fits `motion`: keys shared by a joint's channels (one sampler), tangents per
@@ -64,8 +67,8 @@ struct GltfFitOptions {
 // file will hold them. A track that would take more bytes than its source's (a glTF source's own
 // track, or a key on every sample) is the source's. STEP tracks of a glTF source stay as they are
 // (less keys that repeat the value before them). With quantize (or meshopt), when int16 rotations
-// cannot meet the bounds, the fit is repeated without (and *note says so). The tracks target the
-// motion's scene's nodes.
+// cannot meet the bounds, the fit is repeated without (meshopt: with float rotations, then
+// uncompressed) and *note says so. The tracks target the motion's scene's nodes.
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note);
 

@@ -221,12 +221,29 @@ std::size_t TrackBytes(const GltfTrack& t) { return TimeBytes(t) + ValueBytes(t)
 std::size_t AnimationBytes(const std::vector<GltfTrack>& tracks) {
   std::set<std::vector<float>> inputs;
   std::size_t bytes = 0;
+  // Compressed streams as the writer groups them: by element size and filter, in order.
+  std::map<std::pair<std::size_t, std::string>, std::pair<std::string, std::size_t>> groups;
   for (const GltfTrack& t : tracks) {
     if (t.keys() == 0) continue;
-    if (inputs.insert(std::vector<float>(t.times.begin(), t.times.end())).second)
-      bytes += TimeBytes(t);
-    bytes += ValueBytes(t);
+    const std::vector<float> times(t.times.begin(), t.times.end());
+    const bool fresh = inputs.insert(times).second;
+    if (!t.meshopt) {
+      if (fresh) bytes += TimeBytes(t);
+      bytes += ValueBytes(t);
+      continue;
+    }
+    if (fresh) {
+      auto& g = groups[{4, "NONE"}];
+      g.first += BytesOf(times);
+      g.second += times.size();
+    }
+    const ValueStream v = StreamOf(t);
+    auto& g = groups[{v.stride, v.filter}];
+    g.first += v.bytes;
+    g.second += v.count;
   }
+  for (const auto& [key, g] : groups)
+    bytes += Padded(detail::MeshoptEncodeAttributes(g.first, g.second, key.first).size());
   return bytes;
 }
 
@@ -1118,30 +1135,49 @@ class AccessorWriter {
     return static_cast<int>(doc_["accessors"].size()) - 1;
   }
 
-  // A values or times stream through meshoptimizer's vertex codec (EXT_meshopt_compression): the
-  // view's own bytes are in the fallback buffer (1, which has none), its compressed bytes in
-  // buffer 0. `accessor` has the accessor's members but its bufferView.
+  // An accessor over a stream compressed with EXT_meshopt_compression: queued, and written by
+  // Flush with every other stream of its element size and filter, one buffer view per group (the
+  // view's bytes in the fallback buffer, 1, which holds none; the compressed ones in buffer 0).
+  // `accessor` has the accessor's members but its bufferView and byteOffset.
   int Compressed(const std::string& raw, std::size_t count, std::size_t stride, const char* filter,
                  json accessor) {
-    const std::string packed = detail::MeshoptEncodeAttributes(raw, count, stride);
-    while (bin_.size() % 4) bin_.push_back('\0');
-    json e = {{"buffer", 0},
-              {"byteOffset", bin_.size()},
-              {"byteLength", packed.size()},
-              {"byteStride", stride},
-              {"count", count},
-              {"mode", "ATTRIBUTES"}};
-    if (std::string(filter) != "NONE") e["filter"] = filter;
-    bin_ += packed;
-    while (bin_.size() % 4) bin_.push_back('\0');  // counted with the view, as AnimationBytes does
-    doc_["bufferViews"].push_back({{"buffer", 1},
-                                   {"byteOffset", fallback_},
-                                   {"byteLength", raw.size()},
-                                   {"extensions", {{"EXT_meshopt_compression", e}}}});
-    fallback_ += Padded(raw.size());
-    accessor["bufferView"] = doc_["bufferViews"].size() - 1;
-    doc_["accessors"].push_back(accessor);
-    return static_cast<int>(doc_["accessors"].size()) - 1;
+    doc_["accessors"].push_back(std::move(accessor));
+    const int index = static_cast<int>(doc_["accessors"].size()) - 1;
+    MeshoptGroup& g = detail_groups_[{stride, filter}];
+    if (g.count == 0) group_order_.push_back({stride, filter});
+    g.parts.push_back({index, g.raw.size()});
+    g.raw += raw;
+    g.count += count;
+    return index;
+  }
+
+  void Flush() {
+    for (const auto& key : group_order_) {
+      const MeshoptGroup& g = detail_groups_[key];
+      const std::string packed = detail::MeshoptEncodeAttributes(g.raw, g.count, key.first);
+      json e = {{"buffer", 0},
+                {"byteOffset", bin_.size()},
+                {"byteLength", packed.size()},
+                {"byteStride", key.first},
+                {"count", g.count},
+                {"mode", "ATTRIBUTES"}};
+      if (key.second != "NONE") e["filter"] = key.second;
+      bin_ += packed;
+      while (bin_.size() % 4)
+        bin_.push_back('\0');  // counted with the view, as AnimationBytes does
+      doc_["bufferViews"].push_back({{"buffer", 1},
+                                     {"byteOffset", fallback_},
+                                     {"byteLength", g.raw.size()},
+                                     {"extensions", {{"EXT_meshopt_compression", e}}}});
+      fallback_ += Padded(g.raw.size());
+      for (const auto& [accessor, offset] : g.parts) {
+        json& a = doc_["accessors"][static_cast<std::size_t>(accessor)];
+        a["bufferView"] = doc_["bufferViews"].size() - 1;
+        if (offset > 0) a["byteOffset"] = offset;
+      }
+    }
+    detail_groups_.clear();
+    group_order_.clear();
   }
 
   std::size_t bytes() const noexcept { return bin_.size(); }
@@ -1155,9 +1191,16 @@ class AccessorWriter {
     return static_cast<int>(doc_["bufferViews"].size()) - 1;
   }
 
+  struct MeshoptGroup {
+    std::string raw;
+    std::size_t count = 0;
+    std::vector<std::pair<int, std::size_t>> parts;  // accessor, byte offset in the view
+  };
   json& doc_;
   std::string& bin_;
   std::size_t fallback_ = 0;  // bytes of the fallback buffer so far
+  std::map<std::pair<std::size_t, std::string>, MeshoptGroup> detail_groups_;
+  std::vector<std::pair<std::size_t, std::string>> group_order_;
 };
 
 json Extras(const GltfSourceInfo& s, bool z_up) {
@@ -1217,6 +1260,7 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
     (*anim)["channels"].push_back({{"sampler", (*anim)["samplers"].size() - 1},
                                    {"target", {{"node", node}, {"path", PathName(t.path)}}}});
   }
+  w.Flush();
   return w.bytes() - before;
 }
 
@@ -1257,7 +1301,18 @@ json BuildDocument(GltfScene* scene, std::string* bin) {
     json skin = {{"name", "skeleton"}, {"joints", json::array()}};
     for (std::size_t j = 0; j < scene->nodes.size(); ++j) skin["joints"].push_back(j);
     if (!roots.empty()) skin["skeleton"] = roots.front();
-    skin["inverseBindMatrices"] = w.Floats(ibm, "MAT4", scene->nodes.size(), false);
+    bool meshopt = false;
+    for (const GltfAnimation& a : scene->animations)
+      for (const GltfTrack& t : a.tracks) meshopt = meshopt || t.meshopt;
+    if (meshopt) {  // the inverse bind matrices compressed too
+      const std::vector<float> f(ibm.begin(), ibm.end());
+      skin["inverseBindMatrices"] =
+          w.Compressed(BytesOf(f), scene->nodes.size(), 64, "NONE",
+                       {{"componentType", 5126}, {"count", scene->nodes.size()}, {"type", "MAT4"}});
+      w.Flush();
+    } else {
+      skin["inverseBindMatrices"] = w.Floats(ibm, "MAT4", scene->nodes.size(), false);
+    }
     doc["skins"] = json::array({skin});
   }
   for (GltfAnimation& a : scene->animations) {

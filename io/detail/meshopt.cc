@@ -40,8 +40,9 @@ std::string MeshoptDecode(const std::string& mode, const std::string& filter,
   const std::string wrong = MeshoptCheck(mode, filter, count, stride);
   if (!wrong.empty()) return wrong;
   const int rc = mode == "ATTRIBUTES" ? meshopt_decodeVertexBuffer(dest, count, stride, src, size)
-                 : mode == "TRIANGLES" ? meshopt_decodeIndexBuffer(dest, count, stride, src, size)
-                                       : meshopt_decodeIndexSequence(dest, count, stride, src, size);
+                 : mode == "TRIANGLES"
+                     ? meshopt_decodeIndexBuffer(dest, count, stride, src, size)
+                     : meshopt_decodeIndexSequence(dest, count, stride, src, size);
   if (rc != 0) return "the compressed bytes do not decode";
   if (filter == "OCTAHEDRAL") meshopt_decodeFilterOct(dest, count, stride);
   if (filter == "QUATERNION") meshopt_decodeFilterQuat(dest, count, stride);
@@ -49,8 +50,7 @@ std::string MeshoptDecode(const std::string& mode, const std::string& filter,
   return "";
 }
 
-std::string MeshoptEncodeAttributes(const std::string& raw, std::size_t count,
-                                    std::size_t stride) {
+std::string MeshoptEncodeAttributes(const std::string& raw, std::size_t count, std::size_t stride) {
   std::string out(meshopt_encodeVertexBufferBound(count, stride), '\0');
   out.resize(meshopt_encodeVertexBuffer(reinterpret_cast<unsigned char*>(out.data()), out.size(),
                                         raw.data(), count, stride));
@@ -108,7 +108,8 @@ std::vector<std::int16_t> QuaternionFilter(const std::vector<double>& xyzw, int 
       const double cost = 2 * std::sqrt(chord) + 2 * std::abs(len - 1);
       if (cost < best_cost) best_cost = cost, best = choice;
     }
-    std::copy(&c[static_cast<std::size_t>(best) * 4], &c[static_cast<std::size_t>(best) * 4] + 4, w);
+    std::copy(&c[static_cast<std::size_t>(best) * 4], &c[static_cast<std::size_t>(best) * 4] + 4,
+              w);
   }
   return words;
 }
@@ -127,8 +128,7 @@ std::vector<std::uint32_t> ExponentialFilter(const std::vector<double>& values, 
   return words;
 }
 
-std::vector<float> UnfilterExponential(const std::vector<std::uint32_t>& words,
-                                       std::size_t width) {
+std::vector<float> UnfilterExponential(const std::vector<std::uint32_t>& words, std::size_t width) {
   std::vector<std::uint32_t> w = words;
   meshopt_decodeFilterExp(w.data(), w.size() / width, width * 4);
   std::vector<float> out(w.size());

@@ -298,6 +298,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         html: Optional[Path] = None,
         bound: bool = False,
         quantize: bool = False,
+        compress: str = "none",
         embed: bool = False,
         polish: bool = True,
         frame_time: Optional[float] = None,
@@ -341,6 +342,8 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
     html: also write the report as an HTML page here (keyframe fits).
     bound: also compute each channel's lower bound of spans (keyframe fits; slower).
     quantize: glTF: LINEAR rotations as normalized int16, within the tolerance.
+    compress: glTF: "meshopt" writes the animation with EXT_meshopt_compression (filters held
+        within the tolerance; three.js reads it, Blender 3.4 does not); "none" (default).
     embed: a .gltf output holds its buffer as a data: URI.
     polish: the joint least-squares pass (default True; False is a little faster).
     frame_time (s) or fps: the sampling of a CSV without a time column or of an AMC.
@@ -358,7 +361,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         skeleton=skeleton, take=take, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
         keys=keys, tangents=tangents, interpolation=interpolation, threads=threads,
         euler_filter=euler_filter, up=up, animation=animation, html=html, bound=bound,
-        quantize=quantize, embed=embed, polish=polish, frame_time=frame_time, fps=fps)
+        quantize=quantize, compress=compress, embed=embed, polish=polish, frame_time=frame_time, fps=fps)
     out = "" if output is None else _os.fspath(output)
     if isinstance(source, Samples):
         return Fit(_keyfit.fit_source(source._source, out, options))

@@ -56,6 +56,10 @@ def test_options(walk):
         keyfit.fit(walk, euler_filter="maybe")
     with pytest.raises(keyfit.UsageError, match="--quantize is for glTF"):
         keyfit.fit(walk, quantize=True)
+    with pytest.raises(keyfit.UsageError, match="--compress is for glTF"):
+        keyfit.fit(walk, compress="meshopt")
+    with pytest.raises(keyfit.UsageError, match="is not one of none, meshopt"):
+        keyfit.fit(walk, compress="draco")
 
 
 def test_a_channel_the_skeleton_lacks(walk):

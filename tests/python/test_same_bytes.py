@@ -64,6 +64,8 @@ def test_asf_amc_c3d_and_gltf(cli, mocap, tmp_path):
         same(cli, tmp_path, gltf, gltf.stem + ".glb", [])
         same(cli, tmp_path, gltf, gltf.stem + ".linear.glb", ["--interpolation", "linear"],
              interpolation="linear")
+        same(cli, tmp_path, gltf, gltf.stem + ".meshopt.glb", ["--compress", "meshopt"],
+             compress="meshopt")
 
 
 def test_fbx_keys_and_fbx(cli, mocap, walk, tmp_path):
