@@ -54,7 +54,9 @@ std::size_t Bytes(const std::vector<GltfTrack>& tracks) { return AnimationBytes(
 
 constexpr int kFinestQuaternionBits = 16;  // the QUATERNION filter's range: 4 to 16
 constexpr int kCoarsestQuaternionBits = 6;
-constexpr int kFinestMantissaBits = 24;  // the EXPONENTIAL filter's: 1 to 24
+// The EXPONENTIAL filter's: 1 to 24, but meshoptimizer 0.18 wraps a mantissa of 24 bits that
+// rounds up to 2^23 (1.0 at 24 bits decodes as -1.0): 23 at most.
+constexpr int kFinestMantissaBits = 23;
 constexpr int kCoarsestMantissaBits = 4;
 // With meshopt, the fit leaves this fraction of every bound to the filters.
 constexpr double kFilterRoom = 0.1;
@@ -283,8 +285,9 @@ GltfFitOptions LessFilterRoom(const GltfFitOptions& options) {
 
 // Lowers the meshopt filters' bits while the tracks still meet the bounds and get smaller: for
 // each kind (QUATERNION, EXPONENTIAL) the fewest bits all its tracks can take (bisection), then
-// for each track, largest first, one or two bits fewer.
-void LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
+// for each track, largest first, one or two bits fewer. False (the tracks as they were) when even
+// the finest bits miss a bound.
+bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
                      const SkeletalBounds& bounds, const std::vector<double>& held) {
   const std::vector<GltfTrack> unrounded = *tracks;
   auto filtered = [](const GltfTrack& t) { return t.meshopt && t.filter_bits > 0; };
@@ -306,7 +309,7 @@ void LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   };
   std::vector<int> bits(tracks->size());
   for (std::size_t k = 0; k < bits.size(); ++k) bits[k] = (*tracks)[k].filter_bits;
-  if (!Within(with(bits), motion, bounds, held)) return;
+  if (!Within(with(bits), motion, bounds, held)) return false;
   for (const bool quaternion : {true, false}) {
     int lo = quaternion ? kCoarsestQuaternionBits : kCoarsestMantissaBits;
     int hi = quaternion ? kFinestQuaternionBits : kFinestMantissaBits;  // meets the bounds
@@ -347,6 +350,7 @@ void LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
       break;
     }
   *tracks = with(bits);
+  return true;
 }
 
 }  // namespace
@@ -375,8 +379,10 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
       *note = "--compress meshopt: the bounds cannot be met compressed; written uncompressed";
   }
   if (used.meshopt) {
+    // The filters at their finest, lowered; or, when even the finest miss a bound, none (the
+    // codec alone: the values the fit measured).
     Mark(&out, used, /*filters=*/true);
-    LowerFilterBits(&out, motion, options.bounds, held);
+    if (!LowerFilterBits(&out, motion, options.bounds, held)) Mark(&out, used, /*filters=*/false);
   }
   return out;
 }

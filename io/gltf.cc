@@ -142,9 +142,10 @@ std::string FilterWords(const GltfTrack& t, std::vector<double>* decoded) {
     }
     return BytesOf(words);
   }
-  if (t.filter_bits < 1 || t.filter_bits > 24)
+  // meshoptimizer 0.18 wraps a 24-bit mantissa that rounds up to 2^23: 23 bits at most.
+  if (t.filter_bits < 1 || t.filter_bits > 23)
     throw InvalidArgument("EXPONENTIAL filter bits " + std::to_string(t.filter_bits) +
-                          " (1 to 24)");
+                          " (1 to 23)");
   const std::vector<std::uint32_t> words = detail::ExponentialFilter(t.values, n, t.filter_bits);
   if (decoded) {
     const std::vector<float> f = detail::UnfilterExponential(words, n);

@@ -43,7 +43,7 @@ struct GltfTrack {
   // Written with EXT_meshopt_compression (meshoptimizer's vertex codec; TrackBytes counts the
   // compressed bytes). With filter_bits > 0 the values go through a lossy filter first: a quantized
   // rotation through the QUATERNION filter with that many bits (4 to 16), floats through the
-  // EXPONENTIAL filter with that many mantissa bits (1 to 24). RoundToFloat rounds the values to
+  // EXPONENTIAL filter with that many mantissa bits (1 to 23). RoundToFloat rounds the values to
   // what the filter's decoder gives and keeps the filter's words in `filtered`, which the writer
   // writes (cleared: computed again from the values).
   bool meshopt = false;

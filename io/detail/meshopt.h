@@ -33,7 +33,8 @@ std::vector<std::int16_t> QuaternionFilter(const std::vector<double>& xyzw, int 
 std::vector<std::int16_t> UnfilterQuaternion(const std::vector<std::int16_t>& words);
 
 // Floats, `width` per element, as the EXPONENTIAL filter's words with `bits` mantissa bits
-// (1 to 24; an exponent shared by an element's components).
+// (1 to 24; an exponent shared by an element's components; meshoptimizer 0.18 wraps 24-bit
+// mantissas that round up to 2^23, so keyfit uses 23 at most).
 std::vector<std::uint32_t> ExponentialFilter(const std::vector<double>& values, std::size_t width,
                                              int bits);
 // The floats the filter's decoder gives for `words`.

@@ -420,7 +420,7 @@ TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpe
     for (const GltfTrack& t : packed.animations[0].tracks) {
       EXPECT_TRUE(t.meshopt);
       lowered =
-          lowered || (t.quantized && t.filter_bits < 16) || (!t.quantized && t.filter_bits < 24);
+          lowered || (t.quantized && t.filter_bits < 16) || (!t.quantized && t.filter_bits < 23);
     }
     EXPECT_TRUE(lowered) << world;
     // Played by the test's own reader (meshoptimizer's decoder, Appendix C): within the bounds.
@@ -480,6 +480,25 @@ TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
     EXPECT_GT(worst_angle, 0.1 / std::sqrt(2) / ((1 << (bits - 1)) - 1))
         << bits;  // really quantized
   }
+}
+
+TEST(MeshoptFilterTest, ExponentialWordsKeepFullScaleValuesAtTheFinestBitsKeyfitUses) {
+  // meshoptimizer 0.18 at 24 bits: 1.0 (a quaternion's w, a unit scale) decodes as -1.0.
+  const std::vector<double> v = {1.0, -1.0, 0.5, 0.999999, 90.0, -0.001};
+  const std::vector<float> at23 =
+      detail::UnfilterExponential(detail::ExponentialFilter(v, 3, 23), 3);
+  // Within 2^-21 of the largest component of its element (the exponent is shared).
+  for (std::size_t i = 0; i < v.size(); ++i)
+    EXPECT_NEAR(at23[i], v[i], std::ldexp(i < 3 ? 1.0 : 90.0, -21)) << i;
+  GltfTrack t;
+  t.path = GltfPath::kTranslation;
+  t.interpolation = GltfInterpolation::kLinear;
+  t.times = {0, 1};
+  t.values = v;
+  t.meshopt = true;
+  t.filter_bits = 24;
+  std::vector<GltfTrack> tracks{t};
+  EXPECT_THROW(RoundToFloat(&tracks, {}), InvalidArgument);
 }
 
 TEST(GltfReadTest, MeshoptViewsDecodeToWhatGltfpackWroteUncompressed) {
