@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -121,6 +122,18 @@ std::int16_t QuantizeShort(double x) {
   return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
 }
 double F32(double x) { return static_cast<double>(static_cast<float>(x)); }
+
+// x rounded to float32, as the double nearest the float's shortest decimal: what the JSON then
+// holds (9 digits at most rather than a double's 17), read back as this double, and the same float
+// to a reader that reads floats.
+double ShortFloat(double x) {
+  char text[32];
+  const auto [end, ec] = std::to_chars(text, text + sizeof text, static_cast<float>(x));
+  if (ec != std::errc()) return F32(x);
+  double out = 0;
+  std::from_chars(text, end, out);
+  return out;
+}
 
 template <typename T>
 std::string BytesOf(const std::vector<T>& v) {
@@ -546,9 +559,9 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
 void RoundToFloat(GltfScene* scene) {
   if (!scene->original)
     for (GltfNode& n : scene->nodes) {
-      for (double& x : n.translation) x = F32(x);
-      for (double& x : n.rotation) x = F32(x);
-      for (double& x : n.scale) x = F32(x);
+      for (double& x : n.translation) x = ShortFloat(x);
+      for (double& x : n.rotation) x = ShortFloat(x);
+      for (double& x : n.scale) x = ShortFloat(x);
     }
   for (GltfAnimation& a : scene->animations)
     if (!a.pass_through) RoundToFloat(&a.tracks, scene->nodes);
@@ -1116,6 +1129,8 @@ class AccessorWriter {
         lo[i % n] = std::min<double>(lo[i % n], f[i]);
         hi[i % n] = std::max<double>(hi[i % n], f[i]);
       }
+      for (double& x : lo) x = ShortFloat(x);
+      for (double& x : hi) x = ShortFloat(x);
       a["min"] = lo;
       a["max"] = hi;
     }
@@ -1228,8 +1243,8 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
                                 {{"componentType", 5126},
                                  {"count", f.size()},
                                  {"type", "SCALAR"},
-                                 {"min", {f.front()}},
-                                 {"max", {f.back()}}});
+                                 {"min", {ShortFloat(f.front())}},
+                                 {"max", {ShortFloat(f.back())}}});
     } else if (fresh) {
       it->second = w.Floats(t.times, "SCALAR", t.keys(), true);
     }
@@ -1253,9 +1268,10 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
     } else {
       output = t.quantized ? w.Shorts(values, type, count) : w.Floats(values, type, count, false);
     }
-    (*anim)["samplers"].push_back({{"input", it->second},
-                                   {"output", output},
-                                   {"interpolation", InterpolationName(interpolation)}});
+    json sampler = {{"input", it->second}, {"output", output}};
+    if (interpolation != GltfInterpolation::kLinear)  // LINEAR is the default
+      sampler["interpolation"] = InterpolationName(interpolation);
+    (*anim)["samplers"].push_back(std::move(sampler));
     const int node =
         nodes[t.node].gltf_index >= 0 ? nodes[t.node].gltf_index : static_cast<int>(t.node);
     (*anim)["channels"].push_back({{"sampler", (*anim)["samplers"].size() - 1},

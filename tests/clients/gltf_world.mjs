@@ -20,6 +20,7 @@ globalThis.ProgressEvent ??= class extends Event {
 const [bvhPath, gltfPath, scaleArg, boundArg, reportPath] = process.argv.slice(2);
 const scale = Number(scaleArg), bound = Number(boundArg);
 const measure = boundArg === 'measure';
+const virtual = Number(process.env.VIRTUAL_M || 0);
 
 // --- the source: BVH parsed and posed here ---
 function parseBvh(text) {
@@ -72,6 +73,7 @@ function sourcePositions(bvh, f) {
     world.push(w);
     out.push(new THREE.Vector3().setFromMatrixPosition(w).multiplyScalar(scale));
   }
+  out.worlds = world;  // each joint's world matrix, BVH units
   return out;
 }
 
@@ -135,7 +137,16 @@ load(gltfPath).then((gltf) => {
     nodes.forEach((o, k) => {
       if (!o) return;
       o.getWorldPosition(v);
-      const d = v.distanceTo(src[k]);
+      let d = v.distanceTo(src[k]);
+      // VIRTUAL_M=0.03: also three virtual vertices that far from each joint along its local
+      // axes (ACL's error metric), in both.
+      if (virtual > 0 && !bvh.joints[k].end)
+        for (const axis of [0, 1, 2]) {
+          const p = new THREE.Vector3().setComponent(axis, virtual);
+          const mine = p.clone().applyMatrix4(o.matrixWorld);
+          const theirs = p.clone().divideScalar(scale).applyMatrix4(src.worlds[k]).multiplyScalar(scale);
+          d = Math.max(d, mine.distanceTo(theirs));
+        }
       if (d > worst) { worst = d; where = `${bvh.joints[k].name} at frame ${f}`; }
     });
   }
