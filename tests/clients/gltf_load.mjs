@@ -3,6 +3,7 @@ import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { FBXLoader } from 'three/examples/jsm/loaders/FBXLoader.js';
 import { MeshoptDecoder } from 'three/examples/jsm/libs/meshopt_decoder.module.js';
 import draco3d from 'draco3dgltf';
 
@@ -71,7 +72,18 @@ const nodeDraco = {
   },
 };
 
+// A .fbx through three.js's FBXLoader, as { scene, animations } like a glTF's: keyfit writes FBX in
+// centimetres (UnitScaleFactor 1), which FBXLoader leaves as they are, so the scene is scaled to
+// metres.
+function loadFbx(file) {
+  const data = fs.readFileSync(file);
+  const group = new FBXLoader().parse(data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength), '');
+  group.scale.setScalar(0.01);
+  return Promise.resolve({ scene: group, animations: group.animations });
+}
+
 export function load(file) {
+  if (file.toLowerCase().endsWith('.fbx')) return loadFbx(file);
   const loader = new GLTFLoader();
   loader.setDRACOLoader(nodeDraco);
   // EXT_meshopt_compression: three.js's own decoder (meshoptimizer's, as WebAssembly).

@@ -190,6 +190,18 @@ fbx_out_bvh() {
 FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
 chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
 check fbx_out_walk fbx_out_bvh testdata/walk.bvh cm 0.1 0.01 0.001
+# three.js's FBXLoader (r187) reads keyfit's FBX: it joins keys with straight lines, holds an axis's
+# value where only another axis has a key, and slerps rotations between keys, so the file for it is
+# --interpolation linear --keys per-joint; played at every source frame against the source's
+# forward kinematics (a BVH in cm: keyfit's FBX is in cm, which FBXLoader does not scale).
+fbx_three_bvh() {  # CLIP WORLD(cm) BOUND_M
+  local clip=$1 world=$2 bound=$3 stem
+  stem=$(basename "$clip" .bvh)
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.three.fbx" --units cm --world-tolerance "$world" \
+    --interpolation linear --keys per-joint -q &&
+    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.three.fbx" 0.01 "$bound"
+}
+check fbx_three_walk fbx_three_bvh testdata/walk.bvh 0.1 0.001
 
 # The HTML report: valid HTML (html-validate), and rendered by headless Chromium with its plots
 # drawn, no script error, and the JSON report's numbers.
@@ -285,6 +297,19 @@ if [ -d "$M" ]; then
     check "fbx_out_$(basename "$f" .fbx)" fbx_out_fbx "$f"
   done
   check fbx_out_cmu_05_20 fbx_out_bvh "$M/cmu_05_20_cgspeed_daz.bvh" cm 0.1 0.01 0.001
+  check fbx_three_cmu_05_20 fbx_three_bvh "$M/cmu_05_20_cgspeed_daz.bvh" 0.1 0.001
+  # A Mixamo clip to FBX for FBXLoader, against the FBX SDK's reading of the source.
+  fbx_three_fbx() {  # FBX
+    local in=$1 stem
+    stem=$(basename "$in" .fbx)
+    "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.three.source.sdk" >/dev/null &&
+      "$KEYFIT" fit "$in" -o "$WORK/$stem.three.fbx" --world-tolerance 1mm --interpolation linear \
+        --keys per-joint -q &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.three.source.sdk.glb" "$WORK/$stem.three.fbx" 0 0.001
+  }
+  for f in "$M"/fbx/mixamo_*.fbx; do
+    check "fbx_three_$(basename "$f" .fbx)" fbx_three_fbx "$f"
+  done
   check fbx_out_pybvh_mixed_orders fbx_out_bvh "$M/pybvh_test3_mixed_orders_fingers.bvh" in 0.03937 0.0254 0.001
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
