@@ -323,6 +323,8 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
                              "centimetres (its default), lengths as the source's");
   }
   out.creator = std::string("keyfit ") + KEYFIT_VERSION;
+  // An FBX source's axis system: its values are in it, so the output says the same.
+  if (file.axes) out.axes = *file.axes;
   Clip written;
   Writing([&] {
     WriteFbx(output, out, r.inputs, [&](const std::string& temporary) {

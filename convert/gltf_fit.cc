@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -78,10 +79,137 @@ void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters 
   }
 }
 
+// --- three.js's evaluation of quantized rotations ---------------------------------------------
+//
+// int16 rotations (the QUATERNION filter's, or --quantize's) decode to quaternions unit only to
+// about 1e-5. three.js (r187) does not normalize them: QuaternionLinearInterpolant's slerpFlat
+// returns the keys as they are and slerps between them without normalizing (it normalizes only
+// where it falls back to a lerp), and Object3D's matrix is made of the quaternion as it is (for a
+// quaternion of length s, I + s^2 (R - I)). Each such rotation scales what hangs below it a
+// little, along every chain: a tenth of a millimetre at a hand. So the tracks are also posed here
+// as three.js poses them and every joint's world position held to the world bound.
+
+// A LINEAR or STEP quaternion track at t as three.js r187's interpolants give it (x y z w):
+// before the first key and from the last on, and for STEP, a key as it is; between keys (from a
+// key on) Quaternion.slerpFlat, which lerps and normalizes where the keys' dot product is 0.9995
+// or more and otherwise slerps without normalizing (equal keys stay as they are).
+Eigen::Vector4d ThreeQuaternion(const GltfTrack& t, double time) {
+  const std::vector<double>& v = t.values;
+  auto at = [&](std::size_t k) {
+    return Eigen::Vector4d(v[4 * k], v[4 * k + 1], v[4 * k + 2], v[4 * k + 3]);
+  };
+  const std::size_t n = t.keys();
+  if (n == 1 || time < t.times.front()) return at(0);
+  if (time >= t.times.back()) return at(n - 1);
+  const std::size_t k = static_cast<std::size_t>(
+      std::upper_bound(t.times.begin(), t.times.end(), time) - t.times.begin() - 1);
+  if (t.interpolation == GltfInterpolation::kStep) return at(k);
+  const Eigen::Vector4d q0 = at(k);
+  Eigen::Vector4d q1 = at(k + 1);
+  if (q0 == q1) return q0;
+  const double u = (time - t.times[k]) / (t.times[k + 1] - t.times[k]);
+  double dot = q0.dot(q1);
+  if (dot < 0) q1 = -q1, dot = -dot;
+  if (dot < 0.9995) {
+    const double theta = std::acos(dot), sin = std::sin(theta);
+    return std::sin((1 - u) * theta) / sin * q0 + std::sin(u * theta) / sin * q1;
+  }
+  const Eigen::Vector4d lerp = (1 - u) * q0 + u * q1;
+  return lerp / lerp.norm();
+}
+
+// Per joint, the worst distance (file units) of its world position as three.js poses the
+// (rounded) tracks on `nodes` (the motion's nodes, one per joint, then mesh corners) from the
+// motion's own, and the time of it; the whole pose when `stop_beyond` > 0 is not passed first
+// (otherwise the first joint beyond it ends the count, its distance the one returned).
+std::vector<std::pair<double, double>> ThreeJsDistances(const std::vector<GltfTrack>& rounded,
+                                                        const GltfMotion& motion,
+                                                        const std::vector<GltfNode>& nodes,
+                                                        double stop_beyond = 0) {
+  const Samples& s = motion.samples;
+  const std::size_t N = nodes.size(), J = motion.rig.joints();
+  std::vector<std::pair<double, double>> worst(J, {0.0, 0.0});
+  std::vector<const GltfTrack*> track(N * 3, nullptr);
+  for (const GltfTrack& t : rounded)
+    if (t.node < N && t.path != GltfPath::kWeights && t.keys() > 0)
+      track[t.node * 3 + static_cast<std::size_t>(t.path)] = &t;
+  PoseScratch scratch(motion.rig);
+  std::vector<Eigen::Quaterniond> world_rotation(J);
+  std::vector<Eigen::Vector3d> want(J);
+  std::vector<Eigen::Affine3d> got(J);
+  const double m = motion.metres_per_unit;
+  double out[4];
+  for (std::size_t f = 0; f < s.frames(); ++f) {
+    const double time = s.times_s[f];
+    motion.rig.Pose(&s.values[f * s.channels()], scratch, world_rotation.data(), want.data());
+    for (std::size_t j = 0; j < J; ++j) {
+      const Joint& joint = motion.skeleton.joints[j];
+      Eigen::Vector3d t(joint.offset[0] * m, joint.offset[1] * m, joint.offset[2] * m);
+      Eigen::Vector3d sc(1, 1, 1);
+      Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+      if (j < N) {
+        const GltfNode& n = nodes[j];
+        t = Eigen::Vector3d(n.translation[0], n.translation[1], n.translation[2]);
+        sc = Eigen::Vector3d(n.scale[0], n.scale[1], n.scale[2]);
+        Eigen::Vector4d q(n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]);
+        if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kTranslation)])
+          p->Evaluate(time, out), t = Eigen::Vector3d(out[0], out[1], out[2]);
+        if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kScale)])
+          p->Evaluate(time, out), sc = Eigen::Vector3d(out[0], out[1], out[2]);
+        if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kRotation)]) {
+          if (p->interpolation == GltfInterpolation::kCubicSpline) {  // normalized by three.js too
+            p->Evaluate(time, out);
+            q = Eigen::Vector4d(out[0], out[1], out[2], out[3]);
+          } else {
+            q = ThreeQuaternion(*p, time);
+          }
+        }
+        const double x = q[0], y = q[1], z = q[2], w = q[3];
+        r << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+      }
+      Eigen::Affine3d local = Eigen::Affine3d::Identity();
+      local.linear() = r * sc.asDiagonal();
+      local.translation() = t;
+      got[j] = joint.parent < 0 ? local : got[static_cast<std::size_t>(joint.parent)] * local;
+      const double d = (got[j].translation() - want[j] * m).norm() / m;
+      if (!(d <= worst[j].first)) worst[j] = {d, time};
+      if (stop_beyond > 0 && !(d <= stop_beyond)) return {{d, time}};
+    }
+  }
+  return worst;
+}
+
+// Whether a LINEAR or STEP rotation track has a key whose length is not 1 to float32: int16
+// rotations, which three.js poses as they are.
+bool NonUnitRotations(const std::vector<GltfTrack>& tracks) {
+  for (const GltfTrack& t : tracks) {
+    if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
+      continue;
+    for (std::size_t k = 0; k + 4 <= t.values.size(); k += 4) {
+      const double n =
+          std::sqrt(t.values[k] * t.values[k] + t.values[k + 1] * t.values[k + 1] +
+                    t.values[k + 2] * t.values[k + 2] + t.values[k + 3] * t.values[k + 3]);
+      if (std::abs(n - 1) > 1e-6) return true;
+    }
+  }
+  return false;
+}
+
 // Whether every joint of the tracks (as written) meets the bounds, and every channel its
 // tolerance in `held` (infinity: none).
 bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
             const SkeletalBounds& bounds, const std::vector<double>& held) {
+  if (bounds.world_distance > 0) {
+    std::vector<GltfTrack> rounded = tracks;
+    RoundToFloat(&rounded, motion.scene.nodes);
+    if (NonUnitRotations(rounded)) {
+      const auto beyond =
+          ThreeJsDistances(rounded, motion, motion.scene.nodes, bounds.world_distance);
+      if (beyond.size() == 1 && beyond[0].first > bounds.world_distance) return false;
+    }
+  }
   const std::vector<double> v = SampledAsMotion(tracks, motion);
   const Samples& s = motion.samples;
   for (std::size_t i = 0; i < v.size(); ++i)
@@ -430,6 +558,16 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
   }
   report.joints = MeasureJoints(values, s, motion.rig, bounds.joint_angle_deg,
                                 bounds.world_distance, bounds.leaf_angle_deg);
+  // int16 rotations: the distance is the larger of the specification's evaluation and
+  // three.js's (which does not normalize them).
+  if (NonUnitRotations(a.tracks) && scene.nodes.size() == motion.scene.nodes.size()) {
+    const auto three = ThreeJsDistances(a.tracks, motion, scene.nodes);
+    for (std::size_t j = 0; j < report.joints.size() && j < three.size(); ++j)
+      if (three[j].first > report.joints[j].max_distance) {
+        report.joints[j].max_distance = three[j].first;
+        report.joints[j].max_distance_time_s = three[j].second;
+      }
+  }
   return report;
 }
 

@@ -808,6 +808,21 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
       samples.values[f * n + c] = src.curve ? src.curve->Evaluate(times[f]) : src.value;
   }
   PropertyLookup g{s.globals, {}};
+  // The axis system, when it is one (three different axes, signs +1 or -1).
+  AxisSystem axes;
+  axes.up_axis = static_cast<int>(g.Number("UpAxis", 1));
+  axes.up_sign = static_cast<int>(g.Number("UpAxisSign", 1));
+  axes.front_axis = static_cast<int>(g.Number("FrontAxis", 2));
+  axes.front_sign = static_cast<int>(g.Number("FrontAxisSign", 1));
+  axes.coord_axis = static_cast<int>(g.Number("CoordAxis", 0));
+  axes.coord_sign = static_cast<int>(g.Number("CoordAxisSign", 1));
+  const auto axis_ok = [](int a, int sign) {
+    return a >= 0 && a <= 2 && (sign == 1 || sign == -1);
+  };
+  if (axis_ok(axes.up_axis, axes.up_sign) && axis_ok(axes.front_axis, axes.front_sign) &&
+      axis_ok(axes.coord_axis, axes.coord_sign) && axes.up_axis != axes.front_axis &&
+      axes.up_axis != axes.coord_axis && axes.front_axis != axes.coord_axis)
+    file.axes = axes;
   const double unit = g.Number("UnitScaleFactor", 1);
   static const std::pair<double, const char*> kUnits[] = {
       {1, "cm"}, {100, "m"}, {0.1, "mm"}, {2.54, "in"}};

@@ -68,7 +68,7 @@ struct FbxOutput {
   std::string take = "Take 001";
   double start_s = 0, stop_s = 0, fps = 30;  // the take's range and rate
   double unit_cm = 1;                        // UnitScaleFactor
-  int up_axis = 1, up_sign = 1, front_axis = 2, front_sign = 1, coord_axis = 0, coord_sign = 1;
+  AxisSystem axes;  // GlobalSettings': the coordinates the skeleton and clip are in
   std::string creator = "keyfit";
 };
 std::string FormatFbx(const FbxOutput& out);

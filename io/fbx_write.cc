@@ -392,12 +392,12 @@ std::string FormatFbx(const FbxOutput& out) {
     Node g("GlobalSettings");
     g.Add("Version").I(1000);
     Node& p70 = g.Add("Properties70");
-    P(p70, "UpAxis", "int", "Integer", "").I(out.up_axis);
-    P(p70, "UpAxisSign", "int", "Integer", "").I(out.up_sign);
-    P(p70, "FrontAxis", "int", "Integer", "").I(out.front_axis);
-    P(p70, "FrontAxisSign", "int", "Integer", "").I(out.front_sign);
-    P(p70, "CoordAxis", "int", "Integer", "").I(out.coord_axis);
-    P(p70, "CoordAxisSign", "int", "Integer", "").I(out.coord_sign);
+    P(p70, "UpAxis", "int", "Integer", "").I(out.axes.up_axis);
+    P(p70, "UpAxisSign", "int", "Integer", "").I(out.axes.up_sign);
+    P(p70, "FrontAxis", "int", "Integer", "").I(out.axes.front_axis);
+    P(p70, "FrontAxisSign", "int", "Integer", "").I(out.axes.front_sign);
+    P(p70, "CoordAxis", "int", "Integer", "").I(out.axes.coord_axis);
+    P(p70, "CoordAxisSign", "int", "Integer", "").I(out.axes.coord_sign);
     P(p70, "OriginalUpAxis", "int", "Integer", "").I(-1);
     P(p70, "OriginalUpAxisSign", "int", "Integer", "").I(1);
     P(p70, "UnitScaleFactor", "double", "Number", "").D(out.unit_cm);

@@ -2,6 +2,7 @@
 // fit/samples.h) and, where the format has one, the skeleton.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,16 @@ namespace keyfit {
 // The formats of sampled files: those of io/formats.h's FileFormat that hold samples.
 using SampleFormat = FileFormat;
 
+// A coordinate system as FBX's GlobalSettings give it: the up, front and right ("coord") axes
+// (0 X, 1 Y, 2 Z) and their signs (+1 or -1). The default is Y up, Z front, X right.
+struct AxisSystem {
+  int up_axis = 1, up_sign = 1, front_axis = 2, front_sign = 1, coord_axis = 0, coord_sign = 1;
+  bool operator==(const AxisSystem& o) const noexcept {
+    return up_axis == o.up_axis && up_sign == o.up_sign && front_axis == o.front_axis &&
+           front_sign == o.front_sign && coord_axis == o.coord_axis && coord_sign == o.coord_sign;
+  }
+};
+
 struct SampledFile {
   std::string path;  // where it was read from
   SampleFormat format = SampleFormat::kBvh;
@@ -22,6 +33,8 @@ struct SampledFile {
   std::string length_unit;         // "mm" etc. when the file says (C3D's POINT:UNITS); "" else
   std::vector<std::string> notes;  // what reading repaired or skipped (C3D)
   std::string take;                // an FBX's take (animation stack) that was read
+  // An FBX's axis system (its values are in it); unset for the other formats.
+  std::optional<AxisSystem> axes;
 };
 
 // Reads a BVH, C3D, FBX (its only or active take) or CSV file, as FormatOf(path) says (a format of

@@ -462,6 +462,41 @@ TEST(FbxTest, AMixamoFitBakedToBvhKeepsTheWorldBound) {
   EXPECT_GT(worst, 0);
 }
 
+TEST(FbxWriteTest, AnFbxSourcesAxisSystemIsTheOutputsAndABvhIsYUp) {
+  std::string text = Scene(kRootX, kArmZ, kArmX);
+  const std::string y_up = "\t\tP: \"UpAxis\", \"int\", \"Integer\", \"\",1\n";
+  ASSERT_NE(text.find(y_up), std::string::npos);
+  // Z up, -Y front, X right (3ds Max's).
+  text.replace(text.find(y_up), y_up.size(),
+               "\t\tP: \"UpAxis\", \"int\", \"Integer\", \"\",2\n"
+               "\t\tP: \"FrontAxis\", \"int\", \"Integer\", \"\",1\n"
+               "\t\tP: \"FrontAxisSign\", \"int\", \"Integer\", \"\",-1\n");
+  const testing::TempDir dir;
+  const std::string in = dir.Path("zup.fbx");
+  std::ofstream(in, std::ios::binary) << text;
+  const SampledFile source = ReadFbx(in);
+  ASSERT_TRUE(source.axes.has_value());
+  EXPECT_EQ(source.axes->up_axis, 2);
+  EXPECT_EQ(source.axes->front_axis, 1);
+  EXPECT_EQ(source.axes->front_sign, -1);
+  FitRequest r;
+  r.inputs = {in};
+  r.output = dir.Path("out.fbx");
+  r.tolerance.units = "cm";
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  const std::string written = detail::ReadFile(r.output);
+  EXPECT_EQ(ParseFbxInfo(written, r.output).axes, "+Z up, -Y front, +X right");
+  EXPECT_EQ(ReadFbx(r.output).axes, source.axes);
+  // A BVH has no axis system of its own: Y up, as BVH's convention is.
+  r.inputs = {std::string(KEYFIT_TESTDATA) + "/walk.bvh"};
+  r.output = dir.Path("walk.fbx");
+  const FitOutcome w = Fit(r, 0);
+  ASSERT_EQ(w.status, Status::kOk) << w.message;
+  EXPECT_EQ(ParseFbxInfo(detail::ReadFile(r.output), r.output).axes, "+Y up, +Z front, +X right");
+}
+
 }  // namespace
 }  // namespace keyfit
 
