@@ -131,6 +131,7 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
   scene.z_up = r.z_up;
   GltfAnimation a;
   a.tracks = FitGltf(plan.motion, FitOptionsFor(r, fit, plan), &a.note);
+  if (r.meshopt) FoldStillTracks(&a.tracks, &scene.nodes, /*own_nodes=*/true);
   GltfSourceInfo& src = a.source;
   src.file = fs::path(input).filename().string();
   src.frame_time_s = plan.motion.samples.frame_time_s;
@@ -192,6 +193,7 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
     plans.push_back(PlanGltfRefit(scene, i, r.tolerance, r.frame_time_s, &fr));
     GltfAnimation& a = scene.animations[i];
     a.tracks = FitGltf(plans.back().motion, FitOptionsFor(r, fit, plans.back()), &a.note);
+    if (r.meshopt) FoldStillTracks(&a.tracks, &scene.nodes, /*own_nodes=*/false);
     if (!a.keyfit_extras) {
       a.source = GltfSourceInfo();
       a.source.file = fs::path(input).filename().string();

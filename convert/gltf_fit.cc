@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -515,6 +516,42 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
   return out;
 }
 
+void FoldStillTracks(std::vector<GltfTrack>* tracks, std::vector<GltfNode>* nodes, bool own_nodes) {
+  std::vector<GltfTrack> rounded = *tracks;
+  RoundToFloat(&rounded, *nodes);
+  std::vector<GltfTrack> kept;
+  for (std::size_t k = 0; k < tracks->size(); ++k) {
+    const GltfTrack& t = rounded[k];
+    const bool still = t.keys() == 1 && t.path != GltfPath::kWeights && t.node < nodes->size();
+    if (!still) {
+      kept.push_back((*tracks)[k]);
+      continue;
+    }
+    GltfNode& n = (*nodes)[t.node];
+    // The value alone (a one-key CUBICSPLINE track holds in-tangent, value, out-tangent).
+    const std::size_t c = t.components();
+    const double* v = &t.values[t.interpolation == GltfInterpolation::kCubicSpline ? c : 0];
+    std::array<double, 4> value{v[0], v[1], v[2], c == 4 ? v[3] : 0.0};
+    if (t.path == GltfPath::kRotation) {  // a node's rotation is a unit quaternion
+      const double len = std::sqrt(value[0] * value[0] + value[1] * value[1] + value[2] * value[2] +
+                                   value[3] * value[3]);
+      for (double& x : value) x = static_cast<double>(static_cast<float>(x / len));
+    }
+    double* rest = t.path == GltfPath::kRotation      ? n.rotation.data()
+                   : t.path == GltfPath::kTranslation ? n.translation.data()
+                                                      : n.scale.data();
+    const bool same = std::equal(
+        value.begin(), value.begin() + static_cast<long>(c), rest,
+        [](double a, double b) { return static_cast<float>(a) == static_cast<float>(b); });
+    if (!same && !own_nodes) {
+      kept.push_back((*tracks)[k]);
+      continue;
+    }
+    if (own_nodes) std::copy(value.begin(), value.begin() + static_cast<long>(c), rest);
+  }
+  *tracks = std::move(kept);
+}
+
 FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
                       const GltfMotion& motion, const std::vector<double>& tolerances,
                       const SkeletalBounds& bounds) {
@@ -525,7 +562,15 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
   std::map<std::string, std::size_t> at;
   for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
   const Samples& s = motion.samples;
-  const std::vector<double> v = SampleGltf(scene, a, s.times_s);
+  // A path no track drives (FoldStillTracks folded it into the node) holds the node's rest value.
+  const bool every_path = std::any_of(s.infos.begin(), s.infos.end(),
+                                      [&](const ChannelInfo& i) { return !at.count(i.name); });
+  if (every_path) {
+    SkeletonOf(scene, a, &infos, false, true);
+    at.clear();
+    for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
+  }
+  const std::vector<double> v = SampleGltf(scene, a, s.times_s, every_path);
   PoseArray poses(s.times_s, s.channels());
   std::vector<double>& values = poses.values();
   for (std::size_t c = 0; c < s.channels(); ++c) {

@@ -72,6 +72,12 @@ struct GltfFitOptions {
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note);
 
+// A pose held for the whole animation needs no track: each one-key track (not of weights) is
+// folded into its node's rest transform (own_nodes: the nodes are keyfit's, written new for a
+// skeleton) or, on a file's own nodes, dropped where it holds the node's rest value (to float32).
+// The same pose at every time, a track less (a rotation folded is normalized, as a node's must be).
+void FoldStillTracks(std::vector<GltfTrack>* tracks, std::vector<GltfNode>* nodes, bool own_nodes);
+
 // The tracks (rounded as the file holds them) evaluated at the motion's sample times, in the
 // motion's channel order. Throws InvalidArgument naming a channel the tracks lack.
 std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion);

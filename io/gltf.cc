@@ -656,12 +656,14 @@ std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& anim
   const std::size_t N = infos.size(), J = scene.nodes.size();
   std::vector<std::array<const GltfTrack*, 4>> track(J, {nullptr, nullptr, nullptr, nullptr});
   for (const GltfTrack& t : animation.tracks) track[t.node][static_cast<std::size_t>(t.path)] = &t;
-  // With every_path, what no track drives holds the node's rest value: a one-key track of it.
+  // With every_path, what no track drives holds the node's rest value: a one-key track of it
+  // (not on an End Site, which has no DOF of its own: SkeletonOf's channels).
   std::vector<GltfTrack> rest;
   if (every_path) {
     rest.reserve(J * 4);
     for (std::size_t j = 0; j < J; ++j) {
       const GltfNode& n = scene.nodes[j];
+      if (n.end_site) continue;
       auto hold = [&](GltfPath p, const double* v, std::size_t width) {
         if (track[j][static_cast<std::size_t>(p)] || width == 0) return;
         GltfTrack t;

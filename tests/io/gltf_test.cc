@@ -443,6 +443,55 @@ TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpe
   }
 }
 
+TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
+  GltfScene scene;
+  scene.nodes.resize(3);
+  scene.nodes[1].parent = 0;
+  scene.nodes[2].parent = 1;
+  scene.nodes[1].translation = {0, 0.5, 0};
+  scene.animations.emplace_back();
+  auto track = [](std::size_t node, GltfPath path, GltfInterpolation i, std::vector<double> times,
+                  std::vector<double> values) {
+    GltfTrack t;
+    t.node = node;
+    t.path = path;
+    t.interpolation = i;
+    t.times = std::move(times);
+    t.values = std::move(values);
+    return t;
+  };
+  const double h = std::sqrt(0.5);
+  std::vector<GltfTrack>& tracks = scene.animations[0].tracks;
+  tracks = {
+      track(0, GltfPath::kTranslation, GltfInterpolation::kLinear, {0, 1}, {0, 0, 0, 1, 0, 0}),
+      // still, not the rest: folded into node 0 on keyfit's own nodes only
+      track(0, GltfPath::kRotation, GltfInterpolation::kLinear, {0.5}, {0, h, 0, h}),
+      // still and the rest value (a CUBICSPLINE key: in-tangent, value, out-tangent)
+      track(1, GltfPath::kTranslation, GltfInterpolation::kCubicSpline, {0.2},
+            {9, 9, 9, 0, 0.5, 0, 9, 9, 9}),
+      track(2, GltfPath::kRotation, GltfInterpolation::kLinear, {0, 1}, {0, 0, 0, 1, h, 0, 0, h})};
+  const std::vector<double> times = {0, 0.25, 0.5, 1, 1.5};
+  GltfAnimation& a = scene.animations[0];
+  a.source.metres_per_unit = 1;
+  const std::vector<double> before = SampleGltf(scene, a, times, true);
+  // On a file's own nodes: only the track that holds the rest value goes.
+  std::vector<GltfTrack> theirs = tracks;
+  std::vector<GltfNode> their_nodes = scene.nodes;
+  FoldStillTracks(&theirs, &their_nodes, false);
+  EXPECT_EQ(theirs.size(), 3u);
+  EXPECT_EQ(their_nodes[0].rotation, scene.nodes[0].rotation);
+  // On keyfit's: both still tracks go, node 0's rest turns by the held rotation.
+  FoldStillTracks(&tracks, &scene.nodes, true);
+  ASSERT_EQ(tracks.size(), 2u);
+  EXPECT_EQ(tracks[0].node, 0u);
+  EXPECT_EQ(tracks[1].node, 2u);
+  EXPECT_NEAR(scene.nodes[0].rotation[1], h, 1e-7);
+  EXPECT_NEAR(scene.nodes[0].rotation[3], h, 1e-7);
+  const std::vector<double> after = SampleGltf(scene, a, times, true);
+  ASSERT_EQ(after.size(), before.size());
+  for (std::size_t i = 0; i < after.size(); ++i) EXPECT_NEAR(after[i], before[i], 1e-7) << i;
+}
+
 TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
   std::mt19937_64 rng(24);
   std::normal_distribution<double> n(0, 1);

@@ -49,6 +49,9 @@ def test_every_bvh_clip_keys_and_gltf(cli, mocap, walk, tmp_path):
         same(cli, tmp_path, clip, clip.stem + ".cm.glb",
              ["--units", "cm", "--world-tolerance", "2mm", "--interpolation", "linear"],
              units="cm", world_tolerance="2mm", interpolation="linear")
+    same(cli, tmp_path, walk, "walk.meshopt.glb",
+         ["--units", "cm", "--world-tolerance", "2mm", "--compress", "meshopt"],
+         units="cm", world_tolerance="2mm", compress="meshopt")
 
 
 def test_asf_amc_c3d_and_gltf(cli, mocap, tmp_path):
