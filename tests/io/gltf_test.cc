@@ -571,6 +571,14 @@ TEST(GltfReadTest, MeshoptViewsDecodeToWhatGltfpackWroteUncompressed) {
     EXPECT_EQ(c.animations[0].tracks[k].values, plain.animations[0].tracks[k].values);
   }
   EXPECT_LT(c.animations[0].animation_bytes, plain.animations[0].animation_bytes);
+  // Said in the scene's notes (keyfit info prints them); the uncompressed file has none such.
+  auto says = [](const GltfScene& s) {
+    return std::any_of(s.notes.begin(), s.notes.end(), [](const std::string& n) {
+      return n.rfind("EXT_meshopt_compression: ", 0) == 0;
+    });
+  };
+  EXPECT_TRUE(says(c));
+  EXPECT_FALSE(says(plain));
   // -cc: another quantization, compressed harder; as played by the test's reader, keyfit's
   // reading of it is the same curve at every key.
   const GltfScene cc = ReadGltf(dir.Path("pack-cc.glb"));
