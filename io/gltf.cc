@@ -1090,10 +1090,9 @@ GltfScene FromDocumentChecked(std::shared_ptr<const GltfDocument> d) {
   const json& animations = detail::Array(*d, "animations");
   for (std::size_t a = 0; a < animations.size(); ++a)
     out.animations.push_back(ReadAnimation(*d, a, out, order_of, &out.notes));
-  const std::size_t compressed =
-      static_cast<std::size_t>(std::count_if(d->compressed_view_bytes.begin(),
-                                             d->compressed_view_bytes.end(),
-                                             [](std::size_t b) { return b > 0; }));
+  const std::size_t compressed = static_cast<std::size_t>(
+      std::count_if(d->compressed_view_bytes.begin(), d->compressed_view_bytes.end(),
+                    [](std::size_t b) { return b > 0; }));
   if (compressed > 0)
     out.notes.push_back("EXT_meshopt_compression: " + std::to_string(compressed) +
                         " buffer views decoded (written back uncompressed, but for what a fit "
