@@ -23,7 +23,9 @@ def same(cli, tmp_path, source, out_name, flags, **options):
     try:
         if isinstance(source, list):  # an ASF, then its AMC
             fit = keyfit.fit(source[1], skeleton=source[0], **options)
-        elif out_name.endswith((".glb", ".gltf")) and str(source).endswith((".glb", ".gltf")):
+        elif out_name.endswith((".glb", ".gltf")) and (
+                str(source).endswith((".glb", ".gltf")) or "compress" in options):
+            # glTF options (a refit, --compress) are for a fit with its output, as the command's
             fit = keyfit.fit(source, output=mine, **options)
         else:
             fit = keyfit.fit(source, **options)
