@@ -213,6 +213,11 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 
 // --- fitting, writing, reading ----------------------------------------------------------------
 
+// The test clip (walk.bvh, in cm) as a glTF motion.
+GltfMotion WalkMotion(const SampledFile& bvh) {
+  return ToGltfMotion(Rig(bvh.skeleton, bvh.samples.infos), bvh.samples, 0.01);
+}
+
 // A motion fitted and written as glTF; returns the scene as written (float-rounded).
 GltfScene FitAndWrite(const std::string& path, const GltfMotion& motion,
                       const GltfFitOptions& options) {
@@ -232,8 +237,7 @@ GltfScene FitAndWrite(const std::string& path, const GltfMotion& motion,
 GltfMotion FitWalk(const std::string& path, GltfInterpolation interpolation, double world,
                    GltfScene* written) {
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
-  const Rig rig(bvh.skeleton, bvh.samples.infos);
-  GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  GltfMotion motion = WalkMotion(bvh);
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 0.5;
   o.bounds.world_distance = world;
@@ -328,8 +332,7 @@ TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
 TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBounds) {
   const TempDir dir;
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
-  const Rig rig(bvh.skeleton, bvh.samples.infos);
-  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  const GltfMotion motion = WalkMotion(bvh);
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 0.5;
   o.bounds.world_distance = 0.1;
@@ -390,8 +393,7 @@ std::vector<nlohmann::json> AnimationViews(const testing::TestGltf& g) {
 TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpecification) {
   const TempDir dir;
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
-  const Rig rig(bvh.skeleton, bvh.samples.infos);
-  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  const GltfMotion motion = WalkMotion(bvh);
   for (double world : {0.1, 1.0}) {
     GltfFitOptions o;
     o.bounds.joint_angle_deg = 0.5;
@@ -596,8 +598,7 @@ TEST(GltfReadTest, MeshoptViewsDecodeToWhatGltfpackWroteUncompressed) {
 TEST(GltfReadTest, BadMeshoptViewsAreErrorsThatNameTheView) {
   const TempDir dir;
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
-  const Rig rig(bvh.skeleton, bvh.samples.infos);
-  const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 0.01);
+  const GltfMotion motion = WalkMotion(bvh);
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 1;
   o.meshopt = true;
