@@ -90,18 +90,27 @@ void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters 
 // little, along every chain: a tenth of a millimetre at a hand. So the tracks are also posed here
 // as three.js poses them and every joint's world position held to the world bound.
 
-// A LINEAR or STEP quaternion track at t as three.js r187's interpolants give it (x y z w):
-// before the first key and from the last on, and for STEP, a key as it is; between keys (from a
-// key on) Quaternion.slerpFlat, which lerps and normalizes where the keys' dot product is 0.9995
-// or more and otherwise slerps without normalizing (equal keys stay as they are).
+// A quaternion track at t as three.js r187's interpolants give it (x y z w): before the first key
+// and from the last on, and for STEP, a key's value as it is (Interpolant.copySampleValue_, which
+// GLTFCubicSplineInterpolant's does not normalize either). Between keys (from a key on): for
+// CUBICSPLINE, the cubic normalized (GLTFCubicSplineQuaternionInterpolant); otherwise
+// Quaternion.slerpFlat, which lerps and normalizes where the keys' dot product is 0.9995 or more
+// and otherwise slerps without normalizing (equal keys stay as they are).
 Eigen::Vector4d ThreeQuaternion(const GltfTrack& t, double time) {
   const std::vector<double>& v = t.values;
+  const std::size_t e = t.elements(), value_at = e == 3 ? 4 : 0;
   auto at = [&](std::size_t k) {
-    return Eigen::Vector4d(v[4 * k], v[4 * k + 1], v[4 * k + 2], v[4 * k + 3]);
+    const double* q = &v[k * e * 4 + value_at];
+    return Eigen::Vector4d(q[0], q[1], q[2], q[3]);
   };
   const std::size_t n = t.keys();
   if (n == 1 || time < t.times.front()) return at(0);
   if (time >= t.times.back()) return at(n - 1);
+  if (t.interpolation == GltfInterpolation::kCubicSpline) {
+    double out[4];
+    t.Evaluate(time, out);  // the cubic, normalized
+    return Eigen::Vector4d(out[0], out[1], out[2], out[3]);
+  }
   const std::size_t k = static_cast<std::size_t>(
       std::upper_bound(t.times.begin(), t.times.end(), time) - t.times.begin() - 1);
   if (t.interpolation == GltfInterpolation::kStep) return at(k);
@@ -157,14 +166,8 @@ std::vector<std::pair<double, double>> ThreeJsDistances(const std::vector<GltfTr
           p->Evaluate(time, out), t = Eigen::Vector3d(out[0], out[1], out[2]);
         if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kScale)])
           p->Evaluate(time, out), sc = Eigen::Vector3d(out[0], out[1], out[2]);
-        if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kRotation)]) {
-          if (p->interpolation == GltfInterpolation::kCubicSpline) {  // normalized by three.js too
-            p->Evaluate(time, out);
-            q = Eigen::Vector4d(out[0], out[1], out[2], out[3]);
-          } else {
-            q = ThreeQuaternion(*p, time);
-          }
-        }
+        if (const GltfTrack* p = track[j * 3 + static_cast<std::size_t>(GltfPath::kRotation)])
+          q = ThreeQuaternion(*p, time);
         const double x = q[0], y = q[1], z = q[2], w = q[3];
         r << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
             2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
@@ -182,16 +185,16 @@ std::vector<std::pair<double, double>> ThreeJsDistances(const std::vector<GltfTr
   return worst;
 }
 
-// Whether a LINEAR or STEP rotation track has a key whose length is not 1 to float32: int16
-// rotations, which three.js poses as they are.
+// Whether a rotation track has a key value whose length is not 1 to float32: int16 rotations, and
+// float rotations through the EXPONENTIAL filter with few bits, which three.js poses as they are
+// at and beyond the ends, and (LINEAR, STEP) at and between keys.
 bool NonUnitRotations(const std::vector<GltfTrack>& tracks) {
   for (const GltfTrack& t : tracks) {
-    if (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline)
-      continue;
-    for (std::size_t k = 0; k + 4 <= t.values.size(); k += 4) {
-      const double n =
-          std::sqrt(t.values[k] * t.values[k] + t.values[k + 1] * t.values[k + 1] +
-                    t.values[k + 2] * t.values[k + 2] + t.values[k + 3] * t.values[k + 3]);
+    if (t.path != GltfPath::kRotation) continue;
+    const std::size_t e = t.elements(), value_at = e == 3 ? 4 : 0;
+    for (std::size_t k = 0; k < t.keys(); ++k) {
+      const double* q = &t.values[k * e * 4 + value_at];
+      const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
       if (std::abs(n - 1) > 1e-6) return true;
     }
   }

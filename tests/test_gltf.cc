@@ -46,11 +46,21 @@ std::string DecodeBase64(const std::string& s) {
   return out;
 }
 
-Eigen::Matrix4d Trs(const double* t, const double* q, const double* s) {
-  Eigen::Affine3d m = Eigen::Translation3d(t[0], t[1], t[2]) *
-                      Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized() *
-                      Eigen::Scaling(s[0], s[1], s[2]);
-  return m.matrix();
+// A node's matrix; three.js's Matrix4.compose takes the quaternion (x y z w) as it is.
+Eigen::Matrix4d Trs(const double* t, const double* q, const double* s, TestPlayer player) {
+  Eigen::Matrix3d r;
+  if (player == TestPlayer::kThreeJs) {
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    r << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),  //
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),   //
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y);
+  } else {
+    r = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
+  }
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = r * Eigen::Vector3d(s[0], s[1], s[2]).asDiagonal();
+  m.topRightCorner<3, 1>() = Eigen::Vector3d(t[0], t[1], t[2]);
+  return m;
 }
 
 }  // namespace
@@ -189,7 +199,8 @@ std::vector<TestSampler> TestSamplers(const TestGltf& g, int animation) {
   return out;
 }
 
-std::vector<double> TestEvaluate(const TestSampler& s, double time) {
+std::vector<double> TestEvaluate(const TestSampler& s, double time, TestPlayer player) {
+  const bool three = player == TestPlayer::kThreeJs;
   const std::size_t n = s.width;
   const bool cubic = s.interpolation == "CUBICSPLINE";
   const bool rotation = s.path == "rotation";
@@ -199,14 +210,15 @@ std::vector<double> TestEvaluate(const TestSampler& s, double time) {
                                s.values.begin() + static_cast<long>((e + 1) * n));
   };
   auto normalized = [&](std::vector<double> v) {
-    if (rotation) {
+    if (rotation && !three) {
       const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
       for (double& x : v) x /= norm;
     }
     return v;
   };
   const std::size_t K = s.times.size();
-  if (time <= s.times.front()) return normalized(element(0, 1));
+  if (time <= s.times.front() && !(three && K > 1 && time == s.times.front()))
+    return normalized(element(0, 1));
   if (time >= s.times.back()) return normalized(element(K - 1, 1));
   std::size_t k = 0;
   while (s.times[k + 1] <= time) ++k;
@@ -215,6 +227,27 @@ std::vector<double> TestEvaluate(const TestSampler& s, double time) {
   if (s.interpolation == "STEP") return normalized(v0);
   std::vector<double> out(n);
   if (!cubic) {
+    if (rotation && three) {  // slerpFlat
+      if (v0 == v1) return v0;
+      std::vector<double> b = v1;
+      double dot = 0;
+      for (std::size_t i = 0; i < 4; ++i) dot += v0[i] * b[i];
+      if (dot < 0) {
+        for (double& x : b) x = -x;
+        dot = -dot;
+      }
+      double w0 = 1 - u, w1 = u;
+      if (dot < 0.9995) {
+        const double theta = std::acos(dot);
+        w0 = std::sin((1 - u) * theta) / std::sin(theta);
+        w1 = std::sin(u * theta) / std::sin(theta);
+      }
+      double norm = 0;
+      for (std::size_t i = 0; i < 4; ++i) norm += std::pow(out[i] = w0 * v0[i] + w1 * b[i], 2);
+      if (dot >= 0.9995)
+        for (double& x : out) x /= std::sqrt(norm);
+      return out;
+    }
     if (rotation) {
       const Eigen::Quaterniond a(v0[3], v0[0], v0[1], v0[2]), b(v1[3], v1[0], v1[1], v1[2]);
       const Eigen::Quaterniond q = a.slerp(u, b).normalized();
@@ -228,10 +261,15 @@ std::vector<double> TestEvaluate(const TestSampler& s, double time) {
   for (std::size_t i = 0; i < n; ++i)
     out[i] = (2 * u3 - 3 * u2 + 1) * v0[i] + td * (u3 - 2 * u2 + u) * b0[i] +
              (-2 * u3 + 3 * u2) * v1[i] + td * (u3 - u2) * a1[i];
+  if (rotation && three) {  // GLTFCubicSplineQuaternionInterpolant normalizes between keys
+    const double norm =
+        std::sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
+    for (double& x : out) x /= norm;
+  }
   return normalized(out);
 }
 
-TestScenePose TestPlay(const TestGltf& g, int animation, double t) {
+TestScenePose TestPlay(const TestGltf& g, int animation, double t, TestPlayer player) {
   const json& nodes = g.json["nodes"];
   const std::size_t N = nodes.size();
   TestScenePose pose;
@@ -266,7 +304,7 @@ TestScenePose TestPlay(const TestGltf& g, int animation, double t) {
   }
   if (animation >= 0)
     for (const TestSampler& s : TestSamplers(g, animation)) {
-      const std::vector<double> v = TestEvaluate(s, t);
+      const std::vector<double> v = TestEvaluate(s, t, player);
       std::vector<double>& node = trs[static_cast<std::size_t>(s.node)];
       if (s.path == "weights") {
         pose.weights[static_cast<std::size_t>(s.node)] = v;
@@ -276,7 +314,7 @@ TestScenePose TestPlay(const TestGltf& g, int animation, double t) {
       std::copy(v.begin(), v.end(), node.begin() + static_cast<long>(at));
     }
   for (std::size_t i = 0; i < N; ++i)
-    if (!trs[i].empty()) pose.local[i] = Trs(&trs[i][0], &trs[i][3], &trs[i][7]);
+    if (!trs[i].empty()) pose.local[i] = Trs(&trs[i][0], &trs[i][3], &trs[i][7], player);
   std::vector<int> parent(N, -1);
   for (std::size_t i = 0; i < N; ++i)
     for (const json& c : nodes[i].value("children", json::array()))

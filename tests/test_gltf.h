@@ -29,9 +29,16 @@ struct TestSampler {
 };
 std::vector<TestSampler> TestSamplers(const TestGltf& g, int animation);
 
-// The sampler's output at time t per Appendix C (rotations normalized; LINEAR rotations by
-// Eigen's slerp).
-std::vector<double> TestEvaluate(const TestSampler& s, double t);
+// Who plays the file: the specification (Appendix C) or three.js r187 as it is, which poses a
+// rotation's key value without normalizing it (before the first key, from the last on, STEP), and
+// between LINEAR keys slerps without normalizing unless the keys' dot product is 0.9995 or more
+// (Quaternion.slerpFlat), and makes a node's matrix of the quaternion as it is (Matrix4.compose).
+enum class TestPlayer { kSpecification, kThreeJs };
+
+// The sampler's output at time t (for the specification: rotations normalized, LINEAR rotations
+// by Eigen's slerp).
+std::vector<double> TestEvaluate(const TestSampler& s, double t,
+                                 TestPlayer player = TestPlayer::kSpecification);
 
 // Every node's world matrix and morph weights with `animation` applied at time t (-1: the rest
 // pose).
@@ -40,7 +47,8 @@ struct TestScenePose {
   std::vector<Eigen::Matrix4d> local;
   std::vector<std::vector<double>> weights;
 };
-TestScenePose TestPlay(const TestGltf& g, int animation, double t);
+TestScenePose TestPlay(const TestGltf& g, int animation, double t,
+                       TestPlayer player = TestPlayer::kSpecification);
 
 // The corners of node i's mesh bounds (POSITION min and max) in its space; empty without a
 // (rigid) mesh.

@@ -91,7 +91,7 @@ for (let i = 0; i < a.animations.length; i++) {
     action.clampWhenFinished = true;
     action.play();
   }
-  let worst = 0, where = '', worstWeight = 0, worstAngle = 0, angleWhere = '', samples = 0;
+  let worst = 0, where = '', worstWeight = 0, worstAngle = 0, angleWhere = '', angleBeyond = false, samples = 0;
   const start = Math.min(...clip.tracks.map((t) => t.times[0]));
   const times = [];
   for (let f = Math.ceil(start * 120 - 1e-9); f / 120 <= clip.duration + 1e-9; f++) times.push(f / 120);
@@ -112,17 +112,24 @@ for (let i = 0; i < a.animations.length; i++) {
       const wa = weightsOf(oa), wb = weightsOf(ob);
       for (let k = 0; k < wa.length; k++) worstWeight = Math.max(worstWeight, Math.abs(wa[k] - wb[k]));
       if (angleOf.has(index)) {
-        qa.copy(oa.quaternion); qb.copy(ob.quaternion);
+        // The angle between the rotations: of the quaternions normalized. An int16 quaternion
+        // three.js poses as it is (not unit to about 1e-5) is a rotation scaled about its axis;
+        // the scale is in the world distances above, and 1e-5 off unit would read as 0.01 degrees
+        // more near 0.5 degrees in acos of the raw dot product.
+        qa.copy(oa.quaternion).normalize(); qb.copy(ob.quaternion).normalize();
         const ang = 2 * Math.acos(Math.min(1, Math.abs(qa.dot(qb)))) * 180 / Math.PI;
-        if (ang - angleOf.get(index) > worstAngle - (angleOf.get(where) || 0)) { worstAngle = Math.max(worstAngle, ang); }
-        if (ang > angleOf.get(index) * (1 + 1e-4) + 1e-4) { ok = false; angleWhere = `node ${index} at ${t.toFixed(4)} s: ${ang.toFixed(5)} deg of ${angleOf.get(index)}`; }
+        if (ang / angleOf.get(index) > worstAngle) {
+          worstAngle = ang / angleOf.get(index);
+          angleWhere = `node ${index} at ${t.toFixed(4)} s: ${ang.toFixed(5)} deg of ${angleOf.get(index)}`;
+        }
+        if (ang > angleOf.get(index) * (1 + 1e-4) + 1e-4) angleBeyond = true;
       }
     }
   }
   const reported = file ? Math.max(0, ...file.joints.map((j) => j.max_distance)) : 0;
   const passes = worst <= world * (1 + 1e-4) + noise && worst <= reported + noise &&
-                 worstWeight <= weightTolerance * (1 + 1e-4) + 1e-6 && !angleWhere;
-  console.log(`three: '${clip.name}' ${times.length} times x ${na.size} nodes: worst ${(worst * 1000).toFixed(4)} mm (${where}) of ${(world * 1000).toFixed(4)} mm, keyfit reported ${(reported * 1000).toFixed(4)} mm; weights ${worstWeight.toExponential(3)} of ${weightTolerance}${angleWhere ? '; ANGLE ' + angleWhere : ''}${passes ? '' : '  DIFFERS'}`);
+                 worstWeight <= weightTolerance * (1 + 1e-4) + 1e-6 && !angleBeyond;
+  console.log(`three: '${clip.name}' ${times.length} times x ${na.size} nodes: worst ${(worst * 1000).toFixed(4)} mm (${where}) of ${(world * 1000).toFixed(4)} mm, keyfit reported ${(reported * 1000).toFixed(4)} mm; weights ${worstWeight.toExponential(3)} of ${weightTolerance}${angleWhere ? '; angle ' + angleWhere : ''}${passes ? '' : '  DIFFERS'}`);
   ok = ok && passes;
 }
 process.exit(ok ? 0 : 1);

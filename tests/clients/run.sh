@@ -263,6 +263,11 @@ if [ -d "$M" ]; then
   for f in "$M"/gltf/*.glb "$M"/gltf/*/*.gltf; do
     check "gltf_refit_$(basename "${f%.*}")" gltf_refit_clients "$f"
   done
+  # Compressed (int16 and few-bit float rotations, which three.js poses without normalizing):
+  # the Blender exports; the robot below.
+  for f in "$M"/gltf/*/*.gltf; do
+    check "gltf_refit_$(basename "${f%.*}")_meshopt" gltf_refit_clients "$f" --compress meshopt
+  done
   check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
     --interpolation linear --quantize
   check gltf_refit_robot_meshopt gltf_refit_clients "$M/gltf/robot_expressive.glb" --compress meshopt

@@ -56,15 +56,17 @@ struct Played {
   double worst_distance = 0, worst_weight = 0;
 };
 
-// Animation a of `in` against animation a of `out`: the worst distance of any node or mesh
-// corner, and of any morph weight.
-Played Compare(const TestGltf& in, const TestGltf& out, int a) {
+// Animation a of `in` against animation a of `out` (played by `player`): the worst distance of any
+// node or mesh corner, and of any morph weight.
+Played Compare(const TestGltf& in, const TestGltf& out, int a,
+               testing::TestPlayer player = testing::TestPlayer::kSpecification) {
   Played p;
   const std::size_t N = in.json["nodes"].size();
   std::vector<std::vector<Eigen::Vector3d>> corners(N);
   for (std::size_t i = 0; i < N; ++i) corners[i] = testing::TestCorners(in, static_cast<int>(i));
   for (double t : PlayTimes(in, a)) {
-    const testing::TestScenePose x = testing::TestPlay(in, a, t), y = testing::TestPlay(out, a, t);
+    const testing::TestScenePose x = testing::TestPlay(in, a, t),
+                                 y = testing::TestPlay(out, a, t, player);
     for (std::size_t i = 0; i < N; ++i) {
       std::vector<Eigen::Vector3d> points = corners[i];
       points.emplace_back(0, 0, 0);
@@ -80,11 +82,14 @@ Played Compare(const TestGltf& in, const TestGltf& out, int a) {
   return p;
 }
 
-// Every animation refitted is within what its report says, played by the test's own player.
-void ExpectRefitWithinItsBounds(const std::string& in) {
+// Every animation refitted is within what its report says, played by the test's own player (as
+// the specification plays the file, or as three.js does).
+void ExpectRefitWithinItsBounds(const std::string& in,
+                                const std::function<void(FitRequest*)>& more = {},
+                                testing::TestPlayer player = testing::TestPlayer::kSpecification) {
   SCOPED_TRACE(in);
   const TempDir dir;
-  const FitOutcome o = Refit(in, dir.Path("out.glb"));
+  const FitOutcome o = Refit(in, dir.Path("out.glb"), more);
   ASSERT_EQ(o.status, Status::kOk) << o.message;
   const TestGltf a = testing::ReadTestGltf(in), b = testing::ReadTestGltf(dir.Path("out.glb"));
   ASSERT_EQ(a.json["animations"].size(), b.json["animations"].size());
@@ -96,7 +101,7 @@ void ExpectRefitWithinItsBounds(const std::string& in) {
       if (f.animation == name) report = &f;
     ASSERT_TRUE(report) << "animation '" << name << "' has no report";
     ++refitted;
-    const Played p = Compare(a, b, static_cast<int>(i));
+    const Played p = Compare(a, b, static_cast<int>(i), player);
     SCOPED_TRACE(name);
     EXPECT_GT(report->world_bound, 0);
     EXPECT_LE(p.worst_distance, report->world_bound * (1 + 1e-6) + 1e-9);
@@ -105,7 +110,13 @@ void ExpectRefitWithinItsBounds(const std::string& in) {
     double reported = 0;
     for (const JointReport& j : report->report.joints)
       reported = std::max(reported, j.max_distance);
-    EXPECT_NEAR(p.worst_distance, reported, 1e-6 * (1 + reported));
+    // (For three.js, no farther than reported: the report is the larger of its distance and
+    // the specification's.)
+    if (player == testing::TestPlayer::kThreeJs) {
+      EXPECT_LE(p.worst_distance, reported + 1e-6 * (1 + reported));
+    } else {
+      EXPECT_NEAR(p.worst_distance, reported, 1e-6 * (1 + reported));
+    }
   }
   EXPECT_EQ(refitted, o.files.size());
   // No accessor of the output is unused.
@@ -142,6 +153,28 @@ TEST(GltfRefitTest, EverySharedGltfIsWithinItsBoundsAsAPlayerSeesIt) {
                            "blio_03_skinned_cylinder/03_skinned_cylinder.gltf",
                            "blio_01_morphed_cube/01_morphed_cube.gltf", "robot_expressive.glb"})
     ExpectRefitWithinItsBounds(m + name);
+}
+
+// --compress meshopt: rotations through the filters are unit only to 1e-5 (int16) or less (float
+// mantissas of few bits), and three.js poses a key value as it is (from the last key on, before
+// the first, at and between LINEAR keys). Played as three.js plays them, every shared glTF's
+// refits are within the bound, and the report says three.js's worst (it did not for CUBICSPLINE
+// rotations: the skinned cylinder was 2.78 mm off at its last frame where 1.94 mm was reported).
+TEST(GltfRefitTest, EverySharedGltfCompressedIsWithinItsBoundsAsThreeJsPlaysIt) {
+  KEYFIT_NEEDS_MOCAP();
+  const std::string m = testing::MocapDir() + "/gltf/";
+  for (const char* name : {"blio_03_animated_cube/03_animated_cube.gltf",
+                           "blio_03_all_animations/03_all_animations.gltf",
+                           "blio_03_skinned_cylinder/03_skinned_cylinder.gltf",
+                           "blio_01_morphed_cube/01_morphed_cube.gltf", "robot_expressive.glb"})
+    for (bool linear : {false, true})
+      ExpectRefitWithinItsBounds(
+          m + name,
+          [&](FitRequest* r) {
+            r->meshopt = true;
+            r->linear = linear;
+          },
+          testing::TestPlayer::kThreeJs);
 }
 
 // The source is a curve: a CUBICSPLINE source a second between keys, rewritten as LINEAR, needs

@@ -278,9 +278,13 @@ TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
 
 // Every joint's rotation and every joint's and End Site's world position, played here from the
 // file (the test's own reader, Appendix C and 4x4 forward kinematics) against the source's
-// test-side forward kinematics: within the bounds at every frame. Node j is joint j.
-void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const Samples& samples,
-                        double angle_deg, double world_units, double metres_per_unit) {
+// test-side forward kinematics: within the bounds at every frame. Node j is joint j. As three.js
+// plays the file: the world positions alone (its matrices of quaternions not unit are not
+// rotations). Returns the worst distance.
+double ExpectWithinBy(testing::TestPlayer player, const std::string& path, const Skeleton& source,
+                      const Samples& samples, double angle_deg, double world_units,
+                      double metres_per_unit) {
+  const bool three = player == testing::TestPlayer::kThreeJs;
   const testing::TestGltf g = testing::ReadTestGltf(path);
   const std::size_t J = source.joints.size();
   std::vector<bool> rotates(J, false);
@@ -290,9 +294,9 @@ void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const S
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     const testing::TestPose want =
         testing::TestSideFk(source, samples.infos, &samples.values[f * samples.channels()]);
-    const testing::TestScenePose got = testing::TestPlay(g, 0, samples.times_s[f]);
+    const testing::TestScenePose got = testing::TestPlay(g, 0, samples.times_s[f], player);
     for (std::size_t j = 0; j < J; ++j) {
-      if (rotates[j])
+      if (rotates[j] && !three)
         worst_angle = std::max(worst_angle, testing::TestSideAngleDeg(
                                                 got.local[j].topLeftCorner<3, 3>(), want.local[j]));
       // Under keyfit's Z-up node (not a joint), the joints' world is that node's child's.
@@ -300,11 +304,20 @@ void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const S
       worst_distance = std::max(worst_distance, (p - want.position[j]).norm());
     }
   }
-  EXPECT_LE(worst_angle, angle_deg);
   if (world_units > 0) {
     EXPECT_LE(worst_distance, world_units);
   }
-  EXPECT_GT(worst_angle, 0.2 * angle_deg);  // a real fit, not a key on every frame
+  if (!three) {
+    EXPECT_LE(worst_angle, angle_deg);
+    EXPECT_GT(worst_angle, 0.2 * angle_deg);  // a real fit, not a key on every frame
+  }
+  return worst_distance;
+}
+
+void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const Samples& samples,
+                        double angle_deg, double world_units, double metres_per_unit) {
+  ExpectWithinBy(testing::TestPlayer::kSpecification, path, source, samples, angle_deg, world_units,
+                 metres_per_unit);
 }
 
 TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
@@ -443,6 +456,37 @@ TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpe
               0.7 * static_cast<double>(plain.animations[0].animation_bytes))
         << world;
   }
+}
+
+// three.js poses a rotation's key value as it is: from the last key on, before the first, and
+// (LINEAR) at keys and between them. Through the filters (int16 words, float mantissas of few bits)
+// those values are unit only to 1e-5 to 1e-3, and each scales what hangs below it. The fit holds
+// three.js's pose to the world bound too, and the report says three.js's distance where it is the
+// larger (played here by the tests' own model of three.js, tests/test_gltf.h).
+TEST(GltfFitTest, MeshoptFitsMeetTheWorldBoundAsThreeJsPosesThemAndTheReportSaysSo) {
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const GltfMotion motion = WalkMotion(bvh);
+  for (GltfInterpolation i : {GltfInterpolation::kCubicSpline, GltfInterpolation::kLinear})
+    for (double world : {0.5, 3.0}) {
+      GltfFitOptions o;
+      o.bounds.joint_angle_deg = 2;
+      o.bounds.world_distance = world;
+      o.interpolation = i;
+      o.meshopt = true;
+      FitAndWrite(dir.Path("m.glb"), motion, o);
+      const double three = ExpectWithinBy(testing::TestPlayer::kThreeJs, dir.Path("m.glb"),
+                                          bvh.skeleton, bvh.samples, 2, world, 0.01);
+      const GltfScene back = ReadGltf(dir.Path("m.glb"));
+      const FitReport report = MeasureGltf(
+          back.animations[0], back, motion,
+          std::vector<double>(motion.samples.channels(), std::numeric_limits<double>::infinity()),
+          o.bounds);
+      double reported = 0;
+      for (const JointReport& j : report.joints) reported = std::max(reported, j.max_distance);
+      EXPECT_GE(reported, three - 1e-6 * world) << static_cast<int>(i) << " " << world;
+      EXPECT_LE(reported, world);
+    }
 }
 
 TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
