@@ -679,11 +679,22 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
 
   const double frame_time = frame_time_s > 0 ? frame_time_s : 1 / s.fps;
   const TakeRange range = RangeOf(s, *stack, &curves);
+  auto is_animated = [&](std::int64_t m, const char* property) {
+    const auto it = animated.find({m, property});
+    return it != animated.end() && (it->second.axis[0] || it->second.axis[1] || it->second.axis[2]);
+  };
+  auto has_pivots = [&](std::int64_t m) {
+    PropertyLookup p{Properties(s.objects.at(m).node), s.model_template};
+    for (const char* pivot : {"RotationOffset", "RotationPivot", "ScalingOffset", "ScalingPivot"})
+      if (p.Vector(pivot, {0, 0, 0}) != std::array<double, 3>{0, 0, 0}) return true;
+    return false;
+  };
   std::size_t channels = 0;
-  for (const auto& entry : order)
-    for (const char* property : {"Lcl Translation", "Lcl Rotation"})
-      if (const auto it = animated.find({entry.first, property}); it != animated.end())
-        channels += (it->second.axis[0] || it->second.axis[1] || it->second.axis[2]) ? 3 : 0;
+  for (const auto& entry : order) {
+    const bool t = is_animated(entry.first, "Lcl Translation");
+    const bool r = is_animated(entry.first, "Lcl Rotation");
+    channels += (t || (r && has_pivots(entry.first)) ? 3 : 0) + (r ? 3 : 0);
+  }
   const double count = FramesIn(range, frame_time);
   if (!(count * static_cast<double>(std::max<std::size_t>(channels, 1)) <= kMaxValues))
     throw ParseError(
@@ -710,6 +721,21 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
     double value;
   };
   std::vector<Source> sources;
+  // A node's pivots and offsets, folded into its translation: FBX's local transform
+  //   T Roff Rp Rpre R Rpost^-1 Rp^-1 Soff Sp S Sp^-1
+  // is, with Q = Rpre R Rpost^-1 and S constant, a translation T + c + Q d then Q S, where
+  // c = Roff + Rp and d = Soff + Sp - Rp - S Sp. Where Q is animated and d is not 0, the
+  // translation moves with the rotation: it is the joint's translation channels (added when the
+  // file has none), c + Q d added at every frame once the rotation channels are sampled.
+  struct Pivoted {
+    std::size_t translation;              // the column of its X translation (then Y, Z)
+    std::array<std::size_t, 3> rotation;  // the columns of its X, Y, Z rotations
+    int order;
+    Eigen::Quaterniond pre, post;
+    Eigen::Vector3d c, d;
+  };
+  std::vector<Pivoted> pivoted;
+  std::size_t pivot_nodes = 0, pivot_channels = 0;
   for (const auto& entry : order) {
     const std::int64_t m = entry.first;  // not a structured binding: lambdas below use it
     const int parent = entry.second;
@@ -723,13 +749,20 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
       throw UnsupportedError(path + ": " + o.node->where + ": node '" + o.name +
                              "': unsupported: " + what);
     };
-    for (const char* pivot : {"RotationOffset", "RotationPivot", "ScalingOffset", "ScalingPivot"}) {
-      const std::array<double, 3> v = p.Vector(pivot, {0, 0, 0});
-      if (v != std::array<double, 3>{0, 0, 0})
-        unsupported(std::string(pivot) + " (" + detail::FormatShortest(v[0]) + ", " +
-                    detail::FormatShortest(v[1]) + ", " + detail::FormatShortest(v[2]) +
-                    "): keyfit reads nodes without pivots and offsets");
-    }
+    auto vec = [&](const char* name) {
+      const std::array<double, 3> v = p.Vector(name, {0, 0, 0});
+      return Eigen::Vector3d(v[0], v[1], v[2]);
+    };
+    const Eigen::Vector3d rotation_offset = vec("RotationOffset"),
+                          rotation_pivot = vec("RotationPivot"),
+                          scaling_offset = vec("ScalingOffset"),
+                          scaling_pivot = vec("ScalingPivot");
+    for (const char* name :
+         {"RotationOffset", "RotationPivot", "ScalingOffset", "ScalingPivot", "Lcl Translation",
+          "Lcl Rotation", "Lcl Scaling", "PreRotation", "PostRotation"})
+      if (!vec(name).allFinite())
+        throw ParseError(path, 0, 0,
+                         o.node->where + ": node '" + o.name + "': " + name + " is not a number");
     const bool active = p.Number("RotationActive", 0) != 0;
     const int rotation_order = active ? static_cast<int>(p.Number("RotationOrder", 0)) : 0;
     if (rotation_order < 0 || rotation_order > 5)
@@ -757,17 +790,6 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
         sources.push_back({a.axis[k], a.has_value ? a.value[k] : still[k]});
       }
     };
-    if (const Animated* a = track("Lcl Translation")) add(*a, t, {0, 1, 2}, Dof::kXPosition);
-    if (const Animated* a = track("Lcl Rotation")) {
-      static const int kListed[6][3] = {{2, 1, 0}, {1, 2, 0}, {0, 2, 1},
-                                        {2, 0, 1}, {1, 0, 2}, {0, 1, 2}};
-      const int* l = kListed[rotation_order];
-      add(*a, r, {l[0], l[1], l[2]}, Dof::kXRotation);
-      j.pre_rotation = Wxyz(pre);
-      j.post_rotation = Wxyz(post.conjugate());
-    } else {
-      j.rotation = Wxyz(pre * EulerXyz(r, rotation_order) * post.conjugate());
-    }
     if (const Animated* a = track("Lcl Scaling")) {
       // Scale held over the take is the node's scale; scale that changes is not carried.
       for (std::size_t k = 0; k < 3; ++k) {
@@ -778,6 +800,51 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
               std::abs(a->axis[k]->Evaluate(time) - v0) > 1e-9 * std::max(1.0, std::abs(v0)))
             unsupported("scale animated over the take (keyfit fits translations and rotations)");
         scale[k] = v0;
+      }
+    }
+    const Eigen::Vector3d c = rotation_offset + rotation_pivot;
+    const Eigen::Vector3d d =
+        scaling_offset + scaling_pivot - rotation_pivot -
+        Eigen::Vector3d(scale[0], scale[1], scale[2]).cwiseProduct(scaling_pivot);
+    const bool pivots = !rotation_offset.isZero(0) || !rotation_pivot.isZero(0) ||
+                        !scaling_offset.isZero(0) || !scaling_pivot.isZero(0);
+    const Animated* moves = track("Lcl Translation");
+    const Animated* turns = track("Lcl Rotation");
+    Pivoted pv{sources.size(), {0, 0, 0}, rotation_order, pre, post, c, d};
+    if (moves) {
+      add(*moves, t, {0, 1, 2}, Dof::kXPosition);
+    } else if (pivots && turns && !d.isZero(0)) {
+      for (int axis = 0; axis < 3; ++axis) {
+        j.channels.push_back(static_cast<Dof>(static_cast<int>(Dof::kXPosition) + axis));
+        sources.push_back({nullptr, t[static_cast<std::size_t>(axis)]});
+      }
+      pivot_channels += 3;
+    }
+    if (turns) {
+      static const int kListed[6][3] = {{2, 1, 0}, {1, 2, 0}, {0, 2, 1},
+                                        {2, 0, 1}, {1, 0, 2}, {0, 1, 2}};
+      const int* l = kListed[rotation_order];
+      for (std::size_t k = 0; k < 3; ++k)
+        pv.rotation[static_cast<std::size_t>(l[k])] = sources.size() + k;
+      add(*turns, r, {l[0], l[1], l[2]}, Dof::kXRotation);
+      j.pre_rotation = Wxyz(pre);
+      j.post_rotation = Wxyz(post.conjugate());
+    } else {
+      j.rotation = Wxyz(pre * EulerXyz(r, rotation_order) * post.conjugate());
+    }
+    if (pivots) {
+      ++pivot_nodes;
+      const bool channelled = moves || (turns && !d.isZero(0));
+      if (channelled) {
+        if (!turns) {  // Q held: the node's rotation (pv.order -1: no rotation columns)
+          pv.order = -1;
+          pv.pre = pre * EulerXyz(r, rotation_order) * post.conjugate();
+        }
+        pivoted.push_back(pv);
+      } else {
+        const Eigen::Quaterniond q = pre * EulerXyz(r, rotation_order) * post.conjugate();
+        const Eigen::Vector3d o = Eigen::Vector3d(t[0], t[1], t[2]) + c + q * d;
+        j.offset = {o[0], o[1], o[2]};
       }
     }
     j.scale = scale;
@@ -807,6 +874,18 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
     for (std::size_t f = 0; f < frames; ++f)
       samples.values[f * n + c] = src.curve ? src.curve->Evaluate(times[f]) : src.value;
   }
+  for (const Pivoted& pv : pivoted)
+    for (std::size_t f = 0; f < frames; ++f) {
+      double* v = &samples.values[f * n];
+      const Eigen::Quaterniond q =
+          pv.order < 0
+              ? pv.pre  // the node's rotation, held
+              : pv.pre *
+                    EulerXyz({v[pv.rotation[0]], v[pv.rotation[1]], v[pv.rotation[2]]}, pv.order) *
+                    pv.post.conjugate();
+      const Eigen::Vector3d add = pv.c + q * pv.d;
+      for (std::size_t k = 0; k < 3; ++k) v[pv.translation + k] += add[static_cast<long>(k)];
+    }
   PropertyLookup g{s.globals, {}};
   // The axis system, when it is one (three different axes, signs +1 or -1).
   AxisSystem axes;
@@ -841,6 +920,14 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
     file.notes.push_back(
         "UnitScaleFactor " + detail::FormatShortest(unit) +
         " cm per unit is not a unit keyfit names: lengths are in the file's units");
+  if (pivot_nodes)
+    file.notes.push_back(
+        std::to_string(pivot_nodes) +
+        " nodes' rotation and scaling pivots and offsets folded into their translations" +
+        (pivot_channels ? " (" + std::to_string(pivot_channels / 3) +
+                              " of them rotate about a pivot: their translations are channels, "
+                              "sampled at every frame)"
+                        : ""));
   if (keep.size() < s.models.size())
     file.notes.push_back(
         "the scene's " + std::to_string(s.models.size() - keep.size()) +

@@ -3,15 +3,17 @@
 // range, a channel per animated DOF named after its node as BVH names them ("Hips.Xrotation",
 // the rotations listed so that their product is the node's rotation in its rotation order), and
 // the node hierarchy becomes the skeleton, each node's local transform as FBX defines it:
-// translation, pre-rotation, rotation, inverse post-rotation, scaling. Curves are evaluated as the
+// translation, rotation offset and pivot, pre-rotation, rotation, inverse post-rotation, scaling
+// offset and pivot, scaling (pivots and offsets folded into the translation: channels where the
+// node rotates about a pivot). Curves are evaluated as the
 // FBX SDK evaluates them: constant (standard or next), linear, and cubic Bezier with the keys'
 // slopes and weights; before the first key and after the last, the curve's extrapolation
 // (constant, repetition, repetition with offset, mirror, keep slope).
 //
-// Not carried (UnsupportedError, "unsupported"): rotation and scaling pivots and offsets that are
-// not zero, spheric-XYZ rotation order, scale animated over the take, more than one animation
-// layer with curves, an inherit type other than RSrs under a scaled parent, FBX 6.x takes with
-// keys. The rest of the scene (meshes, skins, materials, cameras) is left out, said in a note.
+// Not carried (UnsupportedError, "unsupported"): spheric-XYZ rotation order, scale animated over
+// the take, more than one animation layer with curves, an inherit type other than RSrs under a
+// scaled parent, FBX 6.x takes with keys. The rest of the scene (meshes, skins, materials, cameras)
+// is left out, said in a note.
 #pragma once
 
 #include <functional>

@@ -190,6 +190,25 @@ fbx_out_bvh() {
 FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
 chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
 check fbx_out_walk fbx_out_bvh testdata/walk.bvh cm 0.1 0.01 0.001
+# Rotation and scaling pivots and offsets (no shared file has them): keyfit's FBX of the walk
+# given them on every node (fbx_pivots.py), read by the FBX SDK and by keyfit, every node within
+# 1e-4 of the extent at every frame; the pivots move the nodes (the SDK's readings of the file
+# with and without them differ); a 1 mm world fit of it written as FBX, read by the SDK, within
+# 1 mm of the SDK's reading of it.
+fbx_pivots() {
+  "$KEYFIT" fit testdata/walk.bvh -o "$WORK/walk.nopivots.fbx" --units cm --world-tolerance 0.1 -q &&
+    python3 tests/clients/fbx_pivots.py "$WORK/walk.nopivots.fbx" "$WORK/walk.pivots.fbx" &&
+    "$FBX2GLTF" -b -i "$WORK/walk.nopivots.fbx" -o "$WORK/walk.nopivots.sdk" >/dev/null &&
+    "$FBX2GLTF" -b -i "$WORK/walk.pivots.fbx" -o "$WORK/walk.pivots.sdk" >/dev/null &&
+    "$KEYFIT" fit "$WORK/walk.pivots.fbx" --fps 24 -o "$WORK/walk.pivots.read.glb" \
+      --world-tolerance 0.001mm -q &&
+    node "$NODE/fbx_reference.mjs" "$WORK/walk.pivots.sdk.glb" "$WORK/walk.pivots.read.glb" 1e-4 &&
+    ! node "$NODE/fbx_reference.mjs" "$WORK/walk.nopivots.sdk.glb" "$WORK/walk.pivots.sdk.glb" 0.01 &&
+    "$KEYFIT" fit "$WORK/walk.pivots.fbx" -o "$WORK/walk.pivots.1mm.fbx" --world-tolerance 1mm -q &&
+    "$FBX2GLTF" -b -i "$WORK/walk.pivots.1mm.fbx" -o "$WORK/walk.pivots.1mm.sdk" >/dev/null &&
+    node "$NODE/fbx_reference.mjs" "$WORK/walk.pivots.sdk.glb" "$WORK/walk.pivots.1mm.sdk.glb" 0 0.001
+}
+check fbx_pivots fbx_pivots
 # three.js's FBXLoader (r187) reads keyfit's FBX: it joins keys with straight lines, holds an axis's
 # value where only another axis has a key, and slerps rotations between keys, so the file for it is
 # --interpolation linear --keys per-joint; played at every source frame against the source's

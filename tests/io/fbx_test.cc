@@ -74,7 +74,7 @@ std::string CurveText(long long id, const std::vector<Key>& keys) {
 // with a curve of its own.
 std::string Scene(const std::vector<Key>& root_x, const std::vector<Key>& arm_z,
                   const std::vector<Key>& arm_x, const std::string& extra = "", int layers = 1,
-                  const std::string& takes = "") {
+                  const std::string& takes = "", const std::string& arm_extra = "") {
   std::string s = "; FBX 7.4.0 project file\nFBXHeaderExtension:  {\n\tFBXVersion: 7400\n}\n";
   s += "GlobalSettings:  {\n\tVersion: 1000\n\tProperties70:  {\n"
        "\t\tP: \"UpAxis\", \"int\", \"Integer\", \"\",1\n"
@@ -88,7 +88,8 @@ std::string Scene(const std::vector<Key>& root_x, const std::vector<Key>& arm_z,
   s += "\tModel: 2, \"Model::Arm\", \"LimbNode\" {\n\t\tProperties70:  {\n"
        "\t\t\tP: \"RotationActive\", \"bool\", \"\", \"\",1\n"
        "\t\t\tP: \"RotationOrder\", \"enum\", \"\", \"\",4\n"
-       "\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", \"\", \"A\",10,0,0\n\t\t}\n\t}\n";
+       "\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", \"\", \"A\",10,0,0\n" +
+       arm_extra + "\t\t}\n\t}\n";
   s += "\tModel: 3, \"Model::Tip\", \"LimbNode\" {\n\t\tProperties70:  {\n"
        "\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", \"\", \"A\",5,0,0\n\t\t}\n\t}\n";
   s += "\tModel: 4, \"Model::Camera\", \"Camera\" {\n\t}\n";
@@ -187,6 +188,125 @@ TEST(FbxTest, WorldPositionsFollowPreRotationsAndTheRotationOrder) {
   }
 }
 
+// A Properties70 line of a vector.
+std::string VectorProperty(const std::string& name, double x, double y, double z) {
+  return "\t\t\tP: \"" + name + "\", \"Vector3D\", \"Vector\", \"\"," + detail::FormatShortest(x) +
+         "," + detail::FormatShortest(y) + "," + detail::FormatShortest(z) + "\n";
+}
+
+// FBX's local transform, as its documentation writes it: T Roff Rp Rpre R Rpost^-1 Rp^-1 Soff Sp
+// S Sp^-1, every factor a 4x4 matrix.
+Eigen::Matrix4d FbxLocal(const Eigen::Vector3d& t, const Eigen::Vector3d& roff,
+                         const Eigen::Vector3d& rp, const Eigen::Matrix3d& pre,
+                         const Eigen::Matrix3d& r, const Eigen::Vector3d& soff,
+                         const Eigen::Vector3d& sp, const Eigen::Vector3d& scale) {
+  auto move = [](const Eigen::Vector3d& v) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topRightCorner<3, 1>() = v;
+    return m;
+  };
+  auto linear = [](const Eigen::Matrix3d& a) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topLeftCorner<3, 3>() = a;
+    return m;
+  };
+  return move(t) * move(roff) * move(rp) * linear(pre) * linear(r) * move(-rp) * move(soff) *
+         move(sp) * linear(scale.asDiagonal().toDenseMatrix()) * move(-sp);
+}
+
+// Rotation and scaling pivots and offsets on a node whose translation is animated (Root) and on
+// one whose rotation is, scaled (Arm): read as translations (Arm's a channel that moves with its
+// rotation), every joint's world position is FBX's at every frame.
+TEST(FbxTest, PivotsAndOffsetsAreFoldedIntoTranslationsAndWorldPositionsAreFbxs) {
+  const Eigen::Vector3d root_roff(1, 2, 0), root_rp(0, 3, -1), root_soff(0.5, 0, 0),
+      root_sp(0, 0, 2), arm_roff(0, -1, 0.5), arm_rp(2, 1, 0), arm_soff(0, 0, -1), arm_sp(1, 1, 3),
+      arm_scale(2, 1, 0.5);
+  const std::string root =
+      VectorProperty("RotationOffset", 1, 2, 0) + VectorProperty("RotationPivot", 0, 3, -1) +
+      VectorProperty("ScalingOffset", 0.5, 0, 0) + VectorProperty("ScalingPivot", 0, 0, 2);
+  const std::string arm =
+      VectorProperty("RotationOffset", 0, -1, 0.5) + VectorProperty("RotationPivot", 2, 1, 0) +
+      VectorProperty("ScalingOffset", 0, 0, -1) + VectorProperty("ScalingPivot", 1, 1, 3) +
+      "\t\t\tP: \"Lcl Scaling\", \"Lcl Scaling\", \"\", \"A\",2,1,0.5\n";
+  const SampledFile f = ParseFbx(Scene(kRootX, kArmZ, kArmX, root, 1, "", arm), "pivots.fbx");
+  // Arm has no translation curve: its translation is three channels now.
+  Channel(f, "Arm.Xposition");
+  ASSERT_EQ(f.samples.channels(), 3u + 3u + 2u + 1u);  // Root's X curve: 3 positions; Arm 3 + 3
+  bool noted = false;
+  for (const std::string& n : f.notes)
+    noted = noted || n.find("2 nodes' rotation and scaling pivots and offsets folded") == 0;
+  EXPECT_TRUE(noted);
+  const Rig rig(f.skeleton, f.samples.infos);
+  PoseScratch scratch(rig);
+  std::vector<Eigen::Quaterniond> q(3);
+  std::vector<Eigen::Vector3d> p(3);
+  const std::size_t n = f.samples.channels();
+  double moved = 0;
+  for (std::size_t k = 0; k < f.samples.frames(); ++k) {
+    const double time = f.samples.times_s[k];
+    const double* v = &f.samples.values[k * n];
+    rig.Pose(v, scratch, q.data(), p.data());
+    // Root's X curve (linear keys), Arm's angles as read (the curves' own test above).
+    const double root_x = time <= 0.5 ? 20 * time : 10 - 12 * (time - 0.5);
+    const Eigen::Matrix3d root_pre =
+        Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d arm_r =
+        (Eigen::AngleAxisd(v[Channel(f, "Arm.Xrotation")] * kPi / 180, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(v[Channel(f, "Arm.Zrotation")] * kPi / 180, Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix();
+    const Eigen::Matrix4d root_world =
+        FbxLocal(Eigen::Vector3d(root_x, 0, 0), root_roff, root_rp, root_pre,
+                 Eigen::Matrix3d::Identity(), root_soff, root_sp, Eigen::Vector3d(1, 1, 1));
+    const Eigen::Matrix4d arm_world =
+        root_world * FbxLocal(Eigen::Vector3d(10, 0, 0), arm_roff, arm_rp,
+                              Eigen::Matrix3d::Identity(), arm_r, arm_soff, arm_sp, arm_scale);
+    const Eigen::Vector3d tip = (arm_world * Eigen::Vector4d(5, 0, 0, 1)).head<3>();
+    EXPECT_LT((p[0] - root_world.topRightCorner<3, 1>()).norm(), 1e-9) << k;
+    EXPECT_LT((p[1] - arm_world.topRightCorner<3, 1>()).norm(), 1e-9) << k;
+    EXPECT_LT((p[2] - tip).norm(), 1e-9) << k;
+    moved = std::max(moved, (p[1] - (root_world * Eigen::Vector4d(10, 0, 0, 1)).head<3>()).norm());
+  }
+  EXPECT_GT(moved, 1);  // the pivots move Arm (a test of something)
+}
+
+// A node's transform property that is not a number (binary FBX holds any double) is a malformed
+// file, named: not a sample of NaN. Here Arm's Lcl Translation in keyfit's own binary FBX.
+TEST(FbxTest, ATransformPropertyThatIsNotANumberIsAnErrorThatNamesTheNode) {
+  SampledFile src = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
+  PoseArray poses(src.samples.times_s, src.samples.channels());
+  poses.values() = src.samples.values;
+  const Clip clip = ToKeyframes(poses, src.samples.infos);
+  FbxOutput out;
+  out.path = "out.fbx";
+  out.skeleton = src.skeleton;
+  out.clip = &clip;
+  out.take = "written";
+  out.start_s = 0;
+  out.stop_s = 1;
+  out.fps = 24;
+  std::string bytes = FormatFbx(out);
+  // Arm's record: "Lcl Translation" (name, type, label, flags "A"), then its X as a double.
+  auto s = [](const std::string& v) {
+    const std::uint32_t n = static_cast<std::uint32_t>(v.size());
+    return "S" + std::string(reinterpret_cast<const char*>(&n), 4) + v;
+  };
+  const std::string p = s("Lcl Translation") + s("Lcl Translation") + s("") + s("A") + "D";
+  const std::size_t arm = bytes.find(std::string("Arm\0\1Model", 10));  // binary: name \0\1 class
+  ASSERT_NE(arm, std::string::npos);
+  const std::size_t at = bytes.find(p, arm);
+  ASSERT_NE(at, std::string::npos);
+  const double nan = std::nan("");
+  std::memcpy(&bytes[at + p.size()], &nan, 8);
+  try {
+    ParseFbx(bytes, "nan.fbx");
+    ADD_FAILURE() << "no error";
+  } catch (const ParseError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("nan.fbx: byte ", 0), 0u) << m;
+    EXPECT_NE(m.find(": node 'Arm': Lcl Translation is not a number"), std::string::npos) << m;
+  }
+}
+
 TEST(FbxTest, WeightedTangentsSolveTimeOnTheBezier) {
   // Weights 0.1 and 0.6: time is not linear in the curve parameter. The value at each frame is
   // found here by walking the Bezier densely and interpolating at the frame's time.
@@ -246,17 +366,6 @@ TEST(FbxTest, ExtrapolationRepeatsMirrorsAndKeepsTheSlope) {
 }
 
 TEST(FbxTest, WhatKeyfitCannotCarryIsUnsupported) {
-  try {
-    ParseFbx(Scene(kRootX, kArmZ, kArmX,
-                   "\t\t\tP: \"RotationPivot\", \"Vector3D\", \"Vector\", \"\",1,0,0\n"),
-             "pivot.fbx");
-    FAIL() << "no exception";
-  } catch (const UnsupportedError& e) {
-    EXPECT_NE(std::string(e.what()).find("pivot.fbx: line "), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("node 'Root': unsupported: RotationPivot (1, 0, 0)"),
-              std::string::npos)
-        << e.what();
-  }
   try {
     ParseFbx(Scene(kRootX, kArmZ, kArmX, "", 2), "layers.fbx");
     FAIL() << "no exception";
