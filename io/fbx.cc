@@ -352,9 +352,263 @@ struct Scene {
   std::string fps_source;
 };
 
+// ---- FBX 6 as FBX 7 ----
+
+FbxProperty Number(std::int64_t i) {
+  FbxProperty p;
+  p.integer = true;
+  p.i = i;
+  p.d = static_cast<double>(i);
+  return p;
+}
+FbxProperty Number(double d) {
+  FbxProperty p;
+  p.d = d;
+  return p;
+}
+FbxProperty String(std::string s) {
+  FbxProperty p;
+  p.kind = FbxProperty::Kind::kString;
+  p.s = std::move(s);
+  return p;
+}
+FbxProperty Array(std::vector<double> v) {
+  FbxProperty p;
+  p.kind = FbxProperty::Kind::kArray;
+  p.numbers = std::move(v);
+  return p;
+}
+FbxProperty Array(std::vector<std::int64_t> v) {
+  FbxProperty p = Array(std::vector<double>(v.begin(), v.end()));
+  p.integer = true;
+  p.integers = std::move(v);
+  return p;
+}
+FbxNode Made(std::string name, std::vector<FbxProperty> properties, const std::string& where) {
+  FbxNode n;
+  n.name = std::move(name);
+  n.properties = std::move(properties);
+  n.where = where;
+  return n;
+}
+
+// "Model::Hips" (ASCII) or "Hips\0\1Model" (binary) as the name alone.
+std::string Fbx6Name(const std::string& s) {
+  std::string name = s.substr(0, s.find(std::string_view("\0\1", 2)));
+  const std::size_t sep = name.find("::");
+  return sep == std::string::npos ? name : name.substr(sep + 2);
+}
+
+// A Properties60 block (Property: name, type, flags, values...) as Properties70 (P: name, type,
+// label, flags, values...).
+FbxNode Properties70Of(const FbxNode* owner, const std::string& where) {
+  FbxNode p70 = Made("Properties70", {}, where);
+  if (const FbxNode* p60 = owner ? owner->Child("Properties60") : nullptr)
+    for (const FbxNode& p : p60->children) {
+      if (p.name != "Property" || p.properties.size() < 3) continue;
+      FbxNode q =
+          Made("P", {p.properties[0], p.properties[1], String(""), p.properties[2]}, p.where);
+      q.properties.insert(q.properties.end(), p.properties.begin() + 3, p.properties.end());
+      p70.children.push_back(std::move(q));
+    }
+  return p70;
+}
+
+// An FBX 6 file's tree rewritten as FBX 7's, which the rest of this reader reads: models (named,
+// Properties60) become objects with ids and Properties70, Connect by name becomes C by id, and
+// each take (Takes > Take > Model > Channel "Transform" > "T" "R" "S" > "X" "Y" "Z", keys as
+// time,value,L | time,value,C,n|s) an animation stack of one layer with its curve nodes and
+// curves. Cubic keys ("U", with tangent modes and weights) are unsupported.
+FbxDocument UpgradeFbx6(const FbxDocument& in, const std::string& path) {
+  FbxDocument out;
+  out.version = in.version;
+  out.binary = in.binary;
+  FbxNode objects = Made("Objects", {}, "");
+  FbxNode connections = Made("Connections", {}, "");
+  FbxNode globals = Made("GlobalSettings", {}, "");
+  std::map<std::string, std::int64_t> model_id;
+  std::int64_t next = 1;
+  auto name_of = [&](const std::string& n, const char* kind) {
+    return in.binary ? n + std::string("\0\1", 2) + kind : std::string(kind) + "::" + n;
+  };
+  if (const FbxNode* o6 = in.Child("Objects"))
+    for (const FbxNode& o : o6->children) {
+      if (o.name == "GlobalSettings") globals.children.push_back(Properties70Of(&o, o.where));
+      if (o.name != "Model" || o.properties.empty() ||
+          o.properties[0].kind != FbxProperty::Kind::kString)
+        continue;
+      const std::string name = Fbx6Name(o.properties[0].s);
+      if (model_id.count(name)) continue;  // a name is the model's id in FBX 6
+      model_id[name] = next;
+      // FBX 6's "Limb" is FBX 7's "LimbNode".
+      std::string type = o.properties.size() > 1 ? o.properties[1].s : "";
+      if (type == "Limb") type = "LimbNode";
+      FbxNode m =
+          Made("Model", {Number(next), String(name_of(name, "Model")), String(type)}, o.where);
+      m.children.push_back(Properties70Of(&o, o.where));
+      objects.children.push_back(std::move(m));
+      ++next;
+    }
+  // The frame rate: Version5 > Settings > FrameRate, as a custom rate (TimeMode 14).
+  if (const FbxNode* v5 = in.Child("Version5"))
+    if (const FbxNode* settings = v5->Child("Settings"))
+      if (const FbxNode* rate = settings->Child("FrameRate"); rate && !rate->properties.empty()) {
+        const FbxProperty& r = rate->properties[0];
+        const double fps = r.kind == FbxProperty::Kind::kString ? std::atof(r.s.c_str()) : r.d;
+        if (fps > 0) {
+          if (globals.children.empty()) globals.children.push_back(Made("Properties70", {}, ""));
+          FbxNode& p70 = globals.children.front();
+          bool has_mode = false;
+          for (const FbxNode& p : p70.children)
+            has_mode = has_mode || (!p.properties.empty() && p.properties[0].s == "TimeMode");
+          if (!has_mode) {
+            p70.children.push_back(Made("P",
+                                        {String("TimeMode"), String("enum"), String(""), String(""),
+                                         Number(std::int64_t{14})},
+                                        rate->where));
+            p70.children.push_back(Made(
+                "P",
+                {String("CustomFrameRate"), String("double"), String(""), String(""), Number(fps)},
+                rate->where));
+          }
+        }
+      }
+  auto connect = [&](const char* kind, std::int64_t child, std::int64_t parent,
+                     const std::string& property) {
+    FbxNode c = Made("C", {String(kind), Number(child), Number(parent)}, "");
+    if (!property.empty()) c.properties.push_back(String(property));
+    connections.children.push_back(std::move(c));
+  };
+  if (const FbxNode* c6 = in.Child("Connections"))
+    for (const FbxNode& c : c6->children) {
+      if (c.name != "Connect" || c.properties.size() < 3 || c.properties[0].s != "OO") continue;
+      const auto child = model_id.find(Fbx6Name(c.properties[1].s));
+      if (child == model_id.end()) continue;
+      const auto parent = model_id.find(Fbx6Name(c.properties[2].s));
+      connect("OO", child->second, parent == model_id.end() ? 0 : parent->second, "");
+    }
+  if (const FbxNode* takes = in.Child("Takes"))
+    for (const FbxNode& take : takes->children) {
+      if (take.name != "Take" || take.properties.empty()) continue;
+      const std::int64_t stack = next++, layer = next++;
+      FbxNode st =
+          Made("AnimationStack",
+               {Number(stack), String(name_of(take.properties[0].s, "AnimStack")), String("")},
+               take.where);
+      FbxNode p70 = Made("Properties70", {}, take.where);
+      for (const auto& [node, start, stop] :
+           {std::tuple{"LocalTime", "LocalStart", "LocalStop"},
+            std::tuple{"ReferenceTime", "ReferenceStart", "ReferenceStop"}})
+        if (const FbxNode* t = take.Child(node); t && t->properties.size() >= 2) {
+          p70.children.push_back(Made(
+              "P", {String(start), String("KTime"), String("Time"), String(""), t->properties[0]},
+              t->where));
+          p70.children.push_back(Made(
+              "P", {String(stop), String("KTime"), String("Time"), String(""), t->properties[1]},
+              t->where));
+        }
+      st.children.push_back(std::move(p70));
+      objects.children.push_back(std::move(st));
+      objects.children.push_back(
+          Made("AnimationLayer",
+               {Number(layer), String(name_of("BaseLayer", "AnimLayer")), String("")}, take.where));
+      connect("OO", layer, stack, "");
+      for (const FbxNode& m : take.children) {
+        if (m.name != "Model" || m.properties.empty()) continue;
+        const auto model = model_id.find(Fbx6Name(m.properties[0].s));
+        if (model == model_id.end()) continue;
+        const FbxNode* transform = nullptr;
+        for (const FbxNode& c : m.children)
+          if (c.name == "Channel" && !c.properties.empty() && c.properties[0].s == "Transform")
+            transform = &c;
+        if (!transform) continue;
+        for (const FbxNode& trs : transform->children) {
+          if (trs.name != "Channel" || trs.properties.empty()) continue;
+          const std::string& which = trs.properties[0].s;
+          const char* property = which == "T"   ? "Lcl Translation"
+                                 : which == "R" ? "Lcl Rotation"
+                                 : which == "S" ? "Lcl Scaling"
+                                                : nullptr;
+          if (!property) continue;
+          const std::int64_t node = next++;
+          FbxNode cn =
+              Made("AnimationCurveNode",
+                   {Number(node), String(name_of(which, "AnimCurveNode")), String("")}, trs.where);
+          FbxNode cn70 = Made("Properties70", {}, trs.where);
+          for (const FbxNode& axis : trs.children) {
+            if (axis.name != "Channel" || axis.properties.empty()) continue;
+            const std::string& a = axis.properties[0].s;
+            if (a != "X" && a != "Y" && a != "Z") continue;
+            const FbxNode* d = axis.Child("Default");
+            if (d && !d->properties.empty())
+              cn70.children.push_back(Made(
+                  "P",
+                  {String("d|" + a), String("Number"), String(""), String("A"), d->properties[0]},
+                  d->where));
+            const FbxNode* key = axis.Child("Key");
+            if (!key) continue;
+            // time,value,L | time,value,C,n | time,value,C,s ...
+            std::vector<std::int64_t> times, flags;
+            std::vector<double> values;
+            const std::vector<FbxProperty>& k = key->properties;
+            for (std::size_t i = 0; i < k.size();) {
+              if (i + 2 >= k.size() || !k[i].integer ||
+                  k[i + 1].kind != FbxProperty::Kind::kNumber || k[i + 2].s.empty())
+                throw ParseError(path, 0, 0,
+                                 key->where + ": Key: key " + std::to_string(times.size()) +
+                                     " is not time, value, interpolation");
+              times.push_back(k[i].i);
+              values.push_back(k[i + 1].d);
+              const std::string& how = k[i + 2].s;
+              i += 3;
+              if (how == "L") {
+                flags.push_back(kInterpolationLinear);
+              } else if (how == "C" && i < k.size() && (k[i].s == "n" || k[i].s == "s")) {
+                flags.push_back(kInterpolationConstant | (k[i].s == "n" ? kConstantNext : 0));
+                ++i;
+              } else {
+                throw UnsupportedError(path + ": " + key->where + ": unsupported: FBX " +
+                                       std::to_string(in.version / 1000) + "." +
+                                       std::to_string(in.version / 100 % 10) + " key " +
+                                       std::to_string(times.size() - 1) + " interpolation '" + how +
+                                       "' (keyfit reads FBX 6 takes of linear and constant keys, "
+                                       "L and C; re-export as FBX 7.4 or later)");
+              }
+            }
+            const std::int64_t curve = next++;
+            FbxNode cv =
+                Made("AnimationCurve",
+                     {Number(curve), String(name_of("", "AnimCurve")), String("")}, axis.where);
+            if (d && !d->properties.empty())
+              cv.children.push_back(Made("Default", {d->properties[0]}, d->where));
+            const std::size_t n = times.size();
+            cv.children.push_back(Made("KeyTime", {Array(times)}, key->where));
+            cv.children.push_back(Made("KeyValueFloat", {Array(values)}, key->where));
+            cv.children.push_back(Made("KeyAttrFlags", {Array(flags)}, key->where));
+            cv.children.push_back(
+                Made("KeyAttrDataFloat", {Array(std::vector<double>(4 * n, 0.0))}, key->where));
+            cv.children.push_back(
+                Made("KeyAttrRefCount", {Array(std::vector<std::int64_t>(n, 1))}, key->where));
+            objects.children.push_back(std::move(cv));
+            connect("OP", curve, node, "d|" + a);
+          }
+          cn.children.push_back(std::move(cn70));
+          objects.children.push_back(std::move(cn));
+          connect("OO", node, layer, "");
+          connect("OP", node, model->second, property);
+        }
+      }
+    }
+  out.nodes.push_back(std::move(globals));
+  out.nodes.push_back(std::move(objects));
+  out.nodes.push_back(std::move(connections));
+  return out;
+}
+
 Scene Load(std::string_view bytes, const std::string& path) {
   Scene s;
   s.doc = detail::ParseFbxDocument(bytes, path);
+  if (s.doc.version > 0 && s.doc.version < 7000) s.doc = UpgradeFbx6(s.doc, path);
   const bool binary = s.doc.binary;
   if (const FbxNode* objects = s.doc.Child("Objects")) {
     for (const FbxNode& o : objects->children) {
@@ -538,25 +792,19 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
     throw ParseError(path, 0, 0, "no animation: " + why);
   };
   if (s.doc.version > 0 && s.doc.version < 7000) {
-    // FBX 6: takes hold their curves per model; keyfit reads them only to say there are none.
-    // A channel of one key holds still; more keys may move.
+    // An FBX 6 take whose channels hold one key each (as Blender 2.79 writes a still scene)
+    // animates nothing.
     bool keys = false;
-    std::function<void(const FbxNode&)> scan = [&](const FbxNode& n) {
-      if (n.name == "KeyCount" && !n.properties.empty() && n.properties[0].d > 1) keys = true;
-      for (const FbxNode& c : n.children) scan(c);
-    };
-    if (const FbxNode* takes = s.doc.Child("Takes")) scan(*takes);
-    if (keys)
-      throw UnsupportedError(
-          path + ": Takes: unsupported: FBX " + std::to_string(s.doc.version / 1000) + "." +
-          std::to_string(s.doc.version / 100 % 10) +
-          " animation (keyfit reads FBX 7.x animation stacks; re-export as 7.4 or later)");
-    std::size_t models = 0;
     if (const FbxNode* objects = s.doc.Child("Objects"))
-      for (const FbxNode& o : objects->children) models += o.name == "Model" ? 1 : 0;
-    no_animation("an FBX " + std::to_string(s.doc.version / 1000) + "." +
-                 std::to_string(s.doc.version / 100 % 10) + " file whose takes animate nothing (" +
-                 std::to_string(models) + " nodes)");
+      for (const FbxNode& o : objects->children)
+        if (o.name == "AnimationCurve")
+          if (const FbxProperty* t = ArrayOf(o, "KeyTime"); t && t->integers.size() > 1)
+            keys = true;
+    if (!keys)
+      no_animation("an FBX " + std::to_string(s.doc.version / 1000) + "." +
+                   std::to_string(s.doc.version / 100 % 10) +
+                   " file whose takes animate nothing (" + std::to_string(s.models.size()) +
+                   " nodes)");
   }
   if (s.stacks.empty())
     no_animation("no animation stack (take) in the file (" + std::to_string(s.models.size()) +

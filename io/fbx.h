@@ -12,8 +12,9 @@
 //
 // Not carried (UnsupportedError, "unsupported"): spheric-XYZ rotation order, scale animated over
 // the take, more than one animation layer with curves, an inherit type other than RSrs under a
-// scaled parent, FBX 6.x takes with keys. The rest of the scene (meshes, skins, materials, cameras)
-// is left out, said in a note.
+// scaled parent, cubic keys in FBX 6 takes (which are read as FBX 7's animation stacks:
+// UpgradeFbx6 in fbx.cc; linear and constant keys). The rest of the scene (meshes, skins,
+// materials, cameras) is left out, said in a note.
 #pragma once
 
 #include <functional>

@@ -307,6 +307,13 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
     check "fbx_reference_$(basename "$f" .fbx)" fbx_reference "$f"
   done
+  # FBX 6 takes: the shared Blender 2.79 6.1 file (nothing animated) given linear and constant
+  # keys and a child limb (fbx6_keys.py), then as above.
+  fbx6_reference() {
+    python3 tests/clients/fbx6_keys.py "$M/fbx/ufbx_blender_279_ball_6100_ascii.fbx" \
+      "$WORK/fbx6_keys.fbx" && fbx_reference "$WORK/fbx6_keys.fbx"
+  }
+  check fbx_reference_fbx6_keys fbx6_reference
   # FBX in and out: a Mixamo clip fitted to 1 mm and written as FBX, read by the FBX SDK, within
   # 1 mm of the SDK's reading of the source at every frame.
   fbx_out_fbx() {  # FBX

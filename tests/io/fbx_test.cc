@@ -307,6 +307,96 @@ TEST(FbxTest, ATransformPropertyThatIsNotANumberIsAnErrorThatNamesTheNode) {
   }
 }
 
+// --- an ASCII FBX 6.1 written here, as Blender 2.79 writes one ---------------------------------
+
+// Root (a Null, "Lcl Translation" keyed X linear, Y constant-next) > Arm (a Limb 10 along X,
+// rotated about Z by linear keys, about X by constant-standard keys). A take of 2 s at 24 fps
+// (Version5 > Settings > FrameRate). `arm_z` replaces Arm's Z keys.
+std::string Fbx6Scene(const std::string& arm_z = "0,0,L," + Ticks(2) + ",90,L") {
+  auto model = [](const std::string& name, const std::string& type, const std::string& t) {
+    return "\tModel: \"Model::" + name + "\", \"" + type +
+           "\" {\n\t\tVersion: 232\n\t\tProperties60:  {\n"
+           "\t\t\tProperty: \"Lcl Translation\", \"Lcl Translation\", \"A+\"," +
+           t + "\n\t\t\tProperty: \"RotationOrder\", \"enum\", \"\",0\n\t\t}\n\t}\n";
+  };
+  auto channel = [](const std::string& axis, const std::string& keys, std::size_t count) {
+    return "\t\t\t\t\tChannel: \"" + axis +
+           "\" {\n\t\t\t\t\t\tDefault: 0\n\t\t\t\t\t\tKeyVer: 4005\n" +
+           "\t\t\t\t\t\tKeyCount: " + std::to_string(count) +
+           "\n\t\t\t\t\t\tKey: \n\t\t\t\t\t\t\t" + keys + "\n\t\t\t\t\t}\n";
+  };
+  std::string s = "; FBX 6.1.0 project file\nFBXHeaderExtension:  {\n\tFBXVersion: 6100\n}\n";
+  s += "Objects:  {\n" + model("Root", "Null", "0,0,0") + model("Arm", "Limb", "10,0,0") +
+       "\tGlobalSettings:  {\n\t\tProperties60:  {\n"
+       "\t\t\tProperty: \"UnitScaleFactor\", \"double\", \"\",1\n\t\t}\n\t}\n}\n";
+  s += "Connections:  {\n\tConnect: \"OO\", \"Model::Root\", \"Model::Scene\"\n"
+       "\tConnect: \"OO\", \"Model::Arm\", \"Model::Root\"\n}\n";
+  s +=
+      "Takes:  {\n\tCurrent: \"Walk\"\n\tTake: \"Walk\" {\n\t\tLocalTime: 0," + Ticks(2) +
+      "\n\t\tModel: \"Model::Root\" {\n\t\t\tChannel: \"Transform\" {\n\t\t\t\tChannel: \"T\" {\n" +
+      channel("X", "0,0,L," + Ticks(1) + ",10,L," + Ticks(2) + ",4,L", 3) +
+      channel("Y", "0,1,C,n," + Ticks(1) + ",5,C,n", 2) +
+      "\t\t\t\t}\n\t\t\t}\n\t\t}\n\t\tModel: \"Model::Arm\" {\n\t\t\tChannel: \"Transform\" {\n"
+      "\t\t\t\tChannel: \"R\" {\n" +
+      channel("Z", arm_z, 2) + channel("X", "0,5,C,s," + Ticks(1) + ",-5,C,s", 2) +
+      "\t\t\t\t}\n\t\t\t}\n\t\t}\n\t}\n}\n";
+  s += "Version5:  {\n\tSettings:  {\n\t\tFrameRate: \"24\"\n\t}\n}\n";
+  return s;
+}
+
+// FBX 6 takes (Takes > Take > Model > Channel), linear and constant keys: the channels, their
+// values at every frame, and world positions through the hierarchy the Connect records give.
+TEST(FbxTest, Fbx6TakesOfLinearAndConstantKeysReadAsTheFormatDefinesThem) {
+  const SampledFile f = ParseFbx(Fbx6Scene(), "six.fbx");
+  EXPECT_EQ(f.take, "Walk");
+  ASSERT_EQ(f.skeleton.joints.size(), 2u);
+  EXPECT_EQ(f.skeleton.joints[1].name, "Arm");
+  EXPECT_EQ(f.skeleton.joints[1].parent, 0);
+  ASSERT_EQ(f.samples.frames(), 49u);  // 0 to 2 s at the file's 24 fps
+  EXPECT_DOUBLE_EQ(f.samples.frame_time_s, 1.0 / 24);
+  const Rig rig(f.skeleton, f.samples.infos);
+  PoseScratch scratch(rig);
+  std::vector<Eigen::Quaterniond> q(2);
+  std::vector<Eigen::Vector3d> p(2);
+  const std::size_t n = f.samples.channels();
+  for (std::size_t k = 0; k < f.samples.frames(); ++k) {
+    const double t = static_cast<double>(k) / 24;
+    const double* v = &f.samples.values[k * n];
+    const double x = t <= 1 ? 10 * t : 10 - 6 * (t - 1);
+    const double y = t == 0 ? 1 : 5;  // constant next: the next key's value after a key
+    const double az = 45 * t;
+    const double ax = t < 1 ? 5 : -5;  // constant standard: its own value up to the next key
+    EXPECT_NEAR(v[Channel(f, "Root.Xposition")], x, 1e-9) << t;
+    EXPECT_NEAR(v[Channel(f, "Root.Yposition")], y, 1e-9) << t;
+    EXPECT_NEAR(v[Channel(f, "Arm.Zrotation")], az, 1e-9) << t;
+    EXPECT_NEAR(v[Channel(f, "Arm.Xrotation")], ax, 1e-9) << t;
+    rig.Pose(v, scratch, q.data(), p.data());
+    EXPECT_LT((p[1] - Eigen::Vector3d(x + 10, y, 0)).norm(), 1e-9) << t;
+    // Arm's rotation (XYZ: X first) turns nothing below it here; its quaternion is Rz Rx.
+    const Eigen::Quaterniond want = Eigen::AngleAxisd(az * kPi / 180, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(ax * kPi / 180, Eigen::Vector3d::UnitX());
+    EXPECT_LT(q[1].angularDistance(want), 1e-9) << t;
+  }
+  // Cubic keys ("U" and their tangent modes) are not read: unsupported, naming the place.
+  try {
+    ParseFbx(Fbx6Scene("0,0,U,a,0,0," + Ticks(2) + ",90,U,a,0,0"), "cubic.fbx");
+    ADD_FAILURE() << "no exception";
+  } catch (const UnsupportedError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("cubic.fbx: line ", 0), 0u) << m;
+    EXPECT_NE(m.find("unsupported: FBX 6.1 key 0 interpolation 'U'"), std::string::npos) << m;
+  }
+  // A key that is not time, value, interpolation: malformed, naming the line.
+  try {
+    ParseFbx(Fbx6Scene("0,0"), "short.fbx");
+    ADD_FAILURE() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("Key: key 0 is not time, value, interpolation"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(FbxTest, WeightedTangentsSolveTimeOnTheBezier) {
   // Weights 0.1 and 0.6: time is not linear in the curve parameter. The value at each frame is
   // found here by walking the Bezier densely and interpolating at the frame's time.
