@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -15,8 +16,10 @@
 #include "convert/html_report.h"
 #include "convert/verify.h"
 #include "fit/error.h"
+#include "fit/kinematics.h"
 #include "fit/skeletal_fit.h"
 #include "io/atomic_file.h"
+#include "io/bvh.h"
 #include "io/error.h"
 #include "io/fbx.h"
 #include "io/gltf.h"
@@ -415,6 +418,63 @@ void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions opt
   }
 }
 
+// A glTF input fitted to FBX: each animation (or --animation's) sampled at the source's frame
+// rate where a keyfit glTF says it, else --fps/--frame-time, else 120 fps, and fitted as a
+// sampled file; several animations each to their own output, as an FBX's takes.
+void FitGltfToFbx(const FitRequest& r, const FitOptions& options, const std::string& input,
+                  const std::string& output, FitOutcome* outcome) {
+  const GltfScene scene = ReadGltf(input);
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < scene.animations.size(); ++i)
+    if (!scene.animations[i].tracks.empty() &&
+        (r.animation.empty() || scene.animations[i].name == r.animation))
+      chosen.push_back(i);
+  if (chosen.empty())
+    throw r.animation.empty()
+        ? static_cast<const Error&>(
+              UnsupportedError(input + ": unsupported: the file has no animation to fit"))
+        : static_cast<const Error&>(UsageError("--animation " + r.animation + ": " + input +
+                                               " has no animation of that name"));
+  // Every animation made samples (and what cannot be carried refused) before any is written.
+  std::vector<SampledFile> files;
+  std::vector<std::string> notes;
+  for (std::size_t i : chosen) {
+    const GltfAnimation& anim = scene.animations[i];
+    const bool own = anim.keyfit_extras && anim.source.frame_time_s > 0;
+    const double frame_time = r.frame_time_s > 0 ? r.frame_time_s
+                              : own              ? anim.source.frame_time_s
+                                                 : 1.0 / 120;
+    std::string left_out;
+    files.push_back(GltfAsSamples(scene, i, input, frame_time, &left_out));
+    notes.push_back(fmt::format(
+        "glTF animation '{}' sampled every {:g} s ({}), rotations as Zrotation Xrotation "
+        "Yrotation{}",
+        anim.name, frame_time,
+        r.frame_time_s > 0 ? "given"
+        : own              ? "its source's frame time"
+                           : "120 fps; --fps to change",
+        left_out.empty() ? "" : "; " + left_out));
+  }
+  std::set<std::string> paths;
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    const std::string& name = scene.animations[chosen[k]].name;
+    std::string path = output;
+    if (chosen.size() > 1) {
+      path = TakeOutputPath(output, name.empty() ? "animation" : name);
+      for (int n = 2; !paths.insert(path).second; ++n)
+        path = TakeOutputPath(output, name + "_" + std::to_string(n));
+    }
+    // Without tolerance options, a glTF refit's bounds: the world bound 0.1% of the extent of
+    // what the animation moves (the leaf angle 0.5 degrees), where a skeleton's defaults (0.5
+    // degrees a channel) leave 20 cm at the robot's head.
+    FitRequest one = r;
+    std::string note = notes[k];
+    const std::string bounds = WithGltfDefaultBounds(files[k], &one.tolerance);
+    if (!bounds.empty()) note += "; " + bounds;
+    FitSampledFile(one, files[k], options, input, path, note, outcome);
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> FitInputs(const FitRequest& request) {
@@ -448,6 +508,17 @@ void CheckFitRequest(const FitRequest& r) {
       if (!fresh) throw UsageError(in + " and " + it->second + " would both be written to " + name);
     }
   }
+  // A fit writes keys: a file of samples named as its output would be keys under a sample
+  // format's name, which the programs that open it cannot read.
+  if (!r.output.empty() && inputs.size() <= 1 && !fs::is_directory(r.output, ec))
+    for (const char* samples : {".bvh", ".csv", ".amc", ".asf", ".c3d"})
+      if (HasExtension(r.output, samples))
+        throw UsageError(
+            "-o " + r.output +
+            ": fit writes keys (OUT.keys.json, OUT.glb, OUT.gltf or OUT.fbx); for " +
+            std::string(samples + 1) +
+            " samples at every frame, fit to keys and bake them: keyfit bake OUT.keys.json -o " +
+            r.output);
   if (r.embed && !HasExtension(r.output, ".gltf"))
     throw UsageError("--embed is for a .gltf output (a .glb holds its buffer already)");
   if ((r.bound || !r.html.empty()) && IsGltfPath(r.output))
@@ -564,7 +635,10 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
     if (IsGltfPath(input)) {
       if (output.empty())
         throw UsageError("a glTF input is refitted to a glTF file: give its output");
-      RefitGltf(r, options, input, output, outcome);
+      if (FormatOf(output) == FileFormat::kFbx)
+        FitGltfToFbx(r, options, input, output, outcome);
+      else
+        RefitGltf(r, options, input, output, outcome);
       return;
     }
     if (r.every_take && !output.empty() && r.tolerance.take.empty() &&

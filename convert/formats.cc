@@ -1,7 +1,18 @@
 #include "convert/formats.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
 #include "convert/tolerances.h"
+#include "fit/error.h"
+#include "fit/kinematics.h"
 #include "io/asf.h"
+#include "io/bvh.h"
+#include "io/error.h"
 #include "io/fbx.h"
 #include "io/gltf.h"
 
@@ -46,6 +57,105 @@ SampledFile ReadInput(const std::string& path, double frame_time_s, const std::s
     if (note) *note = "the AMC stores no frame rate: 120 fps assumed (CMU's; --fps to change)";
   }
   return ReadAmc(path, ReadAsf(asf), frame_time_s);
+}
+
+// (The scale tolerance, 1e-6: 0.99999982 to 1 in the Blender exports.)
+SampledFile GltfAsSamples(GltfScene scene, std::size_t a, const std::string& path,
+                          double frame_time_s, std::string* note) {
+  GltfAnimation& anim = scene.animations[a];
+  std::vector<GltfTrack> kept;
+  std::size_t weights = 0;
+  for (const GltfTrack& t : anim.tracks) {
+    if (t.path == GltfPath::kWeights) {
+      ++weights;
+      continue;
+    }
+    if (t.path == GltfPath::kScale) {
+      const std::size_t e = t.elements(), at = e == 3 ? 3 : 0;
+      bool held = true;
+      for (std::size_t k = 0; k < t.keys() && held; ++k)
+        for (std::size_t i = 0; i < 3; ++i) {
+          held = held && std::abs(t.values[k * e * 3 + at + i] - t.values[at + i]) <=
+                             1e-6 * std::abs(t.values[at + i]);
+          if (e == 3)  // CUBICSPLINE: tangents zero
+            held = held && t.values[k * 9 + i] == 0 && t.values[k * 9 + 6 + i] == 0;
+        }
+      if (!held)
+        throw UnsupportedError(path + ": animation '" + anim.name + "': node '" +
+                               scene.nodes[t.node].name +
+                               "': unsupported in FBX output: a scale that changes (keyfit's FBX "
+                               "curves are translations and rotations)");
+      std::copy(t.values.begin() + static_cast<long>(at),
+                t.values.begin() + static_cast<long>(at + 3), scene.nodes[t.node].scale.begin());
+      continue;
+    }
+    kept.push_back(t);
+  }
+  if (kept.empty())
+    throw UnsupportedError(path + ": animation '" + anim.name +
+                           "': unsupported in FBX output: it moves no node (only morph weights "
+                           "or held scales)");
+  if (weights && note)
+    *note = fmt::format("its {} morph weight tracks are not carried (FBX output holds the nodes)",
+                        weights);
+  const double start = anim.StartTime(), end = anim.EndTime();
+  anim.tracks = std::move(kept);
+  anim.source.metres_per_unit = 1;
+  const std::size_t frames = FrameCount(start, end, frame_time_s);
+  std::vector<double> times(frames);
+  for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time_s;
+  std::vector<ChannelInfo> infos;
+  const Skeleton q = SkeletonOf(scene, anim, &infos);
+  const std::vector<double> values = SampleGltf(scene, anim, times);
+  SampledFile file;
+  file.path = path;
+  file.format = SampleFormat::kGltf;
+  file.length_unit = "m";
+  file.take = anim.name;
+  std::vector<double> euler;
+  ToEulerSkeleton(Rig(q, infos), values.data(), frames, infos.size(), &file.skeleton, &euler,
+                  /*keep_rest_scale=*/true);
+  file.samples.infos = BvhChannelInfos(file.skeleton);
+  file.samples.times_s = std::move(times);
+  file.samples.frame_time_s = frame_time_s;
+  file.samples.values = std::move(euler);
+  return file;
+}
+
+std::string WithGltfDefaultBounds(const SampledFile& f, ToleranceArgs* t) {
+  if (!t->world.empty() || t->rotation_given || !t->position.empty() || !t->overrides.empty() ||
+      t->rotation_error != RotationError::kChannel)
+    return "";
+  const Rig rig(f.skeleton, f.samples.infos);
+  PoseScratch scratch(rig);
+  std::vector<Eigen::Quaterniond> q(rig.joints());
+  std::vector<Eigen::Vector3d> p(rig.joints());
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  // What the animation moves: the nodes whose channels change and every node below them.
+  std::vector<bool> changes(f.samples.channels(), false), moves(rig.joints(), false);
+  for (std::size_t n = 1; n < f.samples.frames(); ++n)
+    for (std::size_t c = 0; c < f.samples.channels(); ++c)
+      changes[c] = changes[c] || f.samples.at(n, c) != f.samples.at(0, c);
+  std::map<std::string, bool> joint_changes;
+  for (std::size_t c = 0; c < f.samples.channels(); ++c)
+    joint_changes[f.samples.infos[c].joint] = joint_changes[f.samples.infos[c].joint] || changes[c];
+  for (std::size_t j = 0; j < rig.joints(); ++j) {
+    const Joint& joint = f.skeleton.joints[j];
+    moves[j] = joint_changes[joint.name] ||
+               (joint.parent >= 0 && moves[static_cast<std::size_t>(joint.parent)]);
+  }
+  for (std::size_t n = 0; n < f.samples.frames(); ++n) {
+    rig.Pose(&f.samples.values[n * f.samples.channels()], scratch, q.data(), p.data());
+    for (std::size_t j = 0; j < rig.joints(); ++j)
+      if (moves[j]) lo = lo.cwiseMin(p[j]), hi = hi.cwiseMax(p[j]);
+  }
+  const double extent = lo.x() <= hi.x() ? (hi - lo).norm() : 0;
+  const double world = extent > 0 ? 0.001 * extent : 0.001;
+  t->world = fmt::format("{:.9g}m", world);
+  return fmt::format(
+      "world bound {:.4g} mm ({}), as a glTF refit's", world * 1000,
+      extent > 0 ? fmt::format("0.1% of the {:.4g} m that the animation moves spans", extent)
+                 : std::string("what the animation moves has no extent"));
 }
 
 }  // namespace keyfit

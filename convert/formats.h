@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "convert/tolerances.h"
 #include "io/sampled.h"
 
 namespace keyfit {
@@ -15,5 +16,24 @@ namespace keyfit {
 // active one; an unknown name is a UsageError listing the takes).
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note, const std::string& take = "");
+
+struct GltfScene;
+
+// Animation `animation` of a glTF scene as samples on Euler channels, what FBX curves hold (a
+// glTF fitted or verified against FBX): every node of the skeleton SkeletonOf makes is a joint
+// with its rest scale, each rotating one Zrotation Xrotation Yrotation from its quaternions,
+// sampled every frame_time_s from the animation's first key to its last; lengths in metres. A
+// scale track that holds one value to 1e-6 (float32 noise: Blender exports one for every bone)
+// is the node's scale; one that changes is unsupported (UnsupportedError, naming the animation
+// and node), as is an animation that moves no node. Morph weights are left out, said in *note.
+SampledFile GltfAsSamples(GltfScene scene, std::size_t animation, const std::string& path,
+                          double frame_time_s, std::string* note);
+
+// Without tolerance options (none of --world-tolerance, --rotation-tolerance, --position-
+// tolerance, overrides, --rotation-error joint), a glTF refit's bounds for a glTF's samples
+// (GltfAsSamples): t->world set to 0.1% of the extent of what the animation moves (the nodes
+// whose channels change and those below them; 1 mm when that has none), the leaf angle 0.5
+// degrees. Returns a note ("world bound ...") or "" when options were given.
+std::string WithGltfDefaultBounds(const SampledFile& samples, ToleranceArgs* t);
 
 }  // namespace keyfit

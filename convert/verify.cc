@@ -178,9 +178,12 @@ VerifyOutcome Verify(const VerifyRequest& r) {
     if (IsGltfPath(r.keys) && (!r.html.empty() || r.bound))
       throw UsageError(std::string(r.bound ? "--bound" : "--html") +
                        " is for keyframe files (a glTF's channels are quaternions)");
-    if (!r.animation.empty() && !(IsGltfPath(r.source) && IsGltfPath(r.keys)))
-      throw UsageError("--animation NAME is for a glTF verified against a glTF");
-    if (IsGltfPath(r.source)) {
+    // A glTF source against FBX keys (keyfit fit IN.glb -o OUT.fbx): the source's animation as
+    // the fit sampled it, at the FBX's frames.
+    const bool gltf_fbx = IsGltfPath(r.source) && FormatOf(r.keys) == FileFormat::kFbx;
+    if (!r.animation.empty() && !(IsGltfPath(r.source) && (IsGltfPath(r.keys) || gltf_fbx)))
+      throw UsageError("--animation NAME is for a glTF verified against a glTF or an FBX");
+    if (IsGltfPath(r.source) && !gltf_fbx) {
       if (!IsGltfPath(r.keys))
         throw UsageError(r.source +
                          ": a glTF is verified against a glTF (keyfit fits a glTF to "
@@ -188,8 +191,27 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       GltfAgainstGltf(r, &out);
     } else {
       std::string input_note;
-      SampledFile source =
-          ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
+      ToleranceArgs tolerance = r.tolerance;
+      SampledFile source;
+      if (gltf_fbx) {
+        // The animation: --animation's, else the one named as the FBX's take, else the only one.
+        const SampledFile fbx = ReadInput(r.keys, r.frame_time_s, "", nullptr, r.tolerance.take);
+        const GltfScene scene = ReadGltf(r.source);
+        const std::string& name = r.animation.empty() ? fbx.take : r.animation;
+        std::size_t a = scene.animations.size();
+        for (std::size_t i = 0; i < scene.animations.size(); ++i)
+          if (scene.animations[i].name == name) a = i;
+        if (a == scene.animations.size() && r.animation.empty() && scene.animations.size() == 1)
+          a = 0;
+        if (a == scene.animations.size())
+          throw UsageError(r.source + " has no animation '" + name + "'" +
+                           (r.animation.empty() ? " (the FBX's take): give --animation NAME" : ""));
+        source = GltfAsSamples(scene, a, r.source, fbx.samples.frame_time_s, &input_note);
+        const std::string bounds = WithGltfDefaultBounds(source, &tolerance);
+        if (!bounds.empty()) input_note += (input_note.empty() ? "" : "; ") + bounds;
+      } else {
+        source = ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
+      }
       if (IsGltfPath(r.keys)) {
         GltfAgainstSamples(r, source, input_note, &out);
       } else {
@@ -215,7 +237,6 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         }
         // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether
         // the Euler filter ran (then the channels are compared with the filtered source).
-        ToleranceArgs tolerance = r.tolerance;
         if (source.skeleton.empty() && tolerance.skeleton.empty())
           source.skeleton = keys.source.skeleton;
         if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;

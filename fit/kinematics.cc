@@ -193,7 +193,8 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
 }
 
 void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
-                     Skeleton* out_skeleton, std::vector<double>* out_values) {
+                     Skeleton* out_skeleton, std::vector<double>* out_values,
+                     bool keep_rest_scale) {
   Skeleton& out = *out_skeleton;
   out = rig.skeleton();
   std::vector<ChannelInfo> infos;
@@ -205,7 +206,7 @@ void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, s
     joint.rotation = {1, 0, 0, 0};
     std::vector<Dof> dofs;
     for (Dof d : joint.channels) {
-      if (ScaleAxis(d) >= 0 || joint.has_scale())
+      if (ScaleAxis(d) >= 0 || (joint.has_scale() && !keep_rest_scale))
         throw InvalidArgument("joint '" + joint.name + "': BVH's Euler channels hold no scale");
       if (PositionAxis(d) >= 0) dofs.push_back(d);
     }

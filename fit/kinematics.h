@@ -106,9 +106,12 @@ class Rig {
 // local rotation decomposed in that order and made continuous by the Euler filter; positions as
 // they are. values: frames x channels in the rig's channel order; *out_values: frames x
 // out_skeleton's channels in skeleton order (as BVH lists them). Throws InvalidArgument for a
-// joint that scales (a scale channel, or a rest scale other than 1): BVH holds no scale.
+// joint that scales (a scale channel, or a rest scale other than 1): BVH holds no scale. With
+// keep_rest_scale (FBX's nodes hold one), a rest scale stays the joint's; a scale channel still
+// throws.
 void ToEulerSkeleton(const Rig& rig, const double* values, std::size_t frames, std::size_t channels,
-                     Skeleton* out_skeleton, std::vector<double>* out_values);
+                     Skeleton* out_skeleton, std::vector<double>* out_values,
+                     bool keep_rest_scale = false);
 
 // The same motion with each rotating joint's local rotation as four quaternion channels
 // "JOINT.qw" .. "JOINT.qz" (after its position channels; the axis frame folded in), the sign of

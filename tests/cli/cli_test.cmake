@@ -118,7 +118,7 @@ run(verify_future_version 3 STDERR_EXACT
     "bad/future_version.keys.json: version: version 2 is not supported (this keyfit reads 1)"
     ARGS verify csv/nonuniform.csv bad/future_version.keys.json)
 run(fit_refuses_input_as_output 4 STDERR "refusing to write over the input file"
-    ARGS fit csv/nonuniform.csv -o csv/nonuniform.csv)
+    ARGS fit gltf/step.gltf -o gltf/step.gltf)
 
 # --- fit, verify, bake, info on the example walk ---------------------------------------------
 run(fit_walk 0
@@ -322,6 +322,13 @@ run(fit_quantize_keys 2 STDERR "--quantize is for glTF output" ARGS fit walk.bvh
 run(fit_embed_glb 2 STDERR_EXACT "keyfit fit: --embed is for a .gltf output (a .glb holds its buffer already)"
     ARGS fit walk.bvh -o ${WORK}/e.glb --embed)
 run(fit_up_keys 2 STDERR "--up is for glTF output" ARGS fit walk.bvh -o ${WORK}/up.keys.json --up z)
+# A fit writes keys, not keys under a sample format's name (they were once JSON in OUT.bvh).
+file(WRITE "${WORK}/kept.bvh" "kept")
+run(fit_to_bvh 2 STDERR "-o .*kept.bvh: fit writes keys .*keyfit bake OUT.keys.json -o .*kept.bvh"
+    ARGS fit walk.bvh -o ${WORK}/kept.bvh)
+file(READ "${WORK}/kept.bvh" kept)
+check(fit_to_bvh_left_alone kept STREQUAL "kept")
+run(fit_to_csv 2 STDERR "fit writes keys" ARGS fit walk.bvh -o ${WORK}/k.csv)
 run(refit_up 2 STDERR "--up is for a skeleton written new" ARGS fit gltf/step.gltf -o ${WORK}/up.glb --up z)
 file(WRITE "${WORK}/truncated.glb" "glTF")
 run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)

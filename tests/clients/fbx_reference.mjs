@@ -5,7 +5,8 @@
 // BOUND_FRACTION of the reference's extent (the diagonal of the box of every compared node's
 // position at every frame), or BOUND_M metres where larger (plus float32 noise, 1e-6 of the
 // extent). FBX2glTF starts its animation at 0 on the take's first frame, keyfit
-// at the take's own time: keyfit's clip is played from its first key. Prints one "fbx:" line;
+// at the take's own time: keyfit's clip is played from its first key. Of several animations in
+// KEYFIT.glb, the one named as the reference's take is played. Prints one "fbx:" line;
 // exit 1 on any difference, an animated node keyfit lacks, or nothing compared.
 import * as THREE from 'three';
 import { load } from './gltf_load.mjs';
@@ -49,9 +50,12 @@ if (pairs.length === 0 || times.length === 0) {
   process.exit(1);
 }
 const start = (c) => Math.min(...c.tracks.map((t) => t.times[0]));
-const shift = kf.animations[0] ? start(kf.animations[0]) - start(clip) : 0;
+// keyfit's clip: the one of the reference's name (a glTF of several animations against the FBX of
+// one), else its first.
+const kclip = kf.animations.find((a) => a.name === clip.name) || kf.animations[0];
+const shift = kclip ? start(kclip) - start(clip) : 0;
 const mr = new THREE.AnimationMixer(ref.scene), mk = new THREE.AnimationMixer(kf.scene);
-for (const [m, c] of [[mr, clip], [mk, kf.animations[0]]]) {
+for (const [m, c] of [[mr, clip], [mk, kclip]]) {
   if (!c) continue;
   const action = m.clipAction(c);
   action.setLoop(THREE.LoopOnce);

@@ -327,6 +327,20 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx; do
     check "fbx_out_$(basename "$f" .fbx)" fbx_out_fbx "$f"
   done
+  # glTF into FBX: each animation of the Blender export and of the 14-clip robot fitted to 1 mm
+  # (its own FBX each), read by the FBX SDK, within 1 mm of three.js's play of the source glTF at
+  # every 1/60 s.
+  gltf_to_fbx() {  # GLTF
+    local in=$1 stem f
+    stem=$(basename "${in%.*}")
+    "$KEYFIT" fit "$in" -o "$WORK/$stem.g2f.fbx" --world-tolerance 1mm -q || return 1
+    for f in "$WORK/$stem".g2f*.fbx; do
+      "$FBX2GLTF" -b --anim-framerate bake60 -i "$f" -o "${f%.fbx}.sdk" >/dev/null &&
+        node "$NODE/fbx_reference.mjs" "${f%.fbx}.sdk.glb" "$in" 0 0.001 || return 1
+    done
+  }
+  check gltf_to_fbx_skinned_cylinder gltf_to_fbx "$M/gltf/blio_03_skinned_cylinder/03_skinned_cylinder.gltf"
+  check gltf_to_fbx_robot gltf_to_fbx "$M/gltf/robot_expressive.glb"
   check fbx_out_cmu_05_20 fbx_out_bvh "$M/cmu_05_20_cgspeed_daz.bvh" cm 0.1 0.01 0.001
   check fbx_three_cmu_05_20 fbx_three_bvh "$M/cmu_05_20_cgspeed_daz.bvh" 0.1 0.001
   # A Mixamo clip to FBX for FBXLoader, against the FBX SDK's reading of the source.

@@ -7,10 +7,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "convert/fit.h"
 #include "convert/verify.h"
+#include "fit/kinematics.h"
+#include "io/fbx.h"
 #include "io/gltf.h"
 #include "test_gltf.h"
 #include "test_util.h"
@@ -410,6 +413,58 @@ TEST(GltfRefitTest, ARefitReplacesOnlyTheAnimationAndPassesEverythingElseThrough
         EXPECT_LT(q.angularDistance(g) * 180 / 3.14159265358979, 0.01 + 1e-6) << t;
       }
     }
+  }
+}
+
+// A glTF into FBX (keyfit fit IN.gltf -o OUT.fbx): read back by keyfit's FBX reader, every
+// node's world position at every frame of the FBX within the world bound the report gives of
+// the source as the tests' own player plays it; verify of the source against the FBX agrees;
+// a scale that changes and an animation of morph weights alone are unsupported, nothing written.
+TEST(GltfToFbxTest, TheNodesWorldPositionsStayWithinTheBoundAndVerifyAgrees) {
+  const TempDir dir;
+  const std::string in = TestFile("soldier_mixamo.gltf");
+  const FitOutcome o = Refit(in, dir.Path("s.fbx"));
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  ASSERT_EQ(o.files.size(), 1u);
+  const double bound = o.files[0].world_bound;
+  EXPECT_GT(bound, 0);  // a glTF refit's default: 0.1% of what the animation moves
+  const SampledFile back = ReadFbx(dir.Path("s.fbx"));
+  const Rig rig(back.skeleton, back.samples.infos);
+  PoseScratch scratch(rig);
+  std::vector<Eigen::Quaterniond> q(rig.joints());
+  std::vector<Eigen::Vector3d> p(rig.joints());
+  const TestGltf g = testing::ReadTestGltf(in);
+  std::map<std::string, std::size_t> node;
+  for (std::size_t i = 0; i < g.json["nodes"].size(); ++i)
+    node[g.json["nodes"][i].value("name", "")] = i;
+  double worst = 0, moved = 0;
+  std::size_t compared = 0;
+  for (std::size_t f = 0; f < back.samples.frames(); ++f) {
+    rig.Pose(&back.samples.values[f * back.samples.channels()], scratch, q.data(), p.data());
+    const testing::TestScenePose want = testing::TestPlay(g, 0, back.samples.times_s[f]);
+    const testing::TestScenePose rest = testing::TestPlay(g, -1, 0);
+    for (std::size_t j = 0; j < rig.joints(); ++j) {
+      const auto it = node.find(back.skeleton.joints[j].name);
+      if (it == node.end() || back.skeleton.joints[j].end_site) continue;
+      const Eigen::Vector3d w = want.world[it->second].topRightCorner<3, 1>();
+      worst = std::max(worst, (p[j] - w).norm());
+      moved = std::max(moved, (w - rest.world[it->second].topRightCorner<3, 1>()).norm());
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 100u);
+  EXPECT_GT(moved, 10 * bound);  // the clip moves (a test of something)
+  EXPECT_LE(worst, bound * (1 + 1e-4));
+  VerifyRequest v;
+  v.source = in;
+  v.keys = dir.Path("s.fbx");
+  const VerifyOutcome vo = Verify(v);
+  EXPECT_EQ(vo.status, Status::kOk) << vo.message;
+  for (const char* name : {"scales.gltf", "morph.gltf"}) {
+    const FitOutcome bad = Refit(TestFile(name), dir.Path("bad.fbx"));
+    EXPECT_EQ(bad.status, Status::kUnsupported) << name;
+    EXPECT_NE(bad.message.find("unsupported in FBX output"), std::string::npos) << bad.message;
+    EXPECT_FALSE(fs::exists(dir.Path("bad.fbx")));
   }
 }
 
