@@ -1,4 +1,5 @@
-"""Blender's FBX importer as a client of keyfit's FBX.
+"""Blender's FBX importer as a client of keyfit's FBX (and as a second reader of an FBX source,
+given keyfit's reading of it baked to BVH as SOURCE.bvh and the source as KEYFIT.fbx).
 
 Imports a source BVH with Blender's BVH importer and keyfit's FBX of it (a --world-tolerance fit
 written with --interpolation linear: Blender 3.4's importer joins every key with a straight

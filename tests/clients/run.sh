@@ -327,6 +327,20 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx; do
     check "fbx_out_$(basename "$f" .fbx)" fbx_out_fbx "$f"
   done
+  # Blender's FBX importer, a second reader of the Mixamo sources: keyfit's reading (a 0.001 mm
+  # fit baked to BVH at the source's frames, imported with Blender's BVH importer) against
+  # Blender's import of the source FBX, every bone head at every frame within 0.1 mm.
+  fbx_blender_source() {  # FBX
+    local in=$1 stem
+    stem=$(basename "$in" .fbx)
+    "$KEYFIT" fit "$in" --world-tolerance 0.001mm -o "$WORK/$stem.read.keys.json" -q &&
+      "$KEYFIT" bake "$WORK/$stem.read.keys.json" -o "$WORK/$stem.read.bvh" >/dev/null &&
+      blender -b --factory-startup -noaudio --python-exit-code 3 \
+        --python tests/clients/blender_fbx.py -- "$WORK/$stem.read.bvh" "$in" 0.01 0.0001
+  }
+  for f in "$M"/fbx/mixamo_*.fbx; do
+    check "fbx_blender_$(basename "$f" .fbx)" fbx_blender_source "$f"
+  done
   # glTF into FBX: each animation of the Blender export and of the 14-clip robot fitted to 1 mm
   # (its own FBX each), read by the FBX SDK, within 1 mm of three.js's play of the source glTF at
   # every 1/60 s.
