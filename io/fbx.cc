@@ -1170,11 +1170,12 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
         " cm per unit is not a unit keyfit names: lengths are in the file's units");
   if (pivot_nodes)
     file.notes.push_back(
-        std::to_string(pivot_nodes) +
-        " nodes' rotation and scaling pivots and offsets folded into their translations" +
+        (pivot_nodes == 1 ? std::string("1 node's") : std::to_string(pivot_nodes) + " nodes'") +
+        " rotation and scaling pivots and offsets folded into " +
+        (pivot_nodes == 1 ? "its translation" : "their translations") +
         (pivot_channels ? " (" + std::to_string(pivot_channels / 3) +
-                              " of them rotate about a pivot: their translations are channels, "
-                              "sampled at every frame)"
+                              " rotating about a pivot: translation channels, sampled at every "
+                              "frame)"
                         : ""));
   if (keep.size() < s.models.size())
     file.notes.push_back(
