@@ -97,3 +97,24 @@ def test_a_glb_from_a_fit_in_memory_is_the_command_s(cli, walk, tmp_path):
             (tmp_path / "command" / name).read_bytes()
     assert report["totals"]["within"]
     assert report["output"].endswith("walk.gltf")
+
+
+def test_gltf_into_fbx(cli, mocap, tmp_path):
+    """A glTF fitted to FBX, each animation to its own file where there are several (the robot's
+    14): the package's files are the command's, name for name and byte for byte."""
+    for gltf in sorted(mocap.glob("gltf/*.glb")) + sorted(mocap.glob("gltf/*/*.gltf")):
+        theirs, mine = tmp_path / gltf.stem / "command", tmp_path / gltf.stem / "package"
+        theirs.mkdir(parents=True)
+        mine.mkdir()
+        ran = command(cli, [gltf], theirs / "out.fbx", ["--world-tolerance", "1mm"])
+        try:
+            keyfit.fit(gltf, output=mine / "out.fbx", world_tolerance="1mm")
+        except keyfit.Error as e:
+            assert ran.returncode == e.status, (gltf, ran.stderr, str(e))
+            assert str(e) in ran.stderr, (ran.stderr, str(e))
+            continue
+        assert ran.returncode == 0, (gltf, ran.stderr)
+        names = sorted(p.name for p in theirs.iterdir())
+        assert names and names == sorted(p.name for p in mine.iterdir()), gltf
+        for name in names:
+            assert (mine / name).read_bytes() == (theirs / name).read_bytes(), (gltf, name)
