@@ -148,14 +148,16 @@ TEST(GltfRefitTest, EveryTestFileIsWithinItsBoundsAsAPlayerSeesIt) {
     ExpectRefitWithinItsBounds(TestFile(name));
 }
 
+// The shared glTFs, under ../shared/mocap/gltf.
+const char* const kSharedGltfs[] = {
+    "blio_03_animated_cube/03_animated_cube.gltf", "blio_03_all_animations/03_all_animations.gltf",
+    "blio_03_skinned_cylinder/03_skinned_cylinder.gltf",
+    "blio_01_morphed_cube/01_morphed_cube.gltf", "robot_expressive.glb"};
+
 TEST(GltfRefitTest, EverySharedGltfIsWithinItsBoundsAsAPlayerSeesIt) {
   KEYFIT_NEEDS_MOCAP();
   const std::string m = testing::MocapDir() + "/gltf/";
-  for (const char* name : {"blio_03_animated_cube/03_animated_cube.gltf",
-                           "blio_03_all_animations/03_all_animations.gltf",
-                           "blio_03_skinned_cylinder/03_skinned_cylinder.gltf",
-                           "blio_01_morphed_cube/01_morphed_cube.gltf", "robot_expressive.glb"})
-    ExpectRefitWithinItsBounds(m + name);
+  for (const char* name : kSharedGltfs) ExpectRefitWithinItsBounds(m + name);
 }
 
 // --compress meshopt: rotations through the filters are unit only to 1e-5 (int16) or less (float
@@ -166,10 +168,7 @@ TEST(GltfRefitTest, EverySharedGltfIsWithinItsBoundsAsAPlayerSeesIt) {
 TEST(GltfRefitTest, EverySharedGltfCompressedIsWithinItsBoundsAsThreeJsPlaysIt) {
   KEYFIT_NEEDS_MOCAP();
   const std::string m = testing::MocapDir() + "/gltf/";
-  for (const char* name : {"blio_03_animated_cube/03_animated_cube.gltf",
-                           "blio_03_all_animations/03_all_animations.gltf",
-                           "blio_03_skinned_cylinder/03_skinned_cylinder.gltf",
-                           "blio_01_morphed_cube/01_morphed_cube.gltf", "robot_expressive.glb"})
+  for (const char* name : kSharedGltfs)
     for (bool linear : {false, true})
       ExpectRefitWithinItsBounds(
           m + name,

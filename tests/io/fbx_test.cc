@@ -269,13 +269,8 @@ TEST(FbxTest, PivotsAndOffsetsAreFoldedIntoTranslationsAndWorldPositionsAreFbxs)
   EXPECT_GT(moved, 1);  // the pivots move Arm (a test of something)
 }
 
-// A node's transform property that is not a number (binary FBX holds any double) is a malformed
-// file, named: not a sample of NaN. Here Arm's Lcl Translation in keyfit's own binary FBX.
-TEST(FbxTest, ATransformPropertyThatIsNotANumberIsAnErrorThatNamesTheNode) {
-  SampledFile src = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
-  PoseArray poses(src.samples.times_s, src.samples.channels());
-  poses.values() = src.samples.values;
-  const Clip clip = ToKeyframes(poses, src.samples.infos);
+// The scene's skeleton and `clip` as FBX output: take "written", 0 to 1 s at 24 fps.
+FbxOutput SceneOutput(const SampledFile& src, const Clip& clip) {
   FbxOutput out;
   out.path = "out.fbx";
   out.skeleton = src.skeleton;
@@ -284,7 +279,17 @@ TEST(FbxTest, ATransformPropertyThatIsNotANumberIsAnErrorThatNamesTheNode) {
   out.start_s = 0;
   out.stop_s = 1;
   out.fps = 24;
-  std::string bytes = FormatFbx(out);
+  return out;
+}
+
+// A node's transform property that is not a number (binary FBX holds any double) is a malformed
+// file, named: not a sample of NaN. Here Arm's Lcl Translation in keyfit's own binary FBX.
+TEST(FbxTest, ATransformPropertyThatIsNotANumberIsAnErrorThatNamesTheNode) {
+  SampledFile src = ParseFbx(Scene(kRootX, kArmZ, kArmX), "scene.fbx");
+  PoseArray poses(src.samples.times_s, src.samples.channels());
+  poses.values() = src.samples.values;
+  const Clip clip = ToKeyframes(poses, src.samples.infos);
+  std::string bytes = FormatFbx(SceneOutput(src, clip));
   // Arm's record: "Lcl Translation" (name, type, label, flags "A"), then its X as a double.
   auto s = [](const std::string& v) {
     const std::uint32_t n = static_cast<std::uint32_t>(v.size());
@@ -719,15 +724,7 @@ TEST(FbxWriteTest, WrittenCurvesReadBackAsTheClipAtEveryFrame) {
   keys[5].out_rule = TangentRule::kStep;
   keys[6].in_rule = TangentRule::kStep;
   clip.channels[0].SetKeys(keys);
-  FbxOutput out;
-  out.path = "out.fbx";
-  out.skeleton = src.skeleton;
-  out.clip = &clip;
-  out.take = "written";
-  out.start_s = 0;
-  out.stop_s = 1;
-  out.fps = 24;
-  const std::string bytes = FormatFbx(out);
+  const std::string bytes = FormatFbx(SceneOutput(src, clip));
   const SampledFile back = ParseFbx(bytes, "out.fbx");
   ASSERT_EQ(back.samples.frames(), src.samples.frames());
   ASSERT_EQ(back.samples.channels(), src.samples.channels());
