@@ -429,12 +429,11 @@ void FitGltfToFbx(const FitRequest& r, const FitOptions& options, const std::str
     if (!scene.animations[i].tracks.empty() &&
         (r.animation.empty() || scene.animations[i].name == r.animation))
       chosen.push_back(i);
+  if (chosen.empty() && !r.animation.empty())
+    throw UsageError("--animation " + r.animation + ": " + input +
+                     " has no animation of that name");
   if (chosen.empty())
-    throw r.animation.empty()
-        ? static_cast<const Error&>(
-              UnsupportedError(input + ": unsupported: the file has no animation to fit"))
-        : static_cast<const Error&>(UsageError("--animation " + r.animation + ": " + input +
-                                               " has no animation of that name"));
+    throw UnsupportedError(input + ": unsupported: the file has no animation to fit");
   // Every animation made samples (and what cannot be carried refused) before any is written.
   std::vector<SampledFile> files;
   std::vector<std::string> notes;

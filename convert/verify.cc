@@ -192,10 +192,10 @@ VerifyOutcome Verify(const VerifyRequest& r) {
     } else {
       std::string input_note;
       ToleranceArgs tolerance = r.tolerance;
-      SampledFile source;
+      SampledFile source, fbx;  // fbx: the keys, read first (their take and frame rate)
       if (gltf_fbx) {
         // The animation: --animation's, else the one named as the FBX's take, else the only one.
-        const SampledFile fbx = ReadInput(r.keys, r.frame_time_s, "", nullptr, r.tolerance.take);
+        fbx = ReadInput(r.keys, r.frame_time_s, "", nullptr, r.tolerance.take);
         const GltfScene scene = ReadGltf(r.source);
         const std::string& name = r.animation.empty() ? fbx.take : r.animation;
         std::size_t a = scene.animations.size();
@@ -225,7 +225,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           // with rotations compared as rotations: the same motion written with other Euler
           // triples is the same motion.
           const SampledFile other =
-              ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
+              gltf_fbx ? std::move(fbx)
+                       : ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
           Samples frames = other.samples;
           if (!other.skeleton.empty()) ApplyEulerFilter(Rig(other.skeleton, frames.infos), &frames);
           PoseArray poses(frames.times_s, frames.channels());

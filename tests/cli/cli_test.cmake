@@ -329,6 +329,10 @@ run(fit_to_bvh 2 STDERR "-o .*kept.bvh: fit writes keys .*keyfit bake OUT.keys.j
 file(READ "${WORK}/kept.bvh" kept)
 check(fit_to_bvh_left_alone kept STREQUAL "kept")
 run(fit_to_csv 2 STDERR "fit writes keys" ARGS fit walk.bvh -o ${WORK}/k.csv)
+# glTF into FBX: an unknown --animation is a usage error (it once left as exit 3), nothing written.
+run(fit_gltf_fbx_no_such_animation 2 STDERR "--animation Nope: .*has no animation of that name"
+    ARGS fit gltf/soldier_mixamo.gltf -o ${WORK}/nope.fbx --animation Nope)
+check(fit_gltf_fbx_no_such_animation_nothing NOT EXISTS "${WORK}/nope.fbx")
 run(refit_up 2 STDERR "--up is for a skeleton written new" ARGS fit gltf/step.gltf -o ${WORK}/up.glb --up z)
 file(WRITE "${WORK}/truncated.glb" "glTF")
 run(info_truncated_glb 3 STDERR "truncated.glb: glb: " ARGS info ${WORK}/truncated.glb)
