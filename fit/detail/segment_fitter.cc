@@ -136,16 +136,11 @@ class SegmentFitter {
       }
       const std::size_t back = std::min<std::size_t>(lookback_, j + 1);
       const std::size_t stride = back + 1;
-      // The trivial step: a key on the next sample, through it; always within tolerance.
+      // lo: the furthest sample known to take the new key; first the next sample, which always
+      // does (the trivial step below), tried only when no sample further on does.
       std::size_t lo = cur + 1;
-      best.resize(G_ * stride);
-      for (std::size_t c = 0; c < G_; ++c) {
-        for (std::size_t q = 0; q < back; ++q) best[c * stride + q] = Window(c, j + 1 - back + q);
-        const double slope = Fd(c, lo);
-        best[c * stride + back] = {s_.t[lo], s_.y[c][lo], slope, slope, s_.y[c][lo], slope};
-      }
+      bool have_best = false;
       bool on_sample = true;  // the trivial step puts its key on the sample, even the last one
-      if (TryExtend(j, back, lo, &trial)) best.swap(trial), on_sample = false;
       std::size_t hi = last_ + 1;  // first candidate known to fail (last_ + 1: none yet)
       std::size_t step = guess;
       while (lo < last_) {
@@ -158,16 +153,32 @@ class SegmentFitter {
         }
         lo = c;
         best.swap(trial);
-        on_sample = false;
+        have_best = true, on_sample = false;
       }
       while (hi <= last_ && hi - lo > 1) {
         const std::size_t mid = lo + (hi - lo) / 2;
         if (TryExtend(j, back, mid, &trial)) {
           lo = mid;
           best.swap(trial);
-          on_sample = false;
+          have_best = true, on_sample = false;
         } else {
           hi = mid;
+        }
+      }
+      if (!have_best) {
+        // The trivial step: a key on the next sample, fitted if it can be, else through it
+        // (always within tolerance).
+        if (TryExtend(j, back, lo, &trial)) {
+          best.swap(trial);
+          on_sample = false;
+        } else {
+          best.resize(G_ * stride);
+          for (std::size_t c = 0; c < G_; ++c) {
+            for (std::size_t q = 0; q < back; ++q)
+              best[c * stride + q] = Window(c, j + 1 - back + q);
+            const double slope = Fd(c, lo);
+            best[c * stride + back] = {s_.t[lo], s_.y[c][lo], slope, slope, s_.y[c][lo], slope};
+          }
         }
       }
       const double key_time = on_sample ? s_.t[lo] : KeyTime(lo);
