@@ -37,11 +37,14 @@ class WindowSolver {
     std::size_t begin, end;
     int col[4];
   };
-  double MaxResidual(const double* x);  // x: the unknowns (nullptr when there are none)
+  // The largest |residual| of the unknowns x (nullptr when there are none), stopping at the
+  // first above `limit` (or NaN, which it returns). On the way, each weight becomes itself (or 1,
+  // with unit_weights) times its row's |residual|, and *sum their sum, for Lawson's next round.
+  double Residuals(const double* x, bool unit_weights, double limit, double* sum);
 
   std::vector<double> coef_[4], rhs_;  // the rows, column by column
   std::vector<SpanRows> spans_;
-  std::vector<double> weight_, residual_;
+  std::vector<double> weight_;
 };
 
 }  // namespace keyfit::detail
