@@ -1,6 +1,8 @@
 #include "io/keyfile.h"
 
 #include <array>
+#include <fmt/format.h>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -42,16 +44,36 @@ json SkeletonToJson(const Skeleton& skeleton) {
   return json{{"joints", std::move(joints)}};
 }
 
-json KeyToJson(const Keyframe& k) {
-  json o;
-  o["t"] = k.time_s;
-  o["v"] = k.value;
-  if (k.has_jump) o["v_in"] = k.in_value;
-  o["in"] = k.in_slope_per_s;
-  o["out"] = k.out_slope_per_s;
-  o["in_rule"] = std::string(ToString(k.in_rule));
-  o["out_rule"] = std::string(ToString(k.out_rule));
-  return o;
+// A number in the shortest form that reads back as the same double (fmt's), with ".0" on a whole
+// number, as nlohmann writes one.
+void AppendNumber(std::string* out, double v) {
+  char buf[32];
+  char* end = fmt::format_to_n(buf, sizeof buf, "{}", v).out;
+  const std::string_view text(buf, static_cast<std::size_t>(end - buf));
+  out->append(text);
+  if (text.find_first_of(".e") == std::string_view::npos) out->append(".0");
+}
+
+// One key as a JSON object, members in nlohmann's (sorted) order; the rules' names need no
+// escaping.
+void AppendKey(std::string* out, const Keyframe& k) {
+  *out += "{\"in\":";
+  AppendNumber(out, k.in_slope_per_s);
+  *out += ",\"in_rule\":\"";
+  *out += ToString(k.in_rule);
+  *out += "\",\"out\":";
+  AppendNumber(out, k.out_slope_per_s);
+  *out += ",\"out_rule\":\"";
+  *out += ToString(k.out_rule);
+  *out += "\",\"t\":";
+  AppendNumber(out, k.time_s);
+  *out += ",\"v\":";
+  AppendNumber(out, k.value);
+  if (k.has_jump) {
+    *out += ",\"v_in\":";
+    AppendNumber(out, k.in_value);
+  }
+  *out += '}';
 }
 
 // Validates members with a JSON path for the message.
@@ -179,11 +201,14 @@ std::string FormatKeyFile(const KeyFile& file) {
     source["euler_filtered_joints"] = src.euler_filtered_joints;
   }
 
-  // Written by hand around nlohmann's dump so that each key sits on one line; numbers are
-  // nlohmann's shortest round-trip form.
+  // Written by hand around nlohmann's dump so that each key sits on one line; the keys' numbers
+  // are fmt's shortest round-trip form (nlohmann's elsewhere: both read back as the same double).
   std::string out =
       "{\n  \"format\": \"keyfit\",\n  \"version\": " + std::to_string(kKeyFileVersion) +
       ",\n  \"source\": " + source.dump() + ",\n  \"channels\": [";
+  std::size_t keys = 0;
+  for (const Channel& ch : file.clip.channels) keys += ch.size();
+  out.reserve(out.size() + 200 * file.clip.size() + 140 * keys);
   for (std::size_t c = 0; c < file.clip.size(); ++c) {
     const ChannelInfo& info = file.clip.infos[c];
     const Channel& ch = file.clip.channels[c];
@@ -205,7 +230,7 @@ std::string FormatKeyFile(const KeyFile& file) {
     out += h + ",\"keys\": [";
     for (std::size_t k = 0; k < ch.size(); ++k) {
       out += k ? ",\n      " : "\n      ";
-      out += KeyToJson(ch.keys()[k]).dump();
+      AppendKey(&out, ch.keys()[k]);
     }
     out += ch.size() ? "\n    ]}" : "]}";
   }
