@@ -68,26 +68,103 @@ bool SolveSmall(const SmallMatrix& normal, const SmallVector& rhs, SmallVector* 
   return true;
 }
 
-// Two doubles, for accumulating two rows at once: GCC's and Clang's vector extensions (SSE2 on
-// any x86-64, NEON on aarch64), or a struct doing the same arithmetic in the same order.
+// Four doubles, for four rows at once: GCC's and Clang's vector extensions (two SSE2 or NEON
+// registers, or one AVX2 register in the AVX2 clone), or a struct doing the same arithmetic in the
+// same order: every build gives the same sums.
 #if KEYFIT_VECTOR_PAIR
-typedef double Pair __attribute__((vector_size(16)));
+typedef double Quad __attribute__((vector_size(32)));
 #else
-struct Pair {
-  double v[2] = {0, 0};
+struct Quad {
+  double v[4] = {0, 0, 0, 0};
   double operator[](int i) const { return v[i]; }
-  Pair operator*(const Pair& o) const { return {{v[0] * o.v[0], v[1] * o.v[1]}}; }
-  Pair& operator+=(const Pair& o) {
-    v[0] += o.v[0], v[1] += o.v[1];
-    return *this;
+  Quad operator*(const Quad& o) const {
+    return {{v[0] * o.v[0], v[1] * o.v[1], v[2] * o.v[2], v[3] * o.v[3]}};
   }
+  Quad operator+(const Quad& o) const {
+    return {{v[0] + o.v[0], v[1] + o.v[1], v[2] + o.v[2], v[3] + o.v[3]}};
+  }
+  Quad operator-(const Quad& o) const {
+    return {{v[0] - o.v[0], v[1] - o.v[1], v[2] - o.v[2], v[3] - o.v[3]}};
+  }
+  Quad& operator+=(const Quad& o) { return *this = *this + o; }
 };
 #endif
-inline Pair LoadPair(const double* p) {
-  Pair v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
+#define KEYFIT_LOAD_QUAD(q, p) std::memcpy(&(q), (p), sizeof(Quad))
+inline double Total(const Quad& q) { return (q[0] + q[1]) + (q[2] + q[3]); }
+
+// Over rows [begin, end): out[0..9] = the upper triangle of sum w a a^T, row by row, out[10..13]
+// = sum w a b, where a = (c0, c1, c2, c3)[i], b = r[i], w = wt[i] (1 without wt). Four rows at a
+// time, then the rest one by one.
+KEYFIT_CLONES_AVX2 void SumSpan(const double* KEYFIT_RESTRICT c0, const double* KEYFIT_RESTRICT c1,
+                                const double* KEYFIT_RESTRICT c2, const double* KEYFIT_RESTRICT c3,
+                                const double* KEYFIT_RESTRICT r, const double* KEYFIT_RESTRICT wt,
+                                std::size_t begin, std::size_t end, double* out) {
+  Quad M00{}, M01{}, M02{}, M03{}, M11{}, M12{}, M13{}, M22{}, M23{}, M33{};
+  Quad G0{}, G1{}, G2{}, G3{};
+  std::size_t i = begin;
+  for (; i + 3 < end; i += 4) {
+    Quad b, x0, x1, x2, x3;
+    KEYFIT_LOAD_QUAD(b, r + i);
+    KEYFIT_LOAD_QUAD(x0, c0 + i);
+    KEYFIT_LOAD_QUAD(x1, c1 + i);
+    KEYFIT_LOAD_QUAD(x2, c2 + i);
+    KEYFIT_LOAD_QUAD(x3, c3 + i);
+    Quad w0 = x0, w1 = x1, w2 = x2, w3 = x3;
+    if (wt) {
+      Quad w;
+      KEYFIT_LOAD_QUAD(w, wt + i);
+      w0 = w * x0, w1 = w * x1, w2 = w * x2, w3 = w * x3;
+    }
+    M00 += w0 * x0, M01 += w0 * x1, M02 += w0 * x2, M03 += w0 * x3;
+    M11 += w1 * x1, M12 += w1 * x2, M13 += w1 * x3;
+    M22 += w2 * x2, M23 += w2 * x3;
+    M33 += w3 * x3;
+    G0 += w0 * b, G1 += w1 * b, G2 += w2 * b, G3 += w3 * b;
+  }
+  double m[14] = {Total(M00), Total(M01), Total(M02), Total(M03), Total(M11),
+                  Total(M12), Total(M13), Total(M22), Total(M23), Total(M33),
+                  Total(G0),  Total(G1),  Total(G2),  Total(G3)};
+  for (; i < end; ++i) {
+    const double w = wt ? wt[i] : 1.0;
+    const double a0 = w * c0[i], a1 = w * c1[i], a2 = w * c2[i], a3 = w * c3[i];
+    m[0] += a0 * c0[i], m[1] += a0 * c1[i], m[2] += a0 * c2[i], m[3] += a0 * c3[i];
+    m[4] += a1 * c1[i], m[5] += a1 * c2[i], m[6] += a1 * c3[i];
+    m[7] += a2 * c2[i], m[8] += a2 * c3[i];
+    m[9] += a3 * c3[i];
+    m[10] += a0 * r[i], m[11] += a1 * r[i], m[12] += a2 * r[i], m[13] += a3 * r[i];
+  }
+  std::memcpy(out, m, sizeof m);
 }
+
+// Residuals e = a . x - b of rows [begin, end) into e (four at a time).
+KEYFIT_CLONES_AVX2 void SpanResiduals(const double* KEYFIT_RESTRICT c0,
+                                      const double* KEYFIT_RESTRICT c1,
+                                      const double* KEYFIT_RESTRICT c2,
+                                      const double* KEYFIT_RESTRICT c3,
+                                      const double* KEYFIT_RESTRICT r, const double* xs,
+                                      std::size_t begin, std::size_t end,
+                                      double* KEYFIT_RESTRICT e) {
+  std::size_t i = begin;
+#if KEYFIT_VECTOR_PAIR
+  const Quad x0 = {xs[0], xs[0], xs[0], xs[0]}, x1 = {xs[1], xs[1], xs[1], xs[1]},
+             x2 = {xs[2], xs[2], xs[2], xs[2]}, x3 = {xs[3], xs[3], xs[3], xs[3]};
+#else
+  const Quad x0 = {{xs[0], xs[0], xs[0], xs[0]}}, x1 = {{xs[1], xs[1], xs[1], xs[1]}},
+             x2 = {{xs[2], xs[2], xs[2], xs[2]}}, x3 = {{xs[3], xs[3], xs[3], xs[3]}};
+#endif
+  for (; i + 3 < end; i += 4) {
+    Quad a0, a1, a2, a3, b;
+    KEYFIT_LOAD_QUAD(a0, c0 + i);
+    KEYFIT_LOAD_QUAD(a1, c1 + i);
+    KEYFIT_LOAD_QUAD(a2, c2 + i);
+    KEYFIT_LOAD_QUAD(a3, c3 + i);
+    KEYFIT_LOAD_QUAD(b, r + i);
+    const Quad q = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 - b;
+    std::memcpy(e + i, &q, sizeof q);
+  }
+  for (; i < end; ++i) e[i] = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - r[i];
+}
+#undef KEYFIT_LOAD_QUAD
 
 }  // namespace
 
@@ -159,56 +236,14 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     normal.setZero();
     rhs.setZero();
     for (const SpanRows& sp : spans_) {
-      // Sum w a a^T and w a rhs over the span's rows, two rows at a time: a dense 4x4 in
-      // registers, then scattered.
-      const double* c0 = coef_[0].data();
-      const double* c1 = coef_[1].data();
-      const double* c2 = coef_[2].data();
-      const double* c3 = coef_[3].data();
-      const double* r = rhs_.data();
-      const double* wt = weight_.data();
-      Pair M00{}, M01{}, M02{}, M03{}, M11{}, M12{}, M13{}, M22{}, M23{}, M33{};
-      Pair G0{}, G1{}, G2{}, G3{};
-      std::size_t i = sp.begin;
-      // The first round's weights are all 1: the same sums without the multiplies by them.
-      if (iter == 0) {
-        for (; i + 1 < sp.end; i += 2) {
-          const Pair b = LoadPair(r + i);
-          const Pair x0 = LoadPair(c0 + i), x1 = LoadPair(c1 + i), x2 = LoadPair(c2 + i),
-                     x3 = LoadPair(c3 + i);
-          M00 += x0 * x0, M01 += x0 * x1, M02 += x0 * x2, M03 += x0 * x3;
-          M11 += x1 * x1, M12 += x1 * x2, M13 += x1 * x3;
-          M22 += x2 * x2, M23 += x2 * x3;
-          M33 += x3 * x3;
-          G0 += x0 * b, G1 += x1 * b, G2 += x2 * b, G3 += x3 * b;
-        }
-      } else {
-        for (; i + 1 < sp.end; i += 2) {
-          const Pair w = LoadPair(wt + i), b = LoadPair(r + i);
-          const Pair x0 = LoadPair(c0 + i), x1 = LoadPair(c1 + i), x2 = LoadPair(c2 + i),
-                     x3 = LoadPair(c3 + i);
-          const Pair w0 = w * x0, w1 = w * x1, w2 = w * x2, w3 = w * x3;
-          M00 += w0 * x0, M01 += w0 * x1, M02 += w0 * x2, M03 += w0 * x3;
-          M11 += w1 * x1, M12 += w1 * x2, M13 += w1 * x3;
-          M22 += w2 * x2, M23 += w2 * x3;
-          M33 += w3 * x3;
-          G0 += w0 * b, G1 += w1 * b, G2 += w2 * b, G3 += w3 * b;
-        }
-      }
-      double m00 = M00[0] + M00[1], m01 = M01[0] + M01[1], m02 = M02[0] + M02[1],
-             m03 = M03[0] + M03[1], m11 = M11[0] + M11[1], m12 = M12[0] + M12[1],
-             m13 = M13[0] + M13[1], m22 = M22[0] + M22[1], m23 = M23[0] + M23[1],
-             m33 = M33[0] + M33[1], g0 = G0[0] + G0[1], g1 = G1[0] + G1[1], g2 = G2[0] + G2[1],
-             g3 = G3[0] + G3[1];
-      if (i < sp.end) {  // an odd row out
-        const double w = iter == 0 ? 1.0 : wt[i];
-        const double a0 = w * c0[i], a1 = w * c1[i], a2 = w * c2[i], a3 = w * c3[i];
-        m00 += a0 * c0[i], m01 += a0 * c1[i], m02 += a0 * c2[i], m03 += a0 * c3[i];
-        m11 += a1 * c1[i], m12 += a1 * c2[i], m13 += a1 * c3[i];
-        m22 += a2 * c2[i], m23 += a2 * c3[i];
-        m33 += a3 * c3[i];
-        g0 += a0 * r[i], g1 += a1 * r[i], g2 += a2 * r[i], g3 += a3 * r[i];
-      }
+      // Sum w a a^T and w a rhs over the span's rows (a dense 4x4), then scatter. The first
+      // round's weights are all 1: the same sums without the multiplies by them.
+      double sums[14];
+      SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
+              iter == 0 ? nullptr : weight_.data(), sp.begin, sp.end, sums);
+      const double m00 = sums[0], m01 = sums[1], m02 = sums[2], m03 = sums[3], m11 = sums[4],
+                   m12 = sums[5], m13 = sums[6], m22 = sums[7], m23 = sums[8], m33 = sums[9],
+                   g0 = sums[10], g1 = sums[11], g2 = sums[12], g3 = sums[13];
       const double m[4][4] = {
           {m00, m01, m02, m03}, {m01, m11, m12, m13}, {m02, m12, m22, m23}, {m03, m13, m23, m33}};
       const double g[4] = {g0, g1, g2, g3};
@@ -254,19 +289,17 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
 }
 
 double WindowSolver::Residuals(const double* x, bool unit_weights, double limit, double* sum) {
+  residual_.resize(rhs_.size());
   double worst = 0, total = 0;
-  const double* c0 = coef_[0].data();
-  const double* c1 = coef_[1].data();
-  const double* c2 = coef_[2].data();
-  const double* c3 = coef_[3].data();
-  const double* b = rhs_.data();
+  double* e = residual_.data();
   double* w = weight_.data();
   for (const SpanRows& sp : spans_) {
     double xs[4];
     for (int p = 0; p < 4; ++p) xs[p] = sp.col[p] >= 0 ? x[sp.col[p]] : 0.0;
+    SpanResiduals(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
+                  xs, sp.begin, sp.end, e);
     for (std::size_t i = sp.begin; i < sp.end; ++i) {
-      const double e = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - b[i];
-      const double a = std::fabs(e);
+      const double a = std::fabs(e[i]);
       // Not std::max, which passes a NaN over: a NaN residual makes the worst NaN, and ends it.
       if (!(a <= worst)) {
         worst = a;

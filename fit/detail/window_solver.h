@@ -44,7 +44,7 @@ class WindowSolver {
 
   std::vector<double> coef_[4], rhs_;  // the rows, column by column
   std::vector<SpanRows> spans_;
-  std::vector<double> weight_;
+  std::vector<double> weight_, residual_;
 };
 
 }  // namespace keyfit::detail
