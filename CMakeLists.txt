@@ -115,6 +115,7 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of a batch's inputs 
 find_package(CLI11 REQUIRED)
 find_package(ZLIB REQUIRED)  # FBX's compressed arrays
 find_package(meshoptimizer REQUIRED)  # glTF's EXT_meshopt_compression
+find_package(simdjson REQUIRED)  # reading keyframe files
 
 add_library(keyfit_io STATIC
   io/asf.cc
@@ -136,7 +137,7 @@ target_compile_options(keyfit_io PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(keyfit_io
   PUBLIC keyfit_fit
   PRIVATE fmt::fmt FastFloat::fast_float nlohmann_json::nlohmann_json ZLIB::ZLIB
-          meshoptimizer::meshoptimizer)
+          meshoptimizer::meshoptimizer simdjson::simdjson)
 
 # The HTML report's page, script and curve evaluator, each a file of its own (convert/), embedded
 # at build time as string constants.

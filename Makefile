@@ -19,7 +19,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 DEBIAN_PACKAGES = cmake g++ make pkg-config libceres-dev libglpk-dev libeigen3-dev libcli11-dev libgtest-dev \
-  libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev libssl-dev zlib1g-dev libmeshoptimizer-dev gltfpack python3-numpy \
+  libbenchmark-dev nlohmann-json3-dev libfmt-dev libfast-float-dev libtbb-dev libssl-dev zlib1g-dev libmeshoptimizer-dev libsimdjson-dev gltfpack python3-numpy \
   python3-scipy python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
 SUDO = $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO = out/demo

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <simdjson.h>
 
 #include "fit/units.h"
 #include "io/atomic_file.h"
@@ -76,6 +77,11 @@ void AppendKey(std::string* out, const Keyframe& k) {
   *out += '}';
 }
 
+// The parsed document: simdjson's DOM (it reads a keyframe file ten times faster than a DOM of
+// nlohmann's, which writes them).
+using Element = simdjson::dom::element;
+using simdjson::dom::element_type;
+
 // Validates members with a JSON path for the message.
 class Reader {
  public:
@@ -85,25 +91,39 @@ class Reader {
     throw ParseError(path_, 0, 0, (where.empty() ? "" : where + ": ") + message);
   }
 
-  const json& Member(const json& obj, const char* name, const std::string& where) const {
-    if (!obj.is_object()) Fail(where, "expected an object");
-    const auto it = obj.find(name);
-    if (it == obj.end()) Fail(where, std::string("missing member '") + name + "'");
-    return *it;
+  static bool Has(Element obj, const char* name) {
+    return obj.is_object() && obj.at_key(name).error() == simdjson::SUCCESS;
   }
 
-  double Number(const json& obj, const char* name, const std::string& where) const {
-    const json& v = Member(obj, name, where);
-    if (!v.is_number()) Fail(Join(where, name), "expected a number");
-    const double d = v.get<double>();
+  Element Member(Element obj, const char* name, const std::string& where) const {
+    if (!obj.is_object()) Fail(where, "expected an object");
+    Element v;
+    if (obj.at_key(name).get(v) != simdjson::SUCCESS)
+      Fail(where, std::string("missing member '") + name + "'");
+    return v;
+  }
+
+  double Number(Element obj, const char* name, const std::string& where) const {
+    const Element v = Member(obj, name, where);
+    double d;
+    if (!v.is_number() || v.get_double().get(d) != simdjson::SUCCESS)
+      Fail(Join(where, name), "expected a number");
     if (!std::isfinite(d)) Fail(Join(where, name), "expected a finite number");
     return d;
   }
 
-  std::string String(const json& obj, const char* name, const std::string& where) const {
-    const json& v = Member(obj, name, where);
-    if (!v.is_string()) Fail(Join(where, name), "expected a string");
-    return v.get<std::string>();
+  std::string String(Element obj, const char* name, const std::string& where) const {
+    const Element v = Member(obj, name, where);
+    std::string_view text;
+    if (v.get_string().get(text) != simdjson::SUCCESS) Fail(Join(where, name), "expected a string");
+    return std::string(text);
+  }
+
+  // An array's elements; Fail(where, message) when v is not an array.
+  simdjson::dom::array Array(Element v, const std::string& where, const char* message) const {
+    simdjson::dom::array a;
+    if (v.get_array().get(a) != simdjson::SUCCESS) Fail(where, message);
+    return a;
   }
 
   static std::string Join(const std::string& where, const std::string& name) {
@@ -112,40 +132,51 @@ class Reader {
   static std::string Index(const std::string& where, std::size_t i) {
     return where + "[" + std::to_string(i) + "]";
   }
+  static std::string Dump(Element v) { return simdjson::to_string(v); }
 
  private:
   const std::string& path_;
 };
 
-Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& where) {
+// The elements of an array as a vector, for indexing.
+std::vector<Element> Elements(simdjson::dom::array a) {
+  std::vector<Element> out;
+  for (Element e : a) out.push_back(e);
+  return out;
+}
+
+// A number of an array (false when it is not one).
+bool NumberOf(Element v, double* d) {
+  return v.is_number() && v.get_double().get(*d) == simdjson::SUCCESS;
+}
+
+Skeleton SkeletonFromJson(const Reader& r, Element s, const std::string& where) {
   Skeleton skel;
-  const json& joints = r.Member(s, "joints", where);
   const std::string jw = Reader::Join(where, "joints");
-  if (!joints.is_array()) r.Fail(jw, "expected an array");
+  const std::vector<Element> joints =
+      Elements(r.Array(r.Member(s, "joints", where), jw, "expected an array"));
   for (std::size_t i = 0; i < joints.size(); ++i) {
     const std::string w = Reader::Index(jw, i);
-    const json& o = joints[i];
+    const Element o = joints[i];
     Joint j;
     j.name = r.String(o, "name", w);
     const double parent = r.Number(o, "parent", w);
     if (parent != std::floor(parent) || parent < -1 || parent >= static_cast<double>(i))
       r.Fail(Reader::Join(w, "parent"), "must be -1 or the index of an earlier joint");
     j.parent = static_cast<int>(parent);
-    const json& off = r.Member(o, "offset", w);
-    if (!off.is_array() || off.size() != 3) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
-    for (int k = 0; k < 3; ++k) {
-      if (!off[k].is_number()) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
-      j.offset[k] = off[k].get<double>();
-    }
+    const std::vector<Element> off = Elements(
+        r.Array(r.Member(o, "offset", w), Reader::Join(w, "offset"), "expected 3 numbers"));
+    if (off.size() != 3) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
+    for (int k = 0; k < 3; ++k)
+      if (!NumberOf(off[k], &j.offset[k])) r.Fail(Reader::Join(w, "offset"), "expected 3 numbers");
     // Optional unit quaternions (w, x, y, z) and the rest scale.
     const auto numbers = [&](const char* key, auto* out, const char* what) {
-      if (!o.contains(key)) return;
-      const json& a = o[key];
-      if (!a.is_array() || a.size() != out->size()) r.Fail(Reader::Join(w, key), what);
-      for (std::size_t k = 0; k < out->size(); ++k) {
-        if (!a[k].is_number()) r.Fail(Reader::Join(w, key), what);
-        (*out)[k] = a[k].get<double>();
-      }
+      if (!Reader::Has(o, key)) return;
+      const std::vector<Element> a =
+          Elements(r.Array(r.Member(o, key, w), Reader::Join(w, key), what));
+      if (a.size() != out->size()) r.Fail(Reader::Join(w, key), what);
+      for (std::size_t k = 0; k < out->size(); ++k)
+        if (!NumberOf(a[k], &(*out)[k])) r.Fail(Reader::Join(w, key), what);
     };
     const char* quaternion = "expected 4 numbers (a unit quaternion w, x, y, z)";
     numbers("axis", &j.axis, quaternion);
@@ -153,14 +184,16 @@ Skeleton SkeletonFromJson(const Reader& r, const json& s, const std::string& whe
     numbers("post_rotation", &j.post_rotation, quaternion);
     numbers("rotation", &j.rotation, quaternion);
     numbers("scale", &j.scale, "expected 3 numbers");
-    j.end_site = o.value("end_site", false);
+    if (Reader::Has(o, "end_site") &&
+        r.Member(o, "end_site", w).get_bool().get(j.end_site) != simdjson::SUCCESS)
+      r.Fail(Reader::Join(w, "end_site"), "expected true or false");
     if (!j.end_site) {
-      const json& ch = r.Member(o, "channels", w);
-      if (!ch.is_array()) r.Fail(Reader::Join(w, "channels"), "expected an array");
-      for (const json& c : ch) {
+      const std::string cw = Reader::Join(w, "channels");
+      for (Element c : r.Array(r.Member(o, "channels", w), cw, "expected an array")) {
         Dof d;
-        if (!c.is_string() || !ParseBvhDof(c.get<std::string>(), &d))
-          r.Fail(Reader::Join(w, "channels"), "unknown channel " + c.dump());
+        std::string_view name;
+        if (c.get_string().get(name) != simdjson::SUCCESS || !ParseBvhDof(std::string(name), &d))
+          r.Fail(cw, "unknown channel " + Reader::Dump(c));
         j.channels.push_back(d);
       }
     }
@@ -244,7 +277,21 @@ void WriteKeyFile(const std::string& path, const KeyFile& file,
   WriteFileAtomically(path, FormatKeyFile(file), inputs, check);
 }
 
-KeyFile ReadKeyFile(const std::string& path) { return ParseKeyFile(detail::ReadFile(path), path); }
+namespace {
+KeyFile ParseKeyFileText(std::string_view text, bool padded, const std::string& path);
+}  // namespace
+
+KeyFile ReadKeyFile(const std::string& path) {
+  // Read with simdjson's padding after the text, so that it parses the text where it is.
+  std::string text = detail::ReadFile(path, simdjson::SIMDJSON_PADDING);
+  const std::size_t size = text.size();
+  text.resize(size + simdjson::SIMDJSON_PADDING);
+  return ParseKeyFileText(std::string_view(text).substr(0, size), true, path);
+}
+
+KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
+  return ParseKeyFileText(text, false, path);
+}
 
 namespace {
 
@@ -255,12 +302,13 @@ std::string JsonMessage(const json::exception& e) {
   return end == std::string::npos ? what : what.substr(end + 2);
 }
 
-// Parses the JSON text; every exception of the JSON library becomes a ParseError naming the
-// place: the byte it reports, or, for a number beyond double range, where that number is.
-json ParseJson(std::string_view text, const std::string& path) {
+// Throws the ParseError of a text simdjson refused, naming the place: nlohmann's parser, which
+// reports the byte, reads it again (for a number beyond double range, where that number is).
+[[noreturn]] void FailJson(std::string_view text, const std::string& path,
+                           simdjson::error_code error) {
   std::size_t line = 0, column = 0;
   try {
-    return json::parse(text.begin(), text.end());
+    [[maybe_unused]] const json doc = json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
     detail::LineColumn(text, e.byte == 0 ? 0 : e.byte - 1, &line, &column);
     std::string what = e.what();
@@ -284,34 +332,37 @@ json ParseJson(std::string_view text, const std::string& path) {
   } catch (const json::exception& e) {
     throw ParseError(path, 0, 0, "invalid JSON: " + JsonMessage(e));
   }
+  // JSON that only simdjson refuses: an integer beyond 64 bits, nesting deeper than 1024.
+  throw ParseError(path, 0, 0, std::string("unsupported JSON: ") + simdjson::error_message(error));
 }
 
-KeyFile KeyFileFromJson(const json& doc, const std::string& path);
+KeyFile KeyFileFromJson(Element doc, const std::string& path);
 
 }  // namespace
 
-KeyFile ParseKeyFile(std::string_view text, const std::string& path) {
-  const json doc = ParseJson(text, path);
-  try {
-    return KeyFileFromJson(doc, path);
-  } catch (const json::exception& e) {  // a type the checks below did not foresee
-    throw ParseError(path, 0, 0, "unexpected JSON content: " + JsonMessage(e));
-  }
-}
-
 namespace {
 
-KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
+// padded: SIMDJSON_PADDING readable bytes follow the text (else simdjson copies it).
+KeyFile ParseKeyFileText(std::string_view text, bool padded, const std::string& path) {
+  simdjson::dom::parser parser;
+  Element doc;
+  const simdjson::error_code error = parser.parse(text.data(), text.size(), !padded).get(doc);
+  if (error != simdjson::SUCCESS) FailJson(text, path, error);
+  return KeyFileFromJson(doc, path);
+}
+
+KeyFile KeyFileFromJson(Element doc, const std::string& path) {
   Reader r(path);
   if (!doc.is_object()) r.Fail("", "expected a JSON object");
   if (r.String(doc, "format", "") != "keyfit") r.Fail("format", "expected \"keyfit\"");
-  const json& version = r.Member(doc, "version", "");
-  if (!version.is_number_integer()) r.Fail("version", "expected a whole number");
-  if (version.get<long long>() > kKeyFileVersion || version.get<long long>() < 1)
-    r.Fail("version", "version " + version.dump() + " is not supported (this keyfit reads " +
+  const Element version = r.Member(doc, "version", "");
+  if (!version.is_int64() && !version.is_uint64()) r.Fail("version", "expected a whole number");
+  std::int64_t v = 0;
+  if (version.get_int64().get(v) != simdjson::SUCCESS || v > kKeyFileVersion || v < 1)
+    r.Fail("version", "version " + Reader::Dump(version) + " is not supported (this keyfit reads " +
                           std::to_string(kKeyFileVersion) + ")");
   KeyFile file;
-  const json& src = r.Member(doc, "source", "");
+  const Element src = r.Member(doc, "source", "");
   SourceInfo& s = file.source;
   s.file = r.String(src, "file", "source");
   const std::string format = r.String(src, "format", "source");
@@ -324,88 +375,92 @@ KeyFile KeyFileFromJson(const json& doc, const std::string& path) {
   if (count < 0 || count != std::floor(count) || count > 1e12)
     r.Fail("source.frame_count", "expected a non-negative whole number");
   s.frame_count = static_cast<std::size_t>(count);
-  s.start_time_s = src.contains("start_time_s") ? r.Number(src, "start_time_s", "source") : 0.0;
-  if (src.contains("times_s")) {
-    const json& times = src["times_s"];
-    if (!times.is_array()) r.Fail("source.times_s", "expected an array of numbers");
-    for (const json& t : times) {
-      if (!t.is_number()) r.Fail("source.times_s", "expected an array of numbers");
-      s.times_s.push_back(t.get<double>());
+  s.start_time_s = Reader::Has(src, "start_time_s") ? r.Number(src, "start_time_s", "source") : 0.0;
+  if (Reader::Has(src, "times_s")) {
+    const char* numbers = "expected an array of numbers";
+    for (Element t : r.Array(r.Member(src, "times_s", "source"), "source.times_s", numbers)) {
+      double d;
+      if (!NumberOf(t, &d)) r.Fail("source.times_s", numbers);
+      s.times_s.push_back(d);
     }
   }
-  if (src.contains("skeleton"))
-    s.skeleton = SkeletonFromJson(r, src["skeleton"], "source.skeleton");
-  if (src.contains("length_unit")) {
+  if (Reader::Has(src, "skeleton"))
+    s.skeleton = SkeletonFromJson(r, r.Member(src, "skeleton", "source"), "source.skeleton");
+  if (Reader::Has(src, "length_unit")) {
     s.length_unit = r.String(src, "length_unit", "source");
     LengthUnit unit;
     if (!ParseLengthUnit(s.length_unit, &unit))
       r.Fail("source.length_unit", "expected \"m\", \"cm\", \"mm\" or \"in\"");
   }
-  if (src.contains("euler_filter")) {
-    if (!src["euler_filter"].is_boolean()) r.Fail("source.euler_filter", "expected true or false");
-    s.euler_filter = src["euler_filter"].get<bool>();
-  }
-  if (src.contains("euler_filtered_joints")) {
-    const json& names = src["euler_filtered_joints"];
-    if (!names.is_array()) r.Fail("source.euler_filtered_joints", "expected an array of names");
-    for (const json& n : names) {
-      if (!n.is_string()) r.Fail("source.euler_filtered_joints", "expected an array of names");
-      s.euler_filtered_joints.push_back(n.get<std::string>());
+  if (Reader::Has(src, "euler_filter") &&
+      r.Member(src, "euler_filter", "source").get_bool().get(s.euler_filter) != simdjson::SUCCESS)
+    r.Fail("source.euler_filter", "expected true or false");
+  if (Reader::Has(src, "euler_filtered_joints")) {
+    const char* names = "expected an array of names";
+    for (Element n : r.Array(r.Member(src, "euler_filtered_joints", "source"),
+                             "source.euler_filtered_joints", names)) {
+      std::string_view name;
+      if (n.get_string().get(name) != simdjson::SUCCESS) r.Fail("source.euler_filtered_joints", names);
+      s.euler_filtered_joints.emplace_back(name);
     }
   }
 
-  const json& channels = r.Member(doc, "channels", "");
-  if (!channels.is_array()) r.Fail("channels", "expected an array");
+  const std::vector<Element> channels =
+      Elements(r.Array(r.Member(doc, "channels", ""), "channels", "expected an array"));
   for (std::size_t c = 0; c < channels.size(); ++c) {
     const std::string w = Reader::Index("channels", c);
-    const json& o = channels[c];
+    const Element o = channels[c];
     ChannelInfo info = CsvChannelInfo(r.String(o, "name", w));
-    if (o.contains("joint")) info.joint = r.String(o, "joint", w);
-    if (o.contains("dof")) {
+    if (Reader::Has(o, "joint")) info.joint = r.String(o, "joint", w);
+    if (Reader::Has(o, "dof")) {
       const std::string dof = r.String(o, "dof", w);
       if (!ParseBvhDof(dof, &info.dof) && dof != "other")
         r.Fail(w + ".dof", "unknown DOF '" + dof + "'");
     }
-    if (o.contains("unit")) info.unit = r.String(o, "unit", w);
+    if (Reader::Has(o, "unit")) info.unit = r.String(o, "unit", w);
     Extrapolation pre = Extrapolation::kConstant, post = Extrapolation::kConstant;
-    if (o.contains("pre") && !ParseExtrapolation(r.String(o, "pre", w), &pre))
-      r.Fail(w + ".pre", "unknown extrapolation " + o["pre"].dump());
-    if (o.contains("post") && !ParseExtrapolation(r.String(o, "post", w), &post))
-      r.Fail(w + ".post", "unknown extrapolation " + o["post"].dump());
-    if (o.contains("gaps")) {
-      const json& gaps = o["gaps"];
-      if (!gaps.is_array()) r.Fail(w + ".gaps", "expected an array of [from, to] times");
+    if (Reader::Has(o, "pre") && !ParseExtrapolation(r.String(o, "pre", w), &pre))
+      r.Fail(w + ".pre", "unknown extrapolation " + Reader::Dump(r.Member(o, "pre", w)));
+    if (Reader::Has(o, "post") && !ParseExtrapolation(r.String(o, "post", w), &post))
+      r.Fail(w + ".post", "unknown extrapolation " + Reader::Dump(r.Member(o, "post", w)));
+    if (Reader::Has(o, "gaps")) {
+      const std::string gw0 = w + ".gaps";
+      const std::vector<Element> gaps = Elements(r.Array(
+          r.Member(o, "gaps", w), gw0, "expected an array of [from, to] times"));
       for (std::size_t g = 0; g < gaps.size(); ++g) {
-        const std::string gw = Reader::Index(w + ".gaps", g);
-        const json& pair = gaps[g];
-        if (!pair.is_array() || pair.size() != 2 || !pair[0].is_number() || !pair[1].is_number())
+        const std::string gw = Reader::Index(gw0, g);
+        simdjson::dom::array pair;
+        Gap gap{};
+        if (gaps[g].get_array().get(pair) != simdjson::SUCCESS || pair.size() != 2 ||
+            !NumberOf(pair.at(0).value_unsafe(), &gap.from_s) ||
+            !NumberOf(pair.at(1).value_unsafe(), &gap.to_s))
           r.Fail(gw, "expected [from, to]: two times in seconds");
-        const Gap gap{pair[0].get<double>(), pair[1].get<double>()};
         if (!std::isfinite(gap.from_s) || !std::isfinite(gap.to_s) || gap.to_s < gap.from_s ||
             (!info.gaps.empty() && !(gap.from_s > info.gaps.back().to_s)))
           r.Fail(gw, "gaps must be finite, from <= to, in time order and apart");
         info.gaps.push_back(gap);
       }
     }
-    const json& keys = r.Member(o, "keys", w);
-    if (!keys.is_array()) r.Fail(w + ".keys", "expected an array");
+    const std::string kw0 = w + ".keys";
+    const simdjson::dom::array keys = r.Array(r.Member(o, "keys", w), kw0, "expected an array");
     std::vector<Keyframe> out(keys.size());
-    for (std::size_t k = 0; k < keys.size(); ++k) {
-      const std::string kw = Reader::Index(w + ".keys", k);
-      const json& ko = keys[k];
-      Keyframe& key = out[k];
+    std::size_t k = 0;
+    for (Element ko : keys) {
+      const std::string kw = Reader::Index(kw0, k);
+      Keyframe& key = out[k++];
       key.time_s = r.Number(ko, "t", kw);
       key.value = r.Number(ko, "v", kw);
       key.in_slope_per_s = r.Number(ko, "in", kw);
       key.out_slope_per_s = r.Number(ko, "out", kw);
-      if (ko.contains("v_in")) {
+      if (Reader::Has(ko, "v_in")) {
         key.has_jump = true;
         key.in_value = r.Number(ko, "v_in", kw);
       }
       if (!ParseTangentRule(r.String(ko, "in_rule", kw), &key.in_rule))
-        r.Fail(kw + ".in_rule", "unknown tangent rule " + ko["in_rule"].dump());
+        r.Fail(kw + ".in_rule", "unknown tangent rule " + Reader::Dump(r.Member(ko, "in_rule", kw)));
       if (!ParseTangentRule(r.String(ko, "out_rule", kw), &key.out_rule))
-        r.Fail(kw + ".out_rule", "unknown tangent rule " + ko["out_rule"].dump());
+        r.Fail(kw + ".out_rule",
+               "unknown tangent rule " + Reader::Dump(r.Member(ko, "out_rule", kw)));
     }
     Channel channel;
     const std::string error = Channel::Make(std::move(out), pre, post, &channel);

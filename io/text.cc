@@ -33,7 +33,7 @@ ParseError::ParseError(std::string path, std::size_t line, std::size_t column,
 
 namespace detail {
 
-std::string ReadFile(const std::string& path) {
+std::string ReadFile(const std::string& path, std::size_t reserve) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw IoError(path + ": cannot open: " + std::strerror(errno));
   // Read in one piece where the size is known (a file that grows meanwhile is read on in
@@ -42,6 +42,7 @@ std::string ReadFile(const std::string& path) {
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (!ec && size > 0 && size < (std::uintmax_t{1} << 40)) {
+    data.reserve(static_cast<std::size_t>(size) + reserve);
     data.resize(static_cast<std::size_t>(size));
     data.resize(std::fread(data.data(), 1, data.size(), f));
   }

@@ -8,7 +8,9 @@
 namespace keyfit::detail {
 
 // The whole file; throws IoError naming the path when it cannot be read.
-std::string ReadFile(const std::string& path);
+// The whole file; `reserve` bytes more are allocated beyond its end (for a parser that reads past
+// it), not part of the string.
+std::string ReadFile(const std::string& path, std::size_t reserve = 0);
 
 // 1-based line and column of byte offset `pos` in `text`.
 void LineColumn(std::string_view text, std::size_t pos, std::size_t* line, std::size_t* column);
