@@ -1,11 +1,11 @@
 #include "io/keyfile.h"
 
-#include <array>
 #include <fmt/format.h>
+#include <simdjson.h>
 
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <simdjson.h>
 
 #include "fit/units.h"
 #include "io/atomic_file.h"
@@ -400,7 +400,8 @@ KeyFile KeyFileFromJson(Element doc, const std::string& path) {
     for (Element n : r.Array(r.Member(src, "euler_filtered_joints", "source"),
                              "source.euler_filtered_joints", names)) {
       std::string_view name;
-      if (n.get_string().get(name) != simdjson::SUCCESS) r.Fail("source.euler_filtered_joints", names);
+      if (n.get_string().get(name) != simdjson::SUCCESS)
+        r.Fail("source.euler_filtered_joints", names);
       s.euler_filtered_joints.emplace_back(name);
     }
   }
@@ -425,8 +426,8 @@ KeyFile KeyFileFromJson(Element doc, const std::string& path) {
       r.Fail(w + ".post", "unknown extrapolation " + Reader::Dump(r.Member(o, "post", w)));
     if (Reader::Has(o, "gaps")) {
       const std::string gw0 = w + ".gaps";
-      const std::vector<Element> gaps = Elements(r.Array(
-          r.Member(o, "gaps", w), gw0, "expected an array of [from, to] times"));
+      const std::vector<Element> gaps =
+          Elements(r.Array(r.Member(o, "gaps", w), gw0, "expected an array of [from, to] times"));
       for (std::size_t g = 0; g < gaps.size(); ++g) {
         const std::string gw = Reader::Index(gw0, g);
         simdjson::dom::array pair;
@@ -457,7 +458,8 @@ KeyFile KeyFileFromJson(Element doc, const std::string& path) {
         key.in_value = r.Number(ko, "v_in", kw);
       }
       if (!ParseTangentRule(r.String(ko, "in_rule", kw), &key.in_rule))
-        r.Fail(kw + ".in_rule", "unknown tangent rule " + Reader::Dump(r.Member(ko, "in_rule", kw)));
+        r.Fail(kw + ".in_rule",
+               "unknown tangent rule " + Reader::Dump(r.Member(ko, "in_rule", kw)));
       if (!ParseTangentRule(r.String(ko, "out_rule", kw), &key.out_rule))
         r.Fail(kw + ".out_rule",
                "unknown tangent rule " + Reader::Dump(r.Member(ko, "out_rule", kw)));

@@ -140,7 +140,7 @@ class SegmentFitter {
       // does (the trivial step below), tried only when no sample further on does.
       std::size_t lo = cur + 1;
       bool have_best = false;
-      bool on_sample = true;  // the trivial step puts its key on the sample, even the last one
+      bool on_sample = true;       // the trivial step puts its key on the sample, even the last one
       std::size_t hi = last_ + 1;  // first candidate known to fail (last_ + 1: none yet)
       std::size_t step = guess;
       while (lo < last_) {

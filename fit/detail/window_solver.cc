@@ -260,7 +260,7 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     normal.diagonal() += penalty;
     rhs += penalty.cwiseProduct(prior);
     // The penalty makes the matrix positive definite: LDL^T, unrolled for the usual sizes.
-    bool solved = n == 6 ? SolveSmall<6>(normal, rhs, &x)
+    bool solved = n == 6   ? SolveSmall<6>(normal, rhs, &x)
                   : n == 4 ? SolveSmall<4>(normal, rhs, &x)
                   : n == 9 ? SolveSmall<9>(normal, rhs, &x)
                            : false;

@@ -182,6 +182,28 @@ TEST(KeyFileTest, EveryErrorHasItsExactMessage) {
   }
 }
 
+// simdjson reads keyframe files; what it refuses nlohmann's parser reads again to name the place.
+// What only simdjson refuses (an integer beyond 64 bits) is unsupported, naming the file.
+TEST(KeyFileTest, WhatOnlySimdjsonRefusesIsUnsupported) {
+  const std::string good =
+      R"({"format":"keyfit","version":1,"source":{"file":"a.csv","format":"csv",)"
+      R"("frame_time_s":0.1,"frame_count":2},"channels":[]})";
+  EXPECT_EQ(ParseKeyFile(good, "x.json").clip.size(), 0u);
+  std::string big = good;
+  big.replace(big.find("\"frame_count\":2"), 15, "\"frame_count\":123456789012345678901234567890");
+  try {
+    ParseKeyFile(big, "x.json");
+    ADD_FAILURE() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("x.json: unsupported JSON: ", 0), 0u) << e.what();
+  }
+  // nlohmann's message with the line and column, for what both refuse.
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseKeyFile(good.substr(0, 20), "x.json"); },
+      "x.json:1:21: invalid JSON: syntax error while parsing object key - invalid string: "
+      "missing closing quote; last read: '\"'; expected string literal");
+}
+
 // Whatever the JSON holds, what escapes is keyfit's ParseError naming the file, never an
 // exception of the JSON library.
 TEST(KeyFileTest, NoJsonLibraryExceptionEscapes) {
