@@ -10,7 +10,7 @@ namespace keyfit::detail {
 
 struct SegmentFitOptions {
   bool broken_tangents = true;   // in and out slopes free apart (C0); false: one slope (C1)
-  int lawson_iterations = 8;     // reweighting rounds towards minimax before a window is refused
+  int lawson_iterations = 16;    // reweighting rounds towards minimax before a window is refused
   int lookback = 1;              // keys behind the new one that move with it while placing (1-4)
   double regularization = 0.01;  // pull of a free key towards the data's value and slope there
   bool remove_keys = true;       // step 4

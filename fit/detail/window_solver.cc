@@ -15,6 +15,18 @@ namespace {
 
 constexpr double kNoLimit = std::numeric_limits<double>::infinity();
 
+// How far over its tolerance a window may still be after round `iter` (from 0) of reweighting and
+// go on. Lawson's rounds bring a window's worst residual down slowly and not always steadily; one
+// still 1.5 times over after the second round, or 1.2 times after the fourth, very seldom comes
+// within tolerance later. Measured on the shared BVH clips (2026-12-18): with this schedule and
+// 16 rounds, 0.45% fewer keys than 1.5 from the second round on and 8 rounds, in the same time
+// (the rounds saved on hopeless windows pay for the further rounds of close ones).
+double GiveUpRatio(int iter) {
+  constexpr double kRatio[] = {kNoLimit, 1.5, 1.3, 1.2, 1.15, 1.1, 1.05, 1.05, 1.03, 1.02};
+  constexpr int kCount = sizeof kRatio / sizeof kRatio[0];
+  return iter < kCount ? kRatio[iter] : 1.01;
+}
+
 constexpr int kMaxUnknowns = 3 * kMaxWindowKeys;
 using SmallMatrix =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxUnknowns, kMaxUnknowns>;
@@ -265,11 +277,10 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
                   : n == 9 ? SolveSmall<9>(normal, rhs, &x)
                            : false;
     if (!solved) x = normal.llt().solve(rhs);
-    // From the second round on, a window 1.5 times over does not come within tolerance in the
-    // rounds left (measured on the mocap clips: 0.1% more keys than never giving up, half the
-    // time): the residuals stop at the first sample that says so.
+    // A window still GiveUpRatio(iter) times over its tolerance does not come within it in the
+    // rounds left: the residuals stop at the first sample that says so.
     double sum = 0;
-    const double worst = Residuals(x.data(), iter == 0, iter >= 1 ? 1.5 * tol : kNoLimit, &sum);
+    const double worst = Residuals(x.data(), iter == 0, GiveUpRatio(iter) * tol, &sum);
     if (worst <= tol) {
       for (int k = first_free; k <= last_free; ++k) {
         keys[k].v = x[unknown(k, 0)];
@@ -278,7 +289,7 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
       }
       return true;
     }
-    if (!std::isfinite(worst) || (iter >= 1 && worst > 1.5 * tol)) return false;
+    if (!std::isfinite(worst) || worst > GiveUpRatio(iter) * tol) return false;
     // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale);
     // Residuals left w_i |r_i| in the weights and their sum.
     if (!(sum > 0)) return false;

@@ -22,9 +22,9 @@ struct WindowKey {
 // that decides what few samples cannot, such as the two equal slopes of a span whose only sample
 // is its middle, which otherwise drift without bound. With `broken`, a key's in and out slopes
 // are free apart; otherwise they are one. Up to `iterations` rounds of reweighting; gives up early
-// on a window still 1.5 times over after one. Returns true, with the free keys updated, when every
-// sample is within `tol`; false (keys unchanged) otherwise. Reusing one solver allocates nothing
-// once its buffers have grown.
+// on a window still far over (1.5 times after the second round, less after each further one).
+// Returns true, with the free keys updated, when every sample is within `tol`; false (keys
+// unchanged) otherwise. Reusing one solver allocates nothing once its buffers have grown.
 class WindowSolver {
  public:
   bool Solve(const double* t, const double* y, std::size_t i0, std::size_t i1, WindowKey* keys,
