@@ -33,9 +33,9 @@ using SmallMatrix =
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxUnknowns, 1>;
 
 // Solves A x = b for a symmetric positive definite N x N matrix by LDL^T (no square roots, one
-// division a column: the chain of dependent operations that bounds a small solve), in place,
-// with loops the compiler unrolls; false when A is not positive definite. A's lower triangle is
-// overwritten with L D (below the diagonal) and D.
+// division a column: the chain of dependent operations that bounds a small solve), with loops the
+// compiler unrolls; x replaces b, and L D replaces A below its diagonal. False when A is not
+// positive definite.
 template <int N>
 bool LdltSolve(double (&A)[N][N], double (&b)[N]) {
   double L[N][N], inv_d[N];
