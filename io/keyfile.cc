@@ -344,6 +344,8 @@ namespace {
 
 // padded: SIMDJSON_PADDING readable bytes follow the text (else simdjson copies it).
 KeyFile ParseKeyFileText(std::string_view text, bool padded, const std::string& path) {
+  // An empty text is refused before simdjson, whose copy of it would pass memcpy a null pointer.
+  if (text.empty()) FailJson(text, path, simdjson::EMPTY);
   simdjson::dom::parser parser;
   Element doc;
   const simdjson::error_code error = parser.parse(text.data(), text.size(), !padded).get(doc);

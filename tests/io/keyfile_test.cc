@@ -197,6 +197,11 @@ TEST(KeyFileTest, WhatOnlySimdjsonRefusesIsUnsupported) {
   } catch (const ParseError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("x.json: unsupported JSON: ", 0), 0u) << e.what();
   }
+  // An empty text (a null pointer in a string_view) is refused with nlohmann's message.
+  testing::ExpectThrowsWithMessage<ParseError>(
+      [&] { ParseKeyFile(std::string_view(), "x.json"); },
+      "x.json:1:1: invalid JSON: syntax error while parsing value - unexpected end of input; "
+      "expected '[', '{', or a literal");
   // nlohmann's message with the line and column, for what both refuse.
   testing::ExpectThrowsWithMessage<ParseError>(
       [&] { ParseKeyFile(good.substr(0, 20), "x.json"); },
