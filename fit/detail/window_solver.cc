@@ -194,22 +194,26 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
   auto col = [&](int key, int which) {
     return key < first_free || key > last_free ? -1 : unknown(key, which);
   };
-  for (auto& column : coef_) column.clear();
-  rhs_.clear();
+  // The buffers only grow (what a resize would clear and refill is written over).
+  std::size_t rows = 0;
   spans_.clear();
   if (i0 <= i1) {
     ForEachSpan(
         t, i0, i1, static_cast<std::size_t>(K), [&](std::size_t k) { return keys[k].time; },
         [&](std::size_t span, std::size_t begin, std::size_t end) {
           const int s = static_cast<int>(span);
-          const std::size_t row0 = rhs_.size(), count = end - begin;
+          const std::size_t row0 = rows, count = end - begin;
+          rows += count;
+          if (rhs_.size() < rows) {
+            const std::size_t size = std::max(rows, 2 * rhs_.size());
+            for (auto& column : coef_) column.resize(size);
+            for (auto* v : {&rhs_, &weight_, &residual_}) v->resize(size);
+          }
           spans_.push_back(
               {row0, row0 + count, {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)}});
           const int* c = spans_.back().col;
           const double dt = keys[s + 1].time - keys[s].time;
           const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
-          for (auto& column : coef_) column.resize(row0 + count);
-          rhs_.resize(row0 + count);
           double* KEYFIT_RESTRICT a0 = coef_[0].data() + row0;
           double* KEYFIT_RESTRICT a1 = coef_[1].data() + row0;
           double* KEYFIT_RESTRICT a2 = coef_[2].data() + row0;
@@ -228,10 +232,8 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
           }
         });
   }
-  const std::size_t rows = rhs_.size();
   if (n <= 0) {
     double sum;
-    weight_.resize(rows);
     return Residuals(nullptr, true, kNoLimit, &sum) <= tol;
   }
   SmallVector prior(n), penalty(n);
@@ -241,7 +243,6 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
       penalty[unknown(k, which)] = which == 0 ? reg : reg * h * h;
     }
   }
-  weight_.resize(rows);
   SmallMatrix normal(n, n);
   SmallVector rhs(n), x(n);
   for (int iter = 0; iter < iterations; ++iter) {
@@ -294,13 +295,12 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     // Residuals left w_i |r_i| in the weights and their sum.
     if (!(sum > 0)) return false;
     const double scale = static_cast<double>(rows) / sum;
-    for (double& w : weight_) w = std::max(w * scale, 1e-30);
+    for (std::size_t i = 0; i < rows; ++i) weight_[i] = std::max(weight_[i] * scale, 1e-30);
   }
   return false;
 }
 
 double WindowSolver::Residuals(const double* x, bool unit_weights, double limit, double* sum) {
-  residual_.resize(rhs_.size());
   double worst = 0, total = 0;
   double* e = residual_.data();
   double* w = weight_.data();
