@@ -254,19 +254,15 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
       double sums[14];
       SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
               iter == 0 ? nullptr : weight_.data(), sp.begin, sp.end, sums);
-      const double m00 = sums[0], m01 = sums[1], m02 = sums[2], m03 = sums[3], m11 = sums[4],
-                   m12 = sums[5], m13 = sums[6], m22 = sums[7], m23 = sums[8], m33 = sums[9],
-                   g0 = sums[10], g1 = sums[11], g2 = sums[12], g3 = sums[13];
-      const double m[4][4] = {
-          {m00, m01, m02, m03}, {m01, m11, m12, m13}, {m02, m12, m22, m23}, {m03, m13, m23, m33}};
-      const double g[4] = {g0, g1, g2, g3};
+      // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
+      constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
       for (int p = 0; p < 4; ++p) {
         const int cp = sp.col[p];
         if (cp < 0) continue;
-        rhs[cp] += g[p];
+        rhs[cp] += sums[10 + p];
         for (int q = 0; q < 4; ++q) {
           const int cq = sp.col[q];
-          if (cq >= 0) normal(cp, cq) += m[p][q];
+          if (cq >= 0) normal(cp, cq) += sums[kUpper[p][q]];
         }
       }
     }
