@@ -77,7 +77,10 @@ std::vector<std::size_t> FitReport::WorstFirst() const {
 }
 
 double RotationDifferenceDeg(double fitted, double sample) noexcept {
-  return std::remainder(fitted - sample, 360.0);
+  // remainder(d, 360) is d itself for |d| <= 180 (at 180 the quotient 0.5 rounds to the even 0):
+  // the common case without libm's call.
+  const double d = fitted - sample;
+  return std::fabs(d) <= 180.0 ? d : std::remainder(d, 360.0);
 }
 
 ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,

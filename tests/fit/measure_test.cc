@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "fit/error.h"
 #include "test_util.h"
@@ -38,6 +39,23 @@ TEST(MeasureTest, AnglesCompareModulo360AndOtherChannelsDoNot) {
   EXPECT_DOUBLE_EQ(length.max_error, 360);
   EXPECT_EQ(RotationDifferenceDeg(190, -170), 0);
   EXPECT_EQ(RotationDifferenceDeg(10, 350), 20);
+}
+
+TEST(MeasureTest, RotationDifferenceIsTheRemainderModulo360EverywhereBitForBit) {
+  // The short path (|d| <= 180) must give what std::remainder gives, edges included.
+  auto expect_same = [](double a, double b) {
+    const double want = std::remainder(a - b, 360.0), got = RotationDifferenceDeg(a, b);
+    EXPECT_EQ(std::signbit(got), std::signbit(want)) << a << " - " << b;
+    EXPECT_EQ(got, want) << a << " - " << b;
+  };
+  for (double d : {180.0, -180.0, std::nextafter(180.0, 0.0), std::nextafter(180.0, 400.0), 540.0,
+                   -540.0, 0.0, -0.0, 360.0, 1e-300})
+    expect_same(d, 0.0);
+  expect_same(0.0, 0.0);
+  expect_same(-0.0, 0.0);
+  std::mt19937_64 rng(24);
+  std::uniform_real_distribution<double> wide(-2000, 2000);
+  for (int i = 0; i < 100000; ++i) expect_same(wide(rng), wide(rng));
 }
 
 TEST(MeasureTest, AMissingSampleIsCountedAndNeverMeasured) {
