@@ -8,7 +8,10 @@ channels at D / sqrt 3, the most a translation may err) finds the loosest unifor
 fit keeps every joint and End Site within D, measured by keyfit's forward kinematics on the file
 as written. Prints both key counts and their ratio (target: <= 0.6).
 
-usage: bench/world_ratio.py [--keyfit build/keyfit] [--height-share 0.005] [FILE.bvh ...]
+--distance D (file units) in place of --height-share: D itself on every clip (0.1 on clips in cm is
+1 mm).
+
+usage: bench/world_ratio.py [--keyfit build/keyfit] [--height-share 0.005 | --distance D] [FILE.bvh ...]
 """
 import argparse
 import glob
@@ -38,6 +41,8 @@ def main():
     ap.add_argument("files", nargs="*")
     ap.add_argument("--keyfit", default=os.path.join(HERE, "..", "build", "keyfit"))
     ap.add_argument("--height-share", type=float, default=0.005)
+    ap.add_argument("--distance", type=float, default=0.0)
+    ap.add_argument("--position-per-degree", type=float, default=0.0)
     ap.add_argument("--steps", type=int, default=12)
     a = ap.parse_args()
     files = a.files or sorted(glob.glob(os.path.join(SHARED, "mocap", "*.bvh")))
@@ -46,7 +51,7 @@ def main():
     for f in files:
         info = subprocess.run([a.keyfit, "info", f], check=True, capture_output=True, text=True).stdout
         extent = float(re.search(r"rest extent: ([0-9.eE+-]+)", info).group(1))
-        d = a.height_share * extent
+        d = a.distance if a.distance > 0 else a.height_share * extent
         pos = ["--position-tolerance", f"{d / math.sqrt(3):.9g}"]
         world_keys, world_err = fit(a.keyfit, f, ["--world-tolerance", f"{d:.9g}"])
         assert world_err <= d, (f, world_err, d)
@@ -54,12 +59,16 @@ def main():
         best = None
         for _ in range(a.steps):
             mid = math.sqrt(lo * hi)
+            if a.position_per_degree > 0:
+                pos = ["--position-tolerance", f"{mid * a.position_per_degree:.9g}"]
             keys, err = fit(a.keyfit, f, ["--rotation-tolerance", f"{mid:.9g}"] + pos)
             if err <= d:
                 lo, best = mid, keys
             else:
                 hi = mid
         if best is None:
+            if a.position_per_degree > 0:
+                pos = ["--position-tolerance", f"{lo * a.position_per_degree:.9g}"]
             best, _ = fit(a.keyfit, f, ["--rotation-tolerance", f"{lo:.9g}"] + pos)
         total_w += world_keys
         total_u += best
