@@ -34,6 +34,10 @@ void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish) {
                   "A glTF input: refit only the animation of this name (default: every one; the "
                   "others pass through)")
       ->type_name("NAME");
+  cmd->add_flag("--float32", r.float32,
+                "Keyframe files whose keys will be held as float32 (a Blender action): each "
+                "channel keeps room for float32's rounding within its tolerance, and the report "
+                "measures the keys rounded to float32");
   cmd->add_flag("--quantize", r.quantize,
                 "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
                 "rounding held within the tolerance with everything else");

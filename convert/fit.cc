@@ -225,6 +225,50 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
   }
 }
 
+// --float32: the channels whose worst error plus the most float32 can move them
+// (LessFloat32Room, key times included: Blender keeps frame numbers as float32) is over their
+// tolerance, fitted again to the tolerance less that room (with --keys per-joint, with the rest
+// of their joint at the tolerances they had).
+void LeaveFloat32Room(const Samples& s, const std::vector<double>& tolerances, FitOptions options,
+                      Clip* clip) {
+  const std::size_t C = s.channels();
+  std::vector<double> fitted_to(C), less(C);
+  std::vector<bool> redo(C, false);
+  for (std::size_t c = 0; c < C; ++c) {
+    fitted_to[c] =
+        options.channel_tolerances.empty() ? tolerances[c] : options.channel_tolerances[c];
+    less[c] = LessFloat32Room(tolerances[c], s, c, /*times=*/true);
+    const double room = tolerances[c] - less[c];
+    redo[c] =
+        MeasureChannel(clip->channels[c], s, c, fitted_to[c]).max_error + room > tolerances[c];
+  }
+  std::vector<std::size_t> list;
+  for (std::size_t c = 0; c < C; ++c) {
+    bool take = redo[c];
+    if (!take && options.keys == KeyMode::kPerJoint && !s.infos[c].joint.empty())
+      for (std::size_t d = 0; d < C && !take; ++d)
+        take = redo[d] && s.infos[d].joint == s.infos[c].joint;
+    if (take) list.push_back(c);
+  }
+  if (list.empty()) return;
+  Samples part;
+  part.times_s = s.times_s;
+  part.frame_time_s = s.frame_time_s;
+  for (std::size_t c : list) part.infos.push_back(s.infos[c]);
+  part.values.resize(s.frames() * list.size());
+  for (std::size_t f = 0; f < s.frames(); ++f)
+    for (std::size_t k = 0; k < list.size(); ++k)
+      part.values[f * list.size() + k] = s.values[f * C + list[k]];
+  options.channel_tolerances.clear();
+  for (std::size_t c : list)
+    options.channel_tolerances.push_back(redo[c] ? std::min(less[c], fitted_to[c]) : fitted_to[c]);
+  Clip again = FitClip(part, options);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    clip->channels[list[k]] = std::move(again.channels[k]);
+    clip->infos[list[k]] = std::move(again.infos[k]);
+  }
+}
+
 // A sampled input's keys, fitted within the tolerances; not yet written.
 FittedKeys FitKeys(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
                    FitOptions options) {
@@ -235,6 +279,11 @@ FittedKeys FitKeys(const FitRequest& r, const SampledFile& file, const PreparedF
   FittedKeys f;
   Clip clip;
   if (prepared.bounds.any()) {
+    if (r.float32)
+      throw UsageError(
+          "--float32 is for per-channel tolerances (--rotation-tolerance, --position-tolerance, "
+          "--tolerance): with --world-tolerance or --rotation-error joint, write glTF or FBX, "
+          "whose float32 is measured as written");
     SkeletalFit fit =
         FitSkeletal(prepared.samples, *prepared.rig, options, prepared.bounds, prepared.caps);
     clip = std::move(fit.clip);
@@ -247,6 +296,7 @@ FittedKeys FitKeys(const FitRequest& r, const SampledFile& file, const PreparedF
         options.channel_tolerances.push_back(
             LessFloat32Room(f.tolerances[c], prepared.samples, c, /*times=*/false));
     clip = FitClip(prepared.samples, options);
+    if (r.float32) LeaveFloat32Room(prepared.samples, f.tolerances, options, &clip);
   }
   f.keys = KeyFile{DescribeSource(file), std::move(clip)};
   f.keys.source.skeleton = prepared.skeleton;
@@ -372,7 +422,8 @@ void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFi
   Clip written;
   if (output.empty()) {
     KeyFile back = ParseKeyFile(FormatKeyFile(fitted->keys), input);
-    fr.report = MeasureAll(back.clip, prepared, fitted->tolerances);
+    fr.report = MeasureAll(r.float32 ? Float32Keys(back.clip, input) : back.clip, prepared,
+                           fitted->tolerances);
     written = std::move(back.clip);
     if (!fr.report.within()) throw OutsideTolerance(fr.report);
   } else {
@@ -380,7 +431,8 @@ void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFi
     Writing([&] {
       WriteKeyFile(output, fitted->keys, r.inputs, [&](const std::string& temporary) {
         KeyFile back = ReadKeyFile(temporary);
-        fr.report = MeasureAll(back.clip, prepared, fitted->tolerances);
+        fr.report = MeasureAll(r.float32 ? Float32Keys(back.clip, input) : back.clip, prepared,
+                               fitted->tolerances);
         written = std::move(back.clip);
         if (!fr.report.within()) throw OutsideTolerance(fr.report);
       });
@@ -518,6 +570,10 @@ void CheckFitRequest(const FitRequest& r) {
             std::string(samples + 1) +
             " samples at every frame, fit to keys and bake them: keyfit bake OUT.keys.json -o " +
             r.output);
+  if (r.float32 && (IsGltfPath(r.output) || FormatOf(r.output) == FileFormat::kFbx))
+    throw UsageError(
+        "--float32 is for keyframe files: glTF and FBX hold float32 already, and "
+        "their files are measured as written");
   if (r.embed && !HasExtension(r.output, ".gltf"))
     throw UsageError("--embed is for a .gltf output (a .glb holds its buffer already)");
   if ((r.bound || !r.html.empty()) && IsGltfPath(r.output))

@@ -52,6 +52,10 @@ struct FitRequest {
   bool meshopt = false;   // glTF: animation data with EXT_meshopt_compression (--compress meshopt)
   bool z_up = false;      // glTF output of a Z-up source (--up z)
   bool bound = false;     // each channel's lower bound of spans (keyframe files)
+  // Keyframe files whose keys will be held as float32 (a Blender action): each channel fitted
+  // with room for float32 (fit/tolerance.h's LessFloat32Room) where it needs it, and measured
+  // with its keys rounded to float32.
+  bool float32 = false;
   std::string html;       // also the HTML report: a file (one input) or a directory
   std::string animation;  // a glTF input: only this animation ("" every one)
   // An FBX input of several takes and no --take (tolerance.take), with an output: every take

@@ -62,7 +62,8 @@ FitOutcome WriteKeysOrPage(const FittedKeys& f, const std::string& path, bool pa
       bool within = true;
       WriteKeyFile(path, f.keys, f.request.inputs, [&](const std::string& temporary) {
         const KeyFile back = ReadKeyFile(temporary);
-        fr.report = MeasureAll(back.clip, f.prepared, f.tolerances);
+        fr.report = MeasureAll(f.request.float32 ? Float32Keys(back.clip, path) : back.clip,
+                               f.prepared, f.tolerances);
         fr.report.fit_seconds = f.report.report.fit_seconds;
         within = fr.report.within();
         if (!within) throw IoError(path + ": not written: the file read back is outside tolerance");

@@ -137,8 +137,9 @@ const std::vector<std::string> kSharedNames{"frame-time",
 const std::vector<std::string>& FitOptionNames() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n = kSharedNames;
-    for (const char* s : {"keys", "tangents", "interpolation", "threads", "euler-filter", "up",
-                          "animation", "html", "bound", "quantize", "compress", "embed", "polish"})
+    for (const char* s :
+         {"keys", "tangents", "interpolation", "threads", "euler-filter", "up", "animation", "html",
+          "bound", "float32", "quantize", "compress", "embed", "polish"})
       n.push_back(s);
     return n;
   }();
@@ -185,6 +186,7 @@ std::string DescribeFitOptions(const FitRequest& r) {
                             {"up", Word(UpChoices(), r.z_up)},
                             {"animation", r.animation},
                             {"bound", r.bound},
+                            {"float32", r.float32},
                             {"quantize", r.quantize},
                             {"compress", Word(CompressChoices(), r.meshopt)},
                             {"embed", r.embed},
@@ -216,6 +218,8 @@ void SetFitOption(FitRequest* r, std::string name, const std::string& value) {
     r->html = value;
   } else if (key == "bound") {
     r->bound = Flag(name, value);
+  } else if (key == "float32") {
+    r->float32 = Flag(name, value);
   } else if (key == "quantize") {
     r->quantize = Flag(name, value);
   } else if (key == "compress") {

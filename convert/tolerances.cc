@@ -10,6 +10,7 @@
 #include "fit/measure.h"
 #include "io/asf.h"
 #include "io/bvh.h"
+#include "io/error.h"
 
 namespace keyfit {
 namespace {
@@ -78,6 +79,25 @@ FitReport MeasureAll(const Clip& clip, const PreparedFile& file,
     report.joints = MeasureJoints(clip, file.samples, *file.rig, file.bounds.joint_angle_deg,
                                   file.bounds.world_distance);
   return report;
+}
+
+Clip Float32Keys(const Clip& clip, const std::string& input) {
+  Clip out = clip;
+  const auto f = [](double x) { return static_cast<double>(static_cast<float>(x)); };
+  for (std::size_t c = 0; c < out.channels.size(); ++c) {
+    Channel& channel = out.channels[c];
+    std::vector<Keyframe> keys = channel.keys();
+    for (Keyframe& k : keys) {
+      k.value = f(k.value);
+      k.in_slope_per_s = f(k.in_slope_per_s);
+      k.out_slope_per_s = f(k.out_slope_per_s);
+      k.in_value = f(k.in_value);
+    }
+    if (!channel.SetKeys(std::move(keys)))  // the times are as they were: only a value can fail
+      throw UnsupportedError(input + ": unsupported with --float32: channel " + out.infos[c].name +
+                             " has a value or slope beyond float32's range");
+  }
+  return out;
 }
 
 PreparedFile PrepareFile(const ToleranceArgs& args, const SampledFile& file, bool euler_filter) {

@@ -83,4 +83,11 @@ FileReport DescribeFile(const std::string& input, const std::string& output,
 FitReport MeasureAll(const Clip& clip, const PreparedFile& file,
                      const std::vector<double>& tolerances);
 
+// --float32: the keys as a float32 store holds them, for MeasureAll: every value and slope
+// rounded to the nearest float. Key times are kept: the store this is for (Blender's F-Curves)
+// holds them as frame numbers, exact for keys on frames (a slope's handle times are not, which
+// the fit's room covers: fit/tolerance.h's LessFloat32Room with times). Throws UnsupportedError
+// naming `input` and the channel for a value or slope beyond float32's range.
+Clip Float32Keys(const Clip& clip, const std::string& input);
+
 }  // namespace keyfit

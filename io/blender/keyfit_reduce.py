@@ -23,25 +23,6 @@ except ImportError:  # run as a plain module (tests, headless scripts)
     import keyfit_import
 
 
-def float32_room(values, times):
-    """The most float32 storage and evaluation can move a channel's curve: keyfit's
-    LessFloat32Room (fit/tolerance.h) with times, (largest value + fastest speed * last time) x
-    2^-22."""
-    largest = max((abs(v) for v in values), default=0.0)
-    speed = max((abs(b - a) / (tb - ta) for a, b, ta, tb in
-                 zip(values, values[1:], times, times[1:])), default=0.0)
-    return (largest + speed * (abs(times[-1]) if times else 0.0)) * 2.0 ** -22
-
-
-def less_room(channels):
-    """One tolerance for channels of (tolerance, error, room): their smallest tolerance less the
-    largest room, at least half of it; "" for no channels."""
-    if not channels:
-        return ""
-    tol = min(t for t, _, _ in channels)
-    return repr(max(0.5 * tol, tol - max(room for _, _, room in channels)))
-
-
 class ReduceError(Exception):
     """Why an action could not be reduced; the action is then unchanged."""
 
@@ -98,31 +79,17 @@ def reduce_action(obj, keyfit="", rotation_tolerance=0.5, position_tolerance="",
         keys = os.path.join(tmp, "action.keys.json")
         report = os.path.join(tmp, "report.json")
 
-        def fit(rotation, position):
-            cmd = [exe, "fit", src, "-o", keys, "--report", report, "-q",
-                   "--rotation-tolerance", str(rotation)]
-            if position:
-                cmd += ["--position-tolerance", str(position)]
-            run = subprocess.run(cmd, capture_output=True, text=True)
-            if run.returncode != 0:
-                raise ReduceError(f"keyfit fit failed (exit {run.returncode}): {run.stderr.strip()}")
-            with open(report) as f:
-                return json.load(f)["files"][0]
-
-        totals = fit(rotation_tolerance, position_tolerance)
-        # Blender keeps keys and handles as float32 and evaluates them in float: where that could
-        # take a channel fitted within its tolerance over it, fit again with each kind's tolerance
-        # less the most float32 can move its channels (float32_room).
-        reported = {c["name"]: c for c in totals["channels"]}
-        rotation, other = [], []
-        for name, col, fc in zip(names, columns, fcurves):
-            ch = reported.get(name)
-            if ch and ch.get("tolerance"):
-                kind = rotation if fc.data_path.endswith("rotation_euler") else other
-                kind.append((ch["tolerance"], ch["max_error"], float32_room(col, times)))
-        if any(error + room > tol for tol, error, room in rotation + other):
-            totals = fit(less_room(rotation) or rotation_tolerance,
-                         less_room(other) or position_tolerance)
+        # Blender keeps keys and handles as float32 and evaluates them in float: --float32
+        # leaves room for that in each channel that needs it.
+        cmd = [exe, "fit", src, "-o", keys, "--report", report, "-q", "--float32",
+               "--rotation-tolerance", str(rotation_tolerance)]
+        if position_tolerance:
+            cmd += ["--position-tolerance", str(position_tolerance)]
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode != 0:
+            raise ReduceError(f"keyfit fit failed (exit {run.returncode}): {run.stderr.strip()}")
+        with open(report) as f:
+            totals = json.load(f)["files"][0]
         data = keyfit_import.read_keyfile_any(keys)
     by_name = {c["name"]: c for c in data["channels"]}
     ft = 1.0 / fps

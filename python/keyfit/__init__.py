@@ -297,6 +297,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         animation: Optional[str] = None,
         html: Optional[Path] = None,
         bound: bool = False,
+        float32: bool = False,
         quantize: bool = False,
         compress: str = "none",
         embed: bool = False,
@@ -341,6 +342,9 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
     animation: a glTF input: refit only this animation (the others pass through).
     html: also write the report as an HTML page here (keyframe fits).
     bound: also compute each channel's lower bound of spans (keyframe fits; slower).
+    float32: keys that will be held as float32 (a Blender action): each channel keeps room for
+        float32's rounding where it needs it, and the report measures the keys rounded to float32
+        (keyframe fits; glTF and FBX hold float32 already).
     quantize: glTF: LINEAR rotations as normalized int16, within the tolerance.
     compress: glTF: "meshopt" writes the animation with EXT_meshopt_compression (filters held
         within the tolerance; three.js reads it, Blender 3.4 does not); "none" (default).
@@ -361,7 +365,7 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         skeleton=skeleton, take=take, scale=scale, weight_tolerance=weight_tolerance, tolerance=tolerance,
         keys=keys, tangents=tangents, interpolation=interpolation, threads=threads,
         euler_filter=euler_filter, up=up, animation=animation, html=html, bound=bound,
-        quantize=quantize, compress=compress, embed=embed, polish=polish, frame_time=frame_time, fps=fps)
+        float32=float32, quantize=quantize, compress=compress, embed=embed, polish=polish, frame_time=frame_time, fps=fps)
     out = "" if output is None else _os.fspath(output)
     if isinstance(source, Samples):
         return Fit(_keyfit.fit_source(source._source, out, options))
@@ -438,7 +442,7 @@ def _options(**given: Any) -> Dict[str, Any]:
                 options[name] = [value]
             else:
                 options[name] = [_word(v) for v in value]
-        elif name in ("bound", "quantize", "embed", "polish"):
+        elif name in ("bound", "float32", "quantize", "embed", "polish"):
             if not isinstance(value, bool):
                 raise UsageError(f"{name}: {value!r} is not True or False")
             options[name] = _word(value)

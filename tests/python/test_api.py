@@ -14,7 +14,7 @@ NOT_KEYWORDS = {"help", "output", "report", "quiet", "no-polish"}
 
 def command_options(cli, sub):
     text = subprocess.run([cli, sub, "--help"], capture_output=True, text=True).stdout
-    return {m for m in re.findall(r"--([a-z][a-z-]*)", text)} - NOT_KEYWORDS
+    return {m for m in re.findall(r"--([a-z][a-z0-9-]*)", text)} - NOT_KEYWORDS
 
 
 def test_every_command_option_is_a_keyword(cli):

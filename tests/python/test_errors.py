@@ -60,6 +60,11 @@ def test_options(walk):
         keyfit.fit(walk, compress="meshopt")
     with pytest.raises(keyfit.UsageError, match="is not one of none, meshopt"):
         keyfit.fit(walk, compress="draco")
+    with pytest.raises(keyfit.UsageError, match="float32: 'yes' is not True or False"):
+        keyfit.fit(walk, float32="yes")
+    with pytest.raises(keyfit.UsageError, match="--float32 is for per-channel tolerances"):
+        keyfit.fit(walk, float32=True, world_tolerance="1mm")
+
 
 
 def test_a_channel_the_skeleton_lacks(walk):

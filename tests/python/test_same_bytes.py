@@ -84,6 +84,13 @@ def test_fbx_keys_and_fbx(cli, mocap, walk, tmp_path):
     same(cli, tmp_path, mocap / "fbx" / "ufbx_maya_human_ik_7400_binary.fbx", "none.fbx", [])
 
 
+def test_float32_is_the_command_s(cli, walk, tmp_path):
+    # --float32 refits channels of the walk (one key fewer in total): the package's are the same.
+    same(cli, tmp_path, walk, "walk.keys.json", ["--float32"], float32=True)
+    plain = keyfit.fit(walk)
+    assert keyfit.fit(walk, float32=True).report["totals"]["keys"] != plain.report["totals"]["keys"]
+
+
 def test_a_glb_from_a_fit_in_memory_is_the_command_s(cli, walk, tmp_path):
     fit = keyfit.fit(walk, world_tolerance="1mm", keys="per-joint")
     (tmp_path / "package").mkdir()
