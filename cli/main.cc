@@ -1,5 +1,6 @@
 // keyfit: fit sampled motion to keyframe curves within a tolerance, bake them back, verify.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -9,7 +10,36 @@
 #include "cli/commands.h"
 #include "keyfit/version.h"
 
+#if defined(__GLIBC__) && defined(__linux__)
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 namespace {
+
+// The heap in 2 MB pages where the kernel gives them on request (transparent huge pages in
+// "madvise" mode): a fit touches tens of megabytes once, and at 4 KB a page that is thousands of
+// page faults (on a virtual machine 10 us or more each; measured in docs/performance.md). glibc
+// is told to grow its heap in one 64 MB step and to keep large blocks in it (not in mappings of
+// their own), and the kernel to back that step with huge pages. Only address space is reserved:
+// the pages come as they are touched. Nothing is changed where this is not glibc on Linux, or
+// when KEYFIT_SMALL_PAGES is set.
+void UseHugePages() {
+#if defined(__GLIBC__) && defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (std::getenv("KEYFIT_SMALL_PAGES")) return;
+  constexpr std::size_t kStep = std::size_t{64} << 20, kHuge = std::size_t{2} << 20;
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mallopt(M_TOP_PAD, static_cast<int>(kStep));
+  const auto before = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  void* volatile block = std::malloc(kHuge);  // grows the heap by the pad (volatile: not elided)
+  std::free(block);
+  const auto after = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  const std::uintptr_t from = (before + kHuge - 1) & ~(kHuge - 1);
+  if (after > from) madvise(reinterpret_cast<void*>(from), after - from, MADV_HUGEPAGE);
+#endif
+}
 
 int Run(int argc, char** argv) {
   using namespace keyfit::cli;
@@ -57,6 +87,7 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  UseHugePages();
   // The last net: whatever a command did not catch is reported, never an abort.
   try {
     return Run(argc, argv);

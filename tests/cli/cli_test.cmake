@@ -58,6 +58,21 @@ run(info_quiet_bad 3 STDOUT "^$" STDERR "no_such.bvh" ARGS info no_such.bvh -q)
 execute_process(COMMAND ${CMAKE_COMMAND} -E env KEYFIT_FAULT=throw "${KEYFIT}" info walk.bvh
                 WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code ERROR_VARIABLE err OUTPUT_QUIET)
 check(last_net code EQUAL 4 AND err STREQUAL "keyfit: internal error: fault injected (KEYFIT_FAULT=throw)\n")
+# The heap in huge pages (cli/main.cc) changes where memory is, never what is written: the same
+# bytes with it turned off.
+foreach(pages huge small)
+  set(env "")
+  if(pages STREQUAL "small")
+    set(env KEYFIT_SMALL_PAGES=1)
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env ${env} "${KEYFIT}" fit walk.bvh
+                  -o ${WORK}/pages_${pages}.keys.json -q --world-tolerance 1mm
+                  WORKING_DIRECTORY "${TESTDATA}" RESULT_VARIABLE code)
+  check(pages_${pages}_fit code EQUAL 0)
+endforeach()
+file(READ ${WORK}/pages_huge.keys.json huge)
+file(READ ${WORK}/pages_small.keys.json small)
+check(pages_same_bytes huge STREQUAL small)
 run(no_subcommand 2 STDERR "A subcommand is required" ARGS)
 run(fit_needs_output 2 STDERR "--output is required" ARGS fit walk.bvh)
 run(bad_keys_mode 2 STDERR "--keys" ARGS fit walk.bvh -o ${WORK}/x.json --keys per-bone)
