@@ -251,14 +251,7 @@ void LeaveFloat32Room(const Samples& s, const std::vector<double>& tolerances, F
     if (take) list.push_back(c);
   }
   if (list.empty()) return;
-  Samples part;
-  part.times_s = s.times_s;
-  part.frame_time_s = s.frame_time_s;
-  for (std::size_t c : list) part.infos.push_back(s.infos[c]);
-  part.values.resize(s.frames() * list.size());
-  for (std::size_t f = 0; f < s.frames(); ++f)
-    for (std::size_t k = 0; k < list.size(); ++k)
-      part.values[f * list.size() + k] = s.values[f * C + list[k]];
+  const Samples part = s.Select(list);
   options.channel_tolerances.clear();
   for (std::size_t c : list)
     options.channel_tolerances.push_back(redo[c] ? std::min(less[c], fitted_to[c]) : fitted_to[c]);

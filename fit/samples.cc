@@ -28,6 +28,18 @@ std::vector<double> Samples::ChannelValues(std::size_t channel) const {
   return out;
 }
 
+Samples Samples::Select(const std::vector<std::size_t>& which) const {
+  Samples out;
+  out.times_s = times_s;
+  out.frame_time_s = frame_time_s;
+  for (std::size_t c : which) out.infos.push_back(infos[c]);
+  const std::size_t n = channels(), m = which.size();
+  out.values.resize(frames() * m);
+  for (std::size_t f = 0; f < frames(); ++f)
+    for (std::size_t k = 0; k < m; ++k) out.values[f * m + k] = values[f * n + which[k]];
+  return out;
+}
+
 bool Samples::HasGaps() const noexcept {
   for (double v : values)
     if (std::isnan(v)) return true;

@@ -36,6 +36,8 @@ struct Samples {
   }
   // The samples of one channel, in frame order.
   std::vector<double> ChannelValues(std::size_t channel) const;
+  // The same frames with only the given channels, in the order given (each < channels()).
+  Samples Select(const std::vector<std::size_t>& which) const;
   // Whether any sample is missing (NaN); the missing samples of one channel; its runs of them.
   bool HasGaps() const noexcept;
   std::size_t Missing(std::size_t channel) const noexcept;

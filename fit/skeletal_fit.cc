@@ -249,15 +249,8 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
           if (!samples.infos[c].joint.empty() && samples.infos[d].joint == samples.infos[c].joint)
             todo.insert(d);
     if (todo.empty()) return;
-    Samples part;
-    part.times_s = samples.times_s;
-    part.frame_time_s = samples.frame_time_s;
     const std::vector<std::size_t> list(todo.begin(), todo.end());
-    for (std::size_t c : list) part.infos.push_back(samples.infos[c]);
-    part.values.resize(samples.frames() * list.size());
-    for (std::size_t f = 0; f < samples.frames(); ++f)
-      for (std::size_t k = 0; k < list.size(); ++k)
-        part.values[f * list.size() + k] = samples.values[f * C + list[k]];
+    const Samples part = samples.Select(list);
     FitOptions o = options;
     o.channel_tolerances.clear();
     for (std::size_t c : list) o.channel_tolerances.push_back(tol[c]);

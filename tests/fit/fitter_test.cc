@@ -84,6 +84,19 @@ TEST(FitterTest, RejectsSamplesItCannotFitNamingFrameAndChannel) {
       "the frame time must be a finite number of seconds, 0 or more");
 }
 
+TEST(SamplesTest, SelectKeepsTheFramesAndTheChannelsGivenInTheirOrder) {
+  const Samples s =
+      MakeClip({"a", "b", "c"}, {{0, 1, 2}, {10, 11, 12}, {20, 21, 22}}, {0, 0.1, 0.2}, 0.1);
+  const Samples part = s.Select({2, 0});
+  ASSERT_EQ(part.channels(), 2u);
+  EXPECT_EQ(part.infos[0].name, "c");
+  EXPECT_EQ(part.infos[1].name, "a");
+  EXPECT_EQ(part.times_s, s.times_s);
+  EXPECT_EQ(part.frame_time_s, 0.1);
+  EXPECT_EQ(part.values, (std::vector<double>{20, 0, 21, 1, 22, 2}));
+  EXPECT_NO_THROW(part.Validate());
+}
+
 // --- the simplest cases ---------------------------------------------------------------------
 
 TEST(FitterTest, ConstantAndBandLimitedChannelsBecomeOneKey) {
