@@ -229,37 +229,20 @@ void RefitGltf(const FitRequest& r, const FitOptions& fit, const std::string& in
 // (LessFloat32Room, key times included: Blender keeps frame numbers as float32) is over their
 // tolerance, fitted again to the tolerance less that room (with --keys per-joint, with the rest
 // of their joint at the tolerances they had).
-void LeaveFloat32Room(const Samples& s, const std::vector<double>& tolerances, FitOptions options,
-                      Clip* clip) {
+void LeaveFloat32Room(const Samples& s, const std::vector<double>& tolerances,
+                      const FitOptions& options, Clip* clip) {
   const std::size_t C = s.channels();
-  std::vector<double> fitted_to(C), less(C);
+  std::vector<double> refit_to(C);
   std::vector<bool> redo(C, false);
   for (std::size_t c = 0; c < C; ++c) {
-    fitted_to[c] =
+    const double fitted_to =
         options.channel_tolerances.empty() ? tolerances[c] : options.channel_tolerances[c];
-    less[c] = LessFloat32Room(tolerances[c], s, c, /*times=*/true);
-    const double room = tolerances[c] - less[c];
-    redo[c] =
-        MeasureChannel(clip->channels[c], s, c, fitted_to[c]).max_error + room > tolerances[c];
+    const double less = LessFloat32Room(tolerances[c], s, c, /*times=*/true);
+    const double room = tolerances[c] - less;
+    redo[c] = MeasureChannel(clip->channels[c], s, c, fitted_to).max_error + room > tolerances[c];
+    refit_to[c] = redo[c] ? std::min(less, fitted_to) : fitted_to;
   }
-  std::vector<std::size_t> list;
-  for (std::size_t c = 0; c < C; ++c) {
-    bool take = redo[c];
-    if (!take && options.keys == KeyMode::kPerJoint && !s.infos[c].joint.empty())
-      for (std::size_t d = 0; d < C && !take; ++d)
-        take = redo[d] && s.infos[d].joint == s.infos[c].joint;
-    if (take) list.push_back(c);
-  }
-  if (list.empty()) return;
-  const Samples part = s.Select(list);
-  options.channel_tolerances.clear();
-  for (std::size_t c : list)
-    options.channel_tolerances.push_back(redo[c] ? std::min(less[c], fitted_to[c]) : fitted_to[c]);
-  Clip again = FitClip(part, options);
-  for (std::size_t k = 0; k < list.size(); ++k) {
-    clip->channels[list[k]] = std::move(again.channels[k]);
-    clip->infos[list[k]] = std::move(again.infos[k]);
-  }
+  RefitChannels(s, options, refit_to, redo, clip);
 }
 
 // A sampled input's keys, fitted within the tolerances; not yet written.

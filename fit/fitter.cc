@@ -379,4 +379,30 @@ Clip FitClip(const Samples& samples, const FitOptions& options) {
   return clip;
 }
 
+std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions& options,
+                                       const std::vector<double>& tolerances,
+                                       const std::vector<bool>& redo, Clip* clip) {
+  const std::size_t C = samples.channels();
+  if (tolerances.size() != C || redo.size() != C || clip->size() != C)
+    throw InvalidArgument("RefitChannels: one tolerance, flag and channel per sample channel");
+  std::vector<std::size_t> list;
+  for (std::size_t c = 0; c < C; ++c) {
+    bool take = redo[c];
+    if (!take && options.keys == KeyMode::kPerJoint && !samples.infos[c].joint.empty())
+      for (std::size_t d = 0; d < C && !take; ++d)
+        take = redo[d] && samples.infos[d].joint == samples.infos[c].joint;
+    if (take) list.push_back(c);
+  }
+  if (list.empty()) return list;
+  FitOptions o = options;
+  o.channel_tolerances.clear();
+  for (std::size_t c : list) o.channel_tolerances.push_back(tolerances[c]);
+  Clip again = FitClip(samples.Select(list), o);
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    clip->channels[list[k]] = std::move(again.channels[k]);
+    clip->infos[list[k]] = std::move(again.infos[k]);
+  }
+  return list;
+}
+
 }  // namespace keyfit

@@ -71,6 +71,15 @@ struct FitOptions {
 // FitOptions::Validate and samples that fail Samples::Validate, naming the frame and channel.
 Clip FitClip(const Samples& samples, const FitOptions& options);
 
+// Fits again the channels of `clip` (FitClip's of `samples`) that `redo` marks (a flag per
+// channel), each to its entry of `tolerances` (one per channel), and leaves the others as they
+// are. With KeyMode::kPerJoint every channel of a joint with a marked one is fitted again with it,
+// at its own tolerance, as the joint's channels share their key times. Returns the channels
+// fitted again, in order.
+std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions& options,
+                                       const std::vector<double>& tolerances,
+                                       const std::vector<bool>& redo, Clip* clip);
+
 // Removes 360-degree turns between consecutive samples: a step larger than 180 degrees in
 // magnitude is replaced by the equivalent step of at most 180 (a step of exactly +-180 stays).
 std::vector<double> UnwrapDegrees(const std::vector<double>& degrees);

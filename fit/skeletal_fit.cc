@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <set>
 
 #include "fit/error.h"
 
@@ -240,25 +239,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   // Fits the channels whose tolerance changed since they were last fitted (with --keys
   // per-joint, every channel of a joint with one that changed).
   auto refit = [&] {
-    std::set<std::size_t> todo;
-    for (std::size_t c = 0; c < C; ++c)
-      if (tol[c] != fitted_at[c]) todo.insert(c);
-    if (options.keys == KeyMode::kPerJoint)
-      for (std::size_t c : std::set<std::size_t>(todo))
-        for (std::size_t d = 0; d < C; ++d)
-          if (!samples.infos[c].joint.empty() && samples.infos[d].joint == samples.infos[c].joint)
-            todo.insert(d);
-    if (todo.empty()) return;
-    const std::vector<std::size_t> list(todo.begin(), todo.end());
-    const Samples part = samples.Select(list);
-    FitOptions o = options;
-    o.channel_tolerances.clear();
-    for (std::size_t c : list) o.channel_tolerances.push_back(tol[c]);
-    Clip fitted = FitClip(part, o);
-    for (std::size_t k = 0; k < list.size(); ++k) {
-      out.clip.channels[list[k]] = std::move(fitted.channels[k]);
-      fitted_at[list[k]] = tol[list[k]];
-    }
+    std::vector<bool> changed(C);
+    for (std::size_t c = 0; c < C; ++c) changed[c] = tol[c] != fitted_at[c];
+    for (std::size_t c : RefitChannels(samples, options, tol, changed, &out.clip))
+      fitted_at[c] = tol[c];
   };
   auto measure = [&] {
     out.joints = as_written

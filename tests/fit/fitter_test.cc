@@ -97,6 +97,36 @@ TEST(SamplesTest, SelectKeepsTheFramesAndTheChannelsGivenInTheirOrder) {
   EXPECT_NO_THROW(part.Validate());
 }
 
+TEST(FitterTest, RefitChannelsRefitsTheMarkedAndWithPerJointKeysTheirJoint) {
+  const auto t = UniformTimes(120, 1.0 / 60);
+  std::vector<std::vector<double>> v(3, std::vector<double>(t.size()));
+  for (std::size_t i = 0; i < t.size(); ++i)
+    v[0][i] = std::sin(3 * t[i]), v[1][i] = std::cos(2 * t[i]), v[2][i] = t[i] * t[i];
+  Samples s = MakeClip({"a.x", "a.y", "b.z"}, v, t, 1.0 / 60);
+  s.infos[0].joint = s.infos[1].joint = "a";
+  s.infos[2].joint = "b";
+  FitOptions o = Options();
+  o.tolerance.position = 0.01;
+  const std::vector<double> tight(3, 1e-4);
+  for (KeyMode mode : {KeyMode::kPerChannel, KeyMode::kPerJoint}) {
+    o.keys = mode;
+    Clip clip = FitClip(s, o);
+    const auto redone = RefitChannels(s, o, tight, {true, false, false}, &clip);
+    const std::vector<std::size_t> want =
+        mode == KeyMode::kPerJoint ? std::vector<std::size_t>{0, 1} : std::vector<std::size_t>{0};
+    EXPECT_EQ(redone, want);
+    const Clip before = FitClip(s, o);
+    for (std::size_t c : redone) {
+      EXPECT_LE(MeasureChannel(clip.channels[c], s, c, 1e-4).max_error, 1e-4) << c;
+      EXPECT_GT(clip.channels[c].size(), before.channels[c].size()) << c;  // tighter: more keys
+    }
+    EXPECT_EQ(clip.channels[2].keys().size(), before.channels[2].keys().size());  // untouched
+    EXPECT_EQ(clip.channels[2].Evaluate(0.5), before.channels[2].Evaluate(0.5));
+  }
+  Clip clip = FitClip(s, o);
+  EXPECT_THROW(RefitChannels(s, o, {1e-4}, {true, false, false}, &clip), InvalidArgument);
+}
+
 // --- the simplest cases ---------------------------------------------------------------------
 
 TEST(FitterTest, ConstantAndBandLimitedChannelsBecomeOneKey) {
