@@ -12,6 +12,32 @@
 namespace keyfit::detail {
 namespace {
 
+// Householder QR in place of an n x 5 matrix (n >= 5) stored column by column: afterwards its top
+// 5 x 5 is the upper triangle R of Q R = the matrix (what is below it is left undefined).
+void HouseholderTriangulate(std::size_t n, double* m) {
+  for (std::size_t j = 0; j < 5 && j < n; ++j) {
+    double* v = m + j * n;
+    double norm2 = 0;
+    for (std::size_t i = j; i < n; ++i) norm2 += v[i] * v[i];
+    if (norm2 == 0) continue;
+    // The reflector that sends column j below row j - 1 to (alpha, 0, ..., 0): I - 2 u u^T / |u|^2
+    // with u = v - alpha e_j, alpha = -sign(v_j) |v| so that v_j - alpha does not cancel.
+    const double norm = std::sqrt(norm2);
+    const double alpha = v[j] > 0 ? -norm : norm;
+    const double vj = v[j];
+    v[j] = vj - alpha;
+    const double u2 = norm2 - vj * vj + v[j] * v[j];
+    for (std::size_t k = j + 1; k < 5; ++k) {
+      double* col = m + k * n;
+      double dot = 0;
+      for (std::size_t i = j; i < n; ++i) dot += v[i] * col[i];
+      const double f = 2 * dot / u2;
+      for (std::size_t i = j; i < n; ++i) col[i] -= f * v[i];
+    }
+    v[j] = alpha;
+  }
+}
+
 // The residuals of the samples of one span: r_i = (f(t_i) - y_i) / tol. The span reads two
 // parameter blocks, one per key: (value, slope), or (value, in slope, out slope) with broken
 // tangents, of which it uses the left key's out slope and the right key's in slope. Linear in
@@ -22,9 +48,27 @@ class SpanCost : public ceres::CostFunction {
            double t1, double tol, int block_size)
       : inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
     const double dt = t1 - t0;
-    rows_.reserve(end - begin);
-    for (std::size_t i = begin; i < end; ++i)
-      rows_.push_back({HermiteRow((t[i] - t0) / dt, dt), y[i]});
+    const std::size_t n = end - begin;
+    if (n <= 4) {
+      for (std::size_t i = begin; i < end; ++i)
+        rows_.push_back({HermiteRow((t[i] - t0) / dt, dt), y[i]});
+    } else {
+      // The span's sum of squares |A x - y|^2 is |R x - c|^2 plus a constant, where
+      // Q [R c; 0 rho] = [A y]: four rows instead of one a sample, the same least squares for
+      // Ceres with far fewer rows to evaluate and multiply.
+      std::vector<double> m(5 * n);  // [A y], column by column
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto a = HermiteRow((t[begin + i] - t0) / dt, dt);
+        for (std::size_t j = 0; j < 4; ++j) m[j * n + i] = a[j];
+        m[4 * n + i] = y[begin + i];
+      }
+      HouseholderTriangulate(n, m.data());
+      for (std::size_t j = 0; j < 4; ++j) {
+        Row row{{0, 0, 0, 0}, m[4 * n + j]};
+        for (std::size_t k = j; k < 4; ++k) row.a[k] = m[k * n + j];
+        rows_.push_back(row);
+      }
+    }
     set_num_residuals(static_cast<int>(rows_.size()));
     mutable_parameter_block_sizes()->push_back(block_size);
     mutable_parameter_block_sizes()->push_back(block_size);

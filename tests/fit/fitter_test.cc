@@ -403,6 +403,40 @@ TEST(CeresTest, LeastSquaresEqualsAnIndependentOracleInBothTangentModes) {
   }
 }
 
+// Ceres sees a span of more than four samples as the four rows of its QR factor: spans of 4, 5
+// and 6 samples (either side of that), then long ones, against the same oracle.
+TEST(CeresTest, ShortAndLongSpansEqualTheOracle) {
+  for (bool broken : {true, false}) {
+    std::mt19937_64 rng(7);
+    const auto t = UniformTimes(240, 1.0 / 120);
+    std::vector<double> y = SmoothSignal(t, rng, 30, 4);
+    std::normal_distribution<double> noise(0, 0.5);
+    for (double& x : y) x += noise(rng);
+    const std::vector<double> key_times = {0,          4.5 / 120, 8.5 / 120, 14.5 / 120,
+                                           19.5 / 120, 0.5,       1.0,       t.back()};
+    std::vector<double> v0, in0, out0;
+    testing::SolveLeastSquaresByEvaluation(t.data(), y.data(), 0, t.size() - 1, key_times, broken,
+                                           &v0, &in0, &out0);
+    detail::CeresFitProblem p;
+    p.t = t.data();
+    p.y = y.data();
+    p.first = 0;
+    p.last = t.size() - 1;
+    p.key_times = key_times;
+    p.tol = 0.5;
+    p.broken_tangents = broken;
+    std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
+    ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
+    for (std::size_t k = 0; k < key_times.size(); ++k) {
+      SCOPED_TRACE(::testing::Message() << "broken " << broken << " key " << k);
+      EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
+      if (!(broken && k == 0)) EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
+      if (!(broken && k + 1 == key_times.size()))
+        EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
+    }
+  }
+}
+
 // --- features -------------------------------------------------------------------------------
 
 #endif  // KEYFIT_HAVE_CERES
