@@ -148,6 +148,42 @@ KEYFIT_CLONES_AVX2 void SumSpan(const double* KEYFIT_RESTRICT c0, const double* 
   std::memcpy(out, m, sizeof m);
 }
 
+// SumSpan for a span of which only the controls of one key are unknown, p and p + 1 (0 and 1,
+// or 2 and 3): the five sums they need (out[] where SumSpan puts them; the rest are not set),
+// each in the same order as SumSpan, so with the same bits.
+KEYFIT_CLONES_AVX2 void SumSpanPair(const double* KEYFIT_RESTRICT ca,
+                                    const double* KEYFIT_RESTRICT cb,
+                                    const double* KEYFIT_RESTRICT r,
+                                    const double* KEYFIT_RESTRICT wt, std::size_t begin,
+                                    std::size_t end, int p, double* out) {
+  Quad Maa{}, Mab{}, Mbb{}, Ga{}, Gb{};
+  std::size_t i = begin;
+  for (; i + 3 < end; i += 4) {
+    Quad b, xa, xb;
+    KEYFIT_LOAD_QUAD(b, r + i);
+    KEYFIT_LOAD_QUAD(xa, ca + i);
+    KEYFIT_LOAD_QUAD(xb, cb + i);
+    Quad wa = xa, wb = xb;
+    if (wt) {
+      Quad w;
+      KEYFIT_LOAD_QUAD(w, wt + i);
+      wa = w * xa, wb = w * xb;
+    }
+    Maa += wa * xa, Mab += wa * xb, Mbb += wb * xb;
+    Ga += wa * b, Gb += wb * b;
+  }
+  double m[5] = {Total(Maa), Total(Mab), Total(Mbb), Total(Ga), Total(Gb)};
+  for (; i < end; ++i) {
+    const double w = wt ? wt[i] : 1.0;
+    const double a = w * ca[i], b = w * cb[i];
+    m[0] += a * ca[i], m[1] += a * cb[i], m[2] += b * cb[i];
+    m[3] += a * r[i], m[4] += b * r[i];
+  }
+  // Where (p, p), (p, p + 1), (p + 1, p + 1), then the two right-hand sides, are in SumSpan's out.
+  const int at[2][5] = {{0, 1, 4, 10, 11}, {7, 8, 9, 12, 13}};
+  for (int k = 0; k < 5; ++k) out[at[p / 2][k]] = m[k];
+}
+
 // Residuals e = a . x - b of rows [begin, end) into e (four at a time).
 KEYFIT_CLONES_AVX2 void SpanResiduals(const double* KEYFIT_RESTRICT c0,
                                       const double* KEYFIT_RESTRICT c1,
@@ -175,6 +211,31 @@ KEYFIT_CLONES_AVX2 void SpanResiduals(const double* KEYFIT_RESTRICT c0,
     std::memcpy(e + i, &q, sizeof q);
   }
   for (; i < end; ++i) e[i] = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - r[i];
+}
+
+// SpanResiduals for a span of which only two controls are unknown: e = ca xa + cb xb - b. Its
+// terms are SpanResiduals' with the other two, zero, left out: the same |e| but for the sign of
+// a zero.
+KEYFIT_CLONES_AVX2 void SpanPairResiduals(const double* KEYFIT_RESTRICT ca,
+                                          const double* KEYFIT_RESTRICT cb,
+                                          const double* KEYFIT_RESTRICT r, double xa, double xb,
+                                          std::size_t begin, std::size_t end,
+                                          double* KEYFIT_RESTRICT e) {
+  std::size_t i = begin;
+#if KEYFIT_VECTOR_PAIR
+  const Quad qa = {xa, xa, xa, xa}, qb = {xb, xb, xb, xb};
+#else
+  const Quad qa = {{xa, xa, xa, xa}}, qb = {{xb, xb, xb, xb}};
+#endif
+  for (; i + 3 < end; i += 4) {
+    Quad a, b, y;
+    KEYFIT_LOAD_QUAD(a, ca + i);
+    KEYFIT_LOAD_QUAD(b, cb + i);
+    KEYFIT_LOAD_QUAD(y, r + i);
+    const Quad q = a * qa + b * qb - y;
+    std::memcpy(e + i, &q, sizeof q);
+  }
+  for (; i < end; ++i) e[i] = ca[i] * xa + cb[i] * xb - r[i];
 }
 #undef KEYFIT_LOAD_QUAD
 
@@ -210,8 +271,10 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
             for (auto* v : {&rhs_, &weight_, &residual_}) v->resize(size);
           }
           spans_.push_back(
-              {row0, row0 + count, {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)}});
+              {row0, row0 + count, {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)}, 4});
           const int* c = spans_.back().col;
+          if (c[0] < 0 && c[1] < 0 && c[2] >= 0 && c[3] >= 0) spans_.back().free = 2;
+          if (c[0] >= 0 && c[1] >= 0 && c[2] < 0 && c[3] < 0) spans_.back().free = 0;
           const double dt = keys[s + 1].time - keys[s].time;
           const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
           double* KEYFIT_RESTRICT a0 = coef_[0].data() + row0;
@@ -252,8 +315,15 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
       // Sum w a a^T and w a rhs over the span's rows (a dense 4x4), then scatter. The first
       // round's weights are all 1: the same sums without the multiplies by them.
       double sums[14];
-      SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
-              iter == 0 ? nullptr : weight_.data(), sp.begin, sp.end, sums);
+      const double* wt = iter == 0 ? nullptr : weight_.data();
+      if (sp.free == 4) {
+        SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(), wt,
+                sp.begin, sp.end, sums);
+      } else {
+        // A span next to a fixed key (its first or last): half the columns, a third of the sums.
+        SumSpanPair(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), wt, sp.begin,
+                    sp.end, sp.free, sums);
+      }
       // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
       constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
       for (int p = 0; p < 4; ++p) {
@@ -303,8 +373,13 @@ double WindowSolver::Residuals(const double* x, bool unit_weights, double limit,
   for (const SpanRows& sp : spans_) {
     double xs[4];
     for (int p = 0; p < 4; ++p) xs[p] = sp.col[p] >= 0 ? x[sp.col[p]] : 0.0;
-    SpanResiduals(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
-                  xs, sp.begin, sp.end, e);
+    if (sp.free == 4) {
+      SpanResiduals(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
+                    xs, sp.begin, sp.end, e);
+    } else {
+      SpanPairResiduals(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), xs[sp.free],
+                        xs[sp.free + 1], sp.begin, sp.end, e);
+    }
     for (std::size_t i = sp.begin; i < sp.end; ++i) {
       const double a = std::fabs(e[i]);
       // Not std::max, which passes a NaN over: a NaN residual makes the worst NaN, and ends it.

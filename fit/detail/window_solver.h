@@ -36,6 +36,7 @@ class WindowSolver {
   struct SpanRows {
     std::size_t begin, end;
     int col[4];
+    int free;  // 4 when all four may be unknown; 0 or 2 when only col[free], col[free + 1] are
   };
   // The largest |residual| of the unknowns x (nullptr when there are none), stopping at the
   // first above `limit` (or NaN, which it returns). On the way, each weight becomes itself (or 1,
