@@ -87,7 +87,7 @@ bool SolveSmall(const SmallMatrix& normal, const SmallVector& rhs, SmallVector* 
 typedef double Quad __attribute__((vector_size(32)));
 #else
 struct Quad {
-  double v[4] = {0, 0, 0, 0};
+  double v[4];  // no initializer: trivial, for memcpy; Quad q{} is zeros
   double operator[](int i) const { return v[i]; }
   Quad operator*(const Quad& o) const {
     return {{v[0] * o.v[0], v[1] * o.v[1], v[2] * o.v[2], v[3] * o.v[3]}};
@@ -184,60 +184,115 @@ KEYFIT_CLONES_AVX2 void SumSpanPair(const double* KEYFIT_RESTRICT ca,
   for (int k = 0; k < 5; ++k) out[at[p / 2][k]] = m[k];
 }
 
-// Residuals e = a . x - b of rows [begin, end) into e (four at a time).
-KEYFIT_CLONES_AVX2 void SpanResiduals(const double* KEYFIT_RESTRICT c0,
-                                      const double* KEYFIT_RESTRICT c1,
-                                      const double* KEYFIT_RESTRICT c2,
-                                      const double* KEYFIT_RESTRICT c3,
-                                      const double* KEYFIT_RESTRICT r, const double* xs,
-                                      std::size_t begin, std::size_t end,
-                                      double* KEYFIT_RESTRICT e) {
-  std::size_t i = begin;
+// Lane by lane: |q|, the larger of two, and whether a lane is NaN.
 #if KEYFIT_VECTOR_PAIR
-  const Quad x0 = {xs[0], xs[0], xs[0], xs[0]}, x1 = {xs[1], xs[1], xs[1], xs[1]},
-             x2 = {xs[2], xs[2], xs[2], xs[2]}, x3 = {xs[3], xs[3], xs[3], xs[3]};
+typedef long long QuadBits __attribute__((vector_size(32)));
+constexpr long long kMagnitudeBits = 0x7fffffffffffffffLL;  // all but the sign
+#define KEYFIT_QUAD_ABS(q) ((Quad)((QuadBits)(q)&magnitude))
+#define KEYFIT_QUAD_MAX(a, b) ((a) > (b) ? (a) : (b))
+#define KEYFIT_QUAD_NAN(q) ((q) != (q))
+#define KEYFIT_SPLAT(v) \
+  Quad { (v), (v), (v), (v) }
 #else
-  const Quad x0 = {{xs[0], xs[0], xs[0], xs[0]}}, x1 = {{xs[1], xs[1], xs[1], xs[1]}},
-             x2 = {{xs[2], xs[2], xs[2], xs[2]}}, x3 = {{xs[3], xs[3], xs[3], xs[3]}};
-#endif
-  for (; i + 3 < end; i += 4) {
-    Quad a0, a1, a2, a3, b;
-    KEYFIT_LOAD_QUAD(a0, c0 + i);
-    KEYFIT_LOAD_QUAD(a1, c1 + i);
-    KEYFIT_LOAD_QUAD(a2, c2 + i);
-    KEYFIT_LOAD_QUAD(a3, c3 + i);
-    KEYFIT_LOAD_QUAD(b, r + i);
-    const Quad q = a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 - b;
-    std::memcpy(e + i, &q, sizeof q);
+struct QuadBits {
+  bool v[4];
+  bool operator[](int i) const { return v[i]; }
+  QuadBits& operator|=(const QuadBits& o) {
+    for (int i = 0; i < 4; ++i) v[i] = v[i] || o.v[i];
+    return *this;
   }
-  for (; i < end; ++i) e[i] = c0[i] * xs[0] + c1[i] * xs[1] + c2[i] * xs[2] + c3[i] * xs[3] - r[i];
+};
+inline Quad QuadAbs(const Quad& q) {
+  return {{std::fabs(q[0]), std::fabs(q[1]), std::fabs(q[2]), std::fabs(q[3])}};
 }
-
-// SpanResiduals for a span of which only two controls are unknown: e = ca xa + cb xb - b. Its
-// terms are SpanResiduals' with the other two, zero, left out: the same |e| but for the sign of
-// a zero.
-KEYFIT_CLONES_AVX2 void SpanPairResiduals(const double* KEYFIT_RESTRICT ca,
-                                          const double* KEYFIT_RESTRICT cb,
-                                          const double* KEYFIT_RESTRICT r, double xa, double xb,
-                                          std::size_t begin, std::size_t end,
-                                          double* KEYFIT_RESTRICT e) {
-  std::size_t i = begin;
-#if KEYFIT_VECTOR_PAIR
-  const Quad qa = {xa, xa, xa, xa}, qb = {xb, xb, xb, xb};
-#else
-  const Quad qa = {{xa, xa, xa, xa}}, qb = {{xb, xb, xb, xb}};
-#endif
-  for (; i + 3 < end; i += 4) {
-    Quad a, b, y;
-    KEYFIT_LOAD_QUAD(a, ca + i);
-    KEYFIT_LOAD_QUAD(b, cb + i);
-    KEYFIT_LOAD_QUAD(y, r + i);
-    const Quad q = a * qa + b * qb - y;
-    std::memcpy(e + i, &q, sizeof q);
+inline Quad QuadMax(const Quad& a, const Quad& b) {
+  Quad m;
+  for (int i = 0; i < 4; ++i) m.v[i] = a[i] > b[i] ? a[i] : b[i];
+  return m;
+}
+inline QuadBits QuadNan(const Quad& q) {
+  return {{q[0] != q[0], q[1] != q[1], q[2] != q[2], q[3] != q[3]}};
+}
+#define KEYFIT_QUAD_ABS(q) QuadAbs(q)
+#define KEYFIT_QUAD_MAX(a, b) QuadMax(a, b)
+#define KEYFIT_QUAD_NAN(q) QuadNan(q)
+#define KEYFIT_SPLAT(v)    \
+  Quad {                   \
+    { (v), (v), (v), (v) } \
   }
-  for (; i < end; ++i) e[i] = ca[i] * xa + cb[i] * xb - r[i];
+#endif
+
+// Lawson's pass over the residuals of a span, e = a . x - b with only some columns of a multiplied
+// in, as SpanRows::free says (`cols` 4: all four; 0: columns 0 and 1; 2: columns 2 and 3; the
+// others' controls are fixed, their terms zero, left out): each row's weight becomes `scale` times
+// itself (1 without wt) times |e|, their sum goes to *weight; returns the largest |e| (NaN if one
+// is). Four rows at a time, then the rest one by one; every build in the same order, so with the
+// same bits.
+KEYFIT_CLONES_AVX2 double SpanPass(const double* KEYFIT_RESTRICT c0,
+                                   const double* KEYFIT_RESTRICT c1,
+                                   const double* KEYFIT_RESTRICT c2,
+                                   const double* KEYFIT_RESTRICT c3,
+                                   const double* KEYFIT_RESTRICT r, const double* xs, int cols,
+                                   std::size_t begin, std::size_t end, double* KEYFIT_RESTRICT wt,
+                                   bool unit, double scale, double* weight) {
+  const Quad x0 = KEYFIT_SPLAT(xs[0]), x1 = KEYFIT_SPLAT(xs[1]), x2 = KEYFIT_SPLAT(xs[2]),
+             x3 = KEYFIT_SPLAT(xs[3]), k = KEYFIT_SPLAT(scale);
+  const bool left = cols != 2, right = cols != 0;  // columns 0, 1 and 2, 3 in
+#if KEYFIT_VECTOR_PAIR
+  const QuadBits magnitude = {kMagnitudeBits, kMagnitudeBits, kMagnitudeBits, kMagnitudeBits};
+#endif
+  Quad worst{}, total{};
+  QuadBits nan{};
+  std::size_t i = begin;
+  for (; i + 3 < end; i += 4) {
+    Quad b, a0, a1, a2, a3, e{};
+    KEYFIT_LOAD_QUAD(b, r + i);
+    if (left) {
+      KEYFIT_LOAD_QUAD(a0, c0 + i);
+      KEYFIT_LOAD_QUAD(a1, c1 + i);
+      e = a0 * x0 + a1 * x1;
+    }
+    if (right) {
+      KEYFIT_LOAD_QUAD(a2, c2 + i);
+      KEYFIT_LOAD_QUAD(a3, c3 + i);
+      e = left ? e + a2 * x2 + a3 * x3 : a2 * x2 + a3 * x3;
+    }
+    const Quad a = KEYFIT_QUAD_ABS(e - b);
+    Quad w = k;
+    if (!unit) {
+      KEYFIT_LOAD_QUAD(w, wt + i);
+      w = w * k;
+    }
+    const Quad next = w * a;
+    std::memcpy(wt + i, &next, sizeof next);
+    total += next;
+    worst = KEYFIT_QUAD_MAX(a, worst);
+    nan |= KEYFIT_QUAD_NAN(a);
+  }
+  double most = 0, sum = Total(total);
+  bool any_nan = false;
+  for (int l = 0; l < 4; ++l) {
+    most = worst[l] > most ? worst[l] : most;
+    any_nan = any_nan || nan[l];
+  }
+  for (; i < end; ++i) {
+    double e = 0;
+    if (left) e = c0[i] * xs[0] + c1[i] * xs[1];
+    if (right) e = left ? e + c2[i] * xs[2] + c3[i] * xs[3] : c2[i] * xs[2] + c3[i] * xs[3];
+    const double a = std::fabs(e - r[i]);
+    const double w = (unit ? 1.0 : wt[i]) * scale;
+    sum += (wt[i] = w * a);
+    most = a > most ? a : most;
+    any_nan = any_nan || a != a;
+  }
+  *weight += sum;
+  return any_nan ? std::numeric_limits<double>::quiet_NaN() : most;
 }
 #undef KEYFIT_LOAD_QUAD
+#undef KEYFIT_QUAD_ABS
+#undef KEYFIT_QUAD_MAX
+#undef KEYFIT_QUAD_NAN
+#undef KEYFIT_SPLAT
 
 }  // namespace
 
@@ -268,7 +323,7 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
           if (rhs_.size() < rows) {
             const std::size_t size = std::max(rows, 2 * rhs_.size());
             for (auto& column : coef_) column.resize(size);
-            for (auto* v : {&rhs_, &weight_, &residual_}) v->resize(size);
+            for (auto* v : {&rhs_, &weight_}) v->resize(size);
           }
           spans_.push_back(
               {row0, row0 + count, {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)}, 4});
@@ -296,8 +351,8 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
         });
   }
   if (n <= 0) {
-    double sum;
-    return Residuals(nullptr, true, kNoLimit, &sum) <= tol;
+    double weight;
+    return Residuals(nullptr, true, 1, kNoLimit, &weight) <= tol;
   }
   SmallVector prior(n), penalty(n);
   for (int k = first_free; k <= last_free; ++k) {
@@ -308,6 +363,9 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
   }
   SmallMatrix normal(n, n);
   SmallVector rhs(n), x(n);
+  // Round iter's weights are `scale` times those stored (all 1 in the first round): scaled to
+  // sum to the row count without a pass over the rows to do it.
+  double scale = 1;
   for (int iter = 0; iter < iterations; ++iter) {
     normal.setZero();
     rhs.setZero();
@@ -324,6 +382,8 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
         SumSpanPair(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), wt, sp.begin,
                     sp.end, sp.free, sums);
       }
+      if (iter > 0)
+        for (double& v : sums) v *= scale;
       // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
       constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
       for (int p = 0; p < 4; ++p) {
@@ -346,8 +406,8 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     if (!solved) x = normal.llt().solve(rhs);
     // A window still GiveUpRatio(iter) times over its tolerance does not come within it in the
     // rounds left: the residuals stop at the first sample that says so.
-    double sum = 0;
-    const double worst = Residuals(x.data(), iter == 0, GiveUpRatio(iter) * tol, &sum);
+    double weight = 0;
+    const double worst = Residuals(x.data(), iter == 0, scale, GiveUpRatio(iter) * tol, &weight);
     if (worst <= tol) {
       for (int k = first_free; k <= last_free; ++k) {
         keys[k].v = x[unknown(k, 0)];
@@ -359,38 +419,28 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     if (!std::isfinite(worst) || worst > GiveUpRatio(iter) * tol) return false;
     // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale);
     // Residuals left w_i |r_i| in the weights and their sum.
-    if (!(sum > 0)) return false;
-    const double scale = static_cast<double>(rows) / sum;
-    for (std::size_t i = 0; i < rows; ++i) weight_[i] = std::max(weight_[i] * scale, 1e-30);
+    if (!(weight > 0)) return false;
+    scale = static_cast<double>(rows) / weight;
   }
   return false;
 }
 
-double WindowSolver::Residuals(const double* x, bool unit_weights, double limit, double* sum) {
+double WindowSolver::Residuals(const double* x, bool unit_weights, double scale, double limit,
+                               double* weight) {
   double worst = 0, total = 0;
-  double* e = residual_.data();
-  double* w = weight_.data();
   for (const SpanRows& sp : spans_) {
     double xs[4];
     for (int p = 0; p < 4; ++p) xs[p] = sp.col[p] >= 0 ? x[sp.col[p]] : 0.0;
-    if (sp.free == 4) {
-      SpanResiduals(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
-                    xs, sp.begin, sp.end, e);
-    } else {
-      SpanPairResiduals(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), xs[sp.free],
-                        xs[sp.free + 1], sp.begin, sp.end, e);
-    }
-    for (std::size_t i = sp.begin; i < sp.end; ++i) {
-      const double a = std::fabs(e[i]);
-      // Not std::max, which passes a NaN over: a NaN residual makes the worst NaN, and ends it.
-      if (!(a <= worst)) {
-        worst = a;
-        if (!(a <= limit)) return a;
-      }
-      total += (w[i] = (unit_weights ? 1.0 : w[i]) * a);
+    const double most =
+        SpanPass(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(),
+                 xs, sp.free, sp.begin, sp.end, weight_.data(), unit_weights, scale, &total);
+    // Not std::max, which passes a NaN over: a NaN residual makes the worst NaN, and ends it.
+    if (!(most <= worst)) {
+      worst = most;
+      if (!(most <= limit)) return most;
     }
   }
-  *sum = total;
+  *weight = total;
   return worst;
 }
 

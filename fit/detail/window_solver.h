@@ -36,16 +36,17 @@ class WindowSolver {
   struct SpanRows {
     std::size_t begin, end;
     int col[4];
-    int free;  // 4 when all four may be unknown; 0 or 2 when only col[free], col[free + 1] are
+    int free;  // 4 when all four may be unknown; 0 or 2 when only col[free], col[free + 1] may be
   };
-  // The largest |residual| of the unknowns x (nullptr when there are none), stopping at the
-  // first above `limit` (or NaN, which it returns). On the way, each weight becomes itself (or 1,
-  // with unit_weights) times its row's |residual|, and *sum their sum, for Lawson's next round.
-  double Residuals(const double* x, bool unit_weights, double limit, double* sum);
+  // The largest |residual| of the unknowns x (nullptr when there are none), stopping after the
+  // first span with one above `limit` (or NaN, which it returns). On the way, each weight becomes
+  // itself (or 1, with unit_weights) times `scale` times its row's |residual|, and *weight (when it
+  // does not stop) their sum, for Lawson's next round.
+  double Residuals(const double* x, bool unit_weights, double scale, double limit, double* weight);
 
   std::vector<double> coef_[4], rhs_;  // the rows, column by column
   std::vector<SpanRows> spans_;
-  std::vector<double> weight_, residual_;
+  std::vector<double> weight_;
 };
 
 }  // namespace keyfit::detail
