@@ -28,27 +28,25 @@ double GiveUpRatio(int iter) {
 }
 
 constexpr int kMaxUnknowns = 3 * kMaxWindowKeys;
-using SmallMatrix =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxUnknowns, kMaxUnknowns>;
-using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxUnknowns, 1>;
 
 // Solves A x = b for a symmetric positive definite N x N matrix by LDL^T (no square roots, one
 // division a column: the chain of dependent operations that bounds a small solve), with loops the
 // compiler unrolls; x replaces b, and L D replaces A below its diagonal. False when A is not
 // positive definite.
 template <int N>
-bool LdltSolve(double (&A)[N][N], double (&b)[N]) {
+bool LdltSolve(double* KEYFIT_RESTRICT a, double* KEYFIT_RESTRICT b) {
+  auto A = [a](int i, int j) -> double& { return a[i * N + j]; };
   double L[N][N], inv_d[N];
   for (int j = 0; j < N; ++j) {
-    // A[j][k], k < j, holds W = L D; L[j][k] = W[j][k] / D[k].
-    double d = A[j][j];
-    for (int k = 0; k < j; ++k) d -= A[j][k] * L[j][k];
+    // A(j, k), k < j, holds W = L D; L[j][k] = W[j][k] / D[k].
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= A(j, k) * L[j][k];
     if (!(d > 0)) return false;
     inv_d[j] = 1.0 / d;
     for (int i = j + 1; i < N; ++i) {
-      double w = A[i][j];
-      for (int k = 0; k < j; ++k) w -= A[i][k] * L[j][k];
-      A[i][j] = w;
+      double w = A(i, j);
+      for (int k = 0; k < j; ++k) w -= A(i, k) * L[j][k];
+      A(i, j) = w;
       L[i][j] = w * inv_d[j];
     }
   }
@@ -66,17 +64,27 @@ bool LdltSolve(double (&A)[N][N], double (&b)[N]) {
   return true;
 }
 
-// LdltSolve for the sizes windows have most (2 or 3 free keys of 2 or 3 unknowns); false for
-// another size, or a matrix that is not positive definite.
-template <int N>
-bool SolveSmall(const SmallMatrix& normal, const SmallVector& rhs, SmallVector* x) {
-  double A[N][N], b[N];
-  for (int i = 0; i < N; ++i) {
-    b[i] = rhs[i];
-    for (int j = 0; j < N; ++j) A[i][j] = normal(i, j);
+// Solves the symmetric positive definite m x m system A x = b, of which only the lower triangle
+// of A (row-major, m x m) is read: LdltSolve for the sizes windows have most, else Eigen's LLT. x
+// replaces b; A is spent. False when A is not positive definite.
+bool SolveSymmetric(int m, double* A, double* b) {
+  switch (m) {
+    case 4:
+      return LdltSolve<4>(A, b);
+    case 5:
+      return LdltSolve<5>(A, b);
+    case 6:
+      return LdltSolve<6>(A, b);
+    case 9:
+      return LdltSolve<9>(A, b);
+    default:
+      break;
   }
-  if (!LdltSolve(A, b)) return false;
-  for (int i = 0; i < N; ++i) (*x)[i] = b[i];
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const Eigen::LLT<Matrix> llt(Eigen::Map<const Matrix>(A, m, m));  // reads the lower triangle
+  if (llt.info() != Eigen::Success) return false;
+  Eigen::Map<Eigen::VectorXd> x(b, m);
+  x = llt.solve(x).eval();
   return true;
 }
 
@@ -354,21 +362,46 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     double weight;
     return Residuals(nullptr, true, 1, kNoLimit, &weight) <= tol;
   }
-  SmallVector prior(n), penalty(n);
+  // The unknowns no sample sees (a key's in slope with no span before it, its out slope with none
+  // after it, with broken tangents) have only the penalty: they are their priors. The others are
+  // solved for, numbered 0 .. m - 1 in order, and the spans' columns say those numbers.
+  double prior[kMaxUnknowns], penalty[kMaxUnknowns];
   for (int k = first_free; k <= last_free; ++k) {
     for (int which = 0; which < 3; ++which) {
       prior[unknown(k, which)] = which == 0 ? keys[k].prior_v : keys[k].prior_m;
       penalty[unknown(k, which)] = which == 0 ? reg : reg * h * h;
     }
   }
-  SmallMatrix normal(n, n);
-  SmallVector rhs(n), x(n);
+  int index[kMaxUnknowns];
+  for (int u = 0; u < n; ++u) index[u] = -1;
+  for (const SpanRows& sp : spans_)
+    for (int c : sp.col)
+      if (c >= 0) index[c] = 0;
+  int m = 0;
+  for (int u = 0; u < n; ++u)
+    if (index[u] == 0) index[u] = m++;
+  for (SpanRows& sp : spans_)
+    for (int& c : sp.col)
+      if (c >= 0) c = index[c];
+  double x[kMaxUnknowns], solved_prior[kMaxUnknowns], solved_penalty[kMaxUnknowns];
+  for (int u = 0; u < n; ++u) {
+    if (index[u] < 0) continue;
+    solved_prior[index[u]] = prior[u];
+    solved_penalty[index[u]] = penalty[u];
+  }
+  auto value = [&](int u) { return index[u] >= 0 ? x[index[u]] : prior[u]; };
   // Round iter's weights are `scale` times those stored (all 1 in the first round): scaled to
-  // sum to the row count without a pass over the rows to do it.
+  // sum to the row count without a pass over the rows to do it; the same as the penalty divided
+  // by `scale` with the sums as they are.
   double scale = 1;
+  double A[kMaxUnknowns * kMaxUnknowns];
   for (int iter = 0; iter < iterations; ++iter) {
-    normal.setZero();
-    rhs.setZero();
+    // The lower triangle of the normal matrix (all SolveSymmetric reads), and the right-hand side.
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j <= i; ++j) A[i * m + j] = 0;
+      A[i * m + i] = solved_penalty[i] / scale;
+      x[i] = solved_penalty[i] / scale * solved_prior[i];
+    }
     for (const SpanRows& sp : spans_) {
       // Sum w a a^T and w a rhs over the span's rows (a dense 4x4), then scatter. The first
       // round's weights are all 1: the same sums without the multiplies by them.
@@ -382,37 +415,29 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
         SumSpanPair(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), wt, sp.begin,
                     sp.end, sp.free, sums);
       }
-      if (iter > 0)
-        for (double& v : sums) v *= scale;
       // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
       constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
       for (int p = 0; p < 4; ++p) {
         const int cp = sp.col[p];
         if (cp < 0) continue;
-        rhs[cp] += sums[10 + p];
+        x[cp] += sums[10 + p];
         for (int q = 0; q < 4; ++q) {
           const int cq = sp.col[q];
-          if (cq >= 0) normal(cp, cq) += sums[kUpper[p][q]];
+          if (cq >= 0 && cq <= cp) A[cp * m + cq] += sums[kUpper[p][q]];
         }
       }
     }
-    normal.diagonal() += penalty;
-    rhs += penalty.cwiseProduct(prior);
-    // The penalty makes the matrix positive definite: LDL^T, unrolled for the usual sizes.
-    bool solved = n == 6   ? SolveSmall<6>(normal, rhs, &x)
-                  : n == 4 ? SolveSmall<4>(normal, rhs, &x)
-                  : n == 9 ? SolveSmall<9>(normal, rhs, &x)
-                           : false;
-    if (!solved) x = normal.llt().solve(rhs);
+    // The penalty makes the matrix positive definite.
+    if (!SolveSymmetric(m, A, x)) return false;
     // A window still GiveUpRatio(iter) times over its tolerance does not come within it in the
     // rounds left: the residuals stop at the first sample that says so.
     double weight = 0;
-    const double worst = Residuals(x.data(), iter == 0, scale, GiveUpRatio(iter) * tol, &weight);
+    const double worst = Residuals(x, iter == 0, scale, GiveUpRatio(iter) * tol, &weight);
     if (worst <= tol) {
       for (int k = first_free; k <= last_free; ++k) {
-        keys[k].v = x[unknown(k, 0)];
-        keys[k].in = x[unknown(k, 1)];
-        keys[k].out = x[unknown(k, 2)];
+        keys[k].v = value(unknown(k, 0));
+        keys[k].in = value(unknown(k, 1));
+        keys[k].out = value(unknown(k, 2));
       }
       return true;
     }
