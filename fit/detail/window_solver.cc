@@ -88,6 +88,28 @@ bool SolveSymmetric(int m, double* A, double* b) {
   return true;
 }
 
+// The rows of samples (t, y)[0, n) in a span that starts at t0 and lasts dt: f(t_r) = a . (v_s,
+// out_s, v_s+1, in_s+1), stored column by column (a0 to a3), and the right-hand side b, the sample
+// less what the fixed controls contribute (fixed[p] where col[p] < 0, in the order of p).
+KEYFIT_CLONES_AVX2 void BuildRows(const double* KEYFIT_RESTRICT t, const double* KEYFIT_RESTRICT y,
+                                  std::size_t n, double t0, double dt, const int* col,
+                                  const double* fixed, double* KEYFIT_RESTRICT a0,
+                                  double* KEYFIT_RESTRICT a1, double* KEYFIT_RESTRICT a2,
+                                  double* KEYFIT_RESTRICT a3, double* KEYFIT_RESTRICT b) {
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto a = HermiteRow((t[r] - t0) / dt, dt);
+    a0[r] = a[0], a1[r] = a[1], a2[r] = a[2], a3[r] = a[3];
+    b[r] = y[r];
+  }
+  double* const a_of[4] = {a0, a1, a2, a3};
+  for (int p = 0; p < 4; ++p) {
+    if (col[p] >= 0) continue;
+    const double* KEYFIT_RESTRICT ap = a_of[p];
+    const double f = fixed[p];
+    for (std::size_t r = 0; r < n; ++r) b[r] -= ap[r] * f;
+  }
+}
+
 // Four doubles, for four rows at once: GCC's and Clang's vector extensions (two SSE2 or NEON
 // registers, or one AVX2 register in the AVX2 clone), or a struct doing the same arithmetic in the
 // same order: every build gives the same sums.
@@ -338,24 +360,10 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
           const int* c = spans_.back().col;
           if (c[0] < 0 && c[1] < 0 && c[2] >= 0 && c[3] >= 0) spans_.back().free = 2;
           if (c[0] >= 0 && c[1] >= 0 && c[2] < 0 && c[3] < 0) spans_.back().free = 0;
-          const double dt = keys[s + 1].time - keys[s].time;
           const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
-          double* KEYFIT_RESTRICT a0 = coef_[0].data() + row0;
-          double* KEYFIT_RESTRICT a1 = coef_[1].data() + row0;
-          double* KEYFIT_RESTRICT a2 = coef_[2].data() + row0;
-          double* KEYFIT_RESTRICT a3 = coef_[3].data() + row0;
-          double* KEYFIT_RESTRICT b = rhs_.data() + row0;
-          for (std::size_t r = 0; r < count; ++r) {
-            // This sample's row: f(t_i) = a . (v_s, out_s, v_s+1, in_s+1); the right-hand side
-            // is the sample less what fixed keys contribute. Stored column by column.
-            const std::size_t i = begin + r;
-            const auto a = HermiteRow((t[i] - keys[s].time) / dt, dt);
-            a0[r] = a[0], a1[r] = a[1], a2[r] = a[2], a3[r] = a[3];
-            double rhs = y[i];
-            for (int p = 0; p < 4; ++p)
-              if (c[p] < 0) rhs -= a[p] * fixed[p];
-            b[r] = rhs;
-          }
+          BuildRows(t + begin, y + begin, count, keys[s].time, keys[s + 1].time - keys[s].time, c,
+                    fixed, coef_[0].data() + row0, coef_[1].data() + row0, coef_[2].data() + row0,
+                    coef_[3].data() + row0, rhs_.data() + row0);
         });
   }
   if (n <= 0) {
