@@ -430,9 +430,12 @@ TEST(CeresTest, ShortAndLongSpansEqualTheOracle) {
     for (std::size_t k = 0; k < key_times.size(); ++k) {
       SCOPED_TRACE(::testing::Message() << "broken " << broken << " key " << k);
       EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
-      if (!(broken && k == 0)) EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
-      if (!(broken && k + 1 == key_times.size()))
+      if (!(broken && k == 0)) {
+        EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
+      }
+      if (!(broken && k + 1 == key_times.size())) {
         EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
+      }
     }
   }
 }
