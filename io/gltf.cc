@@ -304,20 +304,14 @@ double LeftDerivative(const Channel& c, double t) {
   return EvaluateCubicDerivative(s.q, (t - s.t0) * s.inv_dt) * s.inv_dt;
 }
 
-// The value of `c` arriving at t from the left.
-double LeftValue(const Channel& c, double t) {
-  const std::vector<double>& times = c.times();
-  if (times.size() < 2 || t <= times.front() || t > times.back()) return c.Evaluate(t);
-  std::size_t k = c.FindSpanBinary(t);
-  if (k > 0 && times[k] == t) --k;
-  const Channel::Span& s = c.span(k);
-  return EvaluateCubic(s.q, (t - s.t0) * s.inv_dt);
-}
-
+// Whether `c` jumps at t: only at a key of its own, one that says so (the curve is continuous
+// elsewhere), by more than rounding would make a span's end differ from the next key's value.
 bool JumpsAt(const Channel& c, double t) {
-  // Rounding makes a span's end differ from the next key's value by a few ulps: that is no jump.
-  const double v = c.Evaluate(t);
-  return std::abs(LeftValue(c, t) - v) > 1e-9 * (1 + std::abs(v)) && t > c.start_time_s();
+  const std::vector<double>& times = c.times();
+  const auto it = std::lower_bound(times.begin(), times.end(), t);
+  if (it == times.end() || *it != t || t <= c.start_time_s()) return false;
+  const Keyframe& key = c.keys()[static_cast<std::size_t>(it - times.begin())];
+  return key.has_jump && std::abs(key.in_value - key.value) > 1e-9 * (1 + std::abs(key.value));
 }
 
 // One track's keys from its channels (nullptr: a constant component `fixed`), exact at every
