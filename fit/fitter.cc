@@ -18,7 +18,8 @@
 //  4. Remove keys: drop each interior key whose two neighbours, re-optimized the same way with
 //     the keys beyond them fixed, keep every sample of their spans within tolerance.
 //  5. Optimize jointly: every value and slope of each channel of the segment together, with
-//     Ceres (least squares, Levenberg-Marquardt on span residual blocks with analytic Jacobians).
+//     Ceres (least squares, Levenberg-Marquardt on span residual blocks with analytic Jacobians,
+//     a span of more than four samples as the four rows of its QR factor).
 //     The errors are linear in the parameters, so the largest error is convex along the line
 //     from the keys of steps 3-4 to Ceres' optimum: keep the furthest point of that line that is
 //     within tolerance. (detail/ceres_polish.cc)
