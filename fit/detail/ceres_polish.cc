@@ -12,10 +12,11 @@
 namespace keyfit::detail {
 namespace {
 
-// Householder QR in place of an n x 5 matrix (n >= 5) stored column by column: afterwards its top
-// 5 x 5 is the upper triangle R of Q R = the matrix (what is below it is left undefined).
+// Householder QR in place of an n x 5 matrix (n >= 5) stored column by column, as far as its
+// first four columns: afterwards its top four rows are those of the upper triangle R of Q R = the
+// matrix (what is below them is left undefined).
 void HouseholderTriangulate(std::size_t n, double* m) {
-  for (std::size_t j = 0; j < 5 && j < n; ++j) {
+  for (std::size_t j = 0; j < 4; ++j) {
     double* v = m + j * n;
     double norm2 = 0;
     for (std::size_t i = j; i < n; ++i) norm2 += v[i] * v[i];
