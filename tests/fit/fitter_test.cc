@@ -330,6 +330,21 @@ TEST(FitterTest, DenseSegmentHasAKeyOnEverySample) {
 // --- the optimizer --------------------------------------------------------------------------
 
 #if KEYFIT_HAVE_CERES  // step 5 (a build without Ceres has none)
+// The least-squares problem of samples (t, y) on keys at key_times, all samples, as the fitter
+// poses it.
+detail::CeresFitProblem CeresProblem(const std::vector<double>& t, const std::vector<double>& y,
+                                     const std::vector<double>& key_times, bool broken) {
+  detail::CeresFitProblem p;  // the defaults are the fitter's
+  p.t = t.data();
+  p.y = y.data();
+  p.first = 0;
+  p.last = t.size() - 1;
+  p.key_times = key_times;
+  p.tol = 0.5;
+  p.broken_tangents = broken;
+  return p;
+}
+
 TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     std::mt19937_64 rng(seed);
@@ -341,14 +356,7 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
     std::vector<double> v_eigen, m_eigen;
     testing::SolveLeastSquaresClosedForm(t.data(), y.data(), 0, t.size() - 1, key_times, &v_eigen,
                                          &m_eigen);
-    detail::CeresFitProblem p;
-    p.t = t.data();
-    p.y = y.data();
-    p.first = 0;
-    p.last = t.size() - 1;
-    p.key_times = key_times;
-    p.tol = 0.5;
-    p.broken_tangents = false;
+    detail::CeresFitProblem p = CeresProblem(t, y, key_times, false);
     p.max_iterations = detail::SegmentFitOptions().polish_iterations;  // as the fitter runs it
     std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
     ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
@@ -360,51 +368,48 @@ TEST(CeresTest, LeastSquaresTangentsEqualTheClosedForm) {
   }
 }
 
-// The default path (broken tangents) and one slope per key, against least squares built from
-// Channel::Evaluate alone: no Hermite row of the fitter is involved.
+// Ceres's keys against least squares built from Channel::Evaluate alone (no Hermite row of the
+// fitter is involved), from keys of 0.
+void ExpectCeresEqualsTheOracle(const std::vector<double>& t, const std::vector<double>& y,
+                                const std::vector<double>& key_times, bool broken) {
+  std::vector<double> v0, in0, out0;
+  testing::SolveLeastSquaresByEvaluation(t.data(), y.data(), 0, t.size() - 1, key_times, broken,
+                                         &v0, &in0, &out0);
+  std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
+  ASSERT_TRUE(detail::OptimizeWithCeres(CeresProblem(t, y, key_times, broken), &v, &in, &out));
+  for (std::size_t k = 0; k < key_times.size(); ++k) {
+    SCOPED_TRACE(::testing::Message() << "broken " << broken << " key " << k);
+    EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
+    if (broken && k == 0) {
+      EXPECT_EQ(in[k], 0);  // held: no sample sees it
+    } else {
+      EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
+    }
+    if (broken && k + 1 == key_times.size()) {
+      EXPECT_EQ(out[k], 0);
+    } else {
+      EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
+    }
+  }
+}
+
+// The default path (broken tangents) and one slope per key.
 TEST(CeresTest, LeastSquaresEqualsAnIndependentOracleInBothTangentModes) {
   for (std::uint64_t seed : {4u, 5u, 6u}) {
     for (bool broken : {true, false}) {
+      SCOPED_TRACE(::testing::Message() << "seed " << seed);
       std::mt19937_64 rng(seed);
       const auto t = UniformTimes(300, 1.0 / 120);
       std::vector<double> y = SmoothSignal(t, rng, 30, 4);
       std::normal_distribution<double> noise(0, 0.5);
       for (double& x : y) x += noise(rng);
-      const std::vector<double> key_times = {0, 0.3, 0.75, 1.2, 1.9, t.back()};
-      std::vector<double> v0, in0, out0;
-      testing::SolveLeastSquaresByEvaluation(t.data(), y.data(), 0, t.size() - 1, key_times, broken,
-                                             &v0, &in0, &out0);
-      detail::CeresFitProblem p;  // the defaults are the fitter's
-      p.t = t.data();
-      p.y = y.data();
-      p.first = 0;
-      p.last = t.size() - 1;
-      p.key_times = key_times;
-      p.tol = 0.5;
-      p.broken_tangents = broken;
-      std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
-      ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
-      for (std::size_t k = 0; k < key_times.size(); ++k) {
-        SCOPED_TRACE(::testing::Message()
-                     << "seed " << seed << " broken " << broken << " key " << k);
-        EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
-        if (broken && k == 0) {
-          EXPECT_EQ(in[k], 0);  // held: no sample sees it
-        } else {
-          EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
-        }
-        if (broken && k + 1 == key_times.size()) {
-          EXPECT_EQ(out[k], 0);
-        } else {
-          EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
-        }
-      }
+      ExpectCeresEqualsTheOracle(t, y, {0, 0.3, 0.75, 1.2, 1.9, t.back()}, broken);
     }
   }
 }
 
-// Ceres sees a span of more than four samples as the four rows of its QR factor: spans of 4, 5
-// and 6 samples (either side of that), then long ones, against the same oracle.
+// Ceres sees a span of more than four samples as the four rows of its QR factor: spans of 5, 4,
+// 6 and 5 samples (either side of that), then long ones, against the same oracle.
 TEST(CeresTest, ShortAndLongSpansEqualTheOracle) {
   for (bool broken : {true, false}) {
     std::mt19937_64 rng(7);
@@ -412,31 +417,8 @@ TEST(CeresTest, ShortAndLongSpansEqualTheOracle) {
     std::vector<double> y = SmoothSignal(t, rng, 30, 4);
     std::normal_distribution<double> noise(0, 0.5);
     for (double& x : y) x += noise(rng);
-    const std::vector<double> key_times = {0,          4.5 / 120, 8.5 / 120, 14.5 / 120,
-                                           19.5 / 120, 0.5,       1.0,       t.back()};
-    std::vector<double> v0, in0, out0;
-    testing::SolveLeastSquaresByEvaluation(t.data(), y.data(), 0, t.size() - 1, key_times, broken,
-                                           &v0, &in0, &out0);
-    detail::CeresFitProblem p;
-    p.t = t.data();
-    p.y = y.data();
-    p.first = 0;
-    p.last = t.size() - 1;
-    p.key_times = key_times;
-    p.tol = 0.5;
-    p.broken_tangents = broken;
-    std::vector<double> v(key_times.size(), 0), in(key_times.size(), 0), out(key_times.size(), 0);
-    ASSERT_TRUE(detail::OptimizeWithCeres(p, &v, &in, &out));
-    for (std::size_t k = 0; k < key_times.size(); ++k) {
-      SCOPED_TRACE(::testing::Message() << "broken " << broken << " key " << k);
-      EXPECT_NEAR(v[k], v0[k], 1e-6 * (1 + std::fabs(v0[k])));
-      if (!(broken && k == 0)) {
-        EXPECT_NEAR(in[k], in0[k], 1e-6 * (1 + std::fabs(in0[k])));
-      }
-      if (!(broken && k + 1 == key_times.size())) {
-        EXPECT_NEAR(out[k], out0[k], 1e-6 * (1 + std::fabs(out0[k])));
-      }
-    }
+    ExpectCeresEqualsTheOracle(
+        t, y, {0, 4.5 / 120, 8.5 / 120, 14.5 / 120, 19.5 / 120, 0.5, 1.0, t.back()}, broken);
   }
 }
 
