@@ -56,7 +56,8 @@ bool Feasible(const double* t, const double* y, std::size_t n, double tol) {
 
 }  // namespace
 
-std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, double tol) {
+std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, double tol,
+                            BoundSpans spans) {
   std::size_t groups = 0;
   for (std::size_t s = 0; s < n;) {
     // Gallop: the largest e with [s, e] feasible (four samples always are), then bisect.
@@ -80,12 +81,16 @@ std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, dou
       lo = good;
     }
     ++groups;
+    if (spans == BoundSpans::kSharingEnds && lo + 1 < n) {
+      s = lo;  // the next span starts on this one's last sample
+      continue;
+    }
     s = lo + 1;
   }
   return groups;
 }
 
-std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol) {
+std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol, BoundSpans spans) {
   std::vector<double> y, t;  // the samples the channel has (a missing one, NaN, bounds nothing)
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     if (std::isnan(samples.at(f, c))) continue;
@@ -96,7 +101,7 @@ std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol) {
   if (y.empty()) return 0;
   const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
   if (*hi - *lo <= 2 * tol) return 1;
-  return LowerBoundSpans(t.data(), y.data(), y.size(), tol);
+  return LowerBoundSpans(t.data(), y.data(), y.size(), tol, spans);
 }
 
 }  // namespace keyfit

@@ -15,11 +15,19 @@
 
 namespace keyfit {
 
+// How the bound's spans meet. kApart: each sample in one span (any piecewise cubic, the bound
+// above). kSharingEnds: a span's last sample is the next one's first, as for a continuous curve
+// whose keys sit on samples (keyfit's, between jumps): the key's sample is within tolerance on
+// both spans, so each span's cubic keeps both its end samples; a bound for such curves only.
+enum class BoundSpans { kApart, kSharingEnds };
+
 // The fewest spans for samples (t[i], y[i]), i < n, each within tol. n >= 1, t increasing.
-std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, double tol);
+std::size_t LowerBoundSpans(const double* t, const double* y, std::size_t n, double tol,
+                            BoundSpans spans = BoundSpans::kApart);
 
 // The same for channel c of `samples` (an angle unwrapped first; missing samples left out), 1
 // when every sample lies in a band of 2 tol (one flat key), 0 when it has none.
-std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol);
+std::size_t LowerBoundSpans(const Samples& samples, std::size_t c, double tol,
+                            BoundSpans spans = BoundSpans::kApart);
 
 }  // namespace keyfit

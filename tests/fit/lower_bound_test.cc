@@ -30,6 +30,10 @@ TEST(LowerBoundTest, CubicPiecesApartNeedOneSpanEach) {
       y.push_back(100.0 * k + std::pow(x - k, 3) - 4 * (x - k));
     }
   EXPECT_EQ(LowerBoundSpans(t.data(), y.data(), t.size(), 1e-6), 5u);
+  // With keys on samples, the span after a piece starts on its last sample, which no cubic of
+  // the next piece passes: a span of its own at each of the four cuts (the last sample of one
+  // piece and the first three of the next, then the rest of that piece).
+  EXPECT_EQ(LowerBoundSpans(t.data(), y.data(), t.size(), 1e-6, BoundSpans::kSharingEnds), 9u);
 }
 
 TEST(LowerBoundTest, NoiseFarAboveTheToleranceNeedsASpanForEveryFourSamples) {
@@ -40,6 +44,8 @@ TEST(LowerBoundTest, NoiseFarAboveTheToleranceNeedsASpanForEveryFourSamples) {
   std::vector<double> y;
   for (std::size_t i = 0; i < t.size(); ++i) y.push_back(u(rng));
   EXPECT_EQ(LowerBoundSpans(t.data(), y.data(), t.size(), 1e-6), 26u);  // ceil(103 / 4)
+  // Sharing their ends, spans of four samples add three each: ceil(102 / 3).
+  EXPECT_EQ(LowerBoundSpans(t.data(), y.data(), t.size(), 1e-6, BoundSpans::kSharingEnds), 34u);
 }
 
 TEST(LowerBoundTest, ABandOfTwiceTheToleranceIsOneFlatKey) {
@@ -50,7 +56,8 @@ TEST(LowerBoundTest, ABandOfTwiceTheToleranceIsOneFlatKey) {
 }
 
 TEST(LowerBoundTest, AFitNeverHasFewerSpansThanTheBound) {
-  // The bound holds against the fitter on random smooth signals (fixed seed).
+  // The bound holds against the fitter on random smooth signals (fixed seed), and so does the
+  // bound for keys on samples, which the fitter's keys are (no jump here); it is the larger.
   std::mt19937_64 rng(17);
   const std::vector<double> t = testing::UniformTimes(600, 1.0 / 120);
   for (int trial = 0; trial < 5; ++trial) {
@@ -60,7 +67,9 @@ TEST(LowerBoundTest, AFitNeverHasFewerSpansThanTheBound) {
     FitOptions o;
     o.tolerance.rotation_deg = 0.5;
     const Clip clip = FitClip(s, o);
-    EXPECT_GE(clip.channels[0].size() - 1, bound);
+    const std::size_t on_samples = LowerBoundSpans(s, 0, 0.5, BoundSpans::kSharingEnds);
+    EXPECT_GE(clip.channels[0].size() - 1, on_samples);
+    EXPECT_GE(on_samples, bound);
     EXPECT_GT(bound, 1u);
   }
 }
