@@ -295,23 +295,29 @@ std::size_t GltfScene::FindAnimation(const std::string& name) const noexcept {
 namespace {
 
 // The slope of `c` arriving at t from the left (the span that ends at t).
-double LeftDerivative(const Channel& c, double t) {
+double LeftDerivative(const Channel& c, double t, ChannelCursor& cursor) {
   const std::vector<double>& times = c.times();
-  if (times.size() < 2 || t <= times.front() || t > times.back()) return c.EvaluateDerivative(t);
-  std::size_t k = c.FindSpanBinary(t);
+  if (times.size() < 2 || t <= times.front() || t > times.back())
+    return c.EvaluateDerivative(t, cursor);
+  std::size_t k = c.FindSpan(t, cursor);
   if (k > 0 && times[k] == t) --k;
   const Channel::Span& s = c.span(k);
   return EvaluateCubicDerivative(s.q, (t - s.t0) * s.inv_dt) * s.inv_dt;
 }
 
-// Whether `c` jumps at t: only at a key of its own, one that says so (the curve is continuous
-// elsewhere), by more than rounding would make a span's end differ from the next key's value.
+// Whether `c` jumps at t (at its key k): only at a key of its own, one that says so (the curve is
+// continuous elsewhere), by more than rounding would make a span's end differ from the next key's
+// value.
+bool JumpsAtKey(const Channel& c, std::size_t k) {
+  const Keyframe& key = c.keys()[k];
+  return k > 0 && key.has_jump &&
+         std::abs(key.in_value - key.value) > 1e-9 * (1 + std::abs(key.value));
+}
 bool JumpsAt(const Channel& c, double t) {
   const std::vector<double>& times = c.times();
   const auto it = std::lower_bound(times.begin(), times.end(), t);
-  if (it == times.end() || *it != t || t <= c.start_time_s()) return false;
-  const Keyframe& key = c.keys()[static_cast<std::size_t>(it - times.begin())];
-  return key.has_jump && std::abs(key.in_value - key.value) > 1e-9 * (1 + std::abs(key.value));
+  if (it == times.end() || *it != t) return false;
+  return JumpsAtKey(c, static_cast<std::size_t>(it - times.begin()));
 }
 
 // One track's keys from its channels (nullptr: a constant component `fixed`), exact at every
@@ -329,10 +335,18 @@ void FillTrack(const std::vector<const Channel*>& channels, const std::vector<do
   // it to the jump, where no sample lies, is a straight line for the channels that jump.
   std::vector<double> with_bridges;
   std::vector<bool> bridge_end;  // the key ends a bridge
+  // Per channel, its first key not before the time at hand (the times rise).
+  std::vector<std::size_t> next(channels.size(), 0);
   for (std::size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     bool jumps = false;
-    for (const Channel* c : channels) jumps = jumps || (c && JumpsAt(*c, t));
+    for (std::size_t i = 0; i < channels.size(); ++i) {
+      const Channel* c = channels[i];
+      if (!c) continue;
+      const std::vector<double>& own = c->times();
+      while (next[i] < own.size() && own[next[i]] < t) ++next[i];
+      jumps = jumps || (next[i] < own.size() && own[next[i]] == t && JumpsAtKey(*c, next[i]));
+    }
     if (jumps && k > 0) {
       const auto it = std::lower_bound(sample_times.begin(), sample_times.end(), t);
       if (it != sample_times.begin() && *(it - 1) > times[k - 1]) {
@@ -349,6 +363,7 @@ void FillTrack(const std::vector<const Channel*>& channels, const std::vector<do
   for (std::size_t i = 0; i < channels.size(); ++i) {
     const Channel* c = channels[i];
     const std::size_t o = slot[i];
+    ChannelCursor cursor;  // the keys' times rise: each span found from the last one
     for (std::size_t k = 0; k < K; ++k) {
       const double t = with_bridges[k];
       double* key = &track->values[k * e * n];
@@ -356,14 +371,14 @@ void FillTrack(const std::vector<const Channel*>& channels, const std::vector<do
         key[(e == 3 ? n : 0) + o] = fixed[i] * scale;
         continue;
       }
-      const double v = c->Evaluate(t);
+      const double v = c->Evaluate(t, cursor);
       if (e == 1) {
         key[o] = v * scale;
         continue;
       }
       const bool into_bridge = k + 1 < K && bridge_end[k + 1] && JumpsAt(*c, with_bridges[k + 1]);
       const bool out_of_bridge = bridge_end[k] && JumpsAt(*c, t);
-      double in = LeftDerivative(*c, t), out = c->EvaluateDerivative(t);
+      double in = LeftDerivative(*c, t, cursor), out = c->EvaluateDerivative(t, cursor);
       if (into_bridge) out = (c->Evaluate(with_bridges[k + 1]) - v) / (with_bridges[k + 1] - t);
       if (out_of_bridge && k > 0)
         in = (v - c->Evaluate(with_bridges[k - 1])) / (t - with_bridges[k - 1]);
