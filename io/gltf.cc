@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -325,11 +326,15 @@ bool JumpsAt(const Channel& c, double t) {
 void FillTrack(const std::vector<const Channel*>& channels, const std::vector<double>& fixed,
                const std::vector<std::size_t>& slot, const std::vector<double>& sample_times,
                double scale, GltfTrack* track) {
-  std::vector<double> times;
-  for (const Channel* c : channels)
-    if (c) times.insert(times.end(), c->times().begin(), c->times().end());
-  std::sort(times.begin(), times.end());
-  times.erase(std::unique(times.begin(), times.end()), times.end());
+  // The union of the channels' key times (each rising; most often all the same).
+  std::vector<double> times, merged;
+  for (const Channel* c : channels) {
+    if (!c || c->times() == times) continue;
+    merged.clear();
+    std::set_union(times.begin(), times.end(), c->times().begin(), c->times().end(),
+                   std::back_inserter(merged));
+    times.swap(merged);
+  }
   if (times.empty()) times.push_back(sample_times.empty() ? 0.0 : sample_times.front());
   // Jumps: a key at the last sample before the jump ends the arriving curve there; the span from
   // it to the jump, where no sample lies, is a straight line for the channels that jump.
