@@ -146,17 +146,35 @@ bool HasChild(const Rig& rig, std::size_t joint) noexcept {
 
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance,
-                                       double leaf_angle_deg) {
+                                       double leaf_angle_deg, const SourcePoses* source_poses) {
   return MeasureJoints(EvaluateAsSource(clip, source), source, rig, angle_tolerance_deg,
-                       distance_tolerance, leaf_angle_deg);
+                       distance_tolerance, leaf_angle_deg, source_poses);
+}
+
+SourcePoses PoseSource(const Samples& source, const Rig& rig) {
+  const std::size_t J = rig.joints(), n = source.channels();
+  SourcePoses out;
+  out.joints = J;
+  out.position.resize(source.frames() * J);
+  out.local.resize(source.frames() * J);
+  std::vector<Eigen::Quaterniond> rotation(J);
+  PoseScratch scratch(rig);
+  for (std::size_t f = 0; f < source.frames(); ++f)
+    rig.Pose(source.values.data() + f * n, scratch, rotation.data(), &out.position[f * J],
+             &out.local[f * J]);
+  return out;
 }
 
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
-                                       double distance_tolerance, double leaf_angle_deg) {
+                                       double distance_tolerance, double leaf_angle_deg,
+                                       const SourcePoses* source_poses) {
   if (fitted.size() != source.values.size())
     throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
+  if (source_poses &&
+      (source_poses->joints != J || source_poses->position.size() != source.frames() * J))
+    throw InvalidArgument("source poses: one per joint and frame of this rig expected");
   std::vector<JointReport> out(J);
   for (std::size_t j = 0; j < J; ++j) {
     const Joint& joint = rig.skeleton().joints[j];
@@ -173,14 +191,21 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
       r.angle_tolerance_deg = leaf_angle_deg;
     r.distance_tolerance = distance_tolerance;
   }
-  std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), local_a(J), local_b(J);
-  std::vector<Eigen::Vector3d> pos_a(J), pos_b(J);
+  std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), own_local_a(J), local_b(J);
+  std::vector<Eigen::Vector3d> own_pos_a(J), pos_b(J);
   PoseScratch scratch(rig);
   for (std::size_t f = 0; f < source.frames(); ++f) {
     const double t = source.times_s[f];
-    const double* src = source.values.data() + f * n;
     const double* fit = fitted.data() + f * n;
-    rig.Pose(src, scratch, rot_a.data(), pos_a.data(), local_a.data());
+    const Eigen::Vector3d* pos_a = own_pos_a.data();
+    const Eigen::Quaterniond* local_a = own_local_a.data();
+    if (source_poses) {
+      pos_a = &source_poses->position[f * J];
+      local_a = &source_poses->local[f * J];
+    } else {
+      rig.Pose(source.values.data() + f * n, scratch, rot_a.data(), own_pos_a.data(),
+               own_local_a.data());
+    }
     rig.Pose(fit, scratch, rot_b.data(), pos_b.data(), local_b.data());
     for (std::size_t j = 0; j < J; ++j) {
       JointReport& r = out[j];

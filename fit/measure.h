@@ -89,14 +89,26 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
 // of 0 mean none. leaf_angle_deg > 0 (with no angle tolerance): the joints whose rotation moves
 // no point (no child) are held to it, as no distance can see them. Throws InvalidArgument naming
 // a source channel that the clip lacks.
+// `source_poses`, when given, are the source's (PoseSource below), else it is posed here.
+struct SourcePoses;
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance,
-                                       double leaf_angle_deg = 0);
+                                       double leaf_angle_deg = 0,
+                                       const SourcePoses* source_poses = nullptr);
+// The source's side of MeasureJoints, once for many measures of the same source (the rounds of a
+// skeletal fit): every joint's world position and local rotation at every frame.
+struct SourcePoses {
+  std::size_t joints = 0;
+  std::vector<Eigen::Vector3d> position;  // [frame * joints + joint]
+  std::vector<Eigen::Quaterniond> local;  // likewise
+};
+SourcePoses PoseSource(const Samples& source, const Rig& rig);
 // The same with the fitted values given, frame-major in the source's channel order (as
 // source.values).
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
-                                       double distance_tolerance, double leaf_angle_deg = 0);
+                                       double distance_tolerance, double leaf_angle_deg = 0,
+                                       const SourcePoses* source_poses = nullptr);
 // Whether any joint of `rig` has `joint` as its parent.
 bool HasChild(const Rig& rig, std::size_t joint) noexcept;
 

@@ -244,12 +244,14 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     for (std::size_t c : RefitChannels(samples, options, tol, changed, &out.clip))
       fitted_at[c] = tol[c];
   };
+  // The source's poses, once for every round's measure.
+  const SourcePoses source_poses = PoseSource(samples, rig);
   auto measure = [&] {
     out.joints = as_written
                      ? MeasureJoints(as_written(out.clip), samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg)
+                                     bounds.world_distance, bounds.leaf_angle_deg, &source_poses)
                      : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg);
+                                     bounds.world_distance, bounds.leaf_angle_deg, &source_poses);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.

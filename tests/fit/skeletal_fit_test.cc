@@ -5,6 +5,7 @@
 #include <random>
 #include <string>
 
+#include "fit/error.h"
 #include "test_kinematics.h"
 #include "test_util.h"
 
@@ -106,6 +107,33 @@ TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
       EXPECT_LT(hips, hand);
     }
   }
+}
+
+TEST(SkeletalFitTest, MeasuresWithTheSourcePosesGivenAsWithoutThem) {
+  // The rounds pose the source once (PoseSource) and measure against that: the same reports,
+  // bit for bit, as MeasureJoints posing the source itself; poses of another length are refused.
+  const Figure fig = MakeFigure(5);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  FitOptions o;
+  o.threads = 1;
+  o.tolerance.rotation_deg = 2;
+  o.tolerance.position = 1;
+  const Clip clip = FitClip(fig.samples, o);
+  const SourcePoses poses = PoseSource(fig.samples, rig);
+  const std::vector<JointReport> posed_here = MeasureJoints(clip, fig.samples, rig, 0.5, 0.5);
+  const std::vector<JointReport> given = MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &poses);
+  ASSERT_EQ(posed_here.size(), given.size());
+  double worst = 0;
+  for (std::size_t j = 0; j < given.size(); ++j) {
+    EXPECT_EQ(given[j].max_distance, posed_here[j].max_distance) << given[j].name;
+    EXPECT_EQ(given[j].max_distance_time_s, posed_here[j].max_distance_time_s) << given[j].name;
+    EXPECT_EQ(given[j].max_angle_deg, posed_here[j].max_angle_deg) << given[j].name;
+    worst = std::max(worst, given[j].max_distance);
+  }
+  EXPECT_GT(worst, 0.5);  // errors there are, to compare
+  SourcePoses short_by_one = poses;
+  short_by_one.position.pop_back();
+  EXPECT_THROW(MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &short_by_one), InvalidArgument);
 }
 
 TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
