@@ -297,9 +297,10 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
       }
       return tracks;
     };
-    const SkeletalFit result =
-        FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
-                    [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion); });
+    GltfSampleCache cache;  // the rounds refit some joints: the other tracks stay as they were
+    const SkeletalFit result = FitSkeletal(
+        s, motion.rig, fit, options.bounds, caps, 3.0,
+        [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion, &cache); });
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);
@@ -376,7 +377,8 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
   return m;
 }
 
-std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion) {
+std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
+                                    GltfSampleCache* cache) {
   RoundToFloat(&tracks, motion.scene.nodes);
   GltfAnimation a;
   a.tracks = std::move(tracks);
@@ -392,7 +394,7 @@ std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMot
     if (it == at.end()) throw InvalidArgument("no track holds channel '" + s.infos[c].name + "'");
     from[c] = it->second;
   }
-  const std::vector<double> v = SampleGltf(motion.scene, a, s.times_s);
+  const std::vector<double> v = SampleGltf(motion.scene, a, s.times_s, false, cache);
   std::vector<double> out(s.values.size());
   for (std::size_t f = 0; f < s.frames(); ++f)
     for (std::size_t c = 0; c < s.channels(); ++c)

@@ -79,8 +79,11 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
 void FoldStillTracks(std::vector<GltfTrack>* tracks, std::vector<GltfNode>* nodes, bool own_nodes);
 
 // The tracks (rounded as the file holds them) evaluated at the motion's sample times, in the
-// motion's channel order. Throws InvalidArgument naming a channel the tracks lack.
-std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion);
+// motion's channel order. Throws InvalidArgument naming a channel the tracks lack. With `cache`
+// (kept from call to call on the same motion), a track as rounded the same as last time is not
+// evaluated again (SampleGltf).
+std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
+                                    GltfSampleCache* cache = nullptr);
 
 // An animation (as read back) against the motion: channels against `tolerances` (one per
 // channel; infinity: measured, not bounded), counting each channel's track keys, and every joint

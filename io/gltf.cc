@@ -663,8 +663,53 @@ Skeleton SkeletonOf(const GltfScene& scene, const GltfAnimation& animation,
   return s;
 }
 
+namespace {
+
+// Whether two tracks are the same curve: what Evaluate reads of them is equal.
+bool SameCurve(const GltfTrack& a, const GltfTrack& b) {
+  return a.node == b.node && a.path == b.path && a.interpolation == b.interpolation &&
+         a.width == b.width && a.times == b.times && a.values == b.values;
+}
+
+// One track at each time, times x components() values as SampleGltf gives them: translations in
+// the source's units, rotations w x y z with each sign nearest the previous time's.
+void SampleTrack(const GltfTrack& t, const std::vector<double>& times, double metres_per_unit,
+                 std::vector<double>* out) {
+  const std::size_t n = t.components();
+  out->resize(times.size() * n);
+  std::array<double, 4> previous{0, 0, 0, 0};
+  std::vector<double> buf(n);
+  for (std::size_t f = 0; f < times.size(); ++f) {
+    double* v = out->data() + f * n;
+    t.Evaluate(times[f], buf.data());
+    switch (t.path) {
+      case GltfPath::kTranslation:
+        for (std::size_t a = 0; a < 3; ++a) v[a] = buf[a] / metres_per_unit;
+        break;
+      case GltfPath::kRotation: {
+        // x y z w as w x y z, the sign nearest the previous time's.
+        std::array<double, 4> q{buf[3], buf[0], buf[1], buf[2]};
+        double dot = 0;
+        for (std::size_t i = 0; i < 4; ++i) dot += q[i] * previous[i];
+        if (dot < 0)
+          for (double& x : q) x = -x;
+        previous = q;
+        std::copy(q.begin(), q.end(), v);
+        break;
+      }
+      case GltfPath::kScale:
+      case GltfPath::kWeights:
+        std::copy(buf.begin(), buf.end(), v);
+        break;
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
-                               const std::vector<double>& times, bool every_path) {
+                               const std::vector<double>& times, bool every_path,
+                               GltfSampleCache* cache) {
   std::vector<ChannelInfo> infos;
   SkeletonOf(scene, animation, &infos, false, every_path);
   const std::size_t N = infos.size(), J = scene.nodes.size();
@@ -698,46 +743,32 @@ std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& anim
   }
   const double scale = animation.source.metres_per_unit;
   std::vector<double> out(times.size() * N);
-  std::vector<double> buf;
-  std::vector<std::array<double, 4>> previous(J, {0, 0, 0, 0});
-  for (std::size_t f = 0; f < times.size(); ++f) {
-    double* v = out.data() + f * N;
-    std::size_t c = 0;
-    for (std::size_t j = 0; j < J; ++j) {
-      for (std::size_t p = 0; p < 4; ++p) {
-        const GltfTrack* t = track[j][p];
-        if (!t) continue;
-        buf.resize(t->components());
-        t->Evaluate(times[f], buf.data());
-        switch (t->path) {
-          case GltfPath::kTranslation:
-            for (int a = 0; a < 3; ++a) v[c++] = buf[static_cast<std::size_t>(a)] / scale;
-            break;
-          case GltfPath::kRotation: {
-            // x y z w as w x y z, the sign nearest the previous time's.
-            std::array<double, 4> q{buf[3], buf[0], buf[1], buf[2]};
-            double dot = 0;
-            for (int i = 0; i < 4; ++i) dot += q[static_cast<std::size_t>(i)] * previous[j][i];
-            if (dot < 0)
-              for (double& x : q) x = -x;
-            previous[j] = q;
-            for (double x : q) v[c++] = x;
-            break;
-          }
-          case GltfPath::kScale:
-            for (int a = 0; a < 3; ++a) v[c++] = buf[static_cast<std::size_t>(a)];
-            break;
-          case GltfPath::kWeights:
-            break;  // after the node's transform, below
-        }
-      }
-      if (const GltfTrack* w = track[j][static_cast<std::size_t>(GltfPath::kWeights)]) {
-        buf.resize(w->components());
-        w->Evaluate(times[f], buf.data());
-        for (double x : buf) v[c++] = x;
-      }
-    }
+  if (cache && (cache->times != times || cache->metres_per_unit != scale)) {
+    cache->entries.clear();
+    cache->times = times;
+    cache->metres_per_unit = scale;
   }
+  // Track by track, in SkeletonOf's channel order (a node's translation, rotation, scale, then its
+  // morph weights), each into its columns of `out`.
+  std::vector<double> own;
+  std::size_t c = 0;
+  for (std::size_t j = 0; j < J; ++j)
+    for (std::size_t p = 0; p < 4; ++p) {
+      const GltfTrack* t = track[j][p];
+      if (!t) continue;
+      const std::size_t n = t->components();
+      const std::vector<double>* columns = &own;
+      GltfSampleCache::Entry* entry = cache ? &cache->entries[{t->node, t->path}] : nullptr;
+      if (entry && SameCurve(entry->track, *t) && entry->columns.size() == times.size() * n) {
+        columns = &entry->columns;
+      } else {
+        SampleTrack(*t, times, scale, &own);
+        if (entry) *entry = {*t, own};
+      }
+      for (std::size_t f = 0; f < times.size(); ++f)
+        std::copy_n(columns->data() + f * n, n, out.data() + f * N + c);
+      c += n;
+    }
   return out;
 }
 

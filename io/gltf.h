@@ -9,8 +9,10 @@
 #include <array>
 #include <cstddef>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fit/skeleton.h"
@@ -183,8 +185,22 @@ Skeleton SkeletonOf(const GltfScene& scene, const GltfAnimation& animation,
 // order and units (with `every_path`, a path no track drives holds the node's rest value). Each
 // rotation's sign follows the previous time's (so that every component is a continuous curve;
 // the rotation is the same).
+// `cache`, when given, keeps each track's samples for the next call at the same times, which
+// takes them again for a track whose curve is the same (the rounds of a fit change some tracks
+// and keep the others): the same values, only faster.
+struct GltfSampleCache;
 std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
-                               const std::vector<double>& times, bool every_path = false);
+                               const std::vector<double>& times, bool every_path = false,
+                               GltfSampleCache* cache = nullptr);
+struct GltfSampleCache {
+  struct Entry {
+    GltfTrack track;              // as sampled
+    std::vector<double> columns;  // times x its components, as SampleGltf gives them
+  };
+  std::vector<double> times;  // what the entries were sampled at, and with
+  double metres_per_unit = 0;
+  std::map<std::pair<std::size_t, GltfPath>, Entry> entries;  // by node and path
+};
 
 // The times at which a fit of `animation` is measured: every key of every track, 3 points inside
 // every span (at a quarter, half and three quarters), and every 1/120 s from 0 that falls in the

@@ -538,6 +538,46 @@ TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
   for (std::size_t i = 0; i < after.size(); ++i) EXPECT_NEAR(after[i], before[i], 1e-7) << i;
 }
 
+TEST(GltfSampleTest, ACacheGivesTheSameValuesAndResamplesWhatChanged) {
+  // Two nodes, a rotation and a translation each; sampled with a cache, then again with one track
+  // changed, then at other times: every call equals sampling without the cache, bit for bit.
+  GltfScene scene;
+  scene.nodes.resize(2);
+  scene.nodes[1].parent = 0;
+  scene.animations.emplace_back();
+  GltfAnimation& a = scene.animations[0];
+  a.source.metres_per_unit = 0.01;
+  auto track = [](std::size_t node, GltfPath path, GltfInterpolation i, std::vector<double> times,
+                  std::vector<double> values) {
+    GltfTrack t;
+    t.node = node, t.path = path, t.interpolation = i;
+    t.times = std::move(times), t.values = std::move(values);
+    return t;
+  };
+  const double h = std::sqrt(0.5);
+  a.tracks = {
+      track(0, GltfPath::kTranslation, GltfInterpolation::kLinear, {0, 1}, {0, 0, 0, 1, 2, 3}),
+      track(0, GltfPath::kRotation, GltfInterpolation::kLinear, {0, 1}, {0, 0, 0, 1, 0, h, 0, h}),
+      track(1, GltfPath::kTranslation, GltfInterpolation::kCubicSpline, {0, 1},
+            {0, 0, 0, 0, 1, 0, 1, 1, 1, 1, 1, 1, 0, 2, 0, 0, 0, 0}),
+      // the second key the first's negation: the samples' sign follows the previous time's
+      track(1, GltfPath::kRotation, GltfInterpolation::kStep, {0, 0.5},
+            {h, 0, 0, h, -h, 0, 0, -h})};
+  const std::vector<double> times = {0, 0.2, 0.5, 0.7, 1, 1.3};
+  GltfSampleCache cache;
+  EXPECT_EQ(SampleGltf(scene, a, times, false, &cache), SampleGltf(scene, a, times));
+  EXPECT_EQ(cache.entries.size(), 4u);
+  a.tracks[2].values[4] = 3;  // node 1's first translation key moves
+  const std::vector<double> changed = SampleGltf(scene, a, times);
+  EXPECT_EQ(SampleGltf(scene, a, times, false, &cache), changed);
+  EXPECT_EQ(cache.entries.at({1, GltfPath::kTranslation}).track.values[4], 3);
+  const std::vector<double> other = {0.1, 0.9};
+  EXPECT_EQ(SampleGltf(scene, a, other, false, &cache), SampleGltf(scene, a, other));
+  EXPECT_EQ(cache.times, other);
+  a.source.metres_per_unit = 1;  // translations in other units: not the cached columns
+  EXPECT_EQ(SampleGltf(scene, a, other, false, &cache), SampleGltf(scene, a, other));
+}
+
 TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
   std::mt19937_64 rng(24);
   std::normal_distribution<double> n(0, 1);
