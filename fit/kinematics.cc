@@ -314,11 +314,22 @@ void ToQuaternionSkeleton(const Rig& rig, const double* values, std::size_t fram
   }
 }
 
-double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept {
-  // |<a, b>| = cos(angle / 2); atan2 of the two halves stays accurate near 0 and 180.
+void RotationParts(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* v,
+                   double* w) noexcept {
   const Eigen::Quaterniond d = a.conjugate() * b;
-  const double v = d.vec().norm(), w = std::fabs(d.w());
+  *v = d.vec().norm();
+  *w = std::fabs(d.w());
+}
+
+double AngleOfPartsDeg(double v, double w) noexcept {
+  // |<a, b>| = cos(angle / 2); atan2 of the two halves stays accurate near 0 and 180.
   return 2.0 * std::atan2(v, w) * (180.0 / 3.14159265358979323846);
+}
+
+double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept {
+  double v, w;
+  RotationParts(a, b, &v, &w);
+  return AngleOfPartsDeg(v, w);
 }
 
 }  // namespace keyfit

@@ -127,5 +127,10 @@ std::string QuaternionChannelSuffix(Dof dof);
 
 // The angle of the rotation between a and b, in degrees, in [0, 180].
 double AngleBetweenDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) noexcept;
+// The same in two steps: the lengths of the vector and scalar parts of a^-1 b (v and w; the angle
+// grows with v / w), then the angle of those.
+void RotationParts(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* v,
+                   double* w) noexcept;
+double AngleOfPartsDeg(double v, double w) noexcept;
 
 }  // namespace keyfit

@@ -194,6 +194,10 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
   std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), own_local_a(J), local_b(J);
   std::vector<Eigen::Vector3d> own_pos_a(J), pos_b(J);
   PoseScratch scratch(rig);
+  struct Parts {
+    double v, w;
+  };
+  std::vector<Parts> largest(J, Parts{0, 1});  // RotationParts of each joint's largest angle
   for (std::size_t f = 0; f < source.frames(); ++f) {
     const double t = source.times_s[f];
     const double* fit = fitted.data() + f * n;
@@ -215,10 +219,16 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
         r.max_distance_time_s = t;
       }
       if (r.rotates) {
-        const double a = AngleBetweenDeg(local_a[j], local_b[j]);
+        double v, w;
+        RotationParts(local_a[j], local_b[j], &v, &w);
+        // Below 90 degrees the angle grows with v / w fast enough that a ratio a billionth under
+        // that of the largest so far is a smaller angle after atan2's rounding too: no atan2.
+        if (w > v && v * largest[j].w * (1 + 1e-9) < largest[j].v * w) continue;
+        const double a = AngleOfPartsDeg(v, w);
         if (!(a <= r.max_angle_deg)) {
           r.max_angle_deg = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
           r.max_angle_time_s = t;
+          largest[j] = {v, w};
         }
       }
     }

@@ -109,7 +109,7 @@ TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
   }
 }
 
-TEST(SkeletalFitTest, MeasuresWithTheSourcePosesGivenAsWithoutThem) {
+TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
   // The rounds pose the source once (PoseSource) and measure against that: the same reports,
   // bit for bit, as MeasureJoints posing the source itself; poses of another length are refused.
   const Figure fig = MakeFigure(5);
@@ -131,6 +131,29 @@ TEST(SkeletalFitTest, MeasuresWithTheSourcePosesGivenAsWithoutThem) {
     worst = std::max(worst, given[j].max_distance);
   }
   EXPECT_GT(worst, 0.5);  // errors there are, to compare
+  // Each joint's largest angle and its time, as every frame's AngleBetweenDeg says (the first
+  // frame of the largest): the measure leaves out the atan2 of angles it knows are smaller.
+  const std::size_t J = rig.joints(), n = fig.samples.channels();
+  std::vector<double> fitted(n);
+  std::vector<double> largest(J, 0.0), at(J, 0.0);
+  std::vector<Eigen::Quaterniond> rot(J), local_a(J), local_b(J);
+  std::vector<Eigen::Vector3d> pos(J);
+  PoseScratch scratch(rig);
+  for (std::size_t f = 0; f < fig.samples.frames(); ++f) {
+    const double t = fig.samples.times_s[f];
+    for (std::size_t c = 0; c < n; ++c) fitted[c] = clip.channels[c].Evaluate(t);
+    rig.Pose(fig.samples.values.data() + f * n, scratch, rot.data(), pos.data(), local_a.data());
+    rig.Pose(fitted.data(), scratch, rot.data(), pos.data(), local_b.data());
+    for (std::size_t j = 0; j < J; ++j) {
+      const double a = AngleBetweenDeg(local_a[j], local_b[j]);
+      if (a > largest[j]) largest[j] = a, at[j] = t;
+    }
+  }
+  for (std::size_t j = 0; j < J; ++j) {
+    if (!given[j].rotates) continue;
+    EXPECT_EQ(given[j].max_angle_deg, largest[j]) << given[j].name;
+    EXPECT_EQ(given[j].max_angle_time_s, at[j]) << given[j].name;
+  }
   SourcePoses short_by_one = poses;
   short_by_one.position.pop_back();
   EXPECT_THROW(MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &short_by_one), InvalidArgument);
