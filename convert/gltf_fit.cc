@@ -297,10 +297,13 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
       }
       return tracks;
     };
-    GltfSampleCache cache;  // the rounds refit some joints: the other tracks stay as they were
-    const SkeletalFit result = FitSkeletal(
-        s, motion.rig, fit, options.bounds, caps, 3.0,
-        [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion, &cache); });
+    // The rounds refit some joints and leave the other tracks as they were: each track's samples
+    // kept for the next round, up to as many as 2^24 values (128 MB) in all.
+    GltfSampleCache cache;
+    GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
+    const SkeletalFit result =
+        FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
+                    [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion, kept); });
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);

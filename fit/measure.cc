@@ -173,7 +173,8 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
     throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
   if (source_poses &&
-      (source_poses->joints != J || source_poses->position.size() != source.frames() * J))
+      (source_poses->joints != J || source_poses->position.size() != source.frames() * J ||
+       source_poses->local.size() != source.frames() * J))
     throw InvalidArgument("source poses: one per joint and frame of this rig expected");
   std::vector<JointReport> out(J);
   for (std::size_t j = 0; j < J; ++j) {

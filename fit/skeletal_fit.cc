@@ -244,14 +244,17 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     for (std::size_t c : RefitChannels(samples, options, tol, changed, &out.clip))
       fitted_at[c] = tol[c];
   };
-  // The source's poses, once for every round's measure.
-  const SourcePoses source_poses = PoseSource(samples, rig);
+  // The source's poses, once for every round's measure: up to 2^21 joint-frames (56 bytes each,
+  // about 120 MB); a longer clip's source is posed again in each round.
+  const bool keep_poses = samples.frames() * rig.joints() <= (std::size_t{1} << 21);
+  const SourcePoses source_poses = keep_poses ? PoseSource(samples, rig) : SourcePoses{};
+  const SourcePoses* poses = keep_poses ? &source_poses : nullptr;
   auto measure = [&] {
     out.joints = as_written
                      ? MeasureJoints(as_written(out.clip), samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg, &source_poses)
+                                     bounds.world_distance, bounds.leaf_angle_deg, poses)
                      : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg, &source_poses);
+                                     bounds.world_distance, bounds.leaf_angle_deg, poses);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
