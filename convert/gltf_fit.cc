@@ -298,7 +298,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
       return tracks;
     };
     // The rounds refit some joints and leave the other tracks as they were: each track's samples
-    // kept for the next round, up to as many as 2^24 values (128 MB) in all.
+    // kept for the next round, up to 2^24 values (134 MB) in all.
     GltfSampleCache cache;
     GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
     const SkeletalFit result =

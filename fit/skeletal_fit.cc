@@ -245,7 +245,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       fitted_at[c] = tol[c];
   };
   // The source's poses, once for every round's measure: up to 2^21 joint-frames (56 bytes each,
-  // about 120 MB); a longer clip's source is posed again in each round.
+  // 117 MB); a longer clip's source is posed again in each round.
   const bool keep_poses = samples.frames() * rig.joints() <= (std::size_t{1} << 21);
   const SourcePoses source_poses = keep_poses ? PoseSource(samples, rig) : SourcePoses{};
   const SourcePoses* poses = keep_poses ? &source_poses : nullptr;
