@@ -13,6 +13,7 @@
 
 #include "fit/fitter.h"
 #include "fit/lower_bound.h"
+#include "fit/measure.h"
 #include "io/bvh.h"
 
 int main(int argc, char** argv) {
@@ -39,10 +40,14 @@ int main(int argc, char** argv) {
   for (const std::string& path : files) {
     const SampledFile s = ReadBvh(path);
     const Clip clip = FitClip(s.samples, options);
-    std::size_t n[3] = {0, 0, 0};
+    const FitReport report = MeasureFit(clip, s.samples, options.tolerance);
+    if (!report.within()) {
+      std::fprintf(stderr, "%s: the fit is not within tolerance\n", path.c_str());
+      return 1;
+    }
+    std::size_t n[3] = {report.TotalSpans(), 0, 0};
     for (std::size_t c = 0; c < clip.size(); ++c) {
       const double tol = options.ToleranceFor(s.samples, c);
-      n[0] += clip.channels[c].size() > 1 ? clip.channels[c].size() - 1 : 1;
       n[1] += LowerBoundSpans(s.samples, c, tol, BoundSpans::kApart);
       n[2] += LowerBoundSpans(s.samples, c, tol, BoundSpans::kSharingEnds);
     }

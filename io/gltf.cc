@@ -757,13 +757,11 @@ std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& anim
       const GltfTrack* t = track[j][p];
       if (!t) continue;
       const std::size_t n = t->components();
-      const std::vector<double>* columns = &own;
       GltfSampleCache::Entry* entry = cache ? &cache->entries[{t->node, t->path}] : nullptr;
-      if (entry && SameCurve(entry->track, *t) && entry->columns.size() == times.size() * n) {
-        columns = &entry->columns;
-      } else {
-        SampleTrack(*t, times, scale, &own);
-        if (entry) *entry = {*t, own};
+      std::vector<double>* columns = entry ? &entry->columns : &own;
+      if (!entry || !SameCurve(entry->track, *t) || columns->size() != times.size() * n) {
+        SampleTrack(*t, times, scale, columns);
+        if (entry) entry->track = *t;
       }
       for (std::size_t f = 0; f < times.size(); ++f)
         std::copy_n(columns->data() + f * n, n, out.data() + f * N + c);
