@@ -280,8 +280,51 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
                        [](const JointReport& r) { return r.within(); });
   };
 
-  // Rounds: tighten the channels of what misses its bound; once everything is within, loosen
-  // each channel by the slack of everything it moves, keeping the fit with the fewest keys.
+  // Where only joint angles are bounded (no world distance), a joint's angle depends on its own
+  // channels alone, so each joint searches its own tolerance: it keeps its best fit (the fewest
+  // keys within), a joint that misses after loosening goes back to that fit rather than being
+  // refitted tighter, and its next try lies between the two. With a world bound the points
+  // share channels, and the rounds keep the whole fit with the fewest keys instead.
+  const bool per_joint = !(bounds.world_distance > 0);
+  // The joint whose angle each channel is part of, or that shares its key times (--keys
+  // per-joint: a translation refitted with its joint's rotation); -1: none.
+  std::vector<int> owner = angle_of;
+  if (per_joint && options.keys == KeyMode::kPerJoint)
+    for (std::size_t c = 0; c < C; ++c)
+      for (std::size_t d = 0; d < C && owner[c] < 0; ++d)
+        if (angle_of[d] >= 0 && !samples.infos[c].joint.empty() &&
+            samples.infos[d].joint == samples.infos[c].joint)
+          owner[c] = angle_of[d];
+  std::vector<std::vector<std::size_t>> owned(rig.joints());
+  for (std::size_t c = 0; c < C; ++c)
+    if (per_joint && owner[c] >= 0) owned[static_cast<std::size_t>(owner[c])].push_back(c);
+  struct JointBest {
+    std::size_t keys = std::numeric_limits<std::size_t>::max();
+    std::vector<Channel> channels;  // of owned[j], in its order
+    std::vector<double> tolerances;
+    JointReport report;
+    bool found() const { return keys != std::numeric_limits<std::size_t>::max(); }
+  };
+  std::vector<JointBest> joint_best(rig.joints());
+  std::vector<double> missed_at(C, kInf);  // the smallest tolerance at which its joint missed
+  auto keys_of = [&](std::size_t j) {
+    std::size_t k = 0;
+    for (std::size_t c : owned[j]) k += out.clip.channels[c].size();
+    return k;
+  };
+  auto restore = [&](std::size_t j) {
+    const JointBest& b = joint_best[j];
+    for (std::size_t i = 0; i < owned[j].size(); ++i) {
+      const std::size_t c = owned[j][i];
+      out.clip.channels[c] = b.channels[i];
+      tol[c] = fitted_at[c] = b.tolerances[i];
+    }
+    out.joints[j] = b.report;
+  };
+
+  // Rounds: tighten the channels of what misses its bound; once everything is within (per
+  // joint: once its joint is), loosen each channel by the slack of everything it moves, keeping
+  // the fit with the fewest keys.
   SkeletalFit best;
   std::size_t best_keys = std::numeric_limits<std::size_t>::max();
   int rounds = 0;
@@ -289,8 +332,28 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     ++rounds;
     refit();
     measure();
+    for (std::size_t j = 0; j < owned.size(); ++j) {
+      if (owned[j].empty()) continue;
+      JointBest& b = joint_best[j];
+      if (!out.joints[j].within()) {
+        if (!b.found()) continue;
+        for (std::size_t c : owned[j]) missed_at[c] = std::min(missed_at[c], fitted_at[c]);
+        restore(j);
+        continue;
+      }
+      const std::size_t k = keys_of(j);
+      if (k >= b.keys) continue;
+      b.keys = k;
+      b.channels.clear();
+      b.tolerances.clear();
+      for (std::size_t c : owned[j]) {
+        b.channels.push_back(out.clip.channels[c]);
+        b.tolerances.push_back(fitted_at[c]);
+      }
+      b.report = out.joints[j];
+    }
     const bool within = all_within();
-    if (within && out.clip.KeyCount() < best_keys) {
+    if (!per_joint && within && out.clip.KeyCount() < best_keys) {
       best_keys = out.clip.KeyCount();
       best = out;
       best.channel_tolerances = fitted_at;
@@ -300,13 +363,39 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       const double s = slack(c);
       if (!std::isfinite(s)) continue;
       double next = tol[c];
-      if (s < 1)
+      if (s < 1) {
         next = std::max(guaranteed[c], tol[c] * kTighten * s);
-      else if (within && s > kLoosenAbove)
+      } else if ((within || per_joint) && s > kLoosenAbove) {
         next = std::min(cap[c], tol[c] * std::min(kLoosenAtMost, kLoosenInto * s));
+        // Not as far as a tolerance that missed: halfway there (geometrically), while that is
+        // more than the smallest step.
+        if (next >= missed_at[c])
+          next = missed_at[c] > tol[c] * kLoosenAbove ? std::sqrt(tol[c] * missed_at[c]) : tol[c];
+      }
       if (next != tol[c]) tol[c] = next, changed = true;
     }
     if (!changed) break;
+  }
+  if (per_joint) {
+    // Each joint at its best fit; one that never met its bound at the guaranteed split.
+    bool missing = false;
+    for (std::size_t j = 0; j < owned.size(); ++j) {
+      if (owned[j].empty()) continue;
+      if (joint_best[j].found()) {
+        restore(j);
+        continue;
+      }
+      missing = true;
+      for (std::size_t c : owned[j]) tol[c] = guaranteed[c];
+    }
+    if (missing) {
+      refit();
+      measure();
+      out.guaranteed_split = true;
+    }
+    out.channel_tolerances = fitted_at;
+    out.rounds = rounds;
+    return out;
   }
   if (best_keys == std::numeric_limits<std::size_t>::max()) {
     tol = guaranteed;

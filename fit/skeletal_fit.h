@@ -41,9 +41,14 @@ struct SkeletalFit {
 //     longest chain; translation channels get world_distance / (n * sqrt 3). A joint angle is at
 //     most the sum of its channels' errors. Divided by the channel count, these bounds hold by
 //     construction (the guaranteed split); the first round fits to `optimism` times them.
-//  2. Fit, measure every joint and End Site, and tighten the channels of the joints that miss
-//     the bound (those of every ancestor, for a distance), refitting only those channels.
-//  3. After max_rounds, fit the guaranteed split.
+//  2. Fit, measure every joint and End Site, tighten the channels of the joints that miss the
+//     bound (those of every ancestor, for a distance) and, once everything is within, loosen
+//     each channel into the slack of what it moves, refitting only the channels that changed;
+//     keep the fit with the fewest keys that is within. Under a joint bound alone each joint
+//     does this on its own (its angle depends on its channels only): it keeps its own best fit,
+//     goes back to it when a looser one misses, and next tries between the two.
+//  3. After max_rounds with no fit within (per joint: for the joints never within), fit the
+//     guaranteed split.
 // `caps` (one per channel, or empty) bounds each channel's tolerance from above, e.g. an explicit
 // --rotation-tolerance. Channels that no bound reaches (a leaf joint's rotation in world mode)
 // are held to their cap, or to options.tolerance when there is none.

@@ -177,6 +177,48 @@ TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
   EXPECT_GT(angle, 0.5);
 }
 
+TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
+  // A joint's angle depends on its own channels only, so each joint searches its own tolerance:
+  // its keys are the same whatever the other joints' motion (rounds that chose one whole fit for
+  // every joint together would tie each joint's keys to the others').
+  const Figure fig = MakeFigure(6), other = MakeFigure(7);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  FitOptions o;
+  o.threads = 1;
+  SkeletalBounds b;
+  b.joint_angle_deg = 0.5;
+  const SkeletalFit all = FitSkeletal(fig.samples, rig, o, b);
+  const std::size_t n = fig.samples.channels();
+  std::size_t compared = 0;
+  for (const Joint& joint : fig.skeleton.joints) {
+    if (joint.end_site) continue;
+    // The figure's motion for this joint, another figure's for every other channel.
+    Samples mixed = other.samples;
+    for (std::size_t c = 0; c < n; ++c)
+      if (fig.samples.infos[c].joint == joint.name)
+        for (std::size_t f = 0; f < mixed.frames(); ++f)
+          mixed.values[f * n + c] = fig.samples.values[f * n + c];
+    const SkeletalFit fit = FitSkeletal(mixed, rig, o, b);
+    for (std::size_t c = 0; c < n; ++c) {
+      if (fig.samples.infos[c].joint != joint.name || !fig.samples.infos[c].is_angle()) continue;
+      const Channel& a = all.clip.channels[c];
+      const Channel& m = fit.clip.channels[c];
+      SCOPED_TRACE(fig.samples.infos[c].name);
+      ASSERT_EQ(a.size(), m.size());
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a.keys()[i].time_s, m.keys()[i].time_s);
+        EXPECT_EQ(a.keys()[i].value, m.keys()[i].value);
+      }
+      EXPECT_EQ(all.channel_tolerances[c], fit.channel_tolerances[c]);
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 30u);  // the ten joints' rotations
+  double distance, angle;
+  WorstErrors(fig, all.clip, &distance, &angle);
+  EXPECT_LE(angle, 0.5);
+}
+
 TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
   const Figure fig = MakeFigure(4);
   const Rig rig(fig.skeleton, fig.samples.infos);
