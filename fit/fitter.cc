@@ -336,18 +336,12 @@ std::vector<Channel> FitGroupChecked(const Samples& samples,
 
 }  // namespace detail
 
-Clip FitClip(const Samples& samples, const FitOptions& options) {
-  options.Validate();
-  samples.Validate();
-  if (!options.channel_tolerances.empty() &&
-      options.channel_tolerances.size() != samples.channels())
-    throw InvalidArgument(std::to_string(options.channel_tolerances.size()) +
-                          " channel tolerances for " + std::to_string(samples.channels()) +
-                          " channels");
+namespace {
 
-  const bool gaps = samples.HasGaps();
-  const std::vector<Group> groups = gaps ? SplitByGaps(samples, MakeGroups(samples, options.keys))
-                                         : MakeGroups(samples, options.keys);
+// The groups fitted, each its channels in its order, on options.threads.
+std::vector<std::vector<Channel>> FitGroups(const Samples& samples,
+                                            const std::vector<Group>& groups, bool gaps,
+                                            const FitOptions& options) {
   std::vector<std::vector<Channel>> fitted(groups.size());
   std::atomic<std::size_t> done{0};
   const detail::ChannelCheck within = [&](std::size_t c, const Channel& channel) {
@@ -368,7 +362,24 @@ Clip FitClip(const Samples& samples, const FitOptions& options) {
     tbb::task_arena arena(threads);
     arena.execute([&] { tbb::parallel_for(std::size_t{0}, groups.size(), fit_one); });
   }
+  return fitted;
+}
 
+}  // namespace
+
+Clip FitClip(const Samples& samples, const FitOptions& options) {
+  options.Validate();
+  samples.Validate();
+  if (!options.channel_tolerances.empty() &&
+      options.channel_tolerances.size() != samples.channels())
+    throw InvalidArgument(std::to_string(options.channel_tolerances.size()) +
+                          " channel tolerances for " + std::to_string(samples.channels()) +
+                          " channels");
+
+  const bool gaps = samples.HasGaps();
+  const std::vector<Group> groups = gaps ? SplitByGaps(samples, MakeGroups(samples, options.keys))
+                                         : MakeGroups(samples, options.keys);
+  std::vector<std::vector<Channel>> fitted = FitGroups(samples, groups, gaps, options);
   Clip clip;
   clip.infos = samples.infos;
   if (gaps)
@@ -386,23 +397,37 @@ std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions&
   const std::size_t C = samples.channels();
   if (tolerances.size() != C || redo.size() != C || clip->size() != C)
     throw InvalidArgument("RefitChannels: one tolerance, flag and channel per sample channel");
+  // The channels to fit, and (--keys per-joint) every channel of a joint with one of them: whole
+  // groups, fitted in place on `samples` (FitClip's groups, only those).
+  std::vector<bool> listed(C, false);
   std::vector<std::size_t> list;
   for (std::size_t c = 0; c < C; ++c) {
     bool take = redo[c];
     if (!take && options.keys == KeyMode::kPerJoint && !samples.infos[c].joint.empty())
       for (std::size_t d = 0; d < C && !take; ++d)
         take = redo[d] && samples.infos[d].joint == samples.infos[c].joint;
-    if (take) list.push_back(c);
+    if (take) list.push_back(c), listed[c] = true;
   }
   if (list.empty()) return list;
   FitOptions o = options;
-  o.channel_tolerances.clear();
-  for (std::size_t c : list) o.channel_tolerances.push_back(tolerances[c]);
-  Clip again = FitClip(samples.Select(list), o);
-  for (std::size_t k = 0; k < list.size(); ++k) {
-    clip->channels[list[k]] = std::move(again.channels[k]);
-    clip->infos[list[k]] = std::move(again.infos[k]);
-  }
+  o.channel_tolerances.resize(C);
+  for (std::size_t c = 0; c < C; ++c)  // those not listed are not fitted: any valid tolerance
+    o.channel_tolerances[c] = listed[c] ? tolerances[c] : o.tolerance.For(samples.infos[c]);
+  o.Validate();
+  samples.Validate();
+  const bool gaps = samples.HasGaps();
+  std::vector<Group> groups;
+  for (Group& g : MakeGroups(samples, o.keys))
+    if (listed[g.channels.front()]) groups.push_back(std::move(g));
+  if (gaps) groups = SplitByGaps(samples, std::move(groups));
+  std::vector<std::vector<Channel>> fitted = FitGroups(samples, groups, gaps, o);
+  for (std::size_t gi = 0; gi < groups.size(); ++gi)
+    for (std::size_t k = 0; k < groups[gi].channels.size(); ++k) {
+      const std::size_t c = groups[gi].channels[k];
+      clip->channels[c] = std::move(fitted[gi][k]);
+      clip->infos[c] = samples.infos[c];
+      if (gaps) clip->infos[c].gaps = samples.Gaps(c);
+    }
   return list;
 }
 
