@@ -303,7 +303,9 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
     const SkeletalFit result =
         FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
-                    [&](const Clip& clip) { return SampledAsMotion(to_gltf(clip), motion, kept); });
+                    [&](const Clip& clip, std::vector<double>* values) {
+                      SampledAsMotion(to_gltf(clip), motion, kept, values);
+                    });
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);
@@ -382,6 +384,13 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
 
 std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
                                     GltfSampleCache* cache) {
+  std::vector<double> out;
+  SampledAsMotion(std::move(tracks), motion, cache, &out);
+  return out;
+}
+
+void SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
+                     GltfSampleCache* cache, std::vector<double>* out) {
   RoundToFloat(&tracks, motion.scene.nodes);
   GltfAnimation a;
   a.tracks = std::move(tracks);
@@ -397,12 +406,18 @@ std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMot
     if (it == at.end()) throw InvalidArgument("no track holds channel '" + s.infos[c].name + "'");
     from[c] = it->second;
   }
+  // Straight into `out` where the tracks' channels are the motion's, in its order.
+  bool same = infos.size() == s.channels();
+  for (std::size_t c = 0; c < s.channels() && same; ++c) same = from[c] == c;
+  if (same) {
+    SampleGltf(motion.scene, a, s.times_s, false, cache, out);
+    return;
+  }
   const std::vector<double> v = SampleGltf(motion.scene, a, s.times_s, false, cache);
-  std::vector<double> out(s.values.size());
+  out->resize(s.values.size());
   for (std::size_t f = 0; f < s.frames(); ++f)
     for (std::size_t c = 0; c < s.channels(); ++c)
-      out[f * s.channels() + c] = v[f * infos.size() + from[c]];
-  return out;
+      (*out)[f * s.channels() + c] = v[f * infos.size() + from[c]];
 }
 
 namespace {

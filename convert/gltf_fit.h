@@ -84,6 +84,9 @@ void FoldStillTracks(std::vector<GltfTrack>* tracks, std::vector<GltfNode>* node
 // evaluated again (SampleGltf).
 std::vector<double> SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
                                     GltfSampleCache* cache = nullptr);
+// The same into `out` (resized: a buffer kept from call to call is not allocated again).
+void SampledAsMotion(std::vector<GltfTrack> tracks, const GltfMotion& motion,
+                     GltfSampleCache* cache, std::vector<double>* out);
 
 // An animation (as read back) against the motion: channels against `tolerances` (one per
 // channel; infinity: measured, not bounded), counting each channel's track keys, and every joint

@@ -249,9 +249,11 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   const bool keep_poses = samples.frames() * rig.joints() <= (std::size_t{1} << 21);
   const SourcePoses source_poses = keep_poses ? PoseSource(samples, rig) : SourcePoses{};
   const SourcePoses* poses = keep_poses ? &source_poses : nullptr;
+  std::vector<double> written;  // as_written's values, kept from round to round
   auto measure = [&] {
+    if (as_written) as_written(out.clip, &written);
     out.joints = as_written
-                     ? MeasureJoints(as_written(out.clip), samples, rig, bounds.joint_angle_deg,
+                     ? MeasureJoints(written, samples, rig, bounds.joint_angle_deg,
                                      bounds.world_distance, bounds.leaf_angle_deg, poses)
                      : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
                                      bounds.world_distance, bounds.leaf_angle_deg, poses);

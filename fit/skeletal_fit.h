@@ -59,9 +59,10 @@ struct SkeletalFit {
 // rounds measure what holds either way); a translation's share is divided by the product of its
 // ancestors' largest scales. Lengths (reach, bones) are in world space.
 // `as_written`, when given, maps a fitted clip to what a format will store of it (float32
-// rounding, say), evaluated at the sample times (frame-major, in the samples' channel order); the
-// rounds measure that, so the file as written meets the bounds.
-using AsWritten = std::function<std::vector<double>(const Clip&)>;
+// rounding, say), evaluated at the sample times (frame-major, in the samples' channel order),
+// into its second argument (the same buffer every round); the rounds measure that, so the file
+// as written meets the bounds.
+using AsWritten = std::function<void(const Clip&, std::vector<double>*)>;
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
                         double optimism = 3.0, const AsWritten& as_written = {});

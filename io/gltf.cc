@@ -710,6 +710,14 @@ void SampleTrack(const GltfTrack& t, const std::vector<double>& times, double me
 std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
                                const std::vector<double>& times, bool every_path,
                                GltfSampleCache* cache) {
+  std::vector<double> out;
+  SampleGltf(scene, animation, times, every_path, cache, &out);
+  return out;
+}
+
+void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
+                const std::vector<double>& times, bool every_path, GltfSampleCache* cache,
+                std::vector<double>* values) {
   std::vector<ChannelInfo> infos;
   SkeletonOf(scene, animation, &infos, false, every_path);
   const std::size_t N = infos.size(), J = scene.nodes.size();
@@ -742,7 +750,8 @@ std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& anim
     }
   }
   const double scale = animation.source.metres_per_unit;
-  std::vector<double> out(times.size() * N);
+  std::vector<double>& out = *values;
+  out.assign(times.size() * N, 0.0);
   if (cache && (cache->times != times || cache->metres_per_unit != scale)) {
     cache->entries.clear();
     cache->times = times;
@@ -767,7 +776,6 @@ std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& anim
         std::copy_n(columns->data() + f * n, n, out.data() + f * N + c);
       c += n;
     }
-  return out;
 }
 
 std::vector<double> MeasureTimes(const GltfAnimation& animation) {

@@ -192,6 +192,10 @@ struct GltfSampleCache;
 std::vector<double> SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
                                const std::vector<double>& times, bool every_path = false,
                                GltfSampleCache* cache = nullptr);
+// The same into `out` (resized: a buffer kept from call to call is not allocated again).
+void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
+                const std::vector<double>& times, bool every_path, GltfSampleCache* cache,
+                std::vector<double>* out);
 struct GltfSampleCache {
   struct Entry {
     GltfTrack track;              // as sampled

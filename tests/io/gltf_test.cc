@@ -576,6 +576,12 @@ TEST(GltfSampleTest, ACacheGivesTheSameValuesAndResamplesWhatChanged) {
   EXPECT_EQ(cache.times, other);
   a.source.metres_per_unit = 1;  // translations in other units: not the cached columns
   EXPECT_EQ(SampleGltf(scene, a, other, false, &cache), SampleGltf(scene, a, other));
+  // Into a buffer kept from call to call: whatever it held before, the same values.
+  std::vector<double> kept(100, 7.0);
+  SampleGltf(scene, a, times, false, &cache, &kept);
+  EXPECT_EQ(kept, SampleGltf(scene, a, times));
+  SampleGltf(scene, a, other, false, nullptr, &kept);
+  EXPECT_EQ(kept, SampleGltf(scene, a, other));
 }
 
 TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
