@@ -267,6 +267,65 @@ std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMot
   return out;
 }
 
+// The tracks a fit's are weighed against: each node and path's own source (SourceTracks), which
+// stands in for a fitted track that takes more bytes (or for any, from a STEP source), and their
+// bytes as written, each worked out once. A source without a gap or compression, a key on every
+// sample, has bytes that follow from its size alone: those sources are built only when one is to
+// stand in.
+class Sources {
+ public:
+  Sources(const GltfMotion& motion, const GltfFitOptions& options)
+      : motion_(motion), options_(options) {
+    const std::vector<double>& v = motion.samples.values;
+    sized_ = !motion.from_gltf() && !options.meshopt &&
+             std::none_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+  }
+
+  // The source track to write in place of `t`, or nullptr.
+  const GltfTrack* Instead(const GltfTrack& t) {
+    const std::pair<std::size_t, GltfPath> key{t.node, t.path};
+    if (sized_) {
+      auto it = bytes_.find(key);
+      if (it == bytes_.end()) {
+        // A key on every sample, LINEAR, marked as the built source would be.
+        std::vector<GltfTrack> shape(1);
+        GltfTrack& d = shape[0];
+        d.node = t.node;
+        d.path = t.path;
+        d.interpolation = GltfInterpolation::kLinear;
+        d.width = t.width;
+        d.times = motion_.samples.times_s;
+        d.values.assign(d.times.size() * d.components(), 0.0);
+        Mark(&shape, options_);
+        it = bytes_.emplace(key, TrackBytes(d)).first;
+      }
+      if (!(TrackBytes(t) > it->second)) return nullptr;
+    }
+    if (!built_) {
+      tracks_ = SourceTracks(motion_, options_);
+      built_ = true;
+    }
+    const auto it = tracks_.find(key);
+    if (it == tracks_.end()) return nullptr;
+    const GltfTrack& source = it->second;
+    if (source.interpolation == GltfInterpolation::kStep) return &source;
+    // A source's CUBICSPLINE track never stands in where straight lines were asked for.
+    if (options_.interpolation != GltfInterpolation::kCubicSpline &&
+        source.interpolation == GltfInterpolation::kCubicSpline)
+      return nullptr;
+    auto b = bytes_.find(key);
+    if (b == bytes_.end()) b = bytes_.emplace(key, TrackBytes(source)).first;
+    return TrackBytes(t) > b->second ? &source : nullptr;
+  }
+
+ private:
+  const GltfMotion& motion_;
+  const GltfFitOptions& options_;
+  bool sized_ = false, built_ = false;
+  std::map<std::pair<std::size_t, GltfPath>, GltfTrack> tracks_;
+  std::map<std::pair<std::size_t, GltfPath>, std::size_t> bytes_;
+};
+
 std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& options) {
   const Samples& s = motion.samples;
   // Channels held to a tolerance are fitted inside it by what the file's float32 values and key
@@ -276,7 +335,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   if (caps.empty()) caps.assign(s.channels(), kInf);
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
-  const auto sources = SourceTracks(motion, options);
+  Sources sources(motion, options);
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
@@ -285,27 +344,18 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
       std::vector<GltfTrack> tracks =
           TracksOf(motion.skeleton, clip, s.times_s, interpolation, motion.metres_per_unit);
       Mark(&tracks, options);
-      for (GltfTrack& t : tracks) {
-        const auto it = sources.find({t.node, t.path});
-        if (it == sources.end()) continue;
-        // A source's CUBICSPLINE track never stands in where straight lines were asked for.
-        const bool allowed = options.interpolation == GltfInterpolation::kCubicSpline ||
-                             it->second.interpolation != GltfInterpolation::kCubicSpline;
-        if (it->second.interpolation == GltfInterpolation::kStep ||
-            (allowed && TrackBytes(t) > TrackBytes(it->second)))
-          t = it->second;
-      }
+      for (GltfTrack& t : tracks)
+        if (const GltfTrack* source = sources.Instead(t)) t = *source;
       return tracks;
     };
     // The rounds refit some joints and leave the other tracks as they were: each track's samples
     // kept for the next round, up to 2^24 values (134 MB) in all.
     GltfSampleCache cache;
     GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
-    const SkeletalFit result =
-        FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
-                    [&](const Clip& clip, std::vector<double>* values) {
-                      SampledAsMotion(to_gltf(clip), motion, kept, values);
-                    });
+    const SkeletalFit result = FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
+                                           [&](const Clip& clip, std::vector<double>* values) {
+                                             SampledAsMotion(to_gltf(clip), motion, kept, values);
+                                           });
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);

@@ -489,6 +489,50 @@ TEST(GltfFitTest, MeshoptFitsMeetTheWorldBoundAsThreeJsPosesThemAndTheReportSays
     }
 }
 
+TEST(GltfFitTest, ATrackThatFitsLargerThanAKeyOnEverySampleIsWrittenWithOne) {
+  // One joint's rotation is noise: CUBICSPLINE keys on most samples take more bytes than a LINEAR
+  // key on every sample, which stands in for that track (plain and compressed); the rest fit.
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  Samples noisy = bvh.samples;
+  std::mt19937_64 rng(33);
+  std::uniform_real_distribution<double> u(-20, 20);
+  std::string joint;
+  for (std::size_t c = 0; c < noisy.channels(); ++c) {
+    if (!noisy.infos[c].is_angle()) continue;
+    if (joint.empty()) joint = noisy.infos[c].joint;
+    if (noisy.infos[c].joint != joint) continue;
+    for (std::size_t f = 0; f < noisy.frames(); ++f)
+      noisy.values[f * noisy.channels() + c] += u(rng);
+  }
+  const Rig rig(bvh.skeleton, noisy.infos);
+  const GltfMotion motion = ToGltfMotion(rig, noisy, 0.01);
+  std::size_t node = motion.scene.nodes.size();
+  for (std::size_t n = 0; n < motion.scene.nodes.size(); ++n)
+    if (motion.scene.nodes[n].name == joint) node = n;
+  ASSERT_LT(node, motion.scene.nodes.size());
+  for (bool meshopt : {false, true}) {
+    SCOPED_TRACE(meshopt ? "meshopt" : "plain");
+    GltfFitOptions o;
+    o.fit.threads = 1;
+    o.bounds.joint_angle_deg = 0.5;
+    o.mix_linear = false;
+    o.meshopt = meshopt;
+    const std::vector<GltfTrack> tracks = FitGltf(motion, o, nullptr);
+    std::size_t cubic = 0, dense = 0;
+    for (const GltfTrack& t : tracks) {
+      if (t.node == node && t.path == GltfPath::kRotation) {
+        EXPECT_EQ(t.interpolation, GltfInterpolation::kLinear);
+        EXPECT_EQ(t.keys(), noisy.frames());  // at the sample times (as float32)
+        ++dense;
+      } else if (t.interpolation == GltfInterpolation::kCubicSpline) {
+        ++cubic;
+      }
+    }
+    EXPECT_EQ(dense, 1u);
+    EXPECT_GT(cubic, 5u);
+  }
+}
+
 TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
   GltfScene scene;
   scene.nodes.resize(3);
