@@ -252,11 +252,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   std::vector<double> written;  // as_written's values, kept from round to round
   auto measure = [&] {
     if (as_written) as_written(out.clip, &written);
-    out.joints = as_written
-                     ? MeasureJoints(written, samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg, poses)
-                     : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
-                                     bounds.world_distance, bounds.leaf_angle_deg, poses);
+    out.joints = as_written ? MeasureJoints(written, samples, rig, bounds.joint_angle_deg,
+                                            bounds.world_distance, bounds.leaf_angle_deg, poses)
+                            : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
+                                            bounds.world_distance, bounds.leaf_angle_deg, poses);
   };
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
