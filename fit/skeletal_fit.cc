@@ -236,12 +236,25 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   for (std::size_t c = 0; c < C; ++c)
     tol[c] = std::min(cap[c], guaranteed[c] == kInf ? kInf : guaranteed[c] * optimism);
 
+  // Where only joint angles are bounded (no world distance), a joint's angle depends on its own
+  // channels alone, so each joint searches its own tolerance: it keeps its best fit (the fewest
+  // keys within), a joint that misses after loosening goes back to that fit rather than being
+  // refitted tighter, and its next try lies between the two. With a world bound the points
+  // share channels, and the rounds keep the whole fit with the fewest keys instead.
+  const bool per_joint = !(bounds.world_distance > 0);
   // Fits the channels whose tolerance changed since they were last fitted (with --keys
-  // per-joint, every channel of a joint with one that changed).
+  // per-joint, every channel of a joint with one that changed). Under a joint bound alone the
+  // rounds fit without step 5 (the joint least-squares pass moves no key, lowers the RMS error
+  // by under 1% and takes a quarter to a half of a fit's time), and each joint's fit is polished
+  // once at the end where that keeps it within. With a world bound every round is polished (the
+  // points share channels: polishing a fit that the rounds brought to the bound would miss it
+  // somewhere more often than not, and rounds without it ended on up to 9% more bytes).
+  FitOptions rough = options;
+  rough.polish = options.polish && !per_joint;
   auto refit = [&] {
     std::vector<bool> changed(C);
     for (std::size_t c = 0; c < C; ++c) changed[c] = tol[c] != fitted_at[c];
-    for (std::size_t c : RefitChannels(samples, options, tol, changed, &out.clip))
+    for (std::size_t c : RefitChannels(samples, rough, tol, changed, &out.clip))
       fitted_at[c] = tol[c];
   };
   // The source's poses, once for every round's measure: up to 2^21 joint-frames (56 bytes each,
@@ -281,12 +294,6 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
                        [](const JointReport& r) { return r.within(); });
   };
 
-  // Where only joint angles are bounded (no world distance), a joint's angle depends on its own
-  // channels alone, so each joint searches its own tolerance: it keeps its best fit (the fewest
-  // keys within), a joint that misses after loosening goes back to that fit rather than being
-  // refitted tighter, and its next try lies between the two. With a world bound the points
-  // share channels, and the rounds keep the whole fit with the fewest keys instead.
-  const bool per_joint = !(bounds.world_distance > 0);
   // The joint whose angle each channel is part of, or that shares its key times (--keys
   // per-joint: a translation refitted with its joint's rotation); -1: none.
   std::vector<int> owner = angle_of;
@@ -395,20 +402,29 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       out.guaranteed_split = true;
     }
     out.channel_tolerances = fitted_at;
-    out.rounds = rounds;
-    return out;
-  }
-  if (best_keys == std::numeric_limits<std::size_t>::max()) {
+  } else if (best_keys == std::numeric_limits<std::size_t>::max()) {
     tol = guaranteed;
     refit();
     measure();
     out.guaranteed_split = true;
     out.channel_tolerances = fitted_at;
-    out.rounds = rounds;
-    return out;
+  } else {
+    out = std::move(best);
   }
-  best.rounds = rounds;
-  return best;
+  out.rounds = rounds;
+  if (rough.polish == options.polish) return out;
+  // Step 5 on the fit the rounds ended on: every channel fitted again at its tolerance with the
+  // joint least-squares pass (the same keys), measured, and kept for each joint that still meets
+  // its bound.
+  const SkeletalFit unpolished = out;
+  RefitChannels(samples, options, out.channel_tolerances, std::vector<bool>(C, true), &out.clip);
+  measure();
+  for (std::size_t j = 0; j < owned.size(); ++j) {
+    if (owned[j].empty() || out.joints[j].within()) continue;
+    for (std::size_t c : owned[j]) out.clip.channels[c] = unpolished.clip.channels[c];
+    out.joints[j] = unpolished.joints[j];
+  }
+  return out;
 }
 
 }  // namespace keyfit

@@ -219,6 +219,39 @@ TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
   EXPECT_LE(angle, 0.5);
 }
 
+TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedWithinTheBound) {
+  // The rounds fit without step 5 and the end is polished once: the same key times as with no
+  // polish at all, other values (closer to the samples) where the polish kept the joint within.
+  const Figure fig = MakeFigure(8);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  SkeletalBounds b;
+  b.joint_angle_deg = 0.5;
+  FitOptions o;
+  o.threads = 1;
+  const SkeletalFit polished = FitSkeletal(fig.samples, rig, o, b);
+  o.polish = false;
+  const SkeletalFit plain = FitSkeletal(fig.samples, rig, o, b);
+  std::size_t moved = 0;
+  for (std::size_t c = 0; c < fig.samples.channels(); ++c) {
+    const Channel& p = polished.clip.channels[c];
+    const Channel& q = plain.clip.channels[c];
+    ASSERT_EQ(p.size(), q.size()) << fig.samples.infos[c].name;
+    bool same = true;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      EXPECT_EQ(p.keys()[k].time_s, q.keys()[k].time_s) << fig.samples.infos[c].name;
+      same = same && p.keys()[k].value == q.keys()[k].value;
+    }
+    moved += same ? 0 : 1;
+  }
+  EXPECT_GT(moved, 10u);
+  for (const SkeletalFit* fit : {&polished, &plain}) {
+    double distance, angle;
+    WorstErrors(fig, fit->clip, &distance, &angle);
+    EXPECT_LE(angle, 0.5);
+    for (const JointReport& r : fit->joints) EXPECT_LE(r.max_angle_deg, 0.5) << r.name;
+  }
+}
+
 TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
   const Figure fig = MakeFigure(4);
   const Rig rig(fig.skeleton, fig.samples.infos);
