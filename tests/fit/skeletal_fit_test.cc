@@ -242,6 +242,14 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedW
       same = same && p.keys()[k].value == q.keys()[k].value;
     }
     moved += same ? 0 : 1;
+    // Least squares from the same keys, moved back only as far as the tolerance needs: no worse.
+    double sq_p = 0, sq_q = 0;
+    for (std::size_t f = 0; f < fig.samples.frames(); ++f) {
+      const double t = fig.samples.times_s[f], y = fig.samples.at(f, c);
+      sq_p += (p.Evaluate(t) - y) * (p.Evaluate(t) - y);
+      sq_q += (q.Evaluate(t) - y) * (q.Evaluate(t) - y);
+    }
+    EXPECT_LE(sq_p, sq_q * (1 + 1e-9)) << fig.samples.infos[c].name;
   }
   EXPECT_GT(moved, 10u);
   for (const SkeletalFit* fit : {&polished, &plain}) {
