@@ -412,18 +412,23 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     out = std::move(best);
   }
   out.rounds = rounds;
-  if (rough.polish == options.polish) return out;
-  // Step 5 on the fit the rounds ended on: every channel fitted again at its tolerance with the
-  // joint least-squares pass (the same keys), measured, and kept for each joint that still meets
-  // its bound.
-  const SkeletalFit unpolished = out;
-  RefitChannels(samples, options, out.channel_tolerances, std::vector<bool>(C, true), &out.clip);
-  measure();
-  for (std::size_t j = 0; j < owned.size(); ++j) {
-    if (owned[j].empty() || out.joints[j].within()) continue;
-    for (std::size_t c : owned[j]) out.clip.channels[c] = unpolished.clip.channels[c];
-    out.joints[j] = unpolished.joints[j];
+  if (!per_joint) return out;
+  if (rough.polish != options.polish) {
+    // Step 5 on the fit the rounds ended on: every channel fitted again at its tolerance with
+    // the joint least-squares pass (the same keys), measured, and kept for each joint that still
+    // meets its bound.
+    const SkeletalFit unpolished = out;
+    RefitChannels(samples, options, out.channel_tolerances, std::vector<bool>(C, true),
+                  &out.clip);
+    measure();
+    for (std::size_t j = 0; j < owned.size(); ++j) {
+      if (owned[j].empty() || out.joints[j].within()) continue;
+      for (std::size_t c : owned[j]) out.clip.channels[c] = unpolished.clip.channels[c];
+    }
   }
+  // Each joint's angle as measured with its fit, its distances (not bounded here) with every
+  // other joint's: the whole fit measured once more.
+  measure();
   return out;
 }
 

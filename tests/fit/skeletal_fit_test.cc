@@ -222,6 +222,7 @@ TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
 TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedWithinTheBound) {
   // The rounds fit without step 5 and the end is polished once: the same key times as with no
   // polish at all, other values (closer to the samples) where the polish kept the joint within.
+  if (!KEYFIT_HAVE_CERES) GTEST_SKIP() << "step 5 needs Ceres";
   const Figure fig = MakeFigure(8);
   const Rig rig(fig.skeleton, fig.samples.infos);
   SkeletalBounds b;
@@ -256,7 +257,14 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedW
     double distance, angle;
     WorstErrors(fig, fit->clip, &distance, &angle);
     EXPECT_LE(angle, 0.5);
-    for (const JointReport& r : fit->joints) EXPECT_LE(r.max_angle_deg, 0.5) << r.name;
+    // The reports are those of the clip returned (each joint's fit may be of another round).
+    const std::vector<JointReport> measured = MeasureJoints(fit->clip, fig.samples, rig, 0.5, 0);
+    ASSERT_EQ(fit->joints.size(), measured.size());
+    for (std::size_t j = 0; j < measured.size(); ++j) {
+      EXPECT_LE(fit->joints[j].max_angle_deg, 0.5) << measured[j].name;
+      EXPECT_EQ(fit->joints[j].max_angle_deg, measured[j].max_angle_deg) << measured[j].name;
+      EXPECT_EQ(fit->joints[j].max_distance, measured[j].max_distance) << measured[j].name;
+    }
   }
 }
 
