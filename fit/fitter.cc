@@ -42,6 +42,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "fit/detail/ceres_polish.h"
 #include "fit/detail/fit_group.h"
 #include "fit/detail/segment_fitter.h"
 #include "fit/error.h"
@@ -153,19 +154,29 @@ std::vector<Channel> FitLinear(const std::vector<std::vector<double>>& y,
   return out;
 }
 
+// A group's samples as its fit sees them: each channel's values (angles unwrapped) and the
+// tolerance it is fitted to inside its own.
+void GroupValues(const Samples& samples, const std::vector<std::size_t>& channels,
+                 const FitOptions& options, std::vector<std::vector<double>>* y,
+                 std::vector<double>* tol) {
+  y->resize(channels.size());
+  tol->resize(channels.size());
+  for (std::size_t g = 0; g < channels.size(); ++g) {
+    const std::size_t c = channels[g];
+    (*y)[g] = samples.ChannelValues(c);
+    if (samples.infos[c].is_angle()) (*y)[g] = UnwrapDegrees((*y)[g]);
+    (*tol)[g] = InternalTolerance(options.ToleranceFor(samples, c));
+  }
+}
+
 // Fits one group; returns one Channel per member.
 std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::size_t>& channels,
                               const FitOptions& options, bool force_dense) {
   const std::size_t n = samples.frames();
   const std::size_t G = channels.size();
-  std::vector<std::vector<double>> y(G);
-  std::vector<double> tol(G);
-  for (std::size_t g = 0; g < G; ++g) {
-    const std::size_t c = channels[g];
-    y[g] = samples.ChannelValues(c);
-    if (samples.infos[c].is_angle()) y[g] = UnwrapDegrees(y[g]);
-    tol[g] = InternalTolerance(options.ToleranceFor(samples, c));
-  }
+  std::vector<std::vector<double>> y;
+  std::vector<double> tol;
+  GroupValues(samples, channels, options, &y, &tol);
   const double* t = samples.times_s.data();
 
   // A single flat key when every channel stays inside +-tol of the middle of its range.
@@ -236,6 +247,85 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
   for (std::size_t g = 0; g < G; ++g) out.emplace_back(std::move(keys[g]));
   return out;
 }
+
+#if KEYFIT_HAVE_CERES
+// Step 5 alone on a group FitGroup fitted with options.polish false (`keys`, one list per member,
+// as FitGroup made them): each segment's keys as FitSegment had them before its polish, polished
+// as it would have, so that they are what FitGroup gives with polish. False, the keys left as
+// they are, where the group is not one FitSegment fitted and polished (straight lines, one key,
+// a key on every sample) or its keys do not fall on its segments' ends.
+bool PolishGroup(const Samples& samples, const std::vector<std::size_t>& channels,
+                 const FitOptions& options, std::vector<std::vector<Keyframe>>* keys) {
+  const std::size_t n = samples.frames(), G = channels.size();
+  if (options.tangents == TangentMode::kLinear || G == 0) return false;
+  for (const std::vector<Keyframe>& k : *keys)
+    if (k.size() < 2 || k.size() >= n || k.size() != (*keys)[0].size()) return false;
+  std::vector<std::vector<double>> y;
+  std::vector<double> tol;
+  GroupValues(samples, channels, options, &y, &tol);
+  const double* t = samples.times_s.data();
+  detail::GroupSamples gs;
+  gs.t = t;
+  gs.tol = tol;
+  for (const auto& v : y) gs.y.push_back(v.data());
+  std::vector<std::size_t> bounds = FindJumps(y, tol);
+  bounds.insert(bounds.begin(), 0);
+  bounds.push_back(n);
+  const bool broken = options.tangents == TangentMode::kBroken;
+  const std::vector<Keyframe>& at = (*keys)[0];  // the members share their key times
+  std::vector<std::vector<Keyframe>> out = *keys;
+  std::size_t from = 0;  // the segment's first key: the last one's (its jump key) after the first
+  for (std::size_t s = 0; s + 1 < bounds.size(); ++s) {
+    const std::size_t first = bounds[s], last = bounds[s + 1] - 1;
+    const bool jump_after = bounds[s + 1] < n;
+    const double t1 = jump_after ? t[last + 1] : t[last];
+    std::size_t to = from;
+    while (to + 1 < at.size() && at[to + 1].time_s <= t1) ++to;
+    if (at[from].time_s != t[first] || at[to].time_s != t1) return false;
+    if (to == from) continue;  // a last segment of one sample: one key, no span to polish
+    // A jump key holds the arriving curve's end (in value, in slope) and the departing one's
+    // start (value, out slope); with one slope a key, FitSegment's in and out slopes are equal.
+    detail::SegmentKeys seg;
+    seg.value.resize(G);
+    seg.in_slope.resize(G);
+    seg.out_slope.resize(G);
+    for (std::size_t k = from; k <= to; ++k) seg.time.push_back(at[k].time_s);
+    for (std::size_t g = 0; g < G; ++g)
+      for (std::size_t k = from; k <= to; ++k) {
+        const Keyframe& key = (*keys)[g][k];
+        const bool arriving = k == to && jump_after, departing = k == from && s > 0;
+        double in = key.in_slope_per_s, o = key.out_slope_per_s;
+        if (departing && !broken) in = o;
+        if (arriving && !broken) o = in;
+        seg.value[g].push_back(arriving && key.has_jump ? key.in_value : key.value);
+        seg.in_slope[g].push_back(in);
+        seg.out_slope[g].push_back(o);
+      }
+    detail::PolishSegment(gs, first, last, broken, detail::SegmentFitOptions{}.polish_iterations,
+                          &seg);
+    for (std::size_t g = 0; g < G; ++g)
+      for (std::size_t k = from; k <= to; ++k) {
+        Keyframe& key = out[g][k];
+        const std::size_t i = k - from;
+        if (k == to && jump_after) {
+          (key.has_jump ? key.in_value : key.value) = seg.value[g][i];
+          key.in_slope_per_s = seg.in_slope[g][i];
+        } else if (k == from && s > 0) {
+          key.value = seg.value[g][i];
+          key.out_slope_per_s = seg.out_slope[g][i];
+        } else {
+          key.value = seg.value[g][i];
+          key.in_slope_per_s = seg.in_slope[g][i];
+          key.out_slope_per_s = seg.out_slope[g][i];
+        }
+      }
+    from = to;
+  }
+  if (from + 1 != at.size()) return false;
+  *keys = std::move(out);
+  return true;
+}
+#endif
 
 // Channels of one group must miss the same samples (the x, y, z of a marker do): a group whose
 // channels' gaps differ is split into one group per channel.
@@ -429,6 +519,44 @@ std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions&
       if (gaps) clip->infos[c].gaps = samples.Gaps(c);
     }
   return list;
+}
+
+void PolishChannels(const Samples& samples, const FitOptions& options,
+                    const std::vector<double>& tolerances, Clip* clip) {
+  const std::size_t C = samples.channels();
+  if (tolerances.size() != C || clip->size() != C)
+    throw InvalidArgument("PolishChannels: one tolerance and channel per sample channel");
+  if (!options.polish) return;
+  FitOptions o = options;
+  o.channel_tolerances = tolerances;
+  o.Validate();
+  if (samples.HasGaps()) {  // FitSeen's groups: fitted again, with the pass
+    RefitChannels(samples, o, tolerances, std::vector<bool>(C, true), clip);
+    return;
+  }
+#if KEYFIT_HAVE_CERES
+  const std::vector<Group> groups = MakeGroups(samples, o.keys);
+  auto polish = [&](std::size_t gi) {
+    const std::vector<std::size_t>& channels = groups[gi].channels;
+    std::vector<std::vector<Keyframe>> keys;
+    for (std::size_t c : channels) keys.push_back(clip->channels[c].keys());
+    if (!PolishGroup(samples, channels, o, &keys)) return;
+    // Kept channel by channel where it is within tolerance (it is but for rounding).
+    for (std::size_t g = 0; g < channels.size(); ++g) {
+      const std::size_t c = channels[g];
+      Channel polished(std::move(keys[g]), clip->channels[c].pre(), clip->channels[c].post());
+      if (MeasureChannel(polished, samples, c, tolerances[c]).within())
+        clip->channels[c] = std::move(polished);
+    }
+  };
+  const int threads = o.threads > 0 ? o.threads : tbb::this_task_arena::max_concurrency();
+  if (threads == 1) {
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) polish(gi);
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute([&] { tbb::parallel_for(std::size_t{0}, groups.size(), polish); });
+  }
+#endif
 }
 
 }  // namespace keyfit

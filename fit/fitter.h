@@ -80,6 +80,14 @@ std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions&
                                        const std::vector<double>& tolerances,
                                        const std::vector<bool>& redo, Clip* clip);
 
+// Step 5 alone (the joint least-squares pass) on every channel of `clip`, which FitClip or
+// RefitChannels fitted with options.polish false, each at its entry of `tolerances`: the
+// channels FitClip with polish gives at those tolerances, without placing their keys again (a
+// channel the pass would take outside its tolerance stays as it was). Samples with gaps are
+// fitted again, with polish. Nothing with options.polish false.
+void PolishChannels(const Samples& samples, const FitOptions& options,
+                    const std::vector<double>& tolerances, Clip* clip);
+
 // Removes 360-degree turns between consecutive samples: a step larger than 180 degrees in
 // magnitude is replaced by the equivalent step of at most 180 (a step of exactly +-180 stays).
 std::vector<double> UnwrapDegrees(const std::vector<double>& degrees);

@@ -414,12 +414,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   out.rounds = rounds;
   if (!per_joint) return out;
   if (rough.polish != options.polish) {
-    // Step 5 on the fit the rounds ended on: every channel fitted again at its tolerance with
-    // the joint least-squares pass (the same keys), measured, and kept for each joint that still
-    // meets its bound.
+    // Step 5 on the fit the rounds ended on (the joint least-squares pass, on the keys as they
+    // are), measured, and kept for each joint that still meets its bound.
     const SkeletalFit unpolished = out;
-    RefitChannels(samples, options, out.channel_tolerances, std::vector<bool>(C, true),
-                  &out.clip);
+    PolishChannels(samples, options, out.channel_tolerances, &out.clip);
     measure();
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty() || out.joints[j].within()) continue;

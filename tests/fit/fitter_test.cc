@@ -526,6 +526,68 @@ TEST(FitterTest, SameOutputWithOneAndTwoThreads) {
   }
 }
 
+#if KEYFIT_HAVE_CERES
+TEST(FitterTest, PolishChannelsGivesWhatAFitWithThePolishGives) {
+  // Step 5 alone on an unpolished fit, the keys left where they are: bit for bit the fit with
+  // step 5, for both tangent modes, per-channel and per-joint keys, and around jumps (a teleport
+  // of the root, a turn of the arm, each between two samples, and the hand's into the last).
+  const auto t = UniformTimes(600, 1.0 / 120);
+  std::mt19937_64 rng(29);
+  std::vector<std::vector<double>> v;
+  std::vector<std::string> names;
+  for (int c = 0; c < 9; ++c) {
+    v.push_back(SmoothSignal(t, rng, c < 3 ? 20 : 45, 2.5));
+    names.push_back(
+        std::string(c < 3   ? "root"
+                    : c < 6 ? "arm"
+                            : "hand") +
+        "." +
+        (c < 3 ? "XYZ"[c] + std::string("position") : "ZXY"[c % 3] + std::string("rotation")));
+  }
+  for (std::size_t i = 400; i < t.size(); ++i) v[1][i] += 60, v[4][i] -= 90;
+  v[7].back() += 120;  // and a jump into the last sample: a last segment of one key
+  Samples s = MakeClip(names, v, t, 1.0 / 120);
+  for (std::size_t c = 0; c < s.channels(); ++c)
+    s.infos[c].joint = names[c].substr(0, names[c].find('.'));
+  std::vector<double> tolerances;
+  for (std::size_t c = 0; c < s.channels(); ++c) tolerances.push_back(c % 2 ? 0.2 : 0.05);
+  std::size_t moved = 0, jumps = 0;
+  for (TangentMode tangents : {TangentMode::kBroken, TangentMode::kSmooth})
+    for (KeyMode keys : {KeyMode::kPerChannel, KeyMode::kPerJoint}) {
+      FitOptions o = Options();
+      o.tangents = tangents;
+      o.keys = keys;
+      o.channel_tolerances = tolerances;
+      const Clip want = FitClip(s, o);
+      o.polish = false;
+      Clip got = FitClip(s, o);
+      const Clip unpolished = got;
+      o.polish = true;
+      PolishChannels(s, o, tolerances, &got);
+      for (std::size_t c = 0; c < s.channels(); ++c) {
+        const auto& a = got.channels[c].keys();
+        const auto& b = want.channels[c].keys();
+        ASSERT_EQ(a.size(), b.size()) << c;
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          SCOPED_TRACE(::testing::Message() << names[c] << " key " << k);
+          EXPECT_EQ(a[k].time_s, b[k].time_s);
+          EXPECT_EQ(a[k].value, b[k].value);
+          EXPECT_EQ(a[k].in_slope_per_s, b[k].in_slope_per_s);
+          EXPECT_EQ(a[k].out_slope_per_s, b[k].out_slope_per_s);
+          EXPECT_EQ(a[k].has_jump, b[k].has_jump);
+          if (a[k].has_jump) EXPECT_EQ(a[k].in_value, b[k].in_value);
+          jumps += a[k].has_jump;
+          moved += a[k].value != unpolished.channels[c].keys()[k].value;
+        }
+      }
+    }
+  EXPECT_GT(moved, 100u);  // the pass did something
+  EXPECT_GE(jumps, 12u);   // three jumps in each of the four fits
+  Clip clip = FitClip(s, Options());
+  EXPECT_THROW(PolishChannels(s, Options(), {0.1}, &clip), InvalidArgument);
+}
+#endif
+
 TEST(FitterTest, OptionalPassesKeepThePromise) {
   const Samples s = MakeSignal({"smooth", 900}, 9, false);
   for (bool polish : {false, static_cast<bool>(KEYFIT_HAVE_CERES)}) {
