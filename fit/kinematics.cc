@@ -168,6 +168,7 @@ void Rig::Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* w
     }
     next += static_cast<std::size_t>(b.rotations);
     if (local_rotation) local_rotation[j] = local;
+    if (!world_position) continue;  // local rotations alone
     const int p = skeleton_.joints[j].parent;
     const std::size_t up = static_cast<std::size_t>(p);
     if (scaled_) {

@@ -79,7 +79,8 @@ class Rig {
   // Every joint's and End Site's world rotation and position, and (when local_rotation is not
   // null) local rotation, for one frame of channel values in the order of the channel list the
   // rig was bound to. `scratch` must be made for this rig. No allocation. With scale, positions
-  // are exact and world_rotation is the product of the rotations alone.
+  // are exact and world_rotation is the product of the rotations alone. With world_rotation and
+  // world_position both null, the local rotations alone (the same), without forward kinematics.
   void Pose(const double* values, PoseScratch& scratch, Eigen::Quaterniond* world_rotation,
             Eigen::Vector3d* world_position,
             Eigen::Quaterniond* local_rotation = nullptr) const noexcept;

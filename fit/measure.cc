@@ -146,9 +146,10 @@ bool HasChild(const Rig& rig, std::size_t joint) noexcept {
 
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance,
-                                       double leaf_angle_deg, const SourcePoses* source_poses) {
+                                       double leaf_angle_deg, const SourcePoses* source_poses,
+                                       bool distances) {
   return MeasureJoints(EvaluateAsSource(clip, source), source, rig, angle_tolerance_deg,
-                       distance_tolerance, leaf_angle_deg, source_poses);
+                       distance_tolerance, leaf_angle_deg, source_poses, distances);
 }
 
 SourcePoses PoseSource(const Samples& source, const Rig& rig) {
@@ -168,7 +169,7 @@ SourcePoses PoseSource(const Samples& source, const Rig& rig) {
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
                                        double distance_tolerance, double leaf_angle_deg,
-                                       const SourcePoses* source_poses) {
+                                       const SourcePoses* source_poses, bool distances) {
   if (fitted.size() != source.values.size())
     throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
@@ -208,13 +209,14 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
       pos_a = &source_poses->position[f * J];
       local_a = &source_poses->local[f * J];
     } else {
-      rig.Pose(source.values.data() + f * n, scratch, rot_a.data(), own_pos_a.data(),
-               own_local_a.data());
+      rig.Pose(source.values.data() + f * n, scratch, distances ? rot_a.data() : nullptr,
+               distances ? own_pos_a.data() : nullptr, own_local_a.data());
     }
-    rig.Pose(fit, scratch, rot_b.data(), pos_b.data(), local_b.data());
+    rig.Pose(fit, scratch, distances ? rot_b.data() : nullptr, distances ? pos_b.data() : nullptr,
+             local_b.data());
     for (std::size_t j = 0; j < J; ++j) {
       JointReport& r = out[j];
-      const double d = (pos_b[j] - pos_a[j]).norm();
+      const double d = distances ? (pos_b[j] - pos_a[j]).norm() : 0.0;
       if (!(d <= r.max_distance)) {
         r.max_distance = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
         r.max_distance_time_s = t;

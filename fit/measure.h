@@ -90,11 +90,14 @@ ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std
 // no point (no child) are held to it, as no distance can see them. Throws InvalidArgument naming
 // a source channel that the clip lacks.
 // `source_poses`, when given, are the source's (PoseSource below), else it is posed here.
+// Without `distances`, the angles alone (no forward kinematics of the fit; every max_distance
+// 0): for bounds on angles only.
 struct SourcePoses;
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance,
                                        double leaf_angle_deg = 0,
-                                       const SourcePoses* source_poses = nullptr);
+                                       const SourcePoses* source_poses = nullptr,
+                                       bool distances = true);
 // The source's side of MeasureJoints, once for many measures of the same source (the rounds of a
 // skeletal fit): every joint's world position and local rotation at every frame.
 struct SourcePoses {
@@ -108,7 +111,8 @@ SourcePoses PoseSource(const Samples& source, const Rig& rig);
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,
                                        const Rig& rig, double angle_tolerance_deg,
                                        double distance_tolerance, double leaf_angle_deg = 0,
-                                       const SourcePoses* source_poses = nullptr);
+                                       const SourcePoses* source_poses = nullptr,
+                                       bool distances = true);
 // Whether any joint of `rig` has `joint` as its parent.
 bool HasChild(const Rig& rig, std::size_t joint) noexcept;
 

@@ -263,13 +263,16 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   const SourcePoses source_poses = keep_poses ? PoseSource(samples, rig) : SourcePoses{};
   const SourcePoses* poses = keep_poses ? &source_poses : nullptr;
   std::vector<double> written;  // as_written's values, kept from round to round
-  auto measure = [&] {
+  // Under a joint bound alone the rounds measure angles only; the fit returned, everything.
+  auto measure = [&](bool distances) {
     if (as_written) as_written(out.clip, &written);
-    out.joints = as_written ? MeasureJoints(written, samples, rig, bounds.joint_angle_deg,
-                                            bounds.world_distance, bounds.leaf_angle_deg, poses)
-                            : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
-                                            bounds.world_distance, bounds.leaf_angle_deg, poses);
+    out.joints =
+        as_written ? MeasureJoints(written, samples, rig, bounds.joint_angle_deg,
+                                   bounds.world_distance, bounds.leaf_angle_deg, poses, distances)
+                   : MeasureJoints(out.clip, samples, rig, bounds.joint_angle_deg,
+                                   bounds.world_distance, bounds.leaf_angle_deg, poses, distances);
   };
+  const bool round_distances = !per_joint;
 
   // Which points (joints, End Sites) each channel moves, and whose angle it is part of.
   const Influence influence = InfluenceOf(rig, C);
@@ -339,7 +342,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   for (int round = 0; round < bounds.max_rounds; ++round) {
     ++rounds;
     refit();
-    measure();
+    measure(round_distances);
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty()) continue;
       JointBest& b = joint_best[j];
@@ -398,14 +401,14 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
     if (missing) {
       refit();
-      measure();
+      measure(round_distances);
       out.guaranteed_split = true;
     }
     out.channel_tolerances = fitted_at;
   } else if (best_keys == std::numeric_limits<std::size_t>::max()) {
     tol = guaranteed;
     refit();
-    measure();
+    measure(true);
     out.guaranteed_split = true;
     out.channel_tolerances = fitted_at;
   } else {
@@ -418,7 +421,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     // are), measured, and kept for each joint that still meets its bound.
     const SkeletalFit unpolished = out;
     PolishChannels(samples, options, out.channel_tolerances, &out.clip);
-    measure();
+    measure(false);
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty() || out.joints[j].within()) continue;
       for (std::size_t c : owned[j]) out.clip.channels[c] = unpolished.clip.channels[c];
@@ -426,7 +429,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   }
   // Each joint's angle as measured with its fit, its distances (not bounded here) with every
   // other joint's: the whole fit measured once more.
-  measure();
+  measure(true);
   return out;
 }
 

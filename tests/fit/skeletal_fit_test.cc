@@ -131,6 +131,17 @@ TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
     worst = std::max(worst, given[j].max_distance);
   }
   EXPECT_GT(worst, 0.5);  // errors there are, to compare
+  // Angles alone (no forward kinematics of the fit): the same angles and times, no distance.
+  for (const SourcePoses* p : {static_cast<const SourcePoses*>(nullptr), &poses}) {
+    const std::vector<JointReport> angles =
+        MeasureJoints(clip, fig.samples, rig, 0.5, 0, 0, p, false);
+    ASSERT_EQ(angles.size(), given.size());
+    for (std::size_t j = 0; j < given.size(); ++j) {
+      EXPECT_EQ(angles[j].max_angle_deg, given[j].max_angle_deg) << given[j].name;
+      EXPECT_EQ(angles[j].max_angle_time_s, given[j].max_angle_time_s) << given[j].name;
+      EXPECT_EQ(angles[j].max_distance, 0.0) << given[j].name;
+    }
+  }
   // Each joint's largest angle and its time, as every frame's AngleBetweenDeg says (the first
   // frame of the largest): the measure leaves out the atan2 of angles it knows are smaller.
   const std::size_t J = rig.joints(), n = fig.samples.channels();
