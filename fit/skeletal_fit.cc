@@ -251,6 +251,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   // somewhere more often than not, and rounds without it ended on up to 9% more bytes).
   FitOptions rough = options;
   rough.polish = options.polish && !per_joint;
+  // Straight lines have no step 5: nothing to polish at the end.
+  const bool polish_at_end =
+      rough.polish != options.polish && options.tangents != TangentMode::kLinear;
   auto refit = [&] {
     std::vector<bool> changed(C);
     for (std::size_t c = 0; c < C; ++c) changed[c] = tol[c] != fitted_at[c];
@@ -416,7 +419,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   }
   out.rounds = rounds;
   if (!per_joint) return out;
-  if (rough.polish != options.polish) {
+  if (polish_at_end) {
     // Step 5 on the fit the rounds ended on (the joint least-squares pass, on the keys as they
     // are), measured, and kept for each joint that still meets its bound.
     const SkeletalFit unpolished = out;

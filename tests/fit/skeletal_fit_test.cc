@@ -170,13 +170,23 @@ TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
   EXPECT_THROW(MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &short_by_one), InvalidArgument);
 }
 
+// One thread (the rounds are the same on any number), and a joint-angle bound alone.
+FitOptions OneThread() {
+  FitOptions o;
+  o.threads = 1;
+  return o;
+}
+SkeletalBounds JointBound(double degrees) {
+  SkeletalBounds b;
+  b.joint_angle_deg = degrees;
+  return b;
+}
+
 TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
   const Figure fig = MakeFigure(3);
   const Rig rig(fig.skeleton, fig.samples.infos);
-  FitOptions o;
-  o.threads = 1;
-  SkeletalBounds b;
-  b.joint_angle_deg = 0.5;
+  FitOptions o = OneThread();
+  const SkeletalBounds b = JointBound(0.5);
   const SkeletalFit fit = FitSkeletal(fig.samples, rig, o, b);
   double distance, angle;
   WorstErrors(fig, fit.clip, &distance, &angle);
@@ -194,10 +204,8 @@ TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
   // every joint together would tie each joint's keys to the others').
   const Figure fig = MakeFigure(6), other = MakeFigure(7);
   const Rig rig(fig.skeleton, fig.samples.infos);
-  FitOptions o;
-  o.threads = 1;
-  SkeletalBounds b;
-  b.joint_angle_deg = 0.5;
+  FitOptions o = OneThread();
+  const SkeletalBounds b = JointBound(0.5);
   const SkeletalFit all = FitSkeletal(fig.samples, rig, o, b);
   const std::size_t n = fig.samples.channels();
   std::size_t compared = 0;
@@ -236,10 +244,8 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedW
   if (!KEYFIT_HAVE_CERES) GTEST_SKIP() << "step 5 needs Ceres";
   const Figure fig = MakeFigure(8);
   const Rig rig(fig.skeleton, fig.samples.infos);
-  SkeletalBounds b;
-  b.joint_angle_deg = 0.5;
-  FitOptions o;
-  o.threads = 1;
+  FitOptions o = OneThread();
+  const SkeletalBounds b = JointBound(0.5);
   const SkeletalFit polished = FitSkeletal(fig.samples, rig, o, b);
   o.polish = false;
   const SkeletalFit plain = FitSkeletal(fig.samples, rig, o, b);
