@@ -8,6 +8,9 @@
 // computed here from the BVH text (an evaluator of the test's own, not keyfit's). Fails when any
 // distance exceeds BOUND_M metres, or (with REPORT, keyfit's --report JSON) when the worst
 // distance three.js sees differs from keyfit's reported worst by more than float32 noise.
+// ANGLE_DEG=A: also each joint's local rotation as three.js poses it against the source's (the
+// angle between them, at every frame): fails beyond A degrees (a joint-angle bound's fit), or
+// (with REPORT) where the worst angle differs from keyfit's reported worst by more than 1e-4.
 import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
@@ -21,6 +24,7 @@ const [bvhPath, gltfPath, scaleArg, boundArg, reportPath] = process.argv.slice(2
 const scale = Number(scaleArg), bound = Number(boundArg);
 const measure = boundArg === 'measure';
 const virtual = Number(process.env.VIRTUAL_M || 0);
+const angleBound = Number(process.env.ANGLE_DEG || 0);
 
 // --- the source: BVH parsed and posed here ---
 function parseBvh(text) {
@@ -56,7 +60,7 @@ function parseBvh(text) {
 }
 
 function sourcePositions(bvh, f) {
-  const out = [], world = [];
+  const out = [], world = [], locals = [];
   let c = f * bvh.perFrame;
   const axes = { X: new THREE.Vector3(1, 0, 0), Y: new THREE.Vector3(0, 1, 0), Z: new THREE.Vector3(0, 0, 1) };
   for (const j of bvh.joints) {
@@ -68,12 +72,14 @@ function sourcePositions(bvh, f) {
       if (ch.endsWith('position')) t.setComponent('XYZ'.indexOf(axis), v);
       else q.multiply(new THREE.Quaternion().setFromAxisAngle(axes[axis], (v * Math.PI) / 180));
     }
+    locals.push(q);
     const local = new THREE.Matrix4().compose(t, q, new THREE.Vector3(1, 1, 1));
     const w = j.parent < 0 ? local : world[j.parent].clone().multiply(local);
     world.push(w);
     out.push(new THREE.Vector3().setFromMatrixPosition(w).multiplyScalar(scale));
   }
   out.worlds = world;  // each joint's world matrix, BVH units
+  out.locals = locals;  // each joint's local rotation
   return out;
 }
 
@@ -122,7 +128,7 @@ load(gltfPath).then((gltf) => {
     if (!o && !measure) { console.error(`three: no node '${j.name}' in ${gltfPath}`); process.exit(1); }
     return o;
   });
-  let worst = 0, where = '', compared = 0;
+  let worst = 0, where = '', compared = 0, worstAngle = 0, whereAngle = '';
   const v = new THREE.Vector3();
   // AT_KEYS=1: only the frames the file has keys at (FBX2glTF's glTF of an FBX: the FBX SDK's
   // samples at 24, 30 or 60 fps, joined linearly between).
@@ -148,6 +154,11 @@ load(gltfPath).then((gltf) => {
           d = Math.max(d, mine.distanceTo(theirs));
         }
       if (d > worst) { worst = d; where = `${bvh.joints[k].name} at frame ${f}`; }
+      if (angleBound > 0 && !bvh.joints[k].end) {
+        const dot = Math.min(1, Math.abs(o.quaternion.clone().normalize().dot(src.locals[k])));
+        const a = (2 * Math.acos(dot) * 180) / Math.PI;
+        if (a > worstAngle) { worstAngle = a; whereAngle = `${bvh.joints[k].name} at frame ${f}`; }
+      }
     });
   }
   if (measure) {
@@ -159,6 +170,11 @@ load(gltfPath).then((gltf) => {
   if (compared === 0) { console.error('three: no frame compared'); process.exit(1); }
   console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
+  if (angleBound > 0) {
+    console.log(`three: worst joint angle ${worstAngle.toFixed(5)} deg (${whereAngle}), bound ${angleBound} deg`);
+    // float32 noise: a component's rounding (6e-8) turns a rotation by about 1e-5 degrees.
+    if (!(worstAngle <= angleBound + 1e-4)) { console.error('three: a joint angle exceeds its bound'); ok = false; }
+  }
   if (reportPath) {
     const report = JSON.parse(fs.readFileSync(reportPath, 'utf8'));
     const joints = report.files[0].joints || [];
@@ -170,6 +186,11 @@ load(gltfPath).then((gltf) => {
     let size = 0;
     for (const p of first) for (const q of first) size = Math.max(size, p.distanceTo(q));
     if (Math.abs(reported - worst) > 2e-5 + 1e-6 * size) { console.error('three: differs from keyfit\'s report'); ok = false; }
+    if (angleBound > 0) {
+      const angle = Math.max(...joints.map((j) => j.max_angle_deg || 0));
+      console.log(`three: keyfit reported a joint angle of ${angle.toFixed(5)} deg`);
+      if (Math.abs(angle - worstAngle) > 1e-4) { console.error('three: the angle differs from keyfit\'s report'); ok = false; }
+    }
   }
   process.exit(ok ? 0 : 1);
 }, (e) => { console.error('three: cannot load', gltfPath, e); process.exit(2); });

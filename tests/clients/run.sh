@@ -60,7 +60,8 @@ blender_world() {
 # CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
 # A CUBICSPLINE .glb, a LINEAR .gltf (+ .bin), a --quantize .glb and a --compress meshopt .glb,
 # fitted to the world bound: validated and played by three.js (with its MeshoptDecoder) against the
-# source; an angle-only fit and the LINEAR one imported by Blender.
+# source; an angle-only fit (glTF's default bound, 0.5 degrees a joint) played by three.js against
+# the source's joint angles; it and the LINEAR one imported by Blender.
 gltf_clients() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
@@ -68,7 +69,8 @@ gltf_clients() {
     --report "$WORK/$stem.glb.json" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.gltf" --units "$units" \
       --world-tolerance "$world" --interpolation linear --report "$WORK/$stem.linear.json" -q &&
-    "$KEYFIT" fit "$clip" -o "$WORK/$stem.angle.gltf" --units "$units" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.angle.gltf" --units "$units" \
+      --report "$WORK/$stem.angle.json" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.q.glb" --units "$units" --world-tolerance "$world" \
       --quantize --report "$WORK/$stem.q.json" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.mo.glb" --units "$units" --world-tolerance "$world" \
@@ -80,6 +82,8 @@ gltf_clients() {
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
     node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
       "$WORK/$stem.linear.json" &&
+    ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.angle.gltf" "$scale" 1e9 \
+      "$WORK/$stem.angle.json" &&
     blender -b --factory-startup -noaudio --python-exit-code 3 \
       --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.angle.gltf" "$scale" "$bound" &&
     "$KEYFIT" bake "$WORK/$stem.linear.gltf" -o "$WORK/$stem.slerp.bvh" >/dev/null &&
