@@ -326,13 +326,13 @@ KEYFIT_CLONES_AVX2 double SpanPass(const double* KEYFIT_RESTRICT c0,
 
 }  // namespace
 
-bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::size_t i1,
-                         WindowKey* keys, int K, bool fixed_first, bool fixed_last, bool broken,
-                         double reg, double h, double tol, int iterations) {
+int WindowSolver::Layout(const double* t, std::size_t i0, std::size_t i1, const WindowKey* keys,
+                         int K, bool fixed_first, bool fixed_last, bool broken, double reg,
+                         double h, std::size_t channels) {
   const int per_key = broken ? 3 : 2;
   const int first_free = fixed_first ? 1 : 0;
   const int last_free = fixed_last ? K - 2 : K - 1;
-  const int n = per_key * (last_free - first_free + 1);
+  n_ = per_key * (last_free - first_free + 1);
   // which: 0 value, 1 in slope, 2 out slope.
   auto unknown = [&](int key, int which) {  // of a free key
     return per_key * (key - first_free) + (broken ? which : std::min(which, 1));
@@ -341,100 +341,142 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     return key < first_free || key > last_free ? -1 : unknown(key, which);
   };
   // The buffers only grow (what a resize would clear and refill is written over).
-  std::size_t rows = 0;
+  rows_ = 0;
   spans_.clear();
   if (i0 <= i1) {
     ForEachSpan(
         t, i0, i1, static_cast<std::size_t>(K), [&](std::size_t k) { return keys[k].time; },
         [&](std::size_t span, std::size_t begin, std::size_t end) {
           const int s = static_cast<int>(span);
-          const std::size_t row0 = rows, count = end - begin;
-          rows += count;
-          if (rhs_.size() < rows) {
-            const std::size_t size = std::max(rows, 2 * rhs_.size());
-            for (auto& column : coef_) column.resize(size);
-            for (auto* v : {&rhs_, &weight_}) v->resize(size);
-          }
-          spans_.push_back(
-              {row0, row0 + count, {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)}, 4});
+          const std::size_t row0 = rows_, count = end - begin;
+          rows_ += count;
+          spans_.push_back({row0,
+                            row0 + count,
+                            {col(s, 0), col(s, 2), col(s + 1, 0), col(s + 1, 1)},
+                            4,
+                            s,
+                            begin});
           const int* c = spans_.back().col;
           if (c[0] < 0 && c[1] < 0 && c[2] >= 0 && c[3] >= 0) spans_.back().free = 2;
           if (c[0] >= 0 && c[1] >= 0 && c[2] < 0 && c[3] < 0) spans_.back().free = 0;
-          const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
-          BuildRows(t + begin, y + begin, count, keys[s].time, keys[s + 1].time - keys[s].time, c,
-                    fixed, coef_[0].data() + row0, coef_[1].data() + row0, coef_[2].data() + row0,
-                    coef_[3].data() + row0, rhs_.data() + row0);
         });
   }
-  if (n <= 0) {
-    double weight;
-    return Residuals(nullptr, true, 1, kNoLimit, &weight) <= tol;
+  if (rhs_.size() < rows_ * channels) {
+    const std::size_t size = std::max(rows_ * channels, 2 * rhs_.size());
+    for (auto& column : coef_) column.resize(size);
+    for (auto* v : {&rhs_, &weight_}) v->resize(size);
   }
   // The unknowns no sample sees (a key's in slope with no span before it, its out slope with none
   // after it, with broken tangents) have only the penalty: they are their priors. The others are
   // solved for, numbered 0 .. m - 1 in order, and the spans' columns say those numbers.
-  double prior[kMaxUnknowns], penalty[kMaxUnknowns];
-  for (int k = first_free; k <= last_free; ++k) {
+  for (int k = first_free; k <= last_free; ++k)
     for (int which = 0; which < 3; ++which) {
-      prior[unknown(k, which)] = which == 0 ? keys[k].prior_v : keys[k].prior_m;
-      penalty[unknown(k, which)] = which == 0 ? reg : reg * h * h;
+      const int u = unknown(k, which);
+      key_of_[u] = k;
+      which_of_[u] = which;
+      penalty_[u] = which == 0 ? reg : reg * h * h;
     }
-  }
-  int index[kMaxUnknowns];
-  for (int u = 0; u < n; ++u) index[u] = -1;
+  for (int u = 0; u < n_; ++u) index_[u] = -1;
   for (const SpanRows& sp : spans_)
     for (int c : sp.col)
-      if (c >= 0) index[c] = 0;
+      if (c >= 0) index_[c] = 0;
   int m = 0;
-  for (int u = 0; u < n; ++u)
-    if (index[u] == 0) index[u] = m++;
+  for (int u = 0; u < n_; ++u)
+    if (index_[u] == 0) index_[u] = m++;
   for (SpanRows& sp : spans_)
     for (int& c : sp.col)
-      if (c >= 0) c = index[c];
-  double x[kMaxUnknowns], solved_prior[kMaxUnknowns], solved_penalty[kMaxUnknowns];
-  for (int u = 0; u < n; ++u) {
-    if (index[u] < 0) continue;
-    solved_prior[index[u]] = prior[u];
-    solved_penalty[index[u]] = penalty[u];
+      if (c >= 0) c = index_[c];
+  for (int u = 0; u < n_; ++u)
+    if (index_[u] >= 0) solved_penalty_[index_[u]] = penalty_[u];
+  return m;
+}
+
+void WindowSolver::Rows(const double* t, const double* y, const WindowKey* keys,
+                        std::size_t offset) {
+  for (const SpanRows& sp : spans_) {
+    const int s = sp.key;
+    const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
+    const std::size_t row0 = sp.begin + offset, count = sp.end - sp.begin;
+    BuildRows(t + sp.sample, y + sp.sample, count, keys[s].time, keys[s + 1].time - keys[s].time,
+              sp.col, fixed, coef_[0].data() + row0, coef_[1].data() + row0, coef_[2].data() + row0,
+              coef_[3].data() + row0, rhs_.data() + row0);
   }
-  auto value = [&](int u) { return index[u] >= 0 ? x[index[u]] : prior[u]; };
+}
+
+double WindowSolver::Prior(const WindowKey* keys, int u) const {
+  return which_of_[u] == 0 ? keys[key_of_[u]].prior_v : keys[key_of_[u]].prior_m;
+}
+
+void WindowSolver::Store(const double* x, int K, bool fixed_first, bool fixed_last, bool broken,
+                         WindowKey* keys) const {
+  const int per_key = broken ? 3 : 2;
+  const int first_free = fixed_first ? 1 : 0;
+  const int last_free = fixed_last ? K - 2 : K - 1;
+  auto value = [&](int u) { return index_[u] >= 0 ? x[index_[u]] : Prior(keys, u); };
+  for (int k = first_free; k <= last_free; ++k) {
+    const int base = per_key * (k - first_free);
+    keys[k].v = value(base);
+    keys[k].in = value(base + 1);
+    keys[k].out = value(base + (broken ? 2 : 1));
+  }
+}
+
+void WindowSolver::Normal(int m, double scale, bool unit, std::size_t offset, double* A,
+                          double* x) const {
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j <= i; ++j) A[i * m + j] = 0;
+    A[i * m + i] = solved_penalty_[i] / scale;
+    x[i] = solved_penalty_[i] / scale * x[i];
+  }
+  for (const SpanRows& sp : spans_) {
+    // Sum w a a^T and w a rhs over the span's rows (a dense 4x4), then scatter. The first
+    // round's weights are all 1: the same sums without the multiplies by them.
+    double sums[14];
+    const double* wt = unit ? nullptr : weight_.data();
+    const std::size_t b = sp.begin + offset, e = sp.end + offset;
+    if (sp.free == 4) {
+      SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(), wt,
+              b, e, sums);
+    } else {
+      // A span next to a fixed key (its first or last): half the columns, a third of the sums.
+      SumSpanPair(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), wt, b, e, sp.free,
+                  sums);
+    }
+    // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
+    constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
+    for (int p = 0; p < 4; ++p) {
+      const int cp = sp.col[p];
+      if (cp < 0) continue;
+      x[cp] += sums[10 + p];
+      for (int q = 0; q < 4; ++q) {
+        const int cq = sp.col[q];
+        if (cq >= 0 && cq <= cp) A[cp * m + cq] += sums[kUpper[p][q]];
+      }
+    }
+  }
+}
+
+bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::size_t i1,
+                         WindowKey* keys, int K, bool fixed_first, bool fixed_last, bool broken,
+                         double reg, double h, double tol, int iterations) {
+  const int m = Layout(t, i0, i1, keys, K, fixed_first, fixed_last, broken, reg, h, 1);
+  Rows(t, y, keys, 0);
+  if (n_ <= 0) {
+    double weight;
+    return Residuals(nullptr, true, 1, kNoLimit, &weight) <= tol;
+  }
+  double solved_prior[kMaxUnknowns];
+  for (int u = 0; u < n_; ++u)
+    if (index_[u] >= 0) solved_prior[index_[u]] = Prior(keys, u);
   // Round iter's weights are `scale` times those stored (all 1 in the first round): scaled to
   // sum to the row count without a pass over the rows to do it; the same as the penalty divided
   // by `scale` with the sums as they are.
   double scale = 1;
-  double A[kMaxUnknowns * kMaxUnknowns];
+  double A[kMaxUnknowns * kMaxUnknowns], x[kMaxUnknowns];
   for (int iter = 0; iter < iterations; ++iter) {
     // The lower triangle of the normal matrix (all SolveSymmetric reads), and the right-hand side.
-    for (int i = 0; i < m; ++i) {
-      for (int j = 0; j <= i; ++j) A[i * m + j] = 0;
-      A[i * m + i] = solved_penalty[i] / scale;
-      x[i] = solved_penalty[i] / scale * solved_prior[i];
-    }
-    for (const SpanRows& sp : spans_) {
-      // Sum w a a^T and w a rhs over the span's rows (a dense 4x4), then scatter. The first
-      // round's weights are all 1: the same sums without the multiplies by them.
-      double sums[14];
-      const double* wt = iter == 0 ? nullptr : weight_.data();
-      if (sp.free == 4) {
-        SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(), wt,
-                sp.begin, sp.end, sums);
-      } else {
-        // A span next to a fixed key (its first or last): half the columns, a third of the sums.
-        SumSpanPair(coef_[sp.free].data(), coef_[sp.free + 1].data(), rhs_.data(), wt, sp.begin,
-                    sp.end, sp.free, sums);
-      }
-      // Where entry (p, q) of the symmetric 4x4 is in `sums` (its upper triangle, row by row).
-      constexpr int kUpper[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
-      for (int p = 0; p < 4; ++p) {
-        const int cp = sp.col[p];
-        if (cp < 0) continue;
-        x[cp] += sums[10 + p];
-        for (int q = 0; q < 4; ++q) {
-          const int cq = sp.col[q];
-          if (cq >= 0 && cq <= cp) A[cp * m + cq] += sums[kUpper[p][q]];
-        }
-      }
-    }
+    std::copy(solved_prior, solved_prior + m, x);
+    Normal(m, scale, iter == 0, 0, A, x);
     // The penalty makes the matrix positive definite.
     if (!SolveSymmetric(m, A, x)) return false;
     // A window still GiveUpRatio(iter) times over its tolerance does not come within it in the
@@ -442,20 +484,153 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
     double weight = 0;
     const double worst = Residuals(x, iter == 0, scale, GiveUpRatio(iter) * tol, &weight);
     if (worst <= tol) {
-      for (int k = first_free; k <= last_free; ++k) {
-        keys[k].v = value(unknown(k, 0));
-        keys[k].in = value(unknown(k, 1));
-        keys[k].out = value(unknown(k, 2));
-      }
+      Store(x, K, fixed_first, fixed_last, broken, keys);
       return true;
     }
     if (!std::isfinite(worst) || worst > GiveUpRatio(iter) * tol) return false;
     // Lawson: w_i <- w_i |r_i| / sum_j w_j |r_j| (times the row count, to keep the scale);
     // Residuals left w_i |r_i| in the weights and their sum.
     if (!(weight > 0)) return false;
-    scale = static_cast<double>(rows) / weight;
+    scale = static_cast<double>(rows_) / weight;
   }
   return false;
+}
+
+bool WindowSolver::SolveVector(const double* t, const double* const* y, std::size_t G,
+                               std::size_t i0, std::size_t i1, WindowKey* const* keys, int K,
+                               bool fixed_first, bool fixed_last, bool broken, double reg, double h,
+                               double tol, int iterations) {
+  const int m = Layout(t, i0, i1, keys[0], K, fixed_first, fixed_last, broken, reg, h, G);
+  // One set of rows (the same times and key times for every component); component g's
+  // right-hand side at rows g * rows_ on, less what its own fixed controls contribute.
+  Rows(t, y[0], keys[0], 0);
+  for (std::size_t g = 1; g < G; ++g) {
+    for (const SpanRows& sp : spans_) {
+      const WindowKey* k = keys[g];
+      const double fixed[4] = {k[sp.key].v, k[sp.key].out, k[sp.key + 1].v, k[sp.key + 1].in};
+      double* KEYFIT_RESTRICT b = rhs_.data() + g * rows_;
+      const double* KEYFIT_RESTRICT yg = y[g] + sp.sample - sp.begin;
+      for (std::size_t r = sp.begin; r < sp.end; ++r) b[r] = yg[r];
+      for (int p = 0; p < 4; ++p) {
+        if (sp.col[p] >= 0) continue;
+        const double* KEYFIT_RESTRICT a = coef_[static_cast<std::size_t>(p)].data();
+        for (std::size_t r = sp.begin; r < sp.end; ++r) b[r] -= a[r] * fixed[p];
+      }
+    }
+  }
+  const std::size_t stride = static_cast<std::size_t>(std::max(m, 1));
+  std::vector<double>& x = vector_x_;
+  x.assign(G * stride, 0.0);
+  double scale = 1;
+  double A[kMaxUnknowns * kMaxUnknowns];
+  for (int iter = 0; iter < iterations; ++iter) {
+    if (m > 0) {
+      // The normal matrix, the same for every component, and each one's right-hand side.
+      for (std::size_t g = 0; g < G; ++g) {
+        double* xg = x.data() + g * stride;
+        for (int u = 0; u < n_; ++u)
+          if (index_[u] >= 0) xg[index_[u]] = Prior(keys[g], u);
+        if (g == 0) {
+          Normal(m, scale, iter == 0, 0, A, xg);
+        } else {
+          NormalRhs(m, scale, iter == 0, g * rows_, xg);
+        }
+      }
+      if (!FactorSolve(m, A, x.data(), G, stride)) return false;
+    }
+    // The residual of a row is the length of the vector of its components' residuals.
+    double worst = 0, total = 0;
+    const double limit = GiveUpRatio(iter) * tol;
+    bool stop = false;
+    for (const SpanRows& sp : spans_) {
+      double xs[kMaxVector][4];
+      for (std::size_t g = 0; g < G; ++g)
+        for (int p = 0; p < 4; ++p)
+          xs[g][p] = sp.col[p] >= 0 ? x[g * stride + static_cast<std::size_t>(sp.col[p])] : 0.0;
+      const double *c0 = coef_[0].data(), *c1 = coef_[1].data(), *c2 = coef_[2].data(),
+                   *c3 = coef_[3].data();
+      double most = 0;
+      for (std::size_t r = sp.begin; r < sp.end; ++r) {
+        double sq = 0;
+        for (std::size_t g = 0; g < G; ++g) {
+          const double e = c0[r] * xs[g][0] + c1[r] * xs[g][1] + c2[r] * xs[g][2] +
+                           c3[r] * xs[g][3] - rhs_[g * rows_ + r];
+          sq += e * e;
+        }
+        const double a = std::sqrt(sq);
+        const double w = (iter == 0 ? 1.0 : weight_[r]) * scale;
+        total += (weight_[r] = w * a);
+        if (!(a <= most)) most = a;
+      }
+      if (!(most <= worst)) {
+        worst = most;
+        if (!(most <= limit)) {
+          stop = true;
+          break;
+        }
+      }
+    }
+    if (!stop && worst <= tol) {
+      for (std::size_t g = 0; g < G; ++g)
+        Store(x.data() + g * stride, K, fixed_first, fixed_last, broken, keys[g]);
+      return true;
+    }
+    if (m == 0 || !std::isfinite(worst) || worst > limit) return false;
+    if (!(total > 0)) return false;
+    scale = static_cast<double>(rows_) / total;
+  }
+  return false;
+}
+
+void WindowSolver::NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const {
+  for (int i = 0; i < m; ++i) x[i] = solved_penalty_[i] / scale * x[i];
+  const double* KEYFIT_RESTRICT b = rhs_.data() + offset;
+  const double* KEYFIT_RESTRICT wt = weight_.data();
+  for (const SpanRows& sp : spans_)
+    for (int p = 0; p < 4; ++p) {
+      const int cp = sp.col[p];
+      if (cp < 0) continue;
+      const double* KEYFIT_RESTRICT a = coef_[static_cast<std::size_t>(p)].data();
+      double sum = 0;
+      if (unit) {
+        for (std::size_t r = sp.begin; r < sp.end; ++r) sum += a[r] * b[r];
+      } else {
+        for (std::size_t r = sp.begin; r < sp.end; ++r) sum += wt[r] * a[r] * b[r];
+      }
+      x[cp] += sum;
+    }
+}
+
+bool WindowSolver::FactorSolve(int m, double* A, double* x, std::size_t G, std::size_t stride) {
+  // LDL^T of the lower triangle, then each right-hand side through it.
+  double L[kMaxUnknowns][kMaxUnknowns], inv_d[kMaxUnknowns];
+  for (int j = 0; j < m; ++j) {
+    double d = A[j * m + j];
+    for (int k = 0; k < j; ++k) d -= A[j * m + k] * L[j][k];
+    if (!(d > 0)) return false;
+    inv_d[j] = 1.0 / d;
+    for (int i = j + 1; i < m; ++i) {
+      double w = A[i * m + j];
+      for (int k = 0; k < j; ++k) w -= A[i * m + k] * L[j][k];
+      A[i * m + j] = w;
+      L[i][j] = w * inv_d[j];
+    }
+  }
+  for (std::size_t g = 0; g < G; ++g) {
+    double* b = x + g * stride;
+    for (int i = 0; i < m; ++i) {
+      double s = b[i];
+      for (int k = 0; k < i; ++k) s -= L[i][k] * b[k];
+      b[i] = s;
+    }
+    for (int i = 0; i < m; ++i) b[i] *= inv_d[i];
+    for (int i = m - 1; i >= 0; --i) {
+      double s = b[i];
+      for (int k = i + 1; k < m; ++k) s -= L[k][i] * b[k];
+      b[i] = s;
+    }
+  }
+  return true;
 }
 
 double WindowSolver::Residuals(const double* x, bool unit_weights, double scale, double limit,

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -119,6 +120,120 @@ TEST(WindowSolverTest, ReweightingMovesLeastSquaresTowardsMinimax) {
   };
   const double least_squares = smallest(1), minimax = smallest(8);
   EXPECT_LT(minimax, 0.9 * least_squares) << minimax << " vs " << least_squares;
+}
+
+// --- vectors --------------------------------------------------------------------------------
+
+// The length of the vector of the components' errors at each sample of [0, n), the keys of each
+// component evaluated by Channel (not by the solver's rows).
+std::vector<double> ErrorLengths(const std::vector<std::vector<WindowKey>>& keys,
+                                 const std::vector<std::vector<double>>& y,
+                                 const std::vector<double>& t) {
+  std::vector<double> sq(t.size(), 0.0);
+  for (std::size_t g = 0; g < keys.size(); ++g) {
+    std::vector<Keyframe> k;
+    for (const WindowKey& w : keys[g]) k.push_back(Key(w.time, w.v, w.in, w.out));
+    const std::vector<double> f = SampleKeys(k, t);
+    for (std::size_t i = 0; i < t.size(); ++i) sq[i] += (f[i] - y[g][i]) * (f[i] - y[g][i]);
+  }
+  for (double& e : sq) e = std::sqrt(e);
+  return sq;
+}
+
+// Three smooth components over 0.6 s, and windows of three keys (0, 0.3, 0.6 s) for each.
+struct VectorWindow {
+  std::vector<double> t = testing::UniformTimes(61, 0.01);
+  std::vector<std::vector<double>> y;
+  std::vector<std::vector<WindowKey>> keys;
+  explicit VectorWindow(std::uint64_t seed, std::size_t G = 3) {
+    std::mt19937_64 rng(seed);
+    for (std::size_t g = 0; g < G; ++g) {
+      y.push_back(testing::SmoothSignal(t, rng, 1.0, 1.5));
+      keys.push_back({Start(0, y[g][0], 0), Start(0.3, y[g][30], 0), Start(0.6, y[g][60], 0)});
+    }
+  }
+  bool Solve(double tol, bool fixed_first = false) {
+    std::vector<const double*> ys;
+    std::vector<WindowKey*> ws;
+    for (std::size_t g = 0; g < y.size(); ++g)
+      ys.push_back(y[g].data()), ws.push_back(keys[g].data());
+    WindowSolver solver;
+    return solver.SolveVector(t.data(), ys.data(), y.size(), 0, 60, ws.data(), 3, fixed_first,
+                              false, true, 0.01, 0.01, tol, 16);
+  }
+};
+
+// The smallest tolerance a window meets (bisection), solved by `meets`.
+template <class F>
+double Smallest(F meets) {
+  double lo = 1e-7, hi = 1.0;
+  for (int step = 0; step < 40; ++step) {
+    const double mid = std::sqrt(lo * hi);
+    (meets(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+TEST(WindowSolverTest, AVectorKeepsTheLengthOfItsErrorsWithinTolerance) {
+  // At the smallest tolerance the vector meets, every sample's error vector is within it as
+  // Channel evaluates the keys, and reaches it (the solve does not stop short). That tolerance is
+  // near the largest of the components' own smallest tolerances (one component's error
+  // dominates the length), far below what fitting each component to tol / sqrt(3) (which also
+  // bounds the length by tol) needs: sqrt(3) times theirs.
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    SCOPED_TRACE(seed);
+    const double tol = Smallest([&](double x) { return VectorWindow(seed).Solve(x); });
+    VectorWindow v(seed);
+    ASSERT_TRUE(v.Solve(tol));
+    const std::vector<double> lengths = ErrorLengths(v.keys, v.y, v.t);
+    const double longest = *std::max_element(lengths.begin(), lengths.end());
+    EXPECT_LE(longest, tol * (1 + 1e-12));
+    EXPECT_GT(longest, 0.95 * tol);
+    double apart = 0;
+    for (std::size_t g = 0; g < v.y.size(); ++g)
+      apart = std::max(apart, Smallest([&](double x) {
+                         VectorWindow w(seed);
+                         WindowSolver solver;
+                         return solver.Solve(w.t.data(), w.y[g].data(), 0, 60, w.keys[g].data(), 3,
+                                             false, false, true, 0.01, 0.01, x, 16);
+                       }));
+    EXPECT_LE(tol, 1.3 * apart);
+    EXPECT_GE(tol, 0.95 * apart);
+  }
+}
+
+TEST(WindowSolverTest, AVectorOfOneIsOneChannelAndFixedKeysStay) {
+  // One component: the same window as Solve's, to rounding; a fixed first key stays as it is in
+  // every component; a window no keys can bring within is refused with the keys unchanged.
+  VectorWindow v(4, 1);
+  ASSERT_TRUE(v.Solve(0.05));
+  VectorWindow w(4, 1);
+  WindowSolver solver;
+  ASSERT_TRUE(solver.Solve(w.t.data(), w.y[0].data(), 0, 60, w.keys[0].data(), 3, false, false,
+                           true, 0.01, 0.01, 0.05, 16));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(v.keys[0][k].v, w.keys[0][k].v, 1e-9);
+    EXPECT_NEAR(v.keys[0][k].out, w.keys[0][k].out, 1e-7);
+  }
+  VectorWindow f(5, 4);
+  std::vector<double> slope;
+  for (std::size_t g = 0; g < 4; ++g) {
+    slope.push_back((f.y[g][1] - f.y[g][0]) / 0.01);
+    f.keys[g][0] = {0, f.y[g][0], 0.5, slope[g], 0, 0};
+  }
+  ASSERT_TRUE(f.Solve(0.05, /*fixed_first=*/true));
+  for (std::size_t g = 0; g < 4; ++g) {
+    EXPECT_EQ(f.keys[g][0].v, f.y[g][0]);
+    EXPECT_EQ(f.keys[g][0].out, slope[g]);
+    EXPECT_NE(f.keys[g][1].v, f.y[g][30]);  // the free keys solved for
+  }
+  const std::vector<double> lengths = ErrorLengths(f.keys, f.y, f.t);
+  EXPECT_LE(*std::max_element(lengths.begin(), lengths.end()), 0.05);
+  VectorWindow tight(6, 4);
+  const auto before = tight.keys;
+  EXPECT_FALSE(tight.Solve(1e-6));
+  for (std::size_t g = 0; g < 4; ++g)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(tight.keys[g][k].v, before[g][k].v);
 }
 
 }  // namespace
