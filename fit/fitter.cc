@@ -45,6 +45,7 @@
 #include "fit/detail/ceres_polish.h"
 #include "fit/detail/fit_group.h"
 #include "fit/detail/segment_fitter.h"
+#include "fit/detail/window_solver.h"
 #include "fit/error.h"
 #include "fit/measure.h"
 
@@ -107,13 +108,23 @@ std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
 }
 
 // Whether the straight lines from sample i to sample j of every channel pass within tolerance of
-// every sample between them.
+// every sample between them (the vector's errors within its tolerance together).
 bool LinesFit(const std::vector<std::vector<double>>& y, const std::vector<double>& tol,
-              const double* t, std::size_t i, std::size_t j) {
+              const std::vector<std::size_t>& vector, double vector_tol, const double* t,
+              std::size_t i, std::size_t j) {
   for (std::size_t g = 0; g < y.size(); ++g) {
     const double slope = (y[g][j] - y[g][i]) / (t[j] - t[i]);
     for (std::size_t m = i + 1; m < j; ++m)
       if (!(std::fabs(y[g][i] + slope * (t[m] - t[i]) - y[g][m]) <= tol[g])) return false;
+  }
+  for (std::size_t m = i + 1; m < j && !vector.empty(); ++m) {
+    double sq = 0;
+    for (std::size_t g : vector) {
+      const double slope = (y[g][j] - y[g][i]) / (t[j] - t[i]);
+      const double e = y[g][i] + slope * (t[m] - t[i]) - y[g][m];
+      sq += e * e;
+    }
+    if (!(std::sqrt(sq) <= vector_tol)) return false;
   }
   return true;
 }
@@ -122,18 +133,22 @@ bool LinesFit(const std::vector<std::vector<double>>& y, const std::vector<doubl
 // (galloping, then bisection; every accepted span is checked whole). With force_dense, a key on
 // every sample.
 std::vector<Channel> FitLinear(const std::vector<std::vector<double>>& y,
-                               const std::vector<double>& tol, const double* t, std::size_t n,
-                               bool force_dense) {
+                               const std::vector<double>& tol,
+                               const std::vector<std::size_t>& vector, double vector_tol,
+                               const double* t, std::size_t n, bool force_dense) {
+  auto lines_fit = [&](std::size_t i, std::size_t j) {
+    return LinesFit(y, tol, vector, vector_tol, t, i, j);
+  };
   std::vector<std::size_t> at{0};
   for (std::size_t i = 0; i + 1 < n;) {
     std::size_t good = i + 1;
     if (!force_dense) {
       std::size_t step = 1, bad = n;
-      while (good + step < n && LinesFit(y, tol, t, i, good + step)) good += step, step *= 2;
+      while (good + step < n && lines_fit(i, good + step)) good += step, step *= 2;
       if (good + step < n) bad = good + step;
       while (bad - good > 1) {
         const std::size_t mid = good + (bad - good) / 2;
-        (LinesFit(y, tol, t, i, mid) ? good : bad) = mid;
+        (lines_fit(i, mid) ? good : bad) = mid;
       }
     }
     at.push_back(good);
@@ -154,11 +169,60 @@ std::vector<Channel> FitLinear(const std::vector<std::vector<double>>& y,
   return out;
 }
 
+// The members of a group that are components of a vector (FitOptions::vectors), as indices into
+// `channels`; none without one. Throws where a group holds parts of two vectors.
+std::vector<std::size_t> VectorOf(const std::vector<std::size_t>& channels,
+                                  const FitOptions& options) {
+  std::vector<std::size_t> members;
+  if (options.vectors.empty()) return members;
+  int id = -1;
+  for (std::size_t g = 0; g < channels.size(); ++g) {
+    const int v = options.vectors[channels[g]];
+    if (v < 0) continue;
+    if (id >= 0 && v != id)
+      throw InvalidArgument("vectors: channels of two vectors share key times");
+    id = v;
+    members.push_back(g);
+  }
+  return members;
+}
+
+// The smallest tolerance of a group's vector members.
+double VectorTolerance(const Samples& samples, const std::vector<std::size_t>& channels,
+                       const std::vector<std::size_t>& members, const FitOptions& options) {
+  double tol = std::numeric_limits<double>::infinity();
+  for (std::size_t g : members) tol = std::min(tol, options.ToleranceFor(samples, channels[g]));
+  return tol;
+}
+
+// Whether fitted channels `fitted` (one per member of `channels`) keep the group's vector within
+// its tolerance at every sample (true without one).
+bool VectorWithin(const Samples& samples, const std::vector<std::size_t>& channels,
+                  const std::vector<Channel>& fitted, const FitOptions& options) {
+  const std::vector<std::size_t> members = VectorOf(channels, options);
+  if (members.empty()) return true;
+  const double tol = VectorTolerance(samples, channels, members, options);
+  std::vector<ChannelCursor> cursors(members.size());
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    double sq = 0;
+    bool seen = true;
+    for (std::size_t m = 0; m < members.size(); ++m) {
+      const std::size_t g = members[m];
+      const double sample = samples.at(f, channels[g]);
+      if (std::isnan(sample)) seen = false;
+      const double e = fitted[g].Evaluate(samples.times_s[f], cursors[m]) - sample;
+      sq += e * e;
+    }
+    if (seen && !(std::sqrt(sq) <= tol)) return false;
+  }
+  return true;
+}
+
 // A group's samples as its fit sees them: each channel's values (angles unwrapped) and the
-// tolerance it is fitted to inside its own.
+// tolerance it is fitted to inside its own, and its vector (FitOptions::vectors) with its.
 void GroupValues(const Samples& samples, const std::vector<std::size_t>& channels,
                  const FitOptions& options, std::vector<std::vector<double>>* y,
-                 std::vector<double>* tol) {
+                 std::vector<double>* tol, std::vector<std::size_t>* vector, double* vector_tol) {
   y->resize(channels.size());
   tol->resize(channels.size());
   for (std::size_t g = 0; g < channels.size(); ++g) {
@@ -167,6 +231,32 @@ void GroupValues(const Samples& samples, const std::vector<std::size_t>& channel
     if (samples.infos[c].is_angle()) (*y)[g] = UnwrapDegrees((*y)[g]);
     (*tol)[g] = InternalTolerance(options.ToleranceFor(samples, c));
   }
+  *vector = VectorOf(channels, options);
+  *vector_tol = vector->empty()
+                    ? 0.0
+                    : InternalTolerance(VectorTolerance(samples, channels, *vector, options));
+}
+
+// Throws unless options.vectors is empty or one per channel, each vector's channels in one group.
+void CheckVectors(const Samples& samples, const FitOptions& options) {
+  if (options.vectors.empty()) return;
+  if (options.vectors.size() != samples.channels())
+    throw InvalidArgument(std::to_string(options.vectors.size()) + " vector ids for " +
+                          std::to_string(samples.channels()) + " channels");
+  std::map<int, std::size_t> group_of, size;
+  const std::vector<Group> groups = MakeGroups(samples, options.keys);
+  for (std::size_t gi = 0; gi < groups.size(); ++gi)
+    for (std::size_t c : groups[gi].channels) {
+      const int v = options.vectors[c];
+      if (v < 0) continue;
+      const auto [it, inserted] = group_of.emplace(v, gi);
+      if (!inserted && it->second != gi)
+        throw InvalidArgument("vector " + std::to_string(v) +
+                              ": its channels must share key times (--keys per-joint, one joint)");
+      if (++size[v] > detail::kMaxVector)
+        throw InvalidArgument("vector " + std::to_string(v) + ": more than " +
+                              std::to_string(detail::kMaxVector) + " channels");
+    }
 }
 
 // Fits one group; returns one Channel per member.
@@ -176,14 +266,32 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
   const std::size_t G = channels.size();
   std::vector<std::vector<double>> y;
   std::vector<double> tol;
-  GroupValues(samples, channels, options, &y, &tol);
+  std::vector<std::size_t> vector;
+  double vector_tol;
+  GroupValues(samples, channels, options, &y, &tol, &vector, &vector_tol);
   const double* t = samples.times_s.data();
 
-  // A single flat key when every channel stays inside +-tol of the middle of its range.
+  // A single flat key when every channel stays inside +-tol of the middle of its range (and the
+  // vector's errors from those middles within its tolerance).
   bool flat = !force_dense;
   for (std::size_t g = 0; g < G && flat; ++g) {
     const auto [lo, hi] = std::minmax_element(y[g].begin(), y[g].end());
     flat = *hi - *lo <= 2 * tol[g];
+  }
+  if (flat && !vector.empty()) {
+    std::vector<double> middle;
+    for (std::size_t g : vector) {
+      const auto [lo, hi] = std::minmax_element(y[g].begin(), y[g].end());
+      middle.push_back(0.5 * (*lo + *hi));
+    }
+    for (std::size_t i = 0; i < n && flat; ++i) {
+      double sq = 0;
+      for (std::size_t v = 0; v < vector.size(); ++v) {
+        const double e = middle[v] - y[vector[v]][i];
+        sq += e * e;
+      }
+      flat = std::sqrt(sq) <= vector_tol;
+    }
   }
   std::vector<Channel> out;
   if (flat || n == 1) {
@@ -198,10 +306,13 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
     return out;
   }
 
-  if (options.tangents == TangentMode::kLinear) return FitLinear(y, tol, t, n, force_dense);
+  if (options.tangents == TangentMode::kLinear)
+    return FitLinear(y, tol, vector, vector_tol, t, n, force_dense);
   detail::GroupSamples gs;
   gs.t = t;
   gs.tol = tol;
+  gs.vector = vector;
+  gs.vector_tol = vector_tol;
   for (const auto& v : y) gs.y.push_back(v.data());
   detail::SegmentFitOptions so;
   so.polish = options.polish;
@@ -262,9 +373,9 @@ bool PolishGroup(const Samples& samples, const std::vector<std::size_t>& channel
     if (k.size() < 2 || k.size() >= n || k.size() != (*keys)[0].size()) return false;
   std::vector<std::vector<double>> y;
   std::vector<double> tol;
-  GroupValues(samples, channels, options, &y, &tol);
-  const double* t = samples.times_s.data();
   detail::GroupSamples gs;
+  GroupValues(samples, channels, options, &y, &tol, &gs.vector, &gs.vector_tol);
+  const double* t = samples.times_s.data();
   gs.t = t;
   gs.tol = tol;
   for (const auto& v : y) gs.y.push_back(v.data());
@@ -328,19 +439,29 @@ bool PolishGroup(const Samples& samples, const std::vector<std::size_t>& channel
 #endif
 
 // Channels of one group must miss the same samples (the x, y, z of a marker do): a group whose
-// channels' gaps differ is split into one group per channel.
-std::vector<Group> SplitByGaps(const Samples& samples, std::vector<Group> groups) {
+// channels' gaps differ is split into one group per channel, but for a vector's components
+// (FitOptions::vectors) that miss the same samples, which stay one group. (A vector whose own
+// components' gaps differ is fitted component by component, each to the vector's tolerance.)
+std::vector<Group> SplitByGaps(const Samples& samples, std::vector<Group> groups,
+                               const FitOptions& options) {
+  auto same_gaps = [&](const std::vector<std::size_t>& channels) {
+    for (std::size_t f = 0; f < samples.frames(); ++f)
+      for (std::size_t c : channels)
+        if (std::isnan(samples.at(f, c)) != std::isnan(samples.at(f, channels[0]))) return false;
+    return true;
+  };
   std::vector<Group> out;
   for (Group& g : groups) {
-    bool same = true;
-    for (std::size_t f = 0; f < samples.frames() && same; ++f)
-      for (std::size_t c : g.channels)
-        same = same && std::isnan(samples.at(f, c)) == std::isnan(samples.at(f, g.channels[0]));
-    if (same) {
+    if (same_gaps(g.channels)) {
       out.push_back(std::move(g));
-    } else {
-      for (std::size_t c : g.channels) out.push_back({{c}});
+      continue;
     }
+    Group vector;
+    for (std::size_t m : VectorOf(g.channels, options)) vector.channels.push_back(g.channels[m]);
+    const bool together = !vector.channels.empty() && same_gaps(vector.channels);
+    for (std::size_t c : g.channels)
+      if (!together || options.vectors[c] < 0) out.push_back({{c}});
+    if (together) out.push_back(std::move(vector));
   }
   return out;
 }
@@ -353,9 +474,11 @@ std::vector<Channel> FitSeen(const Samples& samples, const std::vector<std::size
   FitOptions sub = options;
   sub.progress = nullptr;
   sub.channel_tolerances.clear();
+  sub.vectors.clear();
   for (std::size_t c : channels) {
     seen.infos.push_back(samples.infos[c]);
     sub.channel_tolerances.push_back(options.ToleranceFor(samples, c));
+    if (!options.vectors.empty()) sub.vectors.push_back(options.vectors[c]);
   }
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     if (std::isnan(samples.at(f, channels[0]))) continue;
@@ -412,7 +535,7 @@ std::vector<Channel> FitGroupChecked(const Samples& samples,
   std::vector<Channel> fitted = FitGroup(samples, channels, options, false);
   bool ok = true;
   for (std::size_t k = 0; k < channels.size() && ok; ++k) ok = within(channels[k], fitted[k]);
-  if (ok) return fitted;
+  if (ok && VectorWithin(samples, channels, fitted, options)) return fitted;
   // The last resort, a key on every sample, checked as the fit was: it reproduces every sample.
   if (options.stats) ++options.stats->last_resorts;
   fitted = FitGroup(samples, channels, options, true);
@@ -465,10 +588,12 @@ Clip FitClip(const Samples& samples, const FitOptions& options) {
     throw InvalidArgument(std::to_string(options.channel_tolerances.size()) +
                           " channel tolerances for " + std::to_string(samples.channels()) +
                           " channels");
+  CheckVectors(samples, options);
 
   const bool gaps = samples.HasGaps();
-  const std::vector<Group> groups = gaps ? SplitByGaps(samples, MakeGroups(samples, options.keys))
-                                         : MakeGroups(samples, options.keys);
+  const std::vector<Group> groups =
+      gaps ? SplitByGaps(samples, MakeGroups(samples, options.keys), options)
+           : MakeGroups(samples, options.keys);
   std::vector<std::vector<Channel>> fitted = FitGroups(samples, groups, gaps, options);
   Clip clip;
   clip.infos = samples.infos;
@@ -505,11 +630,12 @@ std::vector<std::size_t> RefitChannels(const Samples& samples, const FitOptions&
     o.channel_tolerances[c] = listed[c] ? tolerances[c] : o.tolerance.For(samples.infos[c]);
   o.Validate();
   samples.Validate();
+  CheckVectors(samples, o);
   const bool gaps = samples.HasGaps();
   std::vector<Group> groups;
   for (Group& g : MakeGroups(samples, o.keys))
     if (listed[g.channels.front()]) groups.push_back(std::move(g));
-  if (gaps) groups = SplitByGaps(samples, std::move(groups));
+  if (gaps) groups = SplitByGaps(samples, std::move(groups), o);
   std::vector<std::vector<Channel>> fitted = FitGroups(samples, groups, gaps, o);
   for (std::size_t gi = 0; gi < groups.size(); ++gi)
     for (std::size_t k = 0; k < groups[gi].channels.size(); ++k) {
@@ -541,13 +667,23 @@ void PolishChannels(const Samples& samples, const FitOptions& options,
     std::vector<std::vector<Keyframe>> keys;
     for (std::size_t c : channels) keys.push_back(clip->channels[c].keys());
     if (!PolishGroup(samples, channels, o, &keys)) return;
-    // Kept channel by channel where it is within tolerance (it is but for rounding).
+    // Kept channel by channel where it is within tolerance (it is but for rounding); a vector's
+    // channels all or none, where the vector is within its tolerance too.
+    const std::vector<std::size_t> vector = VectorOf(channels, o);
+    std::vector<Channel> polished;
+    std::vector<bool> within(channels.size());
     for (std::size_t g = 0; g < channels.size(); ++g) {
       const std::size_t c = channels[g];
-      Channel polished(std::move(keys[g]), clip->channels[c].pre(), clip->channels[c].post());
-      if (MeasureChannel(polished, samples, c, tolerances[c]).within())
-        clip->channels[c] = std::move(polished);
+      polished.emplace_back(std::move(keys[g]), clip->channels[c].pre(), clip->channels[c].post());
+      within[g] = MeasureChannel(polished[g], samples, c, tolerances[c]).within();
     }
+    if (!vector.empty()) {
+      bool all = VectorWithin(samples, channels, polished, o);
+      for (std::size_t g : vector) all = all && within[g];
+      for (std::size_t g : vector) within[g] = all;
+    }
+    for (std::size_t g = 0; g < channels.size(); ++g)
+      if (within[g]) clip->channels[channels[g]] = std::move(polished[g]);
   };
   const int threads = o.threads > 0 ? o.threads : tbb::this_task_arena::max_concurrency();
   if (threads == 1) {

@@ -48,6 +48,11 @@ struct FitOptions {
   // When not empty, one tolerance per channel of the samples, in the channel's unit, in place of
   // `tolerance` (what the joint and world bounds of fit/skeletal_fit.h set).
   std::vector<double> channel_tolerances;
+  // When not empty, one entry per channel of the samples: -1, or the id of the vector the channel
+  // is a component of (the four of a joint's quaternion). A vector's components are fitted
+  // together (one group: KeyMode::kPerJoint, one joint) and bounded together: at every sample
+  // the length of the vector of their errors is within the smallest of their tolerances.
+  std::vector<int> vectors;
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
   // When set, receives what the fit did (FitStats); it must outlive the fit.

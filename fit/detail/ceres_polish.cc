@@ -181,6 +181,70 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   return true;
 }
 
+namespace {
+
+// PolishSegment for the vector's channels: each one's least-squares optimum, and one line search
+// for them all that keeps the length of their errors' vector within vector_tol at every sample.
+// Along the line e_i(alpha) = e0_i + alpha d_i, |e_i|^2 is a quadratic in alpha, so the furthest
+// alpha is again a minimum over the samples.
+void PolishVector(const GroupSamples& samples, std::size_t first, std::size_t last,
+                  bool broken_tangents, int iterations, SegmentKeys* keys) {
+  const std::size_t V = samples.vector.size(), n = last + 1 - first;
+  SegmentKeys end = *keys;
+  for (std::size_t c : samples.vector) {
+    CeresFitProblem p;
+    p.t = samples.t;
+    p.y = samples.y[c];
+    p.first = first;
+    p.last = last;
+    p.key_times = keys->time;
+    p.tol = samples.vector_tol;
+    p.broken_tangents = broken_tangents;
+    p.max_iterations = iterations;
+    if (!OptimizeWithCeres(p, &end.value[c], &end.in_slope[c], &end.out_slope[c])) return;
+  }
+  std::vector<double> a(n, 0.0), b(n, 0.0), e0_sq(n, 0.0), e0, e1;
+  for (std::size_t c : samples.vector) {
+    SegmentErrors(samples, c, first, last, *keys, &e0);
+    SegmentErrors(samples, c, first, last, end, &e1);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double d = e1[i] - e0[i];
+      a[i] += d * d, b[i] += e0[i] * d, e0_sq[i] += e0[i] * e0[i];
+    }
+  }
+  const double tol_sq = samples.vector_tol * samples.vector_tol;
+  double alpha = 1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(a[i] > 0)) continue;
+    // The larger root of a alpha^2 + 2 b alpha + (|e0|^2 - tol^2) = 0 (the smaller is <= 0).
+    const double c = e0_sq[i] - tol_sq;
+    const double disc = b[i] * b[i] - a[i] * c;
+    alpha = std::min(alpha, disc > 0 ? (-b[i] + std::sqrt(disc)) / a[i] : 0.0);
+  }
+  alpha = std::max(0.0, alpha * (1 - 1e-9));  // a hair inside, against rounding
+  if (!(alpha > 0)) return;
+  SegmentKeys trial = *keys;
+  for (std::size_t c : samples.vector)
+    for (std::size_t k = 0; k < keys->time.size(); ++k) {
+      auto mix = [&](const std::vector<std::vector<double>>& from,
+                     const std::vector<std::vector<double>>& to) {
+        return from[c][k] + alpha * (to[c][k] - from[c][k]);
+      };
+      trial.value[c][k] = mix(keys->value, end.value);
+      trial.in_slope[c][k] = mix(keys->in_slope, end.in_slope);
+      trial.out_slope[c][k] = mix(keys->out_slope, end.out_slope);
+    }
+  if (!(SegmentVectorMaxRatio(samples, first, last, trial) <= 1.0)) return;
+  for (std::size_t v = 0; v < V; ++v) {
+    const std::size_t c = samples.vector[v];
+    keys->value[c] = std::move(trial.value[c]);
+    keys->in_slope[c] = std::move(trial.in_slope[c]);
+    keys->out_slope[c] = std::move(trial.out_slope[c]);
+  }
+}
+
+}  // namespace
+
 void PolishSegment(const GroupSamples& samples, std::size_t first, std::size_t last,
                    bool broken_tangents, int iterations, SegmentKeys* keys) {
   if (keys->time.size() < 2) return;
@@ -188,6 +252,7 @@ void PolishSegment(const GroupSamples& samples, std::size_t first, std::size_t l
   GroupSamples single;
   single.t = samples.t;
   for (std::size_t c = 0; c < samples.channels(); ++c) {
+    if (samples.in_vector(c)) continue;
     CeresFitProblem p;
     p.t = samples.t;
     p.y = samples.y[c];
@@ -234,6 +299,8 @@ void PolishSegment(const GroupSamples& samples, std::size_t first, std::size_t l
     keys->in_slope[c] = std::move(trial.in_slope[0]);
     keys->out_slope[c] = std::move(trial.out_slope[0]);
   }
+  if (!samples.vector.empty())
+    PolishVector(samples, first, last, broken_tangents, iterations, keys);
 }
 
 }  // namespace keyfit::detail

@@ -44,4 +44,20 @@ double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t f
   return worst;
 }
 
+double SegmentVectorMaxRatio(const GroupSamples& samples, std::size_t first, std::size_t last,
+                             const SegmentKeys& keys) {
+  if (samples.vector.empty()) return 0;
+  std::vector<double> sq(last + 1 - first, 0.0), errors;
+  for (std::size_t c : samples.vector) {
+    SegmentErrors(samples, c, first, last, keys, &errors);
+    for (std::size_t i = 0; i < errors.size(); ++i) sq[i] += errors[i] * errors[i];
+  }
+  double worst = 0;
+  for (double e : sq) {
+    const double r = std::sqrt(e) / samples.vector_tol;
+    if (!(r <= worst)) worst = std::isnan(r) ? std::numeric_limits<double>::infinity() : r;
+  }
+  return worst;
+}
+
 }  // namespace keyfit::detail

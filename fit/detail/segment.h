@@ -12,7 +12,17 @@ struct GroupSamples {
   const double* t = nullptr;     // sample times, strictly increasing
   std::vector<const double*> y;  // per channel (rotations already unwrapped)
   std::vector<double> tol;       // per channel, the bound every sample must meet
+  // The channels (indices into y) that are one vector (a quaternion's components), or none: at
+  // every sample, the length of the vector of their errors is within vector_tol (each of their
+  // own tolerances is then at least that).
+  std::vector<std::size_t> vector;
+  double vector_tol = 0;
   std::size_t channels() const noexcept { return y.size(); }
+  bool in_vector(std::size_t c) const noexcept {
+    for (std::size_t v : vector)
+      if (v == c) return true;
+    return false;
+  }
 };
 
 // Keys of one segment: shared times, then per channel a value and in/out slopes (per second).
@@ -45,6 +55,10 @@ void ForEachSpan(const double* t, std::size_t first, std::size_t last, std::size
 // f(t_i) - y_i over samples [first, last] of channel c, as the Hermite rows give it.
 void SegmentErrors(const GroupSamples& samples, std::size_t c, std::size_t first, std::size_t last,
                    const SegmentKeys& keys, std::vector<double>* errors);
+// The largest length of the vector's errors / vector_tol over samples [first, last] (inf for NaN;
+// 0 without a vector).
+double SegmentVectorMaxRatio(const GroupSamples& samples, std::size_t first, std::size_t last,
+                             const SegmentKeys& keys);
 // The largest |error| / tol over samples [first, last] of channel c (inf for NaN).
 double SegmentMaxRatio(const GroupSamples& samples, std::size_t c, std::size_t first,
                        std::size_t last, const SegmentKeys& keys);

@@ -196,16 +196,49 @@ class SegmentFitter {
     const std::size_t from = has_prev ? lo_key - 1 : lo_key;
     const std::size_t stride = back + 1;
     out->resize(G_ * stride);
-    WindowKey w[kMaxWindowKeys];
-    for (std::size_t ch = 0; ch < G_; ++ch) {
-      int K = 0;
-      for (std::size_t q = from; q <= j; ++q) w[K++] = Window(ch, q);
+    const int K = static_cast<int>(j + 2 - from);
+    auto window = [&](std::size_t ch, WindowKey* w) {
+      int k = 0;
+      for (std::size_t q = from; q <= j; ++q) w[k++] = Window(ch, q);
       const double slope = Fd(ch, c);
-      w[K++] = {KeyTime(c), s_.y[ch][c], slope, slope, s_.y[ch][c], slope};
-      if (!SolveWindow(ch, sample_[from], c, w, K, has_prev, false)) return false;
+      w[k] = {KeyTime(c), s_.y[ch][c], slope, slope, s_.y[ch][c], slope};
+    };
+    auto keep = [&](std::size_t ch, const WindowKey* w) {
       std::copy(w + (has_prev ? 1 : 0), w + K, out->begin() + static_cast<long>(ch * stride));
+    };
+    for (std::size_t ch = 0; ch < G_; ++ch) {
+      if (s_.in_vector(ch)) continue;
+      WindowKey w[kMaxWindowKeys];
+      window(ch, w);
+      if (!SolveWindow(ch, sample_[from], c, w, K, has_prev, false)) return false;
+      keep(ch, w);
     }
+    if (s_.vector.empty()) return true;
+    WindowKey* w = VectorWindows();
+    for (std::size_t v = 0; v < s_.vector.size(); ++v) window(s_.vector[v], w + v * kMaxWindowKeys);
+    if (!SolveVector(sample_[from], c, K, has_prev, false)) return false;
+    for (std::size_t v = 0; v < s_.vector.size(); ++v) keep(s_.vector[v], w + v * kMaxWindowKeys);
     return true;
+  }
+
+  // The vector's windows, kMaxWindowKeys keys for each of its channels in turn.
+  WindowKey* VectorWindows() {
+    vector_keys_.resize(s_.vector.size() * kMaxWindowKeys);
+    return vector_keys_.data();
+  }
+
+  // The vector's windows (VectorWindows) solved as one.
+  bool SolveVector(std::size_t i0, std::size_t i1, int K, bool fixed_first, bool fixed_last) {
+    const std::size_t V = s_.vector.size();
+    vector_y_.resize(V);
+    vector_w_.resize(V);
+    for (std::size_t v = 0; v < V; ++v) {
+      vector_y_[v] = s_.y[s_.vector[v]];
+      vector_w_[v] = vector_keys_.data() + v * kMaxWindowKeys;
+    }
+    return solver_.SolveVector(s_.t, vector_y_.data(), V, i0, i1, vector_w_.data(), K, fixed_first,
+                               fixed_last, o_.broken_tangents, o_.regularization, h_, s_.vector_tol,
+                               o_.lawson_iterations);
   }
 
   // Step 4: drop a key when its neighbours, re-optimized with the keys beyond them fixed, keep
@@ -225,11 +258,22 @@ class SegmentFitter {
       const std::size_t i1 = std::min(sample_[ids[K - 1]], last_);
       bool ok = true;
       for (std::size_t ch = 0; ch < G_ && ok; ++ch) {
+        if (s_.in_vector(ch)) continue;
         WindowKey w[4];
         for (int k = 0; k < K; ++k) w[k] = Window(ch, ids[k]);
         ok = SolveWindow(ch, i0, i1, w, K, has_left, has_right);
         sol[2 * ch] = w[has_left ? 1 : 0];
         sol[2 * ch + 1] = w[has_left ? 2 : 1];
+      }
+      if (ok && !s_.vector.empty()) {
+        WindowKey* w = VectorWindows();
+        for (std::size_t v = 0; v < s_.vector.size(); ++v)
+          for (int k = 0; k < K; ++k) w[v * kMaxWindowKeys + k] = Window(s_.vector[v], ids[k]);
+        ok = SolveVector(i0, i1, K, has_left, has_right);
+        for (std::size_t v = 0; v < s_.vector.size() && ok; ++v) {
+          sol[2 * s_.vector[v]] = w[v * kMaxWindowKeys + (has_left ? 1 : 0)];
+          sol[2 * s_.vector[v] + 1] = w[v * kMaxWindowKeys + (has_left ? 2 : 1)];
+        }
       }
       if (!ok) {
         ++j;
@@ -264,6 +308,9 @@ class SegmentFitter {
   SegmentKeys keys_;
   std::vector<std::size_t> sample_;  // per key: its sample, or last_ + 1 for a key after them
   WindowSolver solver_;
+  std::vector<WindowKey> vector_keys_;  // SolveVector's windows, and their pointers and samples
+  std::vector<WindowKey*> vector_w_;
+  std::vector<const double*> vector_y_;
 };
 
 }  // namespace

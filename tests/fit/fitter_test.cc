@@ -648,5 +648,171 @@ TEST(FitterTest, AMarkerHiddenFor50FramesIsFittedAroundTheGap) {
   EXPECT_EQ(MeasureChannel(u.channels[0], unseen, 0, 0.1).samples, 0u);
 }
 
+// --- vectors (FitOptions::vectors) -----------------------------------------------------------
+
+// A joint of four vector components (a quaternion's, here any smooth signals) and a fifth
+// channel of its own tolerance sharing their key times; tolerances 0.01 and 0.05.
+struct VectorJoint {
+  Samples s;
+  FitOptions o;
+  explicit VectorJoint(std::uint64_t seed, std::size_t frames = 600) {
+    const auto t = UniformTimes(frames, 1.0 / 120);
+    std::mt19937_64 rng(seed);
+    std::vector<std::vector<double>> v;
+    for (int c = 0; c < 5; ++c) v.push_back(SmoothSignal(t, rng, c < 4 ? 0.5 : 2.0, 1.5));
+    s = MakeClip({"J.w", "J.x", "J.y", "J.z", "J.Xposition"}, v, t, 1.0 / 120);
+    for (ChannelInfo& info : s.infos) info.joint = "J";
+    o = Options();
+    o.keys = KeyMode::kPerJoint;
+    o.channel_tolerances = {0.01, 0.01, 0.01, 0.01, 0.05};
+    o.vectors = {0, 0, 0, 0, -1};
+  }
+};
+
+// The longest error vector of channels 0-3 over the samples (the tests' own evaluator), and the
+// fifth channel's largest error; NaN samples left out.
+void VectorErrors(const Clip& clip, const Samples& s, double* length, double* fifth) {
+  *length = *fifth = 0;
+  for (std::size_t f = 0; f < s.frames(); ++f) {
+    if (std::isnan(s.at(f, 0))) continue;
+    double sq = 0;
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double e = testing::EvaluateKeys(clip.channels[c], s.times_s[f]) - s.at(f, c);
+      sq += e * e;
+    }
+    *length = std::max(*length, std::sqrt(sq));
+    *fifth = std::max(
+        *fifth, std::fabs(testing::EvaluateKeys(clip.channels[4], s.times_s[f]) - s.at(f, 4)));
+  }
+}
+
+std::size_t Keys(const Clip& clip, std::size_t from, std::size_t to) {
+  std::size_t k = 0;
+  for (std::size_t c = from; c < to; ++c) k += clip.channels[c].size();
+  return k;
+}
+
+TEST(FitterTest, AVectorKeepsTheLengthOfItsErrorsWithinItsTolerance) {
+  // Every tangent mode, with and without step 5: at every sample the four components' error
+  // vector is within 0.01 (and reaches 0.009), the fifth channel within its own 0.05, and the
+  // vector needs fewer keys than its components fitted apart at 0.005 each (what bounds the
+  // length by 0.01 without a vector; 7 to 20% fewer here) and no fewer than apart at 0.01 each
+  // (which bounds each component only).
+  for (std::uint64_t seed : {1u, 2u}) {
+    const VectorJoint j(seed);
+    for (TangentMode tangents : {TangentMode::kBroken, TangentMode::kSmooth, TangentMode::kLinear})
+      for (bool polish : {false, static_cast<bool>(KEYFIT_HAVE_CERES)}) {
+        SCOPED_TRACE(::testing::Message() << seed << " " << static_cast<int>(tangents) << polish);
+        FitOptions o = j.o;
+        o.tangents = tangents;
+        o.polish = polish;
+        const Clip clip = FitClip(j.s, o);
+        double length, fifth;
+        VectorErrors(clip, j.s, &length, &fifth);
+        EXPECT_LE(length, 0.01);
+        EXPECT_GT(length, 0.009);
+        EXPECT_LE(fifth, 0.05);
+        FitOptions box = o;
+        box.vectors.clear();
+        box.channel_tolerances = {0.005, 0.005, 0.005, 0.005, 0.05};
+        const std::size_t vector_keys = Keys(clip, 0, 4), box_keys = Keys(FitClip(j.s, box), 0, 4);
+        EXPECT_LT(vector_keys, 0.95 * box_keys) << vector_keys << " vs " << box_keys;
+        box.channel_tolerances = {0.01, 0.01, 0.01, 0.01, 0.05};
+        EXPECT_LE(Keys(FitClip(j.s, box), 0, 4), vector_keys);
+      }
+  }
+}
+
+TEST(FitterTest, AVectorIsOneKeyOnlyWhereItsLengthAllows) {
+  // Two components each within a band of 2 tol (one flat key each on its own) make one key
+  // only where their error vector from the bands' middles stays within tol too.
+  const auto t = UniformTimes(200, 1.0 / 120);
+  for (double range : {1.9, 1.2}) {  // ends off the middle by (0.95, 0.95) and (0.6, 0.6) tol
+    std::vector<std::vector<double>> v(2, std::vector<double>(t.size()));
+    for (std::size_t i = 0; i < t.size(); ++i)
+      v[0][i] = v[1][i] = range * 0.01 * (static_cast<double>(i) / (t.size() - 1.0) - 0.5);
+    Samples s = MakeClip({"J.a", "J.b"}, v, t, 1.0 / 120);
+    for (ChannelInfo& info : s.infos) info.joint = "J";
+    FitOptions o = Options();
+    o.keys = KeyMode::kPerJoint;
+    o.channel_tolerances = {0.01, 0.01};
+    EXPECT_EQ(FitClip(s, o).channels[0].size(), 1u);
+    o.vectors = {3, 3};
+    const Clip clip = FitClip(s, o);
+    EXPECT_EQ(clip.channels[0].size() == 1, range < 1.4) << range;
+    for (std::size_t f = 0; f < s.frames(); ++f) {
+      const double a = testing::EvaluateKeys(clip.channels[0], t[f]) - v[0][f];
+      const double b = testing::EvaluateKeys(clip.channels[1], t[f]) - v[1][f];
+      EXPECT_LE(std::hypot(a, b), 0.01) << f;
+    }
+  }
+}
+
+TEST(FitterTest, AVectorWithAGapIsFittedAroundIt) {
+  VectorJoint j(3, 400);
+  for (std::size_t f = 150; f < 200; ++f)
+    for (std::size_t c = 0; c < 4; ++c) j.s.values[f * 5 + c] = NAN;
+  const Clip clip = FitClip(j.s, j.o);  // the group splits: the fifth channel has no gap
+  double length, fifth;
+  VectorErrors(clip, j.s, &length, &fifth);
+  EXPECT_LE(length, 0.01);
+  EXPECT_LE(fifth, 0.05);
+}
+
+TEST(FitterTest, RejectsVectorsThatCannotShareKeyTimesOrAreTooLong) {
+  VectorJoint j(4, 100);
+  FitOptions o = j.o;
+  o.keys = KeyMode::kPerChannel;
+  ExpectThrowsWithMessage<InvalidArgument>(
+      [&] { FitClip(j.s, o); },
+      "vector 0: its channels must share key times (--keys per-joint, one joint)");
+  o = j.o;
+  o.vectors = {0, 0, 0, 0, 0};
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(j.s, o); },
+                                           "vector 0: more than 4 channels");
+  o.vectors = {0, 0, 1, 1, -1};
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(j.s, o); },
+                                           "vectors: channels of two vectors share key times");
+  o.vectors = {0, 0};
+  ExpectThrowsWithMessage<InvalidArgument>([&] { FitClip(j.s, o); }, "2 vector ids for 5 channels");
+  Clip clip = FitClip(j.s, j.o);
+  EXPECT_THROW(RefitChannels(j.s, o, j.o.channel_tolerances, std::vector<bool>(5, true), &clip),
+               InvalidArgument);
+}
+
+#if KEYFIT_HAVE_CERES
+TEST(FitterTest, PolishChannelsGivesWhatAFitWithThePolishGivesForAVector) {
+  for (std::uint64_t seed : {5u, 6u}) {
+    const VectorJoint j(seed);
+    for (TangentMode tangents : {TangentMode::kBroken, TangentMode::kSmooth}) {
+      FitOptions o = j.o;
+      o.tangents = tangents;
+      const Clip want = FitClip(j.s, o);
+      o.polish = false;
+      Clip got = FitClip(j.s, o);
+      const Clip unpolished = got;
+      o.polish = true;
+      PolishChannels(j.s, o, o.channel_tolerances, &got);
+      std::size_t moved = 0;
+      for (std::size_t c = 0; c < 5; ++c) {
+        const auto& a = got.channels[c].keys();
+        const auto& b = want.channels[c].keys();
+        ASSERT_EQ(a.size(), b.size()) << c;
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          EXPECT_EQ(a[k].value, b[k].value) << c << " " << k;
+          EXPECT_EQ(a[k].in_slope_per_s, b[k].in_slope_per_s) << c << " " << k;
+          EXPECT_EQ(a[k].out_slope_per_s, b[k].out_slope_per_s) << c << " " << k;
+          moved += c < 4 && a[k].value != unpolished.channels[c].keys()[k].value;
+        }
+      }
+      EXPECT_GT(moved, 20u);  // the vector's pass did something
+      double length, fifth;
+      VectorErrors(got, j.s, &length, &fifth);
+      EXPECT_LE(length, 0.01);
+    }
+  }
+}
+#endif
+
 }  // namespace
 }  // namespace keyfit
