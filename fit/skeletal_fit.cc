@@ -21,6 +21,11 @@ constexpr double kLoosenAbove = 1.05;
 constexpr double kLoosenInto = 0.95;
 constexpr double kLoosenAtMost = 4.0;
 constexpr double kDegreesPerRadian = 180.0 / 3.14159265358979323846;
+// A quaternion fitted as one vector starts at this times its guaranteed split (r / 2, see
+// GuaranteedSplit): 98% of the length r that bounds the angle at every sample, the 2% for what
+// glTF's division of each key by its length moves between keys. Measured on the shared clips'
+// joint-bound .glb (2026-12-18): 2.0 and 1.9 gave 0.3% and 1.6% more bytes.
+constexpr double kVectorOptimism = 1.96;
 
 // Each joint's largest translation from its parent over the frames (its OFFSET, or its position
 // channels where it has them), in world space: through forward kinematics where the rig scales.
@@ -149,9 +154,12 @@ std::vector<double> GuaranteedSplit(const Samples& samples, const Rig& rig,
       const std::size_t c = static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)]);
       guaranteed[c] = angle / b.rotations;
     }
-    // Quaternion components each within e of the unit source q: the fitted q' = q + d has
-    // |d| <= 2e, so the 4-D angle between q' and q is at most asin(2e) and the rotation angle
-    // (twice that) at most 2 asin(2e) = angle when e = sin(angle / 2) / 2.
+    // A fitted q' = q + d of the unit source q with |d| <= r is seen from the origin within
+    // asin(r) of q (4-D), so its rotation is within twice that: 2 asin(r) = angle when r =
+    // sin(angle / 2). Components each within e have |d| <= 2e: e = r / 2 (and a vector of them
+    // within r / 2, fitted as one, is within by twice as much). glTF writes each key divided by
+    // its length, which moves the curve between keys a little (under 1% of r on the shared clips):
+    // r / 2 leaves room for that.
     if (b.has_quaternion() && angle < kInf)
       for (int c : b.quaternion)
         guaranteed[static_cast<std::size_t>(c)] =
@@ -219,6 +227,23 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   if (!caps.empty() && caps.size() != samples.channels())
     throw InvalidArgument("caps: one per channel expected");
   const std::size_t C = samples.channels();
+  // Where only joint angles are bounded (no world distance), a joint's angle depends on its own
+  // channels alone, so each joint searches its own tolerance (below), and with per-joint keys a
+  // quaternion's four components are fitted as one vector (FitOptions::vectors): the length of
+  // their errors' vector is what bounds the angle, so one component may take all of it where
+  // the others take none.
+  const bool per_joint = !(bounds.world_distance > 0);
+  FitOptions vector_options = options;
+  std::vector<bool> in_vector(C, false);
+  if (per_joint && options.keys == KeyMode::kPerJoint) {
+    vector_options.vectors.assign(C, -1);
+    for (std::size_t j = 0; j < rig.joints(); ++j)
+      if (rig.binding(j).has_quaternion())
+        for (int c : rig.binding(j).quaternion) {
+          vector_options.vectors[static_cast<std::size_t>(c)] = static_cast<int>(j);
+          in_vector[static_cast<std::size_t>(c)] = true;
+        }
+  }
 
   // The guaranteed split, per channel.
   std::vector<double> guaranteed = GuaranteedSplit(samples, rig, bounds);
@@ -233,15 +258,18 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   out.clip.infos = samples.infos;
   out.clip.channels.resize(C);
   std::vector<double> tol(C), fitted_at(C, -1.0);
+  // A vector starts near the length that bounds its angle at every sample (kVectorOptimism); the
+  // rounds tighten a joint that the written file's rounding or normalization takes over, and
+  // loosen one whose angle leaves room (the length counts error along the quaternion too).
   for (std::size_t c = 0; c < C; ++c)
-    tol[c] = std::min(cap[c], guaranteed[c] == kInf ? kInf : guaranteed[c] * optimism);
+    tol[c] = std::min(cap[c], guaranteed[c] == kInf
+                                  ? kInf
+                                  : guaranteed[c] * (in_vector[c] ? kVectorOptimism : optimism));
 
-  // Where only joint angles are bounded (no world distance), a joint's angle depends on its own
-  // channels alone, so each joint searches its own tolerance: it keeps its best fit (the fewest
-  // keys within), a joint that misses after loosening goes back to that fit rather than being
-  // refitted tighter, and its next try lies between the two. With a world bound the points
-  // share channels, and the rounds keep the whole fit with the fewest keys instead.
-  const bool per_joint = !(bounds.world_distance > 0);
+  // Per joint (no world bound): each joint keeps its best fit (the fewest keys within), a joint
+  // that misses after loosening goes back to that fit rather than being refitted tighter, and its
+  // next try lies between the two. With a world bound the points share channels, and the rounds
+  // keep the whole fit with the fewest keys instead.
   // Fits the channels whose tolerance changed since they were last fitted (with --keys
   // per-joint, every channel of a joint with one that changed). Under a joint bound alone the
   // rounds fit without step 5 (the joint least-squares pass moves no key, lowers the RMS error
@@ -249,7 +277,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   // once at the end where that keeps it within. With a world bound every round is polished (the
   // points share channels: polishing a fit that the rounds brought to the bound would miss it
   // somewhere more often than not, and rounds without it ended on up to 9% more bytes).
-  FitOptions rough = options;
+  FitOptions rough = vector_options;
   rough.polish = options.polish && !per_joint;
   // Straight lines have no step 5: nothing to polish at the end.
   const bool polish_at_end =
@@ -372,6 +400,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       best = out;
       best.channel_tolerances = fitted_at;
     }
+    // A joint whose channels have one key each has no fewer to find: it is not loosened.
+    std::vector<bool> fewest(owned.size(), false);
+    for (std::size_t j = 0; j < owned.size(); ++j)
+      fewest[j] = !owned[j].empty() && keys_of(j) == owned[j].size();
     bool changed = false;
     for (std::size_t c = 0; c < C; ++c) {
       const double s = slack(c);
@@ -379,7 +411,8 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       double next = tol[c];
       if (s < 1) {
         next = std::max(guaranteed[c], tol[c] * kTighten * s);
-      } else if ((within || per_joint) && s > kLoosenAbove) {
+      } else if ((within || per_joint) && s > kLoosenAbove &&
+                 !(owner[c] >= 0 && per_joint && fewest[static_cast<std::size_t>(owner[c])])) {
         next = std::min(cap[c], tol[c] * std::min(kLoosenAtMost, kLoosenInto * s));
         // Not as far as a tolerance that missed: halfway there (geometrically), while that is
         // more than the smallest step.
@@ -423,7 +456,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     // Step 5 on the fit the rounds ended on (the joint least-squares pass, on the keys as they
     // are), measured, and kept for each joint that still meets its bound.
     const SkeletalFit unpolished = out;
-    PolishChannels(samples, options, out.channel_tolerances, &out.clip);
+    PolishChannels(samples, vector_options, out.channel_tolerances, &out.clip);
     measure(false);
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty() || out.joints[j].within()) continue;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -283,6 +284,65 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedW
       EXPECT_EQ(fit->joints[j].max_distance, measured[j].max_distance) << measured[j].name;
     }
   }
+}
+
+TEST(SkeletalFitTest, UnderAJointBoundAQuaternionIsFittedAsOneVector) {
+  // The figure as quaternions (glTF's): under a joint bound with per-joint keys each joint's four
+  // components are one vector, fitted from 98% of the length sin(0.25 degrees) that bounds the
+  // angle at every sample (not the components apart from half of it): every frame's angle is
+  // within 0.5 degrees (measured here from the components, normalized) and most joints keep that
+  // start (components apart at it would miss the bound).
+  Figure fig = MakeFigure(9);
+  const std::size_t n = fig.samples.channels();
+  for (std::size_t c = 0; c < n; ++c)
+    if (fig.samples.infos[c].joint == "lhand")
+      for (std::size_t f = 0; f < fig.samples.frames(); ++f)
+        fig.samples.values[f * n + c] = fig.samples.values[c];
+  const Rig euler(fig.skeleton, fig.samples.infos);
+  Skeleton skeleton;
+  Samples q;
+  ToQuaternionSkeleton(euler, fig.samples.values.data(), fig.samples.frames(),
+                       fig.samples.channels(), &skeleton, &q.infos, &q.values);
+  q.times_s = fig.samples.times_s;
+  q.frame_time_s = fig.samples.frame_time_s;
+  const Rig rig(skeleton, q.infos);
+  FitOptions o = OneThread();
+  o.keys = KeyMode::kPerJoint;
+  const SkeletalFit fit = FitSkeletal(q, rig, o, JointBound(0.5));
+  std::size_t still = 0;
+  while (skeleton.joints[still].name != "lhand") ++still;
+  constexpr double kDegree = 3.14159265358979323846 / 180;
+  const double r = std::sin(0.25 * kDegree);
+  std::size_t joints = 0, at_start = 0;
+  for (std::size_t j = 0; j < rig.joints(); ++j) {
+    const JointBinding& b = rig.binding(j);
+    if (!b.has_quaternion()) continue;
+    ++joints;
+    const std::size_t w = static_cast<std::size_t>(b.quaternion[0]);
+    at_start += std::fabs(fit.channel_tolerances[w] - 0.98 * r) <= 1e-12 * r;
+    double worst = 0;
+    for (std::size_t f = 0; f < q.frames(); ++f) {
+      double dot = 0, norm = 0;
+      for (int c : b.quaternion) {
+        const double v = fit.clip.channels[static_cast<std::size_t>(c)].Evaluate(q.times_s[f]);
+        dot += v * q.at(f, static_cast<std::size_t>(c));
+        norm += v * v;
+      }
+      worst =
+          std::max(worst, 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(norm))) / kDegree);
+    }
+    EXPECT_LE(worst, 0.5) << skeleton.joints[j].name;
+    if (j != still) {
+      EXPECT_GT(worst, 0.4) << skeleton.joints[j].name;
+    }
+  }
+  EXPECT_EQ(joints, 10u);
+  EXPECT_GE(at_start, 7u);
+  // A still joint (the left hand, one key a component) is not loosened round after round: it has
+  // no fewer keys to find, and the rounds end when the others do.
+  EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(still).quaternion[0])].size(),
+            1u);
+  EXPECT_LE(fit.rounds, 3);
 }
 
 TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
