@@ -575,7 +575,9 @@ TEST(FitterTest, PolishChannelsGivesWhatAFitWithThePolishGives) {
           EXPECT_EQ(a[k].in_slope_per_s, b[k].in_slope_per_s);
           EXPECT_EQ(a[k].out_slope_per_s, b[k].out_slope_per_s);
           EXPECT_EQ(a[k].has_jump, b[k].has_jump);
-          if (a[k].has_jump) EXPECT_EQ(a[k].in_value, b[k].in_value);
+          if (a[k].has_jump) {
+            EXPECT_EQ(a[k].in_value, b[k].in_value);
+          }
           jumps += a[k].has_jump;
           moved += a[k].value != unpolished.channels[c].keys()[k].value;
         }
