@@ -652,6 +652,7 @@ void PolishChannels(const Samples& samples, const FitOptions& options,
   const std::size_t C = samples.channels();
   if (tolerances.size() != C || clip->size() != C)
     throw InvalidArgument("PolishChannels: one tolerance and channel per sample channel");
+  CheckVectors(samples, options);
   if (!options.polish) return;
   FitOptions o = options;
   o.channel_tolerances = tolerances;

@@ -69,11 +69,12 @@ struct FitOptions {
 
 // Fits every channel of `samples`. The result's channels are in the samples' order, with the
 // same metadata; angle channels are unwrapped, so they equal the samples modulo 360 degrees.
-// Every sample is within tolerance as MeasureChannel computes it (checked before returning: a
-// group that misses is fitted again with a key on every sample, which is checked too, and counted
-// in options.stats).
+// Every sample is within tolerance as MeasureChannel computes it, and every vector's error length
+// within its tolerance (checked before returning: a group that misses is fitted again with a key
+// on every sample, which is checked too, and counted in options.stats).
 // The result does not depend on `threads`. Throws InvalidArgument for options that fail
-// FitOptions::Validate and samples that fail Samples::Validate, naming the frame and channel.
+// FitOptions::Validate, samples that fail Samples::Validate (naming the frame and channel), and
+// vectors that are not one id per channel, share no key times or have more than 4 channels.
 Clip FitClip(const Samples& samples, const FitOptions& options);
 
 // Fits again the channels of `clip` (FitClip's of `samples`) that `redo` marks (a flag per

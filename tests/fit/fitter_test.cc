@@ -780,6 +780,7 @@ TEST(FitterTest, RejectsVectorsThatCannotShareKeyTimesOrAreTooLong) {
   Clip clip = FitClip(j.s, j.o);
   EXPECT_THROW(RefitChannels(j.s, o, j.o.channel_tolerances, std::vector<bool>(5, true), &clip),
                InvalidArgument);
+  EXPECT_THROW(PolishChannels(j.s, o, j.o.channel_tolerances, &clip), InvalidArgument);
 }
 
 #if KEYFIT_HAVE_CERES
