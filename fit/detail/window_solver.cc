@@ -547,20 +547,17 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
       for (std::size_t g = 0; g < G; ++g)
         for (int p = 0; p < 4; ++p)
           xs[g][p] = sp.col[p] >= 0 ? x[g * stride + static_cast<std::size_t>(sp.col[p])] : 0.0;
-      const double *c0 = coef_[0].data(), *c1 = coef_[1].data(), *c2 = coef_[2].data(),
-                   *c3 = coef_[3].data();
-      double most = 0;
-      for (std::size_t r = sp.begin; r < sp.end; ++r) {
-        double sq = 0;
-        for (std::size_t g = 0; g < G; ++g) {
-          const double e = c0[r] * xs[g][0] + c1[r] * xs[g][1] + c2[r] * xs[g][2] +
-                           c3[r] * xs[g][3] - rhs_[g * rows_ + r];
-          sq += e * e;
-        }
-        const double a = std::sqrt(sq);
-        const double w = (iter == 0 ? 1.0 : weight_[r]) * scale;
-        total += (weight_[r] = w * a);
-        if (!(a <= most)) most = a;
+      double most;
+      switch (G) {
+        case 4:
+          most = VectorPass<4>(sp.begin, sp.end, xs, iter == 0, scale, &total);
+          break;
+        case 3:
+          most = VectorPass<3>(sp.begin, sp.end, xs, iter == 0, scale, &total);
+          break;
+        default:
+          most = VectorPass<0>(sp.begin, sp.end, xs, iter == 0, scale, &total, G);
+          break;
       }
       if (!(most <= worst)) {
         worst = most;
@@ -582,55 +579,106 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
   return false;
 }
 
+template <std::size_t N>
+double WindowSolver::VectorPass(std::size_t begin, std::size_t end, const double (*xs)[4],
+                                bool unit, double scale, double* total, std::size_t G) {
+  const std::size_t n = N > 0 ? N : G;
+  const double* KEYFIT_RESTRICT c0 = coef_[0].data();
+  const double* KEYFIT_RESTRICT c1 = coef_[1].data();
+  const double* KEYFIT_RESTRICT c2 = coef_[2].data();
+  const double* KEYFIT_RESTRICT c3 = coef_[3].data();
+  const double* KEYFIT_RESTRICT b = rhs_.data();
+  double* KEYFIT_RESTRICT wt = weight_.data();
+  double most = 0, sum = 0;
+  bool nan = false;
+  for (std::size_t r = begin; r < end; ++r) {
+    double sq = 0;
+    for (std::size_t g = 0; g < n; ++g) {
+      const double e = c0[r] * xs[g][0] + c1[r] * xs[g][1] + c2[r] * xs[g][2] + c3[r] * xs[g][3] -
+                       b[g * rows_ + r];
+      sq += e * e;
+    }
+    const double a = std::sqrt(sq);
+    const double w = (unit ? 1.0 : wt[r]) * scale;
+    sum += (wt[r] = w * a);
+    most = a > most ? a : most;
+    nan = nan || a != a;
+  }
+  *total += sum;
+  return nan ? std::numeric_limits<double>::quiet_NaN() : most;
+}
+
 void WindowSolver::NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const {
   for (int i = 0; i < m; ++i) x[i] = solved_penalty_[i] / scale * x[i];
   const double* KEYFIT_RESTRICT b = rhs_.data() + offset;
   const double* KEYFIT_RESTRICT wt = weight_.data();
-  for (const SpanRows& sp : spans_)
-    for (int p = 0; p < 4; ++p) {
-      const int cp = sp.col[p];
-      if (cp < 0) continue;
-      const double* KEYFIT_RESTRICT a = coef_[static_cast<std::size_t>(p)].data();
-      double sum = 0;
-      if (unit) {
-        for (std::size_t r = sp.begin; r < sp.end; ++r) sum += a[r] * b[r];
-      } else {
-        for (std::size_t r = sp.begin; r < sp.end; ++r) sum += wt[r] * a[r] * b[r];
-      }
-      x[cp] += sum;
+  const double *KEYFIT_RESTRICT a0 = coef_[0].data(), *KEYFIT_RESTRICT a1 = coef_[1].data(),
+                                *KEYFIT_RESTRICT a2 = coef_[2].data(),
+                                *KEYFIT_RESTRICT a3 = coef_[3].data();
+  for (const SpanRows& sp : spans_) {
+    // The four sums in one pass over the rows (a fixed control's is not used).
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (std::size_t r = sp.begin; r < sp.end; ++r) {
+      const double wb = unit ? b[r] : wt[r] * b[r];
+      s0 += a0[r] * wb, s1 += a1[r] * wb, s2 += a2[r] * wb, s3 += a3[r] * wb;
     }
+    const double sums[4] = {s0, s1, s2, s3};
+    for (int p = 0; p < 4; ++p)
+      if (sp.col[p] >= 0) x[sp.col[p]] += sums[p];
+  }
 }
 
-bool WindowSolver::FactorSolve(int m, double* A, double* x, std::size_t G, std::size_t stride) {
-  // LDL^T of the lower triangle, then each right-hand side through it.
+namespace {
+
+// LDL^T of the N x N lower triangle of A (as LdltSolve), then each of G right-hand sides (x + g *
+// stride) through it. N at compile time for the sizes windows have most (the loops unrolled).
+template <int N>
+bool FactorSolveN(int m, double* KEYFIT_RESTRICT A, double* KEYFIT_RESTRICT x, std::size_t G,
+                  std::size_t stride) {
+  const int n = N > 0 ? N : m;
   double L[kMaxUnknowns][kMaxUnknowns], inv_d[kMaxUnknowns];
-  for (int j = 0; j < m; ++j) {
-    double d = A[j * m + j];
-    for (int k = 0; k < j; ++k) d -= A[j * m + k] * L[j][k];
+  for (int j = 0; j < n; ++j) {
+    double d = A[j * n + j];
+    for (int k = 0; k < j; ++k) d -= A[j * n + k] * L[j][k];
     if (!(d > 0)) return false;
     inv_d[j] = 1.0 / d;
-    for (int i = j + 1; i < m; ++i) {
-      double w = A[i * m + j];
-      for (int k = 0; k < j; ++k) w -= A[i * m + k] * L[j][k];
-      A[i * m + j] = w;
+    for (int i = j + 1; i < n; ++i) {
+      double w = A[i * n + j];
+      for (int k = 0; k < j; ++k) w -= A[i * n + k] * L[j][k];
+      A[i * n + j] = w;
       L[i][j] = w * inv_d[j];
     }
   }
   for (std::size_t g = 0; g < G; ++g) {
     double* b = x + g * stride;
-    for (int i = 0; i < m; ++i) {
+    for (int i = 0; i < n; ++i) {
       double s = b[i];
       for (int k = 0; k < i; ++k) s -= L[i][k] * b[k];
       b[i] = s;
     }
-    for (int i = 0; i < m; ++i) b[i] *= inv_d[i];
-    for (int i = m - 1; i >= 0; --i) {
+    for (int i = 0; i < n; ++i) b[i] *= inv_d[i];
+    for (int i = n - 1; i >= 0; --i) {
       double s = b[i];
-      for (int k = i + 1; k < m; ++k) s -= L[k][i] * b[k];
+      for (int k = i + 1; k < n; ++k) s -= L[k][i] * b[k];
       b[i] = s;
     }
   }
   return true;
+}
+
+}  // namespace
+
+bool WindowSolver::FactorSolve(int m, double* A, double* x, std::size_t G, std::size_t stride) {
+  switch (m) {
+    case 4:
+      return FactorSolveN<4>(m, A, x, G, stride);
+    case 5:
+      return FactorSolveN<5>(m, A, x, G, stride);
+    case 6:
+      return FactorSolveN<6>(m, A, x, G, stride);
+    default:
+      return FactorSolveN<0>(m, A, x, G, stride);
+  }
 }
 
 double WindowSolver::Residuals(const double* x, bool unit_weights, double scale, double limit,
