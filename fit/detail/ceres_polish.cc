@@ -183,6 +183,22 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
 
 namespace {
 
+// Channel c's least-squares problem over samples [first, last] with these key times.
+CeresFitProblem ProblemOf(const GroupSamples& samples, std::size_t c, std::size_t first,
+                          std::size_t last, const std::vector<double>& key_times, double tol,
+                          bool broken_tangents, int iterations) {
+  CeresFitProblem p;
+  p.t = samples.t;
+  p.y = samples.y[c];
+  p.first = first;
+  p.last = last;
+  p.key_times = key_times;
+  p.tol = tol;
+  p.broken_tangents = broken_tangents;
+  p.max_iterations = iterations;
+  return p;
+}
+
 // PolishSegment for the vector's channels: each one's least-squares optimum, and one line search
 // for them all that keeps the length of their errors' vector within vector_tol at every sample.
 // Along the line e_i(alpha) = e0_i + alpha d_i, |e_i|^2 is a quadratic in alpha, so the furthest
@@ -192,15 +208,8 @@ void PolishVector(const GroupSamples& samples, std::size_t first, std::size_t la
   const std::size_t V = samples.vector.size(), n = last + 1 - first;
   SegmentKeys end = *keys;
   for (std::size_t c : samples.vector) {
-    CeresFitProblem p;
-    p.t = samples.t;
-    p.y = samples.y[c];
-    p.first = first;
-    p.last = last;
-    p.key_times = keys->time;
-    p.tol = samples.vector_tol;
-    p.broken_tangents = broken_tangents;
-    p.max_iterations = iterations;
+    const CeresFitProblem p = ProblemOf(samples, c, first, last, keys->time, samples.vector_tol,
+                                        broken_tangents, iterations);
     if (!OptimizeWithCeres(p, &end.value[c], &end.in_slope[c], &end.out_slope[c])) return;
   }
   std::vector<double> a(n, 0.0), b(n, 0.0), e0_sq(n, 0.0), e0, e1;
@@ -253,15 +262,8 @@ void PolishSegment(const GroupSamples& samples, std::size_t first, std::size_t l
   single.t = samples.t;
   for (std::size_t c = 0; c < samples.channels(); ++c) {
     if (samples.in_vector(c)) continue;
-    CeresFitProblem p;
-    p.t = samples.t;
-    p.y = samples.y[c];
-    p.first = first;
-    p.last = last;
-    p.key_times = keys->time;
-    p.tol = samples.tol[c];
-    p.broken_tangents = broken_tangents;
-    p.max_iterations = iterations;
+    const CeresFitProblem p =
+        ProblemOf(samples, c, first, last, keys->time, samples.tol[c], broken_tangents, iterations);
     SegmentKeys start;
     start.time = keys->time;
     start.value = {keys->value[c]};
