@@ -441,7 +441,8 @@ bool PolishGroup(const Samples& samples, const std::vector<std::size_t>& channel
 // Channels of one group must miss the same samples (the x, y, z of a marker do): a group whose
 // channels' gaps differ is split into one group per channel, but for a vector's components
 // (FitOptions::vectors) that miss the same samples, which stay one group. (A vector whose own
-// components' gaps differ is fitted component by component, each to the vector's tolerance.)
+// components' gaps differ is fitted component by component, each within the vector's tolerance:
+// the length is then not bounded, the components are.)
 std::vector<Group> SplitByGaps(const Samples& samples, std::vector<Group> groups,
                                const FitOptions& options) {
   auto same_gaps = [&](const std::vector<std::size_t>& channels) {

@@ -71,7 +71,8 @@ struct FitOptions {
 // same metadata; angle channels are unwrapped, so they equal the samples modulo 360 degrees.
 // Every sample is within tolerance as MeasureChannel computes it, and every vector's error length
 // within its tolerance (checked before returning: a group that misses is fitted again with a key
-// on every sample, which is checked too, and counted in options.stats).
+// on every sample, which is checked too, and counted in options.stats; a vector whose components
+// miss different samples is fitted component by component, each within the vector's tolerance).
 // The result does not depend on `threads`. Throws InvalidArgument for options that fail
 // FitOptions::Validate, samples that fail Samples::Validate (naming the frame and channel), and
 // vectors that are not one id per channel, share no key times or have more than 4 channels.
