@@ -500,6 +500,7 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
                                std::size_t i0, std::size_t i1, WindowKey* const* keys, int K,
                                bool fixed_first, bool fixed_last, bool broken, double reg, double h,
                                double tol, int iterations) {
+  if (G == 0 || G > kMaxVector) return false;  // FitClip refuses such vectors before
   const int m = Layout(t, i0, i1, keys[0], K, fixed_first, fixed_last, broken, reg, h, G);
   // One set of rows (the same times and key times for every component); component g's
   // right-hand side at rows g * rows_ on, less what its own fixed controls contribute.
