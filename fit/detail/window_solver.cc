@@ -369,12 +369,13 @@ int WindowSolver::Layout(const double* t, std::size_t i0, std::size_t i1, const 
   // The unknowns no sample sees (a key's in slope with no span before it, its out slope with none
   // after it, with broken tangents) have only the penalty: they are their priors. The others are
   // solved for, numbered 0 .. m - 1 in order, and the spans' columns say those numbers.
+  double penalty[kMaxUnknowns];
   for (int k = first_free; k <= last_free; ++k)
     for (int which = 0; which < 3; ++which) {
       const int u = unknown(k, which);
       key_of_[u] = k;
       which_of_[u] = which;
-      penalty_[u] = which == 0 ? reg : reg * h * h;
+      penalty[u] = which == 0 ? reg : reg * h * h;
     }
   for (int u = 0; u < n_; ++u) index_[u] = -1;
   for (const SpanRows& sp : spans_)
@@ -387,16 +388,15 @@ int WindowSolver::Layout(const double* t, std::size_t i0, std::size_t i1, const 
     for (int& c : sp.col)
       if (c >= 0) c = index_[c];
   for (int u = 0; u < n_; ++u)
-    if (index_[u] >= 0) solved_penalty_[index_[u]] = penalty_[u];
+    if (index_[u] >= 0) solved_penalty_[index_[u]] = penalty[u];
   return m;
 }
 
-void WindowSolver::Rows(const double* t, const double* y, const WindowKey* keys,
-                        std::size_t offset) {
+void WindowSolver::Rows(const double* t, const double* y, const WindowKey* keys) {
   for (const SpanRows& sp : spans_) {
     const int s = sp.key;
     const double fixed[4] = {keys[s].v, keys[s].out, keys[s + 1].v, keys[s + 1].in};
-    const std::size_t row0 = sp.begin + offset, count = sp.end - sp.begin;
+    const std::size_t row0 = sp.begin, count = sp.end - sp.begin;
     BuildRows(t + sp.sample, y + sp.sample, count, keys[s].time, keys[s + 1].time - keys[s].time,
               sp.col, fixed, coef_[0].data() + row0, coef_[1].data() + row0, coef_[2].data() + row0,
               coef_[3].data() + row0, rhs_.data() + row0);
@@ -421,8 +421,7 @@ void WindowSolver::Store(const double* x, int K, bool fixed_first, bool fixed_la
   }
 }
 
-void WindowSolver::Normal(int m, double scale, bool unit, std::size_t offset, double* A,
-                          double* x) const {
+void WindowSolver::Normal(int m, double scale, bool unit, double* A, double* x) const {
   for (int i = 0; i < m; ++i) {
     for (int j = 0; j <= i; ++j) A[i * m + j] = 0;
     A[i * m + i] = solved_penalty_[i] / scale;
@@ -433,7 +432,7 @@ void WindowSolver::Normal(int m, double scale, bool unit, std::size_t offset, do
     // round's weights are all 1: the same sums without the multiplies by them.
     double sums[14];
     const double* wt = unit ? nullptr : weight_.data();
-    const std::size_t b = sp.begin + offset, e = sp.end + offset;
+    const std::size_t b = sp.begin, e = sp.end;
     if (sp.free == 4) {
       SumSpan(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data(), wt,
               b, e, sums);
@@ -460,7 +459,7 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
                          WindowKey* keys, int K, bool fixed_first, bool fixed_last, bool broken,
                          double reg, double h, double tol, int iterations) {
   const int m = Layout(t, i0, i1, keys, K, fixed_first, fixed_last, broken, reg, h, 1);
-  Rows(t, y, keys, 0);
+  Rows(t, y, keys);
   if (n_ <= 0) {
     double weight;
     return Residuals(nullptr, true, 1, kNoLimit, &weight) <= tol;
@@ -476,7 +475,7 @@ bool WindowSolver::Solve(const double* t, const double* y, std::size_t i0, std::
   for (int iter = 0; iter < iterations; ++iter) {
     // The lower triangle of the normal matrix (all SolveSymmetric reads), and the right-hand side.
     std::copy(solved_prior, solved_prior + m, x);
-    Normal(m, scale, iter == 0, 0, A, x);
+    Normal(m, scale, iter == 0, A, x);
     // The penalty makes the matrix positive definite.
     if (!SolveSymmetric(m, A, x)) return false;
     // A window still GiveUpRatio(iter) times over its tolerance does not come within it in the
@@ -504,7 +503,7 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
   const int m = Layout(t, i0, i1, keys[0], K, fixed_first, fixed_last, broken, reg, h, G);
   // One set of rows (the same times and key times for every component); component g's
   // right-hand side at rows g * rows_ on, less what its own fixed controls contribute.
-  Rows(t, y[0], keys[0], 0);
+  Rows(t, y[0], keys[0]);
   for (std::size_t g = 1; g < G; ++g) {
     for (const SpanRows& sp : spans_) {
       const WindowKey* k = keys[g];
@@ -532,7 +531,7 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
         for (int u = 0; u < n_; ++u)
           if (index_[u] >= 0) xg[index_[u]] = Prior(keys[g], u);
         if (g == 0) {
-          Normal(m, scale, iter == 0, 0, A, xg);
+          Normal(m, scale, iter == 0, A, xg);
         } else {
           NormalRhs(m, scale, iter == 0, g * rows_, xg);
         }

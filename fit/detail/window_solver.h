@@ -56,13 +56,13 @@ class WindowSolver {
   int Layout(const double* t, std::size_t i0, std::size_t i1, const WindowKey* keys, int K,
              bool fixed_first, bool fixed_last, bool broken, double reg, double h,
              std::size_t channels);
-  // The rows of one channel's samples y (its keys for the fixed controls), at row `offset`.
-  void Rows(const double* t, const double* y, const WindowKey* keys, std::size_t offset);
+  // The rows of one channel's samples y (its keys for the fixed controls).
+  void Rows(const double* t, const double* y, const WindowKey* keys);
   // The prior of unknown u for the keys of one channel.
   double Prior(const WindowKey* keys, int u) const;
   // The lower triangle of the normal matrix into A (m x m) and the right-hand side into x, which
-  // holds the priors of the solved unknowns on entry; rows from `offset` (unit: all weights 1).
-  void Normal(int m, double scale, bool unit, std::size_t offset, double* A, double* x) const;
+  // holds the priors of the solved unknowns on entry (unit: all weights 1).
+  void Normal(int m, double scale, bool unit, double* A, double* x) const;
   // SolveVector's pass over rows [begin, end) of a span whose components' controls are xs (0
   // for a fixed one's: its term is in the right-hand side): each row's weight becomes itself (1
   // when unit) times `scale` times the length of its residuals, their sum is added to *total;
@@ -92,7 +92,7 @@ class WindowSolver {
   std::size_t rows_ = 0;
   int n_ = 0;  // the free keys' unknowns, seen or not
   int index_[kMaxWindowKeys * 3], key_of_[kMaxWindowKeys * 3], which_of_[kMaxWindowKeys * 3];
-  double penalty_[kMaxWindowKeys * 3], solved_penalty_[kMaxWindowKeys * 3];
+  double solved_penalty_[kMaxWindowKeys * 3];
 };
 
 }  // namespace keyfit::detail
