@@ -11,6 +11,9 @@
 // ANGLE_DEG=A: also each joint's local rotation as three.js poses it against the source's (the
 // angle between them, at every frame): fails beyond A degrees (a joint-angle bound's fit), or
 // (with REPORT) where the worst angle differs from keyfit's reported worst by more than 1e-4.
+// BETWEEN=N (with ANGLE_DEG): also N - 1 times inside each frame span, against the source's local
+// rotations slerped between its frames (as three.js's BVHLoader plays a BVH): measured and
+// printed, never failed (a BVH has no values between its frames; keyfit's bound is at them).
 import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
@@ -134,6 +137,27 @@ load(gltfPath).then((gltf) => {
   // samples at 24, 30 or 60 fps, joined linearly between).
   const keyTimes = process.env.AT_KEYS
     ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))] : null;
+  const between = Math.max(1, Math.floor(Number(process.env.BETWEEN || 1)));
+  let inside = 0, insideOver = 0, worstInside = 0, whereInside = '';
+  for (let f = 0; between > 1 && angleBound > 0 && f + 1 < bvh.frames; f++) {
+    const a0 = sourcePositions(bvh, f).locals, a1 = sourcePositions(bvh, f + 1).locals;
+    for (let s = 1; s < between; s++) {
+      mixer.setTime((f + s / between) * bvh.frameTime);
+      gltf.scene.updateMatrixWorld(true);
+      nodes.forEach((o, k) => {
+        if (!o || bvh.joints[k].end) return;
+        const src = a0[k].clone().slerp(a1[k], s / between);
+        const a = (2 * Math.acos(Math.min(1, Math.abs(o.quaternion.clone().normalize().dot(src)))) * 180) / Math.PI;
+        inside++;
+        if (a > angleBound) insideOver++;
+        if (a > worstInside) {
+          const step = (2 * Math.acos(Math.min(1, Math.abs(a0[k].dot(a1[k])))) * 180) / Math.PI;
+          worstInside = a;
+          whereInside = `${bvh.joints[k].name} after frame ${f}, the source turning ${step.toFixed(2)} deg in that frame`;
+        }
+      });
+    }
+  }
   for (let f = 0; f < bvh.frames; f++) {
     if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
     compared++;
@@ -172,6 +196,8 @@ load(gltfPath).then((gltf) => {
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
   if (angleBound > 0) {
     console.log(`three: worst joint angle ${worstAngle.toFixed(5)} deg (${whereAngle}), bound ${angleBound} deg`);
+    if (between > 1)
+      console.log(`three: between frames (${between - 1} times a frame, the source slerped): worst ${worstInside.toFixed(3)} deg (${whereInside}); ${insideOver} of ${inside} joint-times over ${angleBound} deg`);
     // float32 noise: a component's rounding (6e-8) turns a rotation by about 1e-5 degrees.
     if (!(worstAngle <= angleBound + 1e-4)) { console.error('three: a joint angle exceeds its bound'); ok = false; }
   }
