@@ -644,8 +644,7 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
     for (std::size_t c = 0; c < infos.size(); ++c) at[infos[c].name] = c;
   }
   const std::vector<double> v = SampleGltf(scene, a, s.times_s, every_path);
-  PoseArray poses(s.times_s, s.channels());
-  std::vector<double>& values = poses.values();
+  std::vector<double> values(s.values.size());
   for (std::size_t c = 0; c < s.channels(); ++c) {
     const auto it = at.find(s.infos[c].name);
     if (it == at.end()) throw InvalidArgument("the glTF has no channel '" + s.infos[c].name + "'");
@@ -665,14 +664,16 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
         for (int q : b.quaternion) values[f * s.channels() + static_cast<std::size_t>(q)] *= -1;
     }
   }
-  FitReport report = MeasureFit(ToKeyframes(poses, s.infos), s, tolerances);
+  FitReport report = MeasureFit(values, s, tolerances);
   // Keys as the file has them: each channel counts its track's keys.
   const std::vector<std::string> names = JointNames(scene);
   std::map<std::pair<std::string, GltfPath>, std::size_t> keys;
   for (const GltfTrack& t : a.tracks) keys[{names[t.node], t.path}] = t.keys();
   for (std::size_t c = 0; c < report.channels.size(); ++c) {
     const auto it = keys.find({NodeOf(s.infos[c]), PathOf(s.infos[c])});
-    report.channels[c].keys = it == keys.end() ? 0 : it->second;
+    ChannelReport& r = report.channels[c];
+    r.keys = it == keys.end() ? 0 : it->second;
+    r.spans = r.keys > 1 ? r.keys - 1 : 1;
   }
   report.joints = MeasureJoints(values, s, motion.rig, bounds.joint_angle_deg,
                                 bounds.world_distance, bounds.leaf_angle_deg);
@@ -721,8 +722,7 @@ FitReport MeasureGltfAgainst(const GltfMotion& motion, const std::vector<double>
   // The motion's channels, from the other file's state.
   std::map<std::string, std::size_t> at_b;
   for (std::size_t c = 0; c < infos_b.size(); ++c) at_b[infos_b[c].name] = c;
-  PoseArray poses(s.times_s, s.channels());
-  std::vector<double>& values = poses.values();
+  std::vector<double> values(s.values.size());
   for (std::size_t c = 0; c < s.channels(); ++c) {
     const auto it = at_b.find(s.infos[c].name);
     if (it == at_b.end())
@@ -742,13 +742,15 @@ FitReport MeasureGltfAgainst(const GltfMotion& motion, const std::vector<double>
         for (int q : jb.quaternion) values[f * s.channels() + static_cast<std::size_t>(q)] *= -1;
     }
   }
-  FitReport report = MeasureFit(ToKeyframes(poses, s.infos), s, tolerances);
+  FitReport report = MeasureFit(values, s, tolerances);
   const std::vector<std::string> names = JointNames(other);
   std::map<std::pair<std::string, GltfPath>, std::size_t> keys;
   for (const GltfTrack& t : b.tracks) keys[{names[t.node], t.path}] = t.keys();
   for (std::size_t c = 0; c < report.channels.size(); ++c) {
     const auto it = keys.find({NodeOf(s.infos[c]), PathOf(s.infos[c])});
-    report.channels[c].keys = it == keys.end() ? 0 : it->second;
+    ChannelReport& r = report.channels[c];
+    r.keys = it == keys.end() ? 0 : it->second;
+    r.spans = r.keys > 1 ? r.keys - 1 : 1;
   }
   // Joints: which are bounded, as the motion's own measure says; the errors, from both poses.
   report.joints = MeasureJoints(s.values, s, motion.rig, bounds.joint_angle_deg,

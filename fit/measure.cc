@@ -83,35 +83,46 @@ double RotationDifferenceDeg(double fitted, double sample) noexcept {
   return std::fabs(d) <= 180.0 ? d : std::remainder(d, 360.0);
 }
 
-ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
-                             double tolerance) {
+namespace {
+
+// Channel c's report of the fitted value at each frame (fitted(f)); keys and spans left 0.
+template <typename Fitted>
+ChannelReport MeasureEach(const Samples& samples, std::size_t c, double tolerance, Fitted fitted) {
   const ChannelInfo& info = samples.infos[c];
   ChannelReport r;
   r.name = info.name;
-  r.keys = channel.size();
-  r.spans = channel.size() > 1 ? channel.size() - 1 : 1;
   r.tolerance = tolerance;
   r.rotation = info.is_angle();
-  ChannelCursor cursor;
   double sum_sq = 0;
   for (std::size_t f = 0; f < samples.frames(); ++f) {
-    const double t = samples.times_s[f];
     const double sample = samples.at(f, c);
     if (std::isnan(sample)) {  // missing: never measured
       ++r.missing;
       continue;
     }
     ++r.samples;
-    const double fitted = channel.Evaluate(t, cursor);
-    const double e =
-        std::fabs(r.rotation ? RotationDifferenceDeg(fitted, sample) : fitted - sample);
+    const double v = fitted(f);
+    const double e = std::fabs(r.rotation ? RotationDifferenceDeg(v, sample) : v - sample);
     if (!(e <= r.max_error)) {  // NaN counts as the worst
       r.max_error = std::isnan(e) ? std::numeric_limits<double>::infinity() : e;
-      r.max_error_time_s = t;
+      r.max_error_time_s = samples.times_s[f];
     }
     sum_sq += e * e;
   }
   r.rms_error = r.samples ? std::sqrt(sum_sq / static_cast<double>(r.samples)) : 0;
+  return r;
+}
+
+}  // namespace
+
+ChannelReport MeasureChannel(const Channel& channel, const Samples& samples, std::size_t c,
+                             double tolerance) {
+  ChannelCursor cursor;
+  ChannelReport r = MeasureEach(samples, c, tolerance, [&](std::size_t f) {
+    return channel.Evaluate(samples.times_s[f], cursor);
+  });
+  r.keys = channel.size();
+  r.spans = channel.size() > 1 ? channel.size() - 1 : 1;
   return r;
 }
 
@@ -263,6 +274,23 @@ FitReport MeasureFit(const Clip& clip, const Samples& samples,
     report.channels.push_back(
         MeasureChannel(clip.channels[it->second], samples, s, channel_tolerances[s]));
   }
+  return report;
+}
+
+FitReport MeasureFit(const std::vector<double>& fitted, const Samples& samples,
+                     const std::vector<double>& channel_tolerances) {
+  if (channel_tolerances.size() != samples.channels())
+    throw InvalidArgument("one tolerance per channel expected");
+  if (fitted.size() != samples.values.size())
+    throw InvalidArgument("one fitted value per sample expected");
+  FitReport report;
+  report.frames = samples.frames();
+  report.duration_s = samples.frames() > 1 ? samples.times_s.back() - samples.times_s.front() : 0.0;
+  report.channels.reserve(samples.channels());
+  const std::size_t n = samples.channels();
+  for (std::size_t c = 0; c < n; ++c)
+    report.channels.push_back(MeasureEach(samples, c, channel_tolerances[c],
+                                          [&](std::size_t f) { return fitted[f * n + c]; }));
   return report;
 }
 

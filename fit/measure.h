@@ -122,5 +122,10 @@ FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOp
 // The same with one tolerance per sample channel (infinity: measured, not bounded).
 FitReport MeasureFit(const Clip& clip, const Samples& samples,
                      const std::vector<double>& channel_tolerances);
+// The same of fitted values given at the samples' times (frame-major in the samples' channel
+// order, as samples.values): what MeasureFit gives of a clip with those values, except keys and
+// spans, which are 0 (the values' keys are the caller's to say).
+FitReport MeasureFit(const std::vector<double>& fitted, const Samples& samples,
+                     const std::vector<double>& channel_tolerances);
 
 }  // namespace keyfit

@@ -93,5 +93,54 @@ TEST(MeasureTest, FitMatchesChannelsByNameAndNamesAMissingOne) {
                                                     "the keyframes have no channel 'a'");
 }
 
+// Values given at the samples' times measure as a clip holding them: errors, their times, the RMS,
+// the missing samples and the angles modulo 360 the same, keys and spans left to the caller.
+TEST(MeasureTest, FittedValuesMeasureAsTheClipOfThemWouldExceptKeys) {
+  std::mt19937_64 rng(61);
+  std::uniform_real_distribution<double> u(-400, 400);
+  const std::size_t frames = 50;
+  std::vector<std::vector<double>> columns(3, std::vector<double>(frames));
+  std::vector<double> times(frames);
+  for (std::size_t f = 0; f < frames; ++f) {
+    times[f] = 0.01 * static_cast<double>(f * f);  // not uniform
+    for (auto& c : columns) c[f] = u(rng);
+  }
+  Samples s = testing::MakeClip({"j.Zrotation", "j.Xposition", "j.qw"}, columns, times, 0);
+  s.values[7 * 3 + 1] = NAN;
+  std::vector<double> fitted = s.values;
+  for (double& v : fitted) v = std::isnan(v) ? 0 : v + u(rng) * 0.01;
+  fitted[3 * 3] += 720;  // the same angle
+  Clip clip;
+  clip.infos = s.infos;
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::vector<Keyframe> keys;
+    for (std::size_t f = 0; f < frames; ++f) keys.push_back({times[f], fitted[f * 3 + c]});
+    clip.channels.emplace_back(keys);
+  }
+  const std::vector<double> tol{1, 2, 3};
+  const FitReport a = MeasureFit(clip, s, tol), b = MeasureFit(fitted, s, tol);
+  EXPECT_EQ(a.frames, b.frames);
+  EXPECT_EQ(a.duration_s, b.duration_s);
+  ASSERT_EQ(b.channels.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    SCOPED_TRACE(c);
+    EXPECT_EQ(a.channels[c].name, b.channels[c].name);
+    EXPECT_EQ(a.channels[c].samples, b.channels[c].samples);
+    EXPECT_EQ(a.channels[c].missing, b.channels[c].missing);
+    EXPECT_EQ(a.channels[c].max_error, b.channels[c].max_error);
+    EXPECT_EQ(a.channels[c].max_error_time_s, b.channels[c].max_error_time_s);
+    EXPECT_EQ(a.channels[c].rms_error, b.channels[c].rms_error);
+    EXPECT_EQ(a.channels[c].tolerance, b.channels[c].tolerance);
+    EXPECT_EQ(a.channels[c].rotation, b.channels[c].rotation);
+    EXPECT_GT(b.channels[c].max_error, 0.005);
+    EXPECT_EQ(b.channels[c].keys, 0u);
+  }
+  EXPECT_EQ(b.channels[1].missing, 1u);
+  EXPECT_TRUE(b.channels[0].rotation);
+  fitted.pop_back();
+  testing::ExpectThrowsWithMessage<InvalidArgument>([&] { MeasureFit(fitted, s, tol); },
+                                                    "one fitted value per sample expected");
+}
+
 }  // namespace
 }  // namespace keyfit
