@@ -54,7 +54,8 @@ void FitGltfWholeProcess(benchmark::State& state, const std::string& path) {
   for (auto _ : state) {
     const SampledFile s = ParseBvh(text, path);
     const Rig rig(s.skeleton, s.samples.infos);
-    const GltfMotion motion = ToGltfMotion(rig, s.samples, 1.0);
+    const GltfMotion motion =
+        ToGltfMotion(rig, s.samples, 1.0, PointsInsideFrames(s.samples.frame_time_s));
     GltfFitOptions o;
     o.fit.threads = 1;
     o.bounds.joint_angle_deg = 0.5;

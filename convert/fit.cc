@@ -129,6 +129,7 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
   FileReport fr = DescribeFile(input, output, prepared);
   fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
   fr.leaf_angle_bound_deg = plan.bounds.leaf_angle_deg;
+  fr.measured_at = plan.measured_at;
   GltfScene scene;
   scene.nodes = plan.motion.scene.nodes;
   scene.z_up = r.z_up;
@@ -137,8 +138,8 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
   if (r.meshopt) FoldStillTracks(&a.tracks, &scene.nodes, /*own_nodes=*/true);
   GltfSourceInfo& src = a.source;
   src.file = fs::path(input).filename().string();
-  src.frame_time_s = plan.motion.samples.frame_time_s;
-  src.frame_count = plan.motion.samples.frames();
+  src.frame_time_s = plan.motion.frame_time_s;
+  src.frame_count = plan.motion.frames();
   src.start_time_s = plan.motion.samples.times_s.front();
   src.metres_per_unit = metres;
   if (prepared.unit != LengthUnit::kUnknown) src.length_unit = std::string(ToString(prepared.unit));
@@ -155,7 +156,7 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
         },
         &outcome->notes);
   });
-  DescribeOutput(scene.animations[0], plan.motion.samples.frames(), &fr);
+  DescribeOutput(scene.animations[0], plan.motion.frames(), &fr);
   outcome->files.push_back(std::move(fr));
 }
 

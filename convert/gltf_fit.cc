@@ -241,7 +241,17 @@ std::vector<double> Held(const GltfMotion& motion, const GltfFitOptions& options
   return held;
 }
 
-// Each track's own source, exact at the samples: a glTF source's track, or a key on every sample.
+// A skeleton's motion's frames' times (every sample's where none are inside).
+std::vector<double> FrameTimes(const GltfMotion& motion) {
+  const std::vector<double>& t = motion.samples.times_s;
+  if (motion.inside == 0) return t;
+  std::vector<double> out(motion.frames());
+  for (std::size_t f = 0; f < out.size(); ++f) out[f] = t[f * (motion.inside + 1)];
+  return out;
+}
+
+// Each track's own source, exact at the samples: a glTF source's track, or a key on every frame
+// (LINEAR: as the points inside the frames were interpolated).
 std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMotion& motion,
                                                                    const GltfFitOptions& options) {
   std::map<std::pair<std::size_t, GltfPath>, GltfTrack> out;
@@ -258,9 +268,12 @@ std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMot
     return out;
   }
   const Samples& s = motion.samples;
-  PoseArray poses(s.times_s, s.channels());
-  poses.values() = s.values;
-  std::vector<GltfTrack> dense = TracksOf(motion.skeleton, ToKeyframes(poses, s.infos), s.times_s,
+  const std::vector<double> times = FrameTimes(motion);
+  PoseArray poses(times, s.channels());
+  for (std::size_t f = 0; f < times.size(); ++f)
+    std::copy_n(s.values.begin() + static_cast<long>(f * (motion.inside + 1) * s.channels()),
+                s.channels(), poses.values().begin() + static_cast<long>(f * s.channels()));
+  std::vector<GltfTrack> dense = TracksOf(motion.skeleton, ToKeyframes(poses, s.infos), times,
                                           GltfInterpolation::kLinear, motion.metres_per_unit);
   Mark(&dense, options);
   for (GltfTrack& t : dense) out[{t.node, t.path}] = std::move(t);
@@ -294,7 +307,7 @@ class Sources {
         d.path = t.path;
         d.interpolation = GltfInterpolation::kLinear;
         d.width = t.width;
-        d.times = motion_.samples.times_s;
+        d.times = FrameTimes(motion_);
         d.values.assign(d.times.size() * d.components(), 0.0);
         Mark(&shape, options_);
         it = bytes_.emplace(key, TrackBytes(d)).first;
@@ -383,6 +396,12 @@ double Largest(const Samples& s, std::size_t c) {
 }
 
 std::string MeasuredAt(const GltfMotion& motion) {
+  if (!motion.from_gltf())
+    return fmt::format(
+        "{} times from {:g} to {:g} s: every frame and {} points inside every frame span, as a "
+        "player interpolates the frames (each rotation slerped, the rest straight)",
+        motion.samples.frames(), motion.samples.times_s.front(), motion.samples.times_s.back(),
+        motion.inside);
   return fmt::format(
       "{} times from {:g} to {:g} s: every key of the source, 3 points inside every source span "
       "and every 1/120 s",
@@ -391,18 +410,75 @@ std::string MeasuredAt(const GltfMotion& motion) {
 
 }  // namespace
 
-GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit) {
+std::size_t PointsInsideFrames(double frame_time_s) {
+  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s)) return 3;
+  const double per_span = std::ceil(frame_time_s * 120.0 - 1e-9);
+  return per_span > 64 ? 63 : std::max<std::size_t>(3, static_cast<std::size_t>(per_span) - 1);
+}
+
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit,
+                        std::size_t inside) {
   GltfMotion m;
   std::vector<ChannelInfo> infos;
+  std::vector<double> at_frames;
   ToQuaternionSkeleton(rig, samples.values.data(), samples.frames(), samples.channels(),
-                       &m.skeleton, &infos, &m.samples.values);
+                       &m.skeleton, &infos, &at_frames);
   m.samples.infos = std::move(infos);
-  m.samples.times_s = samples.times_s;
-  m.samples.frame_time_s = samples.frame_time_s;
   m.rig = Rig(m.skeleton, m.samples.infos);
   m.scene.nodes = GltfNodesOf(m.skeleton, metres_per_unit);
   m.animation = 0;  // scene.animations is empty: not a glTF source
   m.metres_per_unit = metres_per_unit;
+  m.frame_time_s = samples.frame_time_s;
+  const std::size_t frames = samples.frames();
+  if (inside == 0 || frames < 2) {
+    m.samples.values = std::move(at_frames);
+    m.samples.times_s = samples.times_s;
+    m.samples.frame_time_s = samples.frame_time_s;
+    return m;
+  }
+  m.inside = inside;
+  const std::size_t C = m.samples.channels(), step = inside + 1;
+  const std::size_t n = (frames - 1) * step + 1;
+  m.samples.times_s.resize(n);
+  m.samples.values.assign(n * C, std::numeric_limits<double>::quiet_NaN());
+  std::vector<char> in_quaternion(C, 0);
+  for (std::size_t j = 0; j < m.rig.joints(); ++j)
+    for (int q : m.rig.binding(j).quaternion)
+      if (q >= 0) in_quaternion[static_cast<std::size_t>(q)] = 1;
+  for (std::size_t f = 0; f < frames; ++f) {
+    m.samples.times_s[f * step] = samples.times_s[f];
+    std::copy_n(at_frames.begin() + static_cast<long>(f * C), C,
+                m.samples.values.begin() + static_cast<long>(f * step * C));
+  }
+  for (std::size_t f = 0; f + 1 < frames; ++f) {
+    const double t0 = samples.times_s[f], t1 = samples.times_s[f + 1];
+    const double* a = at_frames.data() + f * C;
+    const double* b = a + C;
+    for (std::size_t k = 1; k <= inside; ++k) {
+      const double u = static_cast<double>(k) / static_cast<double>(step);
+      const std::size_t i = f * step + k;
+      m.samples.times_s[i] = t0 + u * (t1 - t0);
+      double* out = m.samples.values.data() + i * C;
+      for (std::size_t c = 0; c < C; ++c)
+        if (!in_quaternion[c]) out[c] = a[c] + u * (b[c] - a[c]);  // NaN from a gap at either
+      for (std::size_t j = 0; j < m.rig.joints(); ++j) {
+        const JointBinding& jb = m.rig.binding(j);
+        if (!jb.has_quaternion()) continue;
+        const auto q = [&](const double* v) {
+          return Eigen::Quaterniond(v[jb.quaternion[0]], v[jb.quaternion[1]], v[jb.quaternion[2]],
+                                    v[jb.quaternion[3]]);
+        };
+        const Eigen::Quaterniond qa = q(a), qb = q(b);
+        if (!std::isfinite(qa.coeffs().sum() + qb.coeffs().sum())) continue;  // a gap
+        // As glTF and three.js interpolate: the shorter way (the samples' signs are continuous).
+        const Eigen::Quaterniond s = qa.slerp(u, qb).normalized();
+        out[jb.quaternion[0]] = s.w();
+        out[jb.quaternion[1]] = s.x();
+        out[jb.quaternion[2]] = s.y();
+        out[jb.quaternion[3]] = s.z();
+      }
+    }
+  }
   return m;
 }
 
@@ -687,6 +763,16 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
         report.joints[j].max_distance_time_s = three[j].second;
       }
   }
+  // A skeleton's motion measured inside its frames too: the frames and samples are the source's.
+  if (motion.inside > 0) {
+    report.frames = motion.frames();
+    for (std::size_t c = 0; c < report.channels.size(); ++c) {
+      ChannelReport& r = report.channels[c];
+      r.samples = r.missing = 0;
+      for (std::size_t f = 0; f < s.frames(); f += motion.inside + 1)
+        ++(std::isnan(s.at(f, c)) ? r.missing : r.samples);
+    }
+  }
   return report;
 }
 
@@ -796,7 +882,9 @@ GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double me
         "--tolerance PATTERN=VALUE names Euler channels; glTF output is held to "
         "--rotation-tolerance (each joint's angle), --position-tolerance and --world-tolerance");
   GltfPlan g;
-  g.motion = ToGltfMotion(*file.rig, file.samples, metres_per_unit);
+  g.motion = ToGltfMotion(*file.rig, file.samples, metres_per_unit,
+                          PointsInsideFrames(file.samples.frame_time_s));
+  if (g.motion.inside > 0) g.measured_at = MeasuredAt(g.motion);
   // The user's tolerance governs: with a world bound and no rotation tolerance, the world bound
   // is the bound, and the angle only holds the joints no distance sees.
   const bool world = file.bounds.world_distance > 0;

@@ -30,11 +30,25 @@ struct GltfMotion {
   Skeleton skeleton;  // the nodes as joints (then, for a glTF source, mesh corners as End Sites)
   Rig rig;            // bound to samples.infos
   double metres_per_unit = 1;
+  // A skeleton's motion: its frames are every (inside + 1)-th sample, and between each two come
+  // `inside` points as a player interpolates the frames (each rotation slerped, the rest
+  // straight), where the fit is measured too. frame_time_s is the source's (samples.frame_time_s
+  // is 0 when there are points inside).
+  std::size_t inside = 0;
+  double frame_time_s = 0;
+  std::size_t frames() const noexcept { return (samples.frames() + inside) / (inside + 1); }
   bool from_gltf() const noexcept { return animation < scene.animations.size(); }
 };
 
-// The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint.
-GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit);
+// How many points inside each frame span a skeleton's motion is measured at, for a fit to glTF:
+// enough for 120 a second (3 at 30 fps), and at least the middle (where a curve through two
+// frames is furthest from the straight or slerped way between them).
+std::size_t PointsInsideFrames(double frame_time_s);
+
+// The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint, with
+// `inside` points inside each frame span (a gap where either frame is one).
+GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit,
+                        std::size_t inside = 0);
 
 // Animation `animation` of `scene` (read from a file) as a motion sampled at MeasureTimes (and,
 // with frame_time_s > 0, every frame_time_s from its first key as well).

@@ -164,6 +164,7 @@ void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
   fr.input_note = input_note;
   fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
   fr.leaf_angle_bound_deg = plan.bounds.leaf_angle_deg;
+  fr.measured_at = plan.measured_at;
   // The motion's nodes are the source's skeleton; the file's are matched to them by name.
   fr.report = MeasureGltf(anim, gltf, plan.motion, plan.promised, plan.bounds);
   out->files.push_back(std::move(fr));

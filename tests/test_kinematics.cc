@@ -26,11 +26,39 @@ TestPose TestSideFk(const Skeleton& skeleton, const std::vector<ChannelInfo>& in
     const Eigen::Quaterniond axis(j.axis[0], j.axis[1], j.axis[2], j.axis[3]);
     r = axis.toRotationMatrix() * r * axis.toRotationMatrix().transpose();
     pose.local.push_back(r);
+    pose.translation.push_back(t);
     if (j.parent < 0) {
       pose.world.push_back(r);
       pose.position.push_back(t);
     } else {
       const std::size_t p = static_cast<std::size_t>(j.parent);
+      pose.position.push_back(pose.position[p] + pose.world[p] * t);
+      pose.world.push_back(pose.world[p] * r);
+    }
+  }
+  return pose;
+}
+
+TestPose TestSideBetween(const Skeleton& skeleton, const TestPose& a, const TestPose& b, double u) {
+  TestPose pose;
+  for (std::size_t k = 0; k < skeleton.joints.size(); ++k) {
+    const Eigen::Quaterniond qa(a.local[k]);
+    Eigen::Quaterniond qb(b.local[k]);
+    if (qa.dot(qb) < 0) qb.coeffs() *= -1;
+    // Slerp by its definition: qa (qa^-1 qb)^u.
+    const Eigen::AngleAxisd step(qa.conjugate() * qb);
+    const Eigen::Matrix3d r =
+        (qa * Eigen::Quaterniond(Eigen::AngleAxisd(u * step.angle(), step.axis())))
+            .toRotationMatrix();
+    const Eigen::Vector3d t = a.translation[k] + u * (b.translation[k] - a.translation[k]);
+    pose.local.push_back(r);
+    pose.translation.push_back(t);
+    const int parent = skeleton.joints[k].parent;
+    if (parent < 0) {
+      pose.world.push_back(r);
+      pose.position.push_back(t);
+    } else {
+      const std::size_t p = static_cast<std::size_t>(parent);
       pose.position.push_back(pose.position[p] + pose.world[p] * t);
       pose.world.push_back(pose.world[p] * r);
     }

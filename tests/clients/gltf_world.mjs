@@ -11,9 +11,10 @@
 // ANGLE_DEG=A: also each joint's local rotation as three.js poses it against the source's (the
 // angle between them, at every frame): fails beyond A degrees (a joint-angle bound's fit), or
 // (with REPORT) where the worst angle differs from keyfit's reported worst by more than 1e-4.
-// BETWEEN=N (with ANGLE_DEG): also N - 1 times inside each frame span, against the source's local
-// rotations slerped between its frames (as three.js's BVHLoader plays a BVH): measured and
-// printed, never failed (a BVH has no values between its frames; keyfit's bound is at them).
+// BETWEEN=N: also N - 1 times inside each frame span (not with AT_KEYS), against the source as
+// three.js's BVHLoader plays a BVH (each local rotation slerped between its frames, each
+// translation straight): held to the same bounds, and to keyfit's report (keyfit measures a BVH's
+// glTF at 3 points inside each frame span of a clip of 30 fps or more: BETWEEN=4).
 import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
@@ -63,7 +64,7 @@ function parseBvh(text) {
 }
 
 function sourcePositions(bvh, f) {
-  const out = [], world = [], locals = [];
+  const locals = [], translations = [];
   let c = f * bvh.perFrame;
   const axes = { X: new THREE.Vector3(1, 0, 0), Y: new THREE.Vector3(0, 1, 0), Z: new THREE.Vector3(0, 0, 1) };
   for (const j of bvh.joints) {
@@ -76,14 +77,32 @@ function sourcePositions(bvh, f) {
       else q.multiply(new THREE.Quaternion().setFromAxisAngle(axes[axis], (v * Math.PI) / 180));
     }
     locals.push(q);
-    const local = new THREE.Matrix4().compose(t, q, new THREE.Vector3(1, 1, 1));
+    translations.push(t);
+  }
+  return posed(bvh, locals, translations);
+}
+
+// Forward kinematics of each joint's local rotation and translation (BVH units): world positions
+// (metres), with .worlds (each joint's world matrix, BVH units), .locals and .translations.
+function posed(bvh, locals, translations) {
+  const out = [], world = [];
+  bvh.joints.forEach((j, k) => {
+    const local = new THREE.Matrix4().compose(translations[k], locals[k], new THREE.Vector3(1, 1, 1));
     const w = j.parent < 0 ? local : world[j.parent].clone().multiply(local);
     world.push(w);
     out.push(new THREE.Vector3().setFromMatrixPosition(w).multiplyScalar(scale));
-  }
-  out.worlds = world;  // each joint's world matrix, BVH units
-  out.locals = locals;  // each joint's local rotation
+  });
+  out.worlds = world;
+  out.locals = locals;
+  out.translations = translations;
   return out;
+}
+
+// The source at a fraction u of the way from pose a to pose b, as three.js's BVHLoader plays a
+// BVH: each local rotation slerped, each translation straight.
+function between(bvh, a, b, u) {
+  return posed(bvh, a.locals.map((q, k) => q.clone().slerp(b.locals[k], u)),
+               a.translations.map((t, k) => t.clone().lerp(b.translations[k], u)));
 }
 
 // Keys (input elements of every channel's sampler) and bytes of the animation's accessors (of a
@@ -137,33 +156,25 @@ load(gltfPath).then((gltf) => {
   // samples at 24, 30 or 60 fps, joined linearly between).
   const keyTimes = process.env.AT_KEYS
     ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))] : null;
-  const between = Math.max(1, Math.floor(Number(process.env.BETWEEN || 1)));
+  const steps = Math.max(1, Math.floor(Number(process.env.BETWEEN || 1)));
   let inside = 0, insideOver = 0, worstInside = 0, whereInside = '';
-  for (let f = 0; between > 1 && angleBound > 0 && f + 1 < bvh.frames; f++) {
-    const a0 = sourcePositions(bvh, f).locals, a1 = sourcePositions(bvh, f + 1).locals;
-    for (let s = 1; s < between; s++) {
-      mixer.setTime((f + s / between) * bvh.frameTime);
-      gltf.scene.updateMatrixWorld(true);
-      nodes.forEach((o, k) => {
-        if (!o || bvh.joints[k].end) return;
-        const src = a0[k].clone().slerp(a1[k], s / between);
-        const a = (2 * Math.acos(Math.min(1, Math.abs(o.quaternion.clone().normalize().dot(src)))) * 180) / Math.PI;
-        inside++;
-        if (a > angleBound) insideOver++;
-        if (a > worstInside) {
-          const step = (2 * Math.acos(Math.min(1, Math.abs(a0[k].dot(a1[k])))) * 180) / Math.PI;
-          worstInside = a;
-          whereInside = `${bvh.joints[k].name} after frame ${f}, the source turning ${step.toFixed(2)} deg in that frame`;
-        }
-      });
+  // Each time compared, with the source's pose then.
+  function* sources() {
+    for (let f = 0; f < bvh.frames; f++) {
+      if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
+      compared++;
+      const at = sourcePositions(bvh, f);
+      yield { time: f * bvh.frameTime, src: at, where: `at frame ${f}` };
+      if (keyTimes || f + 1 >= bvh.frames) continue;
+      const next = sourcePositions(bvh, f + 1);
+      for (let s = 1; s < steps; s++)
+        yield { time: (f + s / steps) * bvh.frameTime, src: between(bvh, at, next, s / steps),
+                where: `after frame ${f}`, from: at, to: next };
     }
   }
-  for (let f = 0; f < bvh.frames; f++) {
-    if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
-    compared++;
-    mixer.setTime(f * bvh.frameTime);
+  for (const { time, src, where: when, from, to } of sources()) {
+    mixer.setTime(time);
     gltf.scene.updateMatrixWorld(true);
-    const src = sourcePositions(bvh, f);
     nodes.forEach((o, k) => {
       if (!o) return;
       o.getWorldPosition(v);
@@ -177,11 +188,19 @@ load(gltfPath).then((gltf) => {
           const theirs = p.clone().divideScalar(scale).applyMatrix4(src.worlds[k]).multiplyScalar(scale);
           d = Math.max(d, mine.distanceTo(theirs));
         }
-      if (d > worst) { worst = d; where = `${bvh.joints[k].name} at frame ${f}`; }
+      if (d > worst) { worst = d; where = `${bvh.joints[k].name} ${when}`; }
       if (angleBound > 0 && !bvh.joints[k].end) {
         const dot = Math.min(1, Math.abs(o.quaternion.clone().normalize().dot(src.locals[k])));
         const a = (2 * Math.acos(dot) * 180) / Math.PI;
-        if (a > worstAngle) { worstAngle = a; whereAngle = `${bvh.joints[k].name} at frame ${f}`; }
+        if (a > worstAngle) { worstAngle = a; whereAngle = `${bvh.joints[k].name} ${when}`; }
+        if (!from) return;
+        inside++;
+        if (a > angleBound) insideOver++;
+        if (a > worstInside) {
+          const step = (2 * Math.acos(Math.min(1, Math.abs(from.locals[k].dot(to.locals[k])))) * 180) / Math.PI;
+          worstInside = a;
+          whereInside = `${bvh.joints[k].name} ${when}, the source turning ${step.toFixed(2)} deg in that frame`;
+        }
       }
     });
   }
@@ -192,12 +211,12 @@ load(gltfPath).then((gltf) => {
     process.exit(0);
   }
   if (compared === 0) { console.error('three: no frame compared'); process.exit(1); }
-  console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
+  console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames${steps > 1 && !keyTimes ? ` and ${steps - 1} times inside each` : ''}: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
   if (angleBound > 0) {
     console.log(`three: worst joint angle ${worstAngle.toFixed(5)} deg (${whereAngle}), bound ${angleBound} deg`);
-    if (between > 1)
-      console.log(`three: between frames (${between - 1} times a frame, the source slerped): worst ${worstInside.toFixed(3)} deg (${whereInside}); ${insideOver} of ${inside} joint-times over ${angleBound} deg`);
+    if (steps > 1)
+      console.log(`three: between frames (${steps - 1} times a frame, the source slerped): worst ${worstInside.toFixed(3)} deg (${whereInside}); ${insideOver} of ${inside} joint-times over ${angleBound} deg`);
     // float32 noise: a component's rounding (6e-8) turns a rotation by about 1e-5 degrees.
     if (!(worstAngle <= angleBound + 1e-4)) { console.error('three: a joint angle exceeds its bound'); ok = false; }
   }

@@ -77,12 +77,12 @@ gltf_clients() {
       --compress meshopt --report "$WORK/$stem.mo.json" -q &&
     node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" \
       "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" "$WORK/$stem.mo.glb" &&
-    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.q.glb" "$scale" "$bound" "$WORK/$stem.q.json" &&
-    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.mo.glb" "$scale" "$bound" "$WORK/$stem.mo.json" &&
-    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
-    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.q.glb" "$scale" "$bound" "$WORK/$stem.q.json" &&
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.mo.glb" "$scale" "$bound" "$WORK/$stem.mo.json" &&
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
       "$WORK/$stem.linear.json" &&
-    ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.angle.gltf" "$scale" 1e9 \
+    BETWEEN=4 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.angle.gltf" "$scale" 1e9 \
       "$WORK/$stem.angle.json" &&
     blender -b --factory-startup -noaudio --python-exit-code 3 \
       --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.angle.gltf" "$scale" "$bound" &&
@@ -99,7 +99,7 @@ gltf_refit() {
     "$KEYFIT" fit "$WORK/walk.dense.glb" -o "$WORK/walk.refit.glb" --world-tolerance 1mm \
       --report "$WORK/walk.refit.json" -q &&
     node "$NODE/gltf_validate.cjs" "$WORK/walk.dense.glb" "$WORK/walk.refit.glb" &&
-    node "$NODE/gltf_world.mjs" testdata/walk.bvh "$WORK/walk.refit.glb" 0.01 0.001
+    BETWEEN=4 node "$NODE/gltf_world.mjs" testdata/walk.bvh "$WORK/walk.refit.glb" 0.01 0.001
 }
 
 # A glTF as users have it, refitted (every animation): the validator finds nothing new in the

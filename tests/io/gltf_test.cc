@@ -213,9 +213,10 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 
 // --- fitting, writing, reading ----------------------------------------------------------------
 
-// The test clip (walk.bvh, in cm) as a glTF motion.
+// The test clip (walk.bvh, in cm) as a glTF motion, measured inside its frames as the command's.
 GltfMotion WalkMotion(const SampledFile& bvh) {
-  return ToGltfMotion(Rig(bvh.skeleton, bvh.samples.infos), bvh.samples, 0.01);
+  return ToGltfMotion(Rig(bvh.skeleton, bvh.samples.infos), bvh.samples, 0.01,
+                      PointsInsideFrames(bvh.samples.frame_time_s));
 }
 
 // A motion fitted and written as glTF; returns the scene as written (float-rounded).
@@ -278,12 +279,13 @@ TEST(GltfFileTest, RoundTripsThroughGlbAndGltfWithBin) {
 
 // Every joint's rotation and every joint's and End Site's world position, played here from the
 // file (the test's own reader, Appendix C and 4x4 forward kinematics) against the source's
-// test-side forward kinematics: within the bounds at every frame. Node j is joint j. As three.js
-// plays the file: the world positions alone (its matrices of quaternions not unit are not
-// rotations). Returns the worst distance.
+// test-side forward kinematics: within the bounds at every frame, and at `inside` points inside
+// each frame span against the frames interpolated as a player does (TestSideBetween). Node j is
+// joint j. As three.js plays the file: the world positions alone (its matrices of quaternions not
+// unit are not rotations). Returns the worst distance.
 double ExpectWithinBy(testing::TestPlayer player, const std::string& path, const Skeleton& source,
                       const Samples& samples, double angle_deg, double world_units,
-                      double metres_per_unit) {
+                      double metres_per_unit, std::size_t inside = 0) {
   const bool three = player == testing::TestPlayer::kThreeJs;
   const testing::TestGltf g = testing::ReadTestGltf(path);
   const std::size_t J = source.joints.size();
@@ -291,10 +293,8 @@ double ExpectWithinBy(testing::TestPlayer player, const std::string& path, const
   for (const testing::TestSampler& s : testing::TestSamplers(g, 0))
     if (s.path == "rotation") rotates[static_cast<std::size_t>(s.node)] = true;
   double worst_angle = 0, worst_distance = 0;
-  for (std::size_t f = 0; f < samples.frames(); ++f) {
-    const testing::TestPose want =
-        testing::TestSideFk(source, samples.infos, &samples.values[f * samples.channels()]);
-    const testing::TestScenePose got = testing::TestPlay(g, 0, samples.times_s[f], player);
+  auto compare = [&](const testing::TestPose& want, double time) {
+    const testing::TestScenePose got = testing::TestPlay(g, 0, time, player);
     for (std::size_t j = 0; j < J; ++j) {
       if (rotates[j] && !three)
         worst_angle = std::max(worst_angle, testing::TestSideAngleDeg(
@@ -302,6 +302,20 @@ double ExpectWithinBy(testing::TestPlayer player, const std::string& path, const
       // Under keyfit's Z-up node (not a joint), the joints' world is that node's child's.
       const Eigen::Vector3d p = got.world[j].topRightCorner<3, 1>() / metres_per_unit;
       worst_distance = std::max(worst_distance, (p - want.position[j]).norm());
+    }
+  };
+  auto frame = [&](std::size_t f) {
+    return testing::TestSideFk(source, samples.infos, &samples.values[f * samples.channels()]);
+  };
+  for (std::size_t f = 0; f < samples.frames(); ++f) {
+    const testing::TestPose want = frame(f);
+    compare(want, samples.times_s[f]);
+    if (f + 1 == samples.frames() || inside == 0) continue;
+    const testing::TestPose next = frame(f + 1);
+    for (std::size_t k = 1; k <= inside; ++k) {
+      const double u = static_cast<double>(k) / static_cast<double>(inside + 1);
+      compare(testing::TestSideBetween(source, want, next, u),
+              samples.times_s[f] + u * (samples.times_s[f + 1] - samples.times_s[f]));
     }
   }
   if (world_units > 0) {
@@ -315,9 +329,10 @@ double ExpectWithinBy(testing::TestPlayer player, const std::string& path, const
 }
 
 void ExpectWithinBySpec(const std::string& path, const Skeleton& source, const Samples& samples,
-                        double angle_deg, double world_units, double metres_per_unit) {
+                        double angle_deg, double world_units, double metres_per_unit,
+                        std::size_t inside = 0) {
   ExpectWithinBy(testing::TestPlayer::kSpecification, path, source, samples, angle_deg, world_units,
-                 metres_per_unit);
+                 metres_per_unit, inside);
 }
 
 TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
@@ -326,8 +341,9 @@ TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
   for (GltfInterpolation i : {GltfInterpolation::kCubicSpline, GltfInterpolation::kLinear})
     for (double world : {0.0, 0.1}) {
       GltfScene written;
-      FitWalk(dir.Path("w.glb"), i, world, &written);
-      ExpectWithinBySpec(dir.Path("w.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01);
+      const GltfMotion motion = FitWalk(dir.Path("w.glb"), i, world, &written);
+      ASSERT_EQ(motion.inside, 3u);
+      ExpectWithinBySpec(dir.Path("w.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01, 3);
       const GltfScene back = ReadGltf(dir.Path("w.glb"));
       for (const GltfTrack& t : back.animations[0].tracks)
         if (i == GltfInterpolation::kLinear) {
@@ -373,7 +389,7 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
     if (t.path == GltfPath::kRotation) {
       for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);
     }
-  ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01);
+  ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0.1, 0.01, motion.inside);
   EXPECT_LT(quantized.animations[0].animation_bytes,
             0.75 * static_cast<double>(plain.animations[0].animation_bytes));
   EXPECT_EQ(quantized.animations[0].animation_bytes,
@@ -439,7 +455,8 @@ TEST(GltfFitTest, MeshoptFitsAreCompressedSmallerAndStillWithinTheBoundsByTheSpe
     }
     EXPECT_TRUE(lowered) << world;
     // Played by the test's own reader (meshoptimizer's decoder, Appendix C): within the bounds.
-    ExpectWithinBySpec(dir.Path("m.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01);
+    ExpectWithinBySpec(dir.Path("m.glb"), bvh.skeleton, bvh.samples, 0.5, world, 0.01,
+                       motion.inside);
     // keyfit's reader decodes the values the writer rounded to, bit for bit.
     const GltfScene back = ReadGltf(dir.Path("m.glb"));
     ASSERT_EQ(back.animations[0].tracks.size(), packed.animations[0].tracks.size());
@@ -476,7 +493,7 @@ TEST(GltfFitTest, MeshoptFitsMeetTheWorldBoundAsThreeJsPosesThemAndTheReportSays
       o.meshopt = true;
       FitAndWrite(dir.Path("m.glb"), motion, o);
       const double three = ExpectWithinBy(testing::TestPlayer::kThreeJs, dir.Path("m.glb"),
-                                          bvh.skeleton, bvh.samples, 2, world, 0.01);
+                                          bvh.skeleton, bvh.samples, 2, world, 0.01, motion.inside);
       const GltfScene back = ReadGltf(dir.Path("m.glb"));
       const FitReport report = MeasureGltf(
           back.animations[0], back, motion,
@@ -505,32 +522,35 @@ TEST(GltfFitTest, ATrackThatFitsLargerThanAKeyOnEverySampleIsWrittenWithOne) {
       noisy.values[f * noisy.channels() + c] += u(rng);
   }
   const Rig rig(bvh.skeleton, noisy.infos);
-  const GltfMotion motion = ToGltfMotion(rig, noisy, 0.01);
-  std::size_t node = motion.scene.nodes.size();
-  for (std::size_t n = 0; n < motion.scene.nodes.size(); ++n)
-    if (motion.scene.nodes[n].name == joint) node = n;
-  ASSERT_LT(node, motion.scene.nodes.size());
-  for (bool meshopt : {false, true}) {
-    SCOPED_TRACE(meshopt ? "meshopt" : "plain");
-    GltfFitOptions o;
-    o.fit.threads = 1;
-    o.bounds.joint_angle_deg = 0.5;
-    o.mix_linear = false;
-    o.meshopt = meshopt;
-    const std::vector<GltfTrack> tracks = FitGltf(motion, o, nullptr);
-    std::size_t cubic = 0, dense = 0;
-    for (const GltfTrack& t : tracks) {
-      if (t.node == node && t.path == GltfPath::kRotation) {
-        EXPECT_EQ(t.interpolation, GltfInterpolation::kLinear);
-        EXPECT_EQ(t.keys(), noisy.frames());  // at the sample times (as float32)
-        ++dense;
-      } else if (t.interpolation == GltfInterpolation::kCubicSpline) {
-        ++cubic;
+  // Measured inside the frames too, the key on every frame stands in (exact there: LINEAR).
+  for (std::size_t inside : {0, 3})
+    for (bool meshopt : {false, true}) {
+      SCOPED_TRACE(meshopt ? "meshopt" : "plain");
+      SCOPED_TRACE(inside);
+      const GltfMotion motion = ToGltfMotion(rig, noisy, 0.01, inside);
+      std::size_t node = motion.scene.nodes.size();
+      for (std::size_t n = 0; n < motion.scene.nodes.size(); ++n)
+        if (motion.scene.nodes[n].name == joint) node = n;
+      ASSERT_LT(node, motion.scene.nodes.size());
+      GltfFitOptions o;
+      o.fit.threads = 1;
+      o.bounds.joint_angle_deg = 0.5;
+      o.mix_linear = false;
+      o.meshopt = meshopt;
+      const std::vector<GltfTrack> tracks = FitGltf(motion, o, nullptr);
+      std::size_t cubic = 0, dense = 0;
+      for (const GltfTrack& t : tracks) {
+        if (t.node == node && t.path == GltfPath::kRotation) {
+          EXPECT_EQ(t.interpolation, GltfInterpolation::kLinear);
+          EXPECT_EQ(t.keys(), noisy.frames());  // at the sample times (as float32)
+          ++dense;
+        } else if (t.interpolation == GltfInterpolation::kCubicSpline) {
+          ++cubic;
+        }
       }
+      EXPECT_EQ(dense, 1u);
+      EXPECT_GT(cubic, 5u);
     }
-    EXPECT_EQ(dense, 1u);
-    EXPECT_GT(cubic, 5u);
-  }
 }
 
 TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
@@ -808,7 +828,8 @@ TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecific
     SCOPED_TRACE(path);
     const SampledFile bvh = ReadBvh(path);
     const Rig rig(bvh.skeleton, bvh.samples.infos);
-    const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 1.0);
+    const std::size_t inside = PointsInsideFrames(bvh.samples.frame_time_s);
+    const GltfMotion motion = ToGltfMotion(rig, bvh.samples, 1.0, inside);
     // A world bound of 0.1% of the skeleton's height (about 1.7 mm on a person).
     const double world = 0.001 * RestExtent(bvh.skeleton);
     for (double w : {0.0, world}) {
@@ -817,7 +838,7 @@ TEST(GltfFitTest, EveryMocapClipIsWithinTheJointAngleAndWorldBoundsByTheSpecific
       o.bounds.world_distance = w;
       const TempDir dir;
       FitAndWrite(dir.Path("clip.glb"), motion, o);
-      ExpectWithinBySpec(dir.Path("clip.glb"), bvh.skeleton, bvh.samples, 0.5, w, 1.0);
+      ExpectWithinBySpec(dir.Path("clip.glb"), bvh.skeleton, bvh.samples, 0.5, w, 1.0, inside);
     }
   }
 }

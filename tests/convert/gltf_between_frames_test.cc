@@ -1,0 +1,130 @@
+// A skeleton's motion written as glTF (keyfit fit IN.bvh -o OUT.glb) through the library's entry
+// points (convert/fit.h, convert/bake.h), played between the source's frames: the source as a
+// player interpolates its frames is its LINEAR glTF (keyfit bake: a key on every frame, rotations
+// slerped between them), and the tests' own player (tests/test_gltf.h) plays both at 3 points
+// inside every frame span and every 1/120 s.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include "convert/bake.h"
+#include "convert/fit.h"
+#include "convert/verify.h"
+#include "test_gltf.h"
+#include "test_util.h"
+
+namespace keyfit {
+namespace {
+
+using testing::TempDir;
+using testing::TestGltf;
+
+// A 3-joint arm at 30 fps (cm) whose elbow swings 120 degrees and back twice a second: up to 25
+// degrees in one frame, where a curve through the frames strays far from the straight way
+// between them.
+std::string FastArmBvh() {
+  std::string s =
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition "
+      "Zrotation Xrotation Yrotation\n  JOINT Arm\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 "
+      "Zrotation Xrotation Yrotation\n    JOINT Elbow\n    {\n      OFFSET 0 30 0\n      "
+      "CHANNELS 3 Zrotation Xrotation Yrotation\n      End Site\n      {\n        OFFSET 0 30 "
+      "0\n      }\n    }\n  }\n}\nMOTION\nFrames: 60\nFrame Time: 0.0333333\n";
+  const double pi = 3.14159265358979323846;
+  for (int f = 0; f < 60; ++f) {
+    const double t = f / 30.0;
+    const double elbow = 60 * std::sin(2 * pi * 2 * t) + 10 * std::sin(2 * pi * 0.3 * t);
+    const double arm = 20 * std::sin(2 * pi * 0.5 * t);
+    s += std::to_string(5 * t) + " 90 0 0 0 0 " + std::to_string(arm) + " 0 " +
+         std::to_string(0.3 * arm) + " " + std::to_string(elbow) + " " +
+         std::to_string(0.2 * elbow) + " 0\n";
+  }
+  return s;
+}
+
+// The worst world distance between two glTFs' nodes (the same names, in the same order) at every
+// 1/120 s and at 3 points inside every span of `source`'s samplers.
+double WorstDistance(const TestGltf& source, const TestGltf& fitted) {
+  std::set<double> times;
+  double lo = 1e300, hi = -1e300;
+  for (const testing::TestSampler& s : testing::TestSamplers(source, 0)) {
+    lo = std::min(lo, s.times.front());
+    hi = std::max(hi, s.times.back());
+    for (std::size_t k = 0; k + 1 < s.times.size(); ++k)
+      for (int q = 1; q < 4; ++q) times.insert(s.times[k] + (s.times[k + 1] - s.times[k]) * q / 4);
+  }
+  for (double f = std::ceil(lo * 120); f / 120 <= hi; f += 1) times.insert(f / 120);
+  double worst = 0;
+  const std::size_t n = source.json["nodes"].size();
+  EXPECT_EQ(fitted.json["nodes"].size(), n);
+  for (double t : times) {
+    const testing::TestScenePose a = testing::TestPlay(source, 0, t);
+    const testing::TestScenePose b = testing::TestPlay(fitted, 0, t);
+    for (std::size_t i = 0; i < n; ++i)
+      worst = std::max(
+          worst, (a.world[i].topRightCorner<3, 1>() - b.world[i].topRightCorner<3, 1>()).norm());
+  }
+  return worst;
+}
+
+TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlayerSeesIt) {
+  const TempDir dir;
+  const std::string bvh = dir.Path("arm.bvh");
+  std::ofstream(bvh) << FastArmBvh();
+  BakeRequest dense;
+  dense.input = bvh;
+  dense.output = dir.Path("arm.dense.glb");
+  dense.units = "cm";
+  ASSERT_EQ(Bake(dense).status, Status::kOk);
+  for (bool linear : {false, true}) {
+    SCOPED_TRACE(linear ? "LINEAR" : "CUBICSPLINE");
+    FitRequest r;
+    r.inputs = {bvh};
+    r.output = dir.Path(linear ? "arm.linear.glb" : "arm.glb");
+    r.threads = 1;
+    r.linear = linear;
+    r.tolerance.units = "cm";
+    r.tolerance.world = "1mm";
+    CheckFitRequest(r);
+    const FitOutcome o = Fit(r, 0);
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+    ASSERT_EQ(o.files.size(), 1u);
+    const FileReport& fr = o.files[0];
+    EXPECT_EQ(fr.report.frames, 60u);  // the source's, though measured at 4 times as many
+    EXPECT_NE(fr.measured_at.find("3 points inside every frame span"), std::string::npos)
+        << fr.measured_at;
+    // Fewer keys than frames (LINEAR needs the elbow's every frame), and within the bound
+    // between the frames as the test plays them.
+    const TestGltf fitted = testing::ReadTestGltf(r.output);
+    std::size_t keys = 0, tracks = 0;
+    for (const testing::TestSampler& s : testing::TestSamplers(fitted, 0)) {
+      keys += s.times.size();
+      ++tracks;
+    }
+    EXPECT_LT(keys, (linear ? 3 : 2) * 60 * tracks / 4);
+    const double worst = WorstDistance(testing::ReadTestGltf(dense.output), fitted);
+    EXPECT_LE(worst, 0.001 * (1 + 1e-5) + 1e-7);
+    EXPECT_GT(worst, 0.0005);  // a real fit, not a key on every frame
+    // verify measures the same times: the same worst angle and distance as the fit reported.
+    VerifyRequest v;
+    v.source = bvh;
+    v.keys = r.output;
+    v.tolerance = r.tolerance;
+    const VerifyOutcome checked = Verify(v);
+    ASSERT_EQ(checked.status, Status::kOk) << checked.message;
+    ASSERT_EQ(checked.files.size(), 1u);
+    EXPECT_EQ(checked.files[0].measured_at, fr.measured_at);
+    double fit_worst = 0, verify_worst = 0;
+    for (const JointReport& j : fr.report.joints) fit_worst = std::max(fit_worst, j.max_distance);
+    for (const JointReport& j : checked.files[0].report.joints)
+      verify_worst = std::max(verify_worst, j.max_distance);
+    EXPECT_EQ(verify_worst, fit_worst);
+  }
+}
+
+}  // namespace
+}  // namespace keyfit
