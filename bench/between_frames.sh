@@ -3,8 +3,8 @@
 # played by three.js at each source frame and 3 times inside each frame span, against the
 # source's local rotations slerped between its frames (as three.js's BVHLoader plays a BVH):
 # the worst angle at the frames (keyfit's bound) and inside them, and how many joint-times
-# inside exceed the bound. A BVH has no values between its frames: this measures one viewer's
-# guess at them, not keyfit's promise.
+# inside exceed the bound. keyfit fits and measures a BVH's glTF there too (docs/gltf.md): none
+# should; run with an older KEYFIT to see what measuring at the frames alone left.
 #   bench/between_frames.sh [BUILD_DIR] [KEYFIT]
 set -euo pipefail
 cd "$(dirname "$0")/.."
