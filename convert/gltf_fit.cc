@@ -412,7 +412,8 @@ std::string MeasuredAt(const GltfMotion& motion) {
 
 std::size_t PointsInsideFrames(double frame_time_s) {
   if (!(frame_time_s > 0) || !std::isfinite(frame_time_s)) return 3;
-  const double per_span = std::ceil(frame_time_s * 120.0 - 1e-9);
+  // A frame time as a file writes it (0.0416667 for 24 fps) is a little off 1 / fps.
+  const double per_span = std::ceil(frame_time_s * 120.0 - 1e-4);
   return per_span > 64 ? 63 : std::max<std::size_t>(3, static_cast<std::size_t>(per_span) - 1);
 }
 

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -212,6 +213,76 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 }
 
 // --- fitting, writing, reading ----------------------------------------------------------------
+
+TEST(GltfMotionTest, PointsInsideFramesReachAHundredAndTwentyASecondAndAtLeastThree) {
+  EXPECT_EQ(PointsInsideFrames(0.0083333), 3u);  // 120 fps: a quarter, a half, three quarters
+  EXPECT_EQ(PointsInsideFrames(0.01), 3u);       // 100 fps
+  EXPECT_EQ(PointsInsideFrames(0.0333333), 3u);  // 30 fps, as a BVH writes it
+  EXPECT_EQ(PointsInsideFrames(1.0 / 30), 3u);
+  EXPECT_EQ(PointsInsideFrames(0.04166667), 4u);  // 24 fps
+  EXPECT_EQ(PointsInsideFrames(0.1), 11u);        // 10 fps
+  EXPECT_EQ(PointsInsideFrames(0), 3u);           // not uniform
+}
+
+// Between frames the motion is the frames as a player interpolates them: each rotation slerped
+// (the shorter way), each translation straight, a gap where either frame is one.
+TEST(GltfMotionTest, PointsInsideFramesAreTheFramesSlerpedAndStraight) {
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  Samples s = bvh.samples;
+  s.values[5 * s.channels() + 0] = std::numeric_limits<double>::quiet_NaN();  // Hips.Xposition
+  const Rig rig(bvh.skeleton, s.infos);
+  const GltfMotion at = ToGltfMotion(rig, s, 0.01), inside = ToGltfMotion(rig, s, 0.01, 3);
+  ASSERT_EQ(inside.frames(), s.frames());
+  ASSERT_EQ(inside.samples.frames(), (s.frames() - 1) * 4 + 1);
+  EXPECT_EQ(inside.samples.frame_time_s, 0);
+  EXPECT_EQ(inside.frame_time_s, s.frame_time_s);
+  const std::size_t C = at.samples.channels();
+  for (std::size_t f = 0; f + 1 < s.frames(); ++f)
+    for (std::size_t k = 0; k < 4; ++k) {
+      const double u = k / 4.0;
+      const std::size_t i = f * 4 + k;
+      EXPECT_DOUBLE_EQ(inside.samples.times_s[i],
+                       s.times_s[f] + u * (s.times_s[f + 1] - s.times_s[f]));
+      for (std::size_t j = 0; j < inside.rig.joints(); ++j) {
+        const JointBinding& b = inside.rig.binding(j);
+        if (b.has_quaternion()) {
+          auto q = [&](const std::vector<double>& v, std::size_t row) {
+            const double* p = &v[row * C];
+            return Eigen::Quaterniond(p[b.quaternion[0]], p[b.quaternion[1]], p[b.quaternion[2]],
+                                      p[b.quaternion[3]]);
+          };
+          const Eigen::Quaterniond a = q(at.samples.values, f), z = q(at.samples.values, f + 1);
+          const Eigen::Quaterniond got = q(inside.samples.values, i);
+          // The rotation a quarter of the angle on each step: by the angle, not the components.
+          const double whole = a.angularDistance(z);
+          EXPECT_NEAR(a.angularDistance(got), u * whole, 1e-9);
+          EXPECT_NEAR(got.angularDistance(z), (1 - u) * whole, 1e-9);
+          EXPECT_NEAR(got.norm(), 1, 1e-12);
+          EXPECT_GE(got.dot(a), 0);  // the sign continuous
+        }
+        for (int p : b.position) {
+          if (p < 0) continue;
+          const std::size_t c = static_cast<std::size_t>(p);
+          const double a = at.samples.values[f * C + c], z = at.samples.values[(f + 1) * C + c];
+          const double want = k == 0 ? a : a + u * (z - a);
+          if (std::isnan(want)) {
+            EXPECT_TRUE(std::isnan(inside.samples.values[i * C + c])) << f << " " << k;
+          } else {
+            EXPECT_NEAR(inside.samples.values[i * C + c], want, 1e-12);
+          }
+        }
+      }
+    }
+  // The gap at frame 5 is a gap on both spans beside it, not at the frames around them.
+  std::size_t hx = C;
+  for (std::size_t c = 0; c < C; ++c)
+    if (inside.samples.infos[c].name == s.infos[0].name) hx = c;
+  ASSERT_LT(hx, C) << s.infos[0].name;
+  EXPECT_TRUE(std::isnan(inside.samples.values[(4 * 4 + 1) * C + hx]));
+  EXPECT_TRUE(std::isnan(inside.samples.values[(5 * 4 + 3) * C + hx]));
+  EXPECT_FALSE(std::isnan(inside.samples.values[(4 * 4) * C + hx]));
+  EXPECT_FALSE(std::isnan(inside.samples.values[(6 * 4) * C + hx]));
+}
 
 // The test clip (walk.bvh, in cm) as a glTF motion, measured inside its frames as the command's.
 GltfMotion WalkMotion(const SampledFile& bvh) {
