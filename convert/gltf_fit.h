@@ -1,7 +1,8 @@
 // Fitting for glTF: a motion in glTF's own curve space (quaternion rotations, translations,
 // scales, morph weights), fitted so that the file as written, float32 and evaluated per Appendix
 // C, meets its bounds at every time it is measured at. Two sources: a skeleton's motion (BVH,
-// ASF/AMC, CSV with a skeleton: ToGltfMotion) and a glTF's own animations (GltfRefitMotion: the
+// ASF/AMC, CSV with a skeleton: ToGltfMotion, measured at its frames and at points inside each
+// frame span as a player interpolates them) and a glTF's own animations (GltfRefitMotion: the
 // source curve measured at its keys, 3 points inside every span and 120 fps).
 #pragma once
 
@@ -41,8 +42,8 @@ struct GltfMotion {
 };
 
 // How many points inside each frame span a skeleton's motion is measured at, for a fit to glTF:
-// enough for 120 a second (3 at 30 fps), and at least the middle (where a curve through two
-// frames is furthest from the straight or slerped way between them).
+// enough for 120 a second (4 at 24 fps), and at least 3 (a quarter, a half and three quarters:
+// where the source turns fast in one frame, the middle alone leaves the quarters unbounded).
 std::size_t PointsInsideFrames(double frame_time_s);
 
 // The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint, with
