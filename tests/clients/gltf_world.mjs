@@ -223,7 +223,10 @@ load(gltfPath).then((gltf) => {
   if (reportPath) {
     const report = JSON.parse(fs.readFileSync(reportPath, 'utf8'));
     const joints = report.files[0].joints || [];
-    const reported = Math.max(...joints.map((j) => j.max_distance_mm)) / 1000;
+    // In metres: max_distance_mm, or (a source of unknown unit, --scale given) max_distance in
+    // its units.
+    const reported = Math.max(...joints.map((j) => (j.max_distance_mm != null ? j.max_distance_mm / 1000 : j.max_distance * scale)));
+    if (!Number.isFinite(reported)) { console.error('three: no distance in keyfit\'s report'); ok = false; }
     console.log(`three: keyfit reported ${(reported * 1000).toFixed(4)} mm`);
     // float32 noise: 20 um, plus 1e-6 of the skeleton's size (int16 keys are unit to ~1e-6,
     // and three.js does not normalize after slerp).

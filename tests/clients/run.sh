@@ -386,6 +386,25 @@ if [ -d "$M" ]; then
         --python tests/clients/blender_import.py -- "$WORK/cmu_01_01_asf.keys.json" "$WORK/cmu_01_01_asf.bvh"
   }
   check blender_import_cmu_01_01_asf blender_import_asf
+  # ASF/AMC to glTF (CMU units: 0.056444 m): three.js plays a world-bound and a joint-bound fit
+  # at every frame and 3 times inside each span against the take as a BVH (keyfit's, fitted at
+  # 1e-6 a channel and baked: the axis frames folded in), slerped between frames as BVHLoader
+  # does; every joint within the bound and agreeing with keyfit's report.
+  gltf_amc() {
+    local s=0.056444
+    "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc_src.keys.json" \
+      --tolerance '*=0.000001' -q &&
+      "$KEYFIT" bake "$WORK/amc_src.keys.json" -o "$WORK/amc_src.bvh" >/dev/null &&
+      "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.w.glb" \
+        --scale $s --world-tolerance 0.02 --report "$WORK/amc.w.json" -q &&
+      "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.a.glb" \
+        --scale $s --rotation-error joint --report "$WORK/amc.a.json" -q &&
+      BETWEEN=4 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" "$WORK/amc.w.glb" $s 0.00113 \
+        "$WORK/amc.w.json" &&
+      BETWEEN=4 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" "$WORK/amc.a.glb" $s \
+        1e9 "$WORK/amc.a.json"
+  }
+  check gltf_cmu_01_01_amc gltf_amc
   check blender_reduce_cmu_05_20 blender_reduce "$M/cmu_05_20_cgspeed_daz.bvh" 0.1
   # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
   while read -r clip units world scale bound; do
