@@ -30,8 +30,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 // FBX's curve key flags (FbxAnimCurveDef).
 constexpr std::uint32_t kInterpolationConstant = 0x2, kInterpolationLinear = 0x4,
-                        kInterpolationCubic = 0x8, kConstantNext = 0x100,
-                        kWeightedRight = 0x01000000, kWeightedNextLeft = 0x02000000;
+                        kInterpolationCubic = 0x8, kConstantNext = 0x100, kTangentAuto = 0x100,
+                        kTangentTcb = 0x200, kTangentUser = 0x400,
+                        kTangentClamps = 0x1000 | 0x4000,  // GenericClamp, ClampProgressive
+    kWeightedRight = 0x01000000, kWeightedNextLeft = 0x02000000;
 
 struct Object {
   const FbxNode* node = nullptr;
@@ -282,6 +284,24 @@ Curve ReadCurve(const FbxNode& node, const std::string& path) {
     }
     if (key != n)
       fail("key attributes cover " + std::to_string(key) + " of " + std::to_string(n) + " keys");
+  }
+  // Auto tangents ("spline cardinal") the SDK works out from the keys, whatever slopes the file
+  // stores (Mixamo stores 0): at a key between two, the slope of the line through those two; at
+  // the first and last, of the line to the next or previous key. Clamped ones (Maya's default)
+  // are as stored.
+  auto is_auto = [&](std::size_t k) {
+    const std::uint32_t f = c.flags[k];
+    return (f & kInterpolationCubic) && !(f & (kInterpolationConstant | kInterpolationLinear)) &&
+           (f & kTangentAuto) && !(f & (kTangentTcb | kTangentUser | kTangentClamps));
+  };
+  auto cardinal = [&](std::size_t k) {
+    const std::size_t a = k > 0 ? k - 1 : k, b = k + 1 < n ? k + 1 : k;
+    return static_cast<float>((c.v[b] - c.v[a]) / (c.t[b] - c.t[a]));
+  };
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    if (!is_auto(k)) continue;  // a span's curve is its first key's
+    c.slope[k][0] = cardinal(k);
+    c.slope[k][1] = cardinal(k + 1);
   }
   for (const char* side : {"Pre-Extrapolation", "Post-Extrapolation"}) {
     const FbxNode* e = node.Child(side);

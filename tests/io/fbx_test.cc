@@ -427,6 +427,31 @@ TEST(FbxTest, WeightedTangentsSolveTimeOnTheBezier) {
   }
 }
 
+TEST(FbxTest, AutoTangentsAreTheSplineCardinalTheSdkWorksOut) {
+  // Auto keys (cubic, auto, time-independent: 0x2108, as Mixamo writes them) with their stored
+  // slopes 0: the SDK works each key's slope out from its neighbours (make test-clients compares
+  // keyfit's reading of the Mixamo clips at 120 fps with the FBX SDK's at 60). A clamped auto key
+  // (0x6108, Maya's) keeps its stored slope.
+  const std::vector<Key> z = {{0, 0, 0x2108}, {0.5, 30, 0x2108}, {1, 45, 0x2108}};
+  const SampledFile f = ParseFbx(Scene(kRootX, z, kArmX), "auto.fbx");
+  const std::size_t c = Channel(f, "Arm.Zrotation"), n = f.samples.channels();
+  // Through neighbours: the first and last to the next and previous key.
+  const double s0 = 30 / 0.5, s1 = 45 / 1.0, s2 = 15 / 0.5;
+  for (std::size_t k = 0; k < f.samples.frames(); ++k) {
+    const double t = static_cast<double>(k) / 24;
+    const double expected = t <= 0.5 ? Hermite(0, 30, s0, s1, 0.5, t / 0.5)
+                                     : Hermite(30, 45, s1, s2, 0.5, (t - 0.5) / 0.5);
+    EXPECT_NEAR(f.samples.values[k * n + c], expected, 1e-4) << t;
+  }
+  EXPECT_GT(std::fabs(f.samples.values[3 * n + c] - Hermite(0, 30, 0, 0, 0.5, 0.25)), 3);
+  const std::vector<Key> clamped = {{0, 0, 0x6108, 10, 20}, {1, 45, 0x6108}};
+  const SampledFile g = ParseFbx(Scene(kRootX, clamped, kArmX), "clamped.fbx");
+  for (std::size_t k = 0; k < g.samples.frames(); ++k) {
+    const double t = static_cast<double>(k) / 24;
+    EXPECT_NEAR(g.samples.values[k * n + c], Hermite(0, 45, 10, 20, 1, t), 1e-4) << t;
+  }
+}
+
 TEST(FbxTest, ExtrapolationRepeatsMirrorsAndKeepsTheSlope) {
   // The arm's X keys span 0.25 s to 0.75 s of the 1 s take: before and after, the curve's
   // extrapolation. Linear keys 0 -> 10 over 0.25 s to 0.75 s.
