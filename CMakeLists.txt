@@ -90,6 +90,7 @@ set(keyfit_fit_sources
   fit/tolerance.cc
   fit/units.cc
   fit/euler_filter.cc
+  fit/between_frames.cc
   fit/skeletal_fit.cc
   fit/detail/segment.cc
   fit/detail/segment_fitter.cc

@@ -8,12 +8,13 @@ namespace {
 // x shifted by the multiple of 360 that brings it nearest to `near`.
 double Nearest(double x, double near) { return x + 360.0 * std::round((near - x) / 360.0); }
 
+// The channel of a joint's rotation r.
+std::size_t RotationChannel(const JointBinding& b, int r) {
+  return static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)]);
+}
+
 }  // namespace
 
-namespace {
-
-// The triple equivalent to cur (b.rotations angles, in listed order) nearest `near`, into best;
-// true when it is of the other family (a + 180, 180 - b, c + 180).
 bool NearestEquivalent(const JointBinding& b, const double* cur, const double* near, double* best) {
   const bool distinct = b.rotations == 3 && b.axis[0] != b.axis[1] && b.axis[1] != b.axis[2] &&
                         b.axis[0] != b.axis[2];
@@ -31,13 +32,6 @@ bool NearestEquivalent(const JointBinding& b, const double* cur, const double* n
   for (int r = 0; r < 3; ++r) best[r] = flip[r];
   return true;
 }
-
-// The channel of a joint's rotation r.
-std::size_t RotationChannel(const JointBinding& b, int r) {
-  return static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)]);
-}
-
-}  // namespace
 
 EulerFilterReport ApplyEulerFilter(const Rig& rig, Samples* samples) {
   EulerFilterReport report;

@@ -28,6 +28,10 @@ struct EulerFilterReport {
 // lose 360-degree wraps (as the fitter's unwrapping does). `rig` must be bound to samples->infos.
 EulerFilterReport ApplyEulerFilter(const Rig& rig, Samples* samples);
 
+// The triple equivalent to `cur` (b.rotations angles, in listed order) nearest `near`, by the rule
+// above, into `best`; true when it is of the other family (a + 180, 180 - b, c + 180).
+bool NearestEquivalent(const JointBinding& b, const double* cur, const double* near, double* best);
+
 // Rotations compared as rotations: for every joint of `rig` (bound to `reference`'s channels),
 // replaces each frame's triple in `values` (frames x channels, in the reference's layout) by the
 // equivalent triple nearest, by the same rule, to the reference's triple of that frame. What each

@@ -11,6 +11,7 @@ set(runtime_tests
   runtime/doc_example_test.cc)
 set(core_tests
   fit/euler_filter_test.cc
+  fit/between_frames_test.cc
   fit/fitter_test.cc
   fit/kinematics_test.cc
   fit/least_squares_oracle.cc
