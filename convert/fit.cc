@@ -15,6 +15,7 @@
 #include "convert/gltf_fit.h"
 #include "convert/html_report.h"
 #include "convert/verify.h"
+#include "fit/between_frames.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
 #include "fit/skeletal_fit.h"
@@ -119,13 +120,15 @@ double MetresPerUnit(const PreparedFile& prepared, const ToleranceArgs& args,
                    input + " as glTF");
 }
 
-// A skeleton's motion (BVH, ASF/AMC, CSV with --skeleton) fitted to a new glTF.
+// A skeleton's motion (BVH, ASF/AMC, FBX, CSV with --skeleton) fitted to a new glTF; `resample`:
+// the source between its frames, where it has curves there.
 void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptions& fit,
-               const std::string& input, const std::string& output, FitOutcome* outcome) {
+               const std::string& input, const std::string& output, const Resample& resample,
+               FitOutcome* outcome) {
   if (!prepared.rig)
     throw UsageError("glTF output needs a skeleton: give one with --skeleton FILE.bvh");
   const double metres = MetresPerUnit(prepared, r.tolerance, input);
-  const GltfPlan plan = PlanGltf(prepared, r.tolerance, metres);
+  const GltfPlan plan = PlanGltf(prepared, r.tolerance, metres, resample);
   FileReport fr = DescribeFile(input, output, prepared);
   fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
   fr.leaf_angle_bound_deg = plan.bounds.leaf_angle_deg;
@@ -300,10 +303,11 @@ void WriteHtml(const FitRequest& r, const FileReport& fr, const PreparedFile& pr
 }
 
 // A sampled input fitted to FBX: the keys as FBX curves (io/fbx.h), measured on the file as
-// written (read back by keyfit's FBX reader at the source's frames) before it replaces OUT.
+// written (read back by keyfit's FBX reader at the times BetweenFramesOf gives) before it
+// replaces OUT.
 void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
               FitOptions options, const std::string& input, const std::string& output,
-              const std::string& input_note, FitOutcome* outcome) {
+              const std::string& input_note, const Resample& resample, FitOutcome* outcome) {
   if (prepared.skeleton.empty())
     throw UsageError(
         "FBX output needs a skeleton: a BVH, FBX or ASF/AMC input, or a CSV with "
@@ -313,11 +317,13 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
     throw UnsupportedError(input +
                            ": unsupported in FBX output: samples at uneven times (an FBX "
                            "take is sampled at a frame rate)");
+  std::size_t inside = 0;
+  const PreparedFile between = BetweenFramesOf(prepared, resample, &inside);
   // Room for KeyValueFloat's float32 values: per channel, a float's step at its largest value
   // off each tolerance; with joint or world bounds, 0.1% off each bound and the same room off
   // each channel's cap, and the channels' allocated tolerances read with that room back.
   std::vector<double> room(s.channels(), 0);
-  PreparedFile tight = prepared;
+  PreparedFile tight = between;
   for (std::size_t c = 0; c < s.channels(); ++c) {
     double largest = 0;
     for (std::size_t f = 0; f < s.frames(); ++f) largest = std::max(largest, std::fabs(s.at(f, c)));
@@ -339,6 +345,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
     for (std::size_t c = 0; c < tolerances.size(); ++c) tolerances[c] += room[c];
   FileReport fr = DescribeFile(input, output, prepared);
   fr.input_note = input_note;
+  if (inside > 0) fr.measured_at = MeasuredBetween(between.samples, inside, bool(resample));
   FbxOutput out;
   out.path = output;
   out.skeleton = prepared.skeleton;
@@ -360,7 +367,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
   Clip written;
   Writing([&] {
     WriteFbx(output, out, r.inputs, [&](const std::string& temporary) {
-      SampledFile back = ReadFbx(temporary, "", s.frame_time_s);
+      SampledFile back = ReadFbx(temporary, "", between.samples.frame_time_s);
       // FBX names channels as BVH does; the source's names (an ASF's "root.tx") by joint and DOF.
       std::map<std::pair<std::string, Dof>, std::string> name_of;
       for (const ChannelInfo& info : s.infos)
@@ -371,8 +378,9 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
       PoseArray poses(back.samples.times_s, back.samples.channels());
       poses.values() = back.samples.values;
       Clip read = ToKeyframes(poses, back.samples.infos);
-      written = prepared.rig ? AlignedToSource(read, back.skeleton, prepared) : read;
-      fr.report = MeasureAll(written, prepared, tolerances);
+      written = prepared.rig ? AlignedToSource(read, back.skeleton, between) : read;
+      fr.report = MeasureAll(written, between, tolerances);
+      CountFrames(between.samples, inside, &fr.report);
       // The errors are the file's (read back at every frame); its keys are the fit's.
       const Clip& keys = fitted->keys.clip;
       for (std::size_t c = 0; c < fr.report.channels.size() && c < keys.size(); ++c) {
@@ -433,15 +441,16 @@ void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFi
 // A sampled file (read, or made by a program) fitted as the request says.
 void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions options,
                     const std::string& input, const std::string& output,
-                    const std::string& input_note, FitOutcome* outcome) {
+                    const std::string& input_note, FitOutcome* outcome,
+                    const Resample& resample = {}) {
   const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
   options.tolerance = prepared.tolerance;
   if (IsGltfPath(output)) {
     if (!r.animation.empty()) throw UsageError("--animation NAME picks a glTF input's animation");
-    FitToGltf(r, prepared, options, input, output, outcome);
+    FitToGltf(r, prepared, options, input, output, resample, outcome);
     AddNote(&outcome->files.back().input_note, input_note);
   } else if (FormatOf(output) == FileFormat::kFbx) {
-    FitToFbx(r, file, prepared, options, input, output, input_note, outcome);
+    FitToFbx(r, file, prepared, options, input, output, input_note, resample, outcome);
   } else {
     FitToKeyFile(r, file, prepared, options, input, output, input_note, outcome);
   }
@@ -499,7 +508,10 @@ void FitGltfToFbx(const FitRequest& r, const FitOptions& options, const std::str
     std::string note = notes[k];
     const std::string bounds = WithGltfDefaultBounds(files[k], &one.tolerance);
     if (!bounds.empty()) note += "; " + bounds;
-    FitSampledFile(one, files[k], options, input, path, note, outcome);
+    const std::size_t a = chosen[k];
+    FitSampledFile(one, files[k], options, input, path, note, outcome, [&](double frame_time) {
+      return GltfAsSamples(scene, a, input, frame_time, nullptr).samples;
+    });
   }
 }
 
@@ -694,7 +706,7 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
             outcome->notes.push_back(input + ": take '" + take.name + "' left out: " + e.message());
             continue;
           }
-          FitSampledFile(one, file, options, input, path, note, outcome);
+          FitSampledFile(one, file, options, input, path, note, outcome, CurvesOf(file));
         }
         if (outcome->files.empty())
           throw ParseError(input, 0, 0,
@@ -705,7 +717,7 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
     }
     std::string input_note;
     const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note, r.tolerance.take);
-    FitSampledFile(r, file, options, input, output, input_note, outcome);
+    FitSampledFile(r, file, options, input, output, input_note, outcome, CurvesOf(file));
   });
 }
 

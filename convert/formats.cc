@@ -6,8 +6,11 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
+#include "convert/gltf_fit.h"
 #include "convert/tolerances.h"
+#include "fit/between_frames.h"
 #include "fit/error.h"
 #include "fit/kinematics.h"
 #include "io/asf.h"
@@ -156,6 +159,35 @@ std::string WithGltfDefaultBounds(const SampledFile& f, ToleranceArgs* t) {
       "world bound {:.4g} mm ({}), as a glTF refit's", world * 1000,
       extent > 0 ? fmt::format("0.1% of the {:.4g} m that the animation moves spans", extent)
                  : std::string("what the animation moves has no extent"));
+}
+
+Resample CurvesOf(const SampledFile& file) {
+  if (file.format != SampleFormat::kFbx) return {};
+  return [path = file.path, take = file.take](double frame_time_s) {
+    return ReadFbx(path, take, frame_time_s).samples;
+  };
+}
+
+PreparedFile BetweenFramesOf(const PreparedFile& prepared, const Resample& resample,
+                             std::size_t* inside) {
+  const Samples& s = prepared.samples;
+  *inside = prepared.rig && s.frames() > 1 ? PointsInsideFrames(s.frame_time_s) : 0;
+  if (*inside == 0) return prepared;
+  PreparedFile between = prepared;
+  std::optional<Samples> curves;
+  if (resample) curves = resample(s.frame_time_s / static_cast<double>(*inside + 1));
+  between.samples = BetweenFrames(*prepared.rig, s, *inside, curves ? &*curves : nullptr);
+  return between;
+}
+
+std::string MeasuredBetween(const Samples& s, std::size_t inside, bool curves) {
+  return fmt::format(
+      "{} times from {:g} to {:g} s: every frame and {} points inside every frame span, as the FBX "
+      "SDK evaluates the curves, against {}",
+      s.frames(), s.times_s.front(), s.times_s.back(), inside,
+      curves ? "the source's own curves there"
+             : "the frames interpolated as a player does (each rotation slerped, the rest "
+               "straight)");
 }
 
 }  // namespace keyfit

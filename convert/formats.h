@@ -2,6 +2,7 @@
 // reader.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "convert/tolerances.h"
@@ -35,5 +36,21 @@ SampledFile GltfAsSamples(GltfScene scene, std::size_t animation, const std::str
 // whose channels change and those below them; 1 mm when that has none), the leaf angle 0.5
 // degrees. Returns a note ("world bound ...") or "" when options were given.
 std::string WithGltfDefaultBounds(const SampledFile& samples, ToleranceArgs* t);
+
+// A file read from its path again at a finer frame time: an FBX's take (ReadFbx); empty for the
+// other formats, whose samples are all there is.
+Resample CurvesOf(const SampledFile& file);
+
+// An FBX's curves are evaluated between the frames too (the FBX SDK, a player at the display's
+// rate): a skeleton's motion fitted to FBX, or verified against one, is measured at the source's
+// frames and at PointsInsideFrames points inside every frame span, against the source there: its
+// own curves where it has them (`resample`), else its frames slerped (fit/between_frames.h).
+// *inside: the points inside each span (0 without a skeleton or with one frame: then `prepared`
+// as it is).
+PreparedFile BetweenFramesOf(const PreparedFile& prepared, const Resample& resample,
+                             std::size_t* inside);
+
+// Where BetweenFramesOf's samples are, as a report says them (FileReport::measured_at).
+std::string MeasuredBetween(const Samples& s, std::size_t inside, bool curves);
 
 }  // namespace keyfit

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <utility>
 
+#include "fit/between_frames.h"
 #include "fit/error.h"
 #include "fit/units.h"
 
@@ -241,17 +243,24 @@ std::vector<double> Held(const GltfMotion& motion, const GltfFitOptions& options
   return held;
 }
 
-// A skeleton's motion's frames' times (every sample's where none are inside).
+// Every how many samples a skeleton's motion's stand-in has a key (SourceTracks): each frame,
+// where the points inside are the frames interpolated; each sample, where they are the source's
+// own curves'.
+std::size_t StandInStep(const GltfMotion& motion) { return motion.curves ? 1 : motion.inside + 1; }
+
+// The stand-in's key times: every StandInStep-th sample's.
 std::vector<double> FrameTimes(const GltfMotion& motion) {
   const std::vector<double>& t = motion.samples.times_s;
-  if (motion.inside == 0) return t;
+  const std::size_t step = StandInStep(motion);
+  if (step == 1) return t;
   std::vector<double> out(motion.frames());
-  for (std::size_t f = 0; f < out.size(); ++f) out[f] = t[f * (motion.inside + 1)];
+  for (std::size_t f = 0; f < out.size(); ++f) out[f] = t[f * step];
   return out;
 }
 
 // Each track's own source, exact at the samples: a glTF source's track, or a key on every frame
-// (LINEAR: as the points inside the frames were interpolated).
+// (LINEAR: as the points inside the frames were interpolated), or on every sample (where those
+// are the source's curves').
 std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMotion& motion,
                                                                    const GltfFitOptions& options) {
   std::map<std::pair<std::size_t, GltfPath>, GltfTrack> out;
@@ -271,7 +280,7 @@ std::map<std::pair<std::size_t, GltfPath>, GltfTrack> SourceTracks(const GltfMot
   const std::vector<double> times = FrameTimes(motion);
   PoseArray poses(times, s.channels());
   for (std::size_t f = 0; f < times.size(); ++f)
-    std::copy_n(s.values.begin() + static_cast<long>(f * (motion.inside + 1) * s.channels()),
+    std::copy_n(s.values.begin() + static_cast<long>(f * StandInStep(motion) * s.channels()),
                 s.channels(), poses.values().begin() + static_cast<long>(f * s.channels()));
   std::vector<GltfTrack> dense = TracksOf(motion.skeleton, ToKeyframes(poses, s.infos), times,
                                           GltfInterpolation::kLinear, motion.metres_per_unit);
@@ -398,10 +407,12 @@ double Largest(const Samples& s, std::size_t c) {
 std::string MeasuredAt(const GltfMotion& motion) {
   if (!motion.from_gltf())
     return fmt::format(
-        "{} times from {:g} to {:g} s: every frame and {} points inside every frame span, as a "
-        "player interpolates the frames (each rotation slerped, the rest straight)",
+        "{} times from {:g} to {:g} s: every frame and {} points inside every frame span, {}",
         motion.samples.frames(), motion.samples.times_s.front(), motion.samples.times_s.back(),
-        motion.inside);
+        motion.inside,
+        motion.curves ? "against the source's own curves there"
+                      : "as a player interpolates the frames (each rotation slerped, the rest "
+                        "straight)");
   return fmt::format(
       "{} times from {:g} to {:g} s: every key of the source, 3 points inside every source span "
       "and every 1/120 s",
@@ -418,7 +429,7 @@ std::size_t PointsInsideFrames(double frame_time_s) {
 }
 
 GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit,
-                        std::size_t inside) {
+                        std::size_t inside, const Samples* curves) {
   GltfMotion m;
   std::vector<ChannelInfo> infos;
   std::vector<double> at_frames;
@@ -446,6 +457,20 @@ GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_pe
   for (std::size_t j = 0; j < m.rig.joints(); ++j)
     for (int q : m.rig.binding(j).quaternion)
       if (q >= 0) in_quaternion[static_cast<std::size_t>(q)] = 1;
+  // The source's own curves between the frames, in the motion's channels.
+  std::vector<double> from_curves;
+  if (curves) {
+    if (curves->frames() < n || curves->channels() != samples.channels())
+      throw InvalidArgument("the source between its frames has " +
+                            std::to_string(curves->frames()) + " samples of " +
+                            std::to_string(curves->channels()) + " channels, not " +
+                            std::to_string(n) + " of " + std::to_string(samples.channels()));
+    Skeleton skeleton;
+    std::vector<ChannelInfo> curve_infos;
+    ToQuaternionSkeleton(rig, curves->values.data(), n, curves->channels(), &skeleton, &curve_infos,
+                         &from_curves);
+    m.curves = true;
+  }
   for (std::size_t f = 0; f < frames; ++f) {
     m.samples.times_s[f * step] = samples.times_s[f];
     std::copy_n(at_frames.begin() + static_cast<long>(f * C), C,
@@ -460,6 +485,29 @@ GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_pe
       const std::size_t i = f * step + k;
       m.samples.times_s[i] = t0 + u * (t1 - t0);
       double* out = m.samples.values.data() + i * C;
+      if (curves) {
+        // The curves' values where neither frame is a gap, each quaternion the sign nearest the
+        // first frame's.
+        const double* v = from_curves.data() + i * C;
+        for (std::size_t c = 0; c < C; ++c)
+          if (!in_quaternion[c] && !std::isnan(a[c] + b[c])) out[c] = v[c];
+        for (std::size_t j = 0; j < m.rig.joints(); ++j) {
+          const JointBinding& jb = m.rig.binding(j);
+          if (!jb.has_quaternion()) continue;
+          double dot = 0, sum = 0;
+          for (int q : jb.quaternion) {
+            const std::size_t c = static_cast<std::size_t>(q);
+            dot += v[c] * a[c];
+            sum += a[c] + b[c];
+          }
+          if (std::isnan(sum)) continue;  // a gap
+          for (int q : jb.quaternion) {
+            const std::size_t c = static_cast<std::size_t>(q);
+            out[c] = dot < 0 ? -v[c] : v[c];
+          }
+        }
+        continue;
+      }
       for (std::size_t c = 0; c < C; ++c)
         if (!in_quaternion[c]) out[c] = a[c] + u * (b[c] - a[c]);  // NaN from a gap at either
       for (std::size_t j = 0; j < m.rig.joints(); ++j) {
@@ -765,15 +813,7 @@ FitReport MeasureGltf(const GltfAnimation& animation, const GltfScene& scene,
       }
   }
   // A skeleton's motion measured inside its frames too: the frames and samples are the source's.
-  if (motion.inside > 0) {
-    report.frames = motion.frames();
-    for (std::size_t c = 0; c < report.channels.size(); ++c) {
-      ChannelReport& r = report.channels[c];
-      r.samples = r.missing = 0;
-      for (std::size_t f = 0; f < s.frames(); f += motion.inside + 1)
-        ++(std::isnan(s.at(f, c)) ? r.missing : r.samples);
-    }
-  }
+  CountFrames(s, motion.inside, &report);
   return report;
 }
 
@@ -875,7 +915,8 @@ std::size_t DenseGltfBytes(const std::vector<GltfTrack>& tracks, std::size_t fra
   return bytes;
 }
 
-GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit) {
+GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit,
+                  const Resample& resample) {
   if (!file.rig)
     throw UsageError("glTF output needs a skeleton: give one with --skeleton FILE.bvh");
   if (!args.overrides.empty())
@@ -883,8 +924,13 @@ GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double me
         "--tolerance PATTERN=VALUE names Euler channels; glTF output is held to "
         "--rotation-tolerance (each joint's angle), --position-tolerance and --world-tolerance");
   GltfPlan g;
-  g.motion = ToGltfMotion(*file.rig, file.samples, metres_per_unit,
-                          PointsInsideFrames(file.samples.frame_time_s));
+  const std::size_t inside =
+      file.samples.frames() > 1 ? PointsInsideFrames(file.samples.frame_time_s) : 0;
+  std::optional<Samples> curves;
+  if (resample && inside > 0)
+    curves = resample(file.samples.frame_time_s / static_cast<double>(inside + 1));
+  g.motion =
+      ToGltfMotion(*file.rig, file.samples, metres_per_unit, inside, curves ? &*curves : nullptr);
   if (g.motion.inside > 0) g.measured_at = MeasuredAt(g.motion);
   // The user's tolerance governs: with a world bound and no rotation tolerance, the world bound
   // is the bound, and the angle only holds the joints no distance sees.

@@ -36,6 +36,7 @@ struct GltfMotion {
   // straight), where the fit is measured too. frame_time_s is the source's (samples.frame_time_s
   // is 0 when there are points inside).
   std::size_t inside = 0;
+  bool curves = false;  // the points inside are the source's own curves' (ToGltfMotion)
   double frame_time_s = 0;
   std::size_t frames() const noexcept { return (samples.frames() + inside) / (inside + 1); }
   bool from_gltf() const noexcept { return animation < scene.animations.size(); }
@@ -47,9 +48,12 @@ struct GltfMotion {
 std::size_t PointsInsideFrames(double frame_time_s);
 
 // The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint, with
-// `inside` points inside each frame span (a gap where either frame is one).
+// `inside` points inside each frame span (a gap where either frame is one): the frames
+// interpolated as a player does, or with `curves` (the source at those times, in `samples`'
+// channels: an FBX's curves read there; samples past them left out) the source's own values.
+// Throws InvalidArgument for curves of other channels or fewer samples.
 GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit,
-                        std::size_t inside = 0);
+                        std::size_t inside = 0, const Samples* curves = nullptr);
 
 // Animation `animation` of `scene` (read from a file) as a motion sampled at MeasureTimes (and,
 // with frame_time_s > 0, every frame_time_s from its first key as well).
@@ -127,7 +131,9 @@ std::size_t DenseGltfBytes(const std::vector<GltfTrack>& tracks, std::size_t fra
 
 // A prepared file (which must have a skeleton) as a glTF motion with its bounds: the joint angle
 // where a rotation tolerance is given or no world bound is, the world bound given, the leaf angle
-// where only a world bound is; position caps where a position tolerance is given. Throws
+// where only a world bound is; position caps where a position tolerance is given. The points
+// inside the frames are the frames interpolated as a player does, or `resample`'s (the source
+// read again at a finer frame time, where it has curves between its frames). Throws
 // UsageError for what glTF output cannot honour (no skeleton, --tolerance overrides of Euler
 // channels, a length of unknown unit: give --units or --scale).
 struct GltfPlan {
@@ -137,7 +143,8 @@ struct GltfPlan {
   std::vector<double> promised;  // per channel, what the report holds it to (inf: measured only)
   std::string measured_at;       // the times measured, as the report says them
 };
-GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit);
+GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double metres_per_unit,
+                  const Resample& resample = {});
 
 // The request's tolerances for animation `animation` of a glTF (its unit the metre): a world
 // bound (given, or 0.1% of the extent of what the animation moves, mesh corners included), the

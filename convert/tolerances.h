@@ -2,6 +2,7 @@
 // (its own or --skeleton's), the Euler filter, and what each bound means in the file's units.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +42,10 @@ struct ToleranceArgs {
   double scale = 0;                 // glTF output: metres per file unit (--scale); 0: from the unit
   double weight_tolerance = 0.001;  // morph weights (glTF)
 };
+
+// The source read again at a finer frame time, where it has curves between its frames (an FBX's
+// take, a glTF's animation); empty for a file of samples.
+using Resample = std::function<Samples(double frame_time_s)>;
 
 struct PreparedFile {
   Samples samples;         // the file's, Euler-filtered when euler_filter

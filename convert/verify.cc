@@ -1,6 +1,7 @@
 #include "convert/verify.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -8,6 +9,7 @@
 #include "convert/formats.h"
 #include "convert/gltf_fit.h"
 #include "convert/html_report.h"
+#include "fit/between_frames.h"
 #include "fit/error.h"
 #include "fit/euler_filter.h"
 #include "fit/kinematics.h"
@@ -159,7 +161,7 @@ void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
                      " m per source unit, " + r.source + " is in " +
                      std::to_string(MillimetresPer(prepared.unit) / 1000) +
                      " m units: give --units");
-  const GltfPlan plan = PlanGltf(prepared, tolerance, metres);
+  const GltfPlan plan = PlanGltf(prepared, tolerance, metres, CurvesOf(source));
   FileReport fr = DescribeFile(r.source, "", prepared);
   fr.input_note = input_note;
   fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
@@ -194,10 +196,12 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       std::string input_note;
       ToleranceArgs tolerance = r.tolerance;
       SampledFile source, fbx;  // fbx: the keys, read first (their take and frame rate)
+      Resample resample;        // the source between its frames, where it has curves there
+      GltfScene scene;
       if (gltf_fbx) {
         // The animation: --animation's, else the one named as the FBX's take, else the only one.
         fbx = ReadInput(r.keys, r.frame_time_s, "", nullptr, r.tolerance.take);
-        const GltfScene scene = ReadGltf(r.source);
+        scene = ReadGltf(r.source);
         const std::string& name = r.animation.empty() ? fbx.take : r.animation;
         std::size_t a = scene.animations.size();
         for (std::size_t i = 0; i < scene.animations.size(); ++i)
@@ -208,26 +212,25 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           throw UsageError(r.source + " has no animation '" + name + "'" +
                            (r.animation.empty() ? " (the FBX's take): give --animation NAME" : ""));
         source = GltfAsSamples(scene, a, r.source, fbx.samples.frame_time_s, &input_note);
+        resample = [&scene, a, &r](double frame_time_s) {
+          return GltfAsSamples(scene, a, r.source, frame_time_s, nullptr).samples;
+        };
         const std::string bounds = WithGltfDefaultBounds(source, &tolerance);
         if (!bounds.empty()) input_note += (input_note.empty() ? "" : "; ") + bounds;
       } else {
         source = ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
+        resample = CurvesOf(source);
       }
       if (IsGltfPath(r.keys)) {
         GltfAgainstSamples(r, source, input_note, &out);
       } else {
         KeyFile keys;
         bool sampled = false;  // KEYS is a sampled file
-        if (IsKeyFilePath(r.keys)) {
-          keys = ReadKeyFile(r.keys);
-        } else {
-          // A sampled file (a baked BVH or CSV, another export of the motion): its frames, each
-          // joint's triples made continuous and joined linearly, against the source as it is,
-          // with rotations compared as rotations: the same motion written with other Euler
-          // triples is the same motion.
-          const SampledFile other =
-              gltf_fbx ? std::move(fbx)
-                       : ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
+        // A sampled file (a baked BVH or CSV, another export of the motion; an FBX read at its
+        // frames): its frames, each joint's triples made continuous and joined linearly, against
+        // the source as it is, with rotations compared as rotations: the same motion written with
+        // other Euler triples is the same motion.
+        auto sampled_keys = [&](const SampledFile& other) {
           Samples frames = other.samples;
           if (!other.skeleton.empty()) ApplyEulerFilter(Rig(other.skeleton, frames.infos), &frames);
           PoseArray poses(frames.times_s, frames.channels());
@@ -236,13 +239,43 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           keys.source.skeleton = other.skeleton;
           keys.source.euler_filter = false;
           sampled = true;
+        };
+        SampledFile other;  // KEYS read at its frames, when it is a sampled file
+        if (IsKeyFilePath(r.keys)) {
+          keys = ReadKeyFile(r.keys);
+        } else {
+          other = gltf_fbx ? std::move(fbx)
+                           : ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
+          sampled_keys(other);
         }
         // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether
         // the Euler filter ran (then the channels are compared with the filtered source).
         if (source.skeleton.empty() && tolerance.skeleton.empty())
           source.skeleton = keys.source.skeleton;
         if (tolerance.units.empty()) tolerance.units = keys.source.length_unit;
-        const PreparedFile prepared = PrepareFile(tolerance, source, keys.source.euler_filter);
+        const PreparedFile source_prepared =
+            PrepareFile(tolerance, source, keys.source.euler_filter);
+        // FBX keys, whose curves a player evaluates between frames, measured there too, as a fit
+        // to FBX is: the FBX read again at those times.
+        std::size_t inside = 0;
+        const PreparedFile prepared = FormatOf(r.keys) == FileFormat::kFbx
+                                          ? BetweenFramesOf(source_prepared, resample, &inside)
+                                          : source_prepared;
+        if (inside > 0) {
+          // At the source's frames, the FBX as read there (a curve that steps on a frame steps
+          // at the same time in both readings); inside them, as read at the finer times.
+          SampledFile between =
+              ReadInput(r.keys, prepared.samples.frame_time_s, "", nullptr, r.tolerance.take);
+          const Samples& at = other.samples;
+          bool same_frames = at.frames() == source_prepared.samples.frames();
+          for (std::size_t f = 0; same_frames && f < at.frames(); ++f)
+            same_frames =
+                std::fabs(at.times_s[f] - source_prepared.samples.times_s[f]) <= kSameTimeS;
+          if (same_frames && !other.skeleton.empty())
+            between.samples =
+                BetweenFrames(Rig(other.skeleton, at.infos), at, inside, &between.samples);
+          sampled_keys(between);
+        }
         std::vector<double> tolerances;
         for (std::size_t c = 0; c < prepared.samples.channels(); ++c)
           tolerances.push_back(prepared.bounds.any()
@@ -250,12 +283,22 @@ VerifyOutcome Verify(const VerifyRequest& r) {
                                    : prepared.tolerance.For(prepared.samples.infos[c]));
         if (sampled && prepared.rig)
           keys.clip = AlignedToSource(keys.clip, keys.source.skeleton, prepared);
-        FileReport fr = DescribeFile(r.source, "", prepared);
+        FileReport fr = DescribeFile(r.source, "", source_prepared);
         fr.input_note = input_note;
         fr.report = MeasureAll(keys.clip, prepared, tolerances);
-        if (r.bound) AddLowerBounds(&fr.report, prepared.samples);
+        CountFrames(prepared.samples, inside, &fr.report);
+        if (inside > 0) {
+          fr.measured_at = MeasuredBetween(prepared.samples, inside, bool(resample));
+          // Its keys, as for an FBX read at its frames: one a frame.
+          for (ChannelReport& c : fr.report.channels) {
+            c.keys = fr.report.frames;
+            c.spans = std::max<std::size_t>(1, c.keys - 1);
+          }
+        }
+        if (r.bound) AddLowerBounds(&fr.report, source_prepared.samples);
         if (!r.html.empty())
-          WriteFileAtomically(r.html, FormatHtmlReport(fr, prepared.samples, keys.clip, "verify"),
+          WriteFileAtomically(r.html,
+                              FormatHtmlReport(fr, source_prepared.samples, keys.clip, "verify"),
                               {r.source, r.keys});
         out.files.push_back(std::move(fr));
       }

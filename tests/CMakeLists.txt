@@ -27,7 +27,7 @@ set(core_tests
 set(all_tests
   convert/batch_test.cc
   convert/float32_test.cc
-  convert/gltf_between_frames_test.cc
+  convert/between_frames_test.cc
   convert/gltf_refit_test.cc
   convert/library_cli_test.cc
   convert/readme_example_test.cc

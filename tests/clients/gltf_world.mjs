@@ -15,6 +15,8 @@
 // three.js's BVHLoader plays a BVH (each local rotation slerped between its frames, each
 // translation straight): held to the same bounds, and to keyfit's report (keyfit measures a BVH's
 // glTF at 3 points inside each frame span of a clip of 30 fps or more: BETWEEN=4).
+// WITHIN_KEYS=1: only the times up to the file's last key (FBX2glTF samples a take at 60 fps up
+// to its last whole 60th of a second, so the glTF of an FBX of 7.0667 s ends at 7.05 s).
 import fs from 'fs';
 import path from 'path';
 import * as THREE from 'three';
@@ -157,19 +159,24 @@ load(gltfPath).then((gltf) => {
   const keyTimes = process.env.AT_KEYS
     ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))] : null;
   const steps = Math.max(1, Math.floor(Number(process.env.BETWEEN || 1)));
+  const lastKey = process.env.WITHIN_KEYS
+    ? Math.max(...gltf.animations[0].tracks.map((t) => t.times[t.times.length - 1])) : Infinity;
   let inside = 0, insideOver = 0, worstInside = 0, whereInside = '';
   // Each time compared, with the source's pose then.
   function* sources() {
     for (let f = 0; f < bvh.frames; f++) {
       if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
+      if (f * bvh.frameTime > lastKey + 5e-5) continue;
       compared++;
       const at = sourcePositions(bvh, f);
       yield { time: f * bvh.frameTime, src: at, where: `at frame ${f}` };
       if (keyTimes || f + 1 >= bvh.frames) continue;
       const next = sourcePositions(bvh, f + 1);
-      for (let s = 1; s < steps; s++)
+      for (let s = 1; s < steps; s++) {
+        if ((f + s / steps) * bvh.frameTime > lastKey + 5e-5) continue;
         yield { time: (f + s / steps) * bvh.frameTime, src: between(bvh, at, next, s / steps),
                 where: `after frame ${f}`, from: at, to: next };
+      }
     }
   }
   for (const { time, src, where: when, from, to } of sources()) {

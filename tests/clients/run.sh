@@ -194,6 +194,19 @@ fbx_out_bvh() {
 FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
 chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
 check fbx_out_walk fbx_out_bvh testdata/walk.bvh cm 0.1 0.01 0.001
+# Between frames: a 30 fps clip's FBX at 1 mm, played by the FBX SDK at 60 fps (its frames and
+# the middle of every frame span) against the source as three.js's BVHLoader plays it there (each
+# rotation slerped between frames): within the bound. Fitted at the frames alone, keyfit's FBX
+# was 9.3 mm out there.
+fbx_between_frames() {  # CLIP
+  local clip=$1 stem
+  stem=$(basename "$clip" .bvh)
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.between.fbx" --units cm --world-tolerance 1mm -q &&
+    "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.between.fbx" \
+      -o "$WORK/$stem.between.fbx.sdk" >/dev/null &&
+    WITHIN_KEYS=1 BETWEEN=2 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.between.fbx.sdk.glb" \
+      0.01 0.001
+}
 # Rotation and scaling pivots and offsets (no shared file has them): keyfit's FBX of the walk
 # given them on every node (fbx_pivots.py), read by the FBX SDK and by keyfit, every node within
 # 1e-4 of the extent at every frame; the pivots move the nodes (the SDK's readings of the file
@@ -311,6 +324,23 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
     check "fbx_reference_$(basename "$f" .fbx)" fbx_reference "$f"
   done
+  # Between the keys: the SDK's evaluation at 60 fps (2.5 times a 24 fps frame) against keyfit's
+  # reading at 120 fps (a glTF fitted to 0.01 mm), every node within 1e-4 of the extent (Mixamo's
+  # keys are auto tangents stored as 0, which the SDK works out: keyfit read them flat and was 43
+  # mm off between frames), and against a 1 mm world fit at the file's rate, within 1 mm there
+  # (fitted against the frames slerped, it was 11 to 37 mm off the SDK's curves).
+  fbx_reference_between() {  # FBX
+    local in=$1 stem
+    stem=$(basename "$in" .fbx)
+    "$FBX2GLTF" -b --anim-framerate bake60 -i "$in" -o "$WORK/$stem.sdk60" >/dev/null &&
+      "$KEYFIT" fit "$in" --fps 120 -o "$WORK/$stem.read120.glb" --world-tolerance 0.01mm -q &&
+      "$KEYFIT" fit "$in" -o "$WORK/$stem.between.1mm.glb" --world-tolerance 1mm -q &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk60.glb" "$WORK/$stem.read120.glb" 1e-4 &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk60.glb" "$WORK/$stem.between.1mm.glb" 0 0.001
+  }
+  for f in "$M"/fbx/mixamo_*.fbx; do
+    check "fbx_reference_between_$(basename "$f" .fbx)" fbx_reference_between "$f"
+  done
   # FBX 6 takes: the shared Blender 2.79 6.1 file (nothing animated) given linear and constant
   # keys and a child limb (fbx6_keys.py), then as above.
   fbx6_reference() {
@@ -319,14 +349,20 @@ if [ -d "$M" ]; then
   }
   check fbx_reference_fbx6_keys fbx6_reference
   # FBX in and out: a Mixamo clip fitted to 1 mm and written as FBX, read by the FBX SDK, within
-  # 1 mm of the SDK's reading of the source at every frame.
+  # 1 mm of the SDK's reading of the source at every frame, and at 60 fps (between the 24 fps
+  # frames; keyfit's FBX fitted at the frames alone was 13 to 230 mm out there).
   fbx_out_fbx() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
     "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.source.sdk" >/dev/null &&
+      "$FBX2GLTF" -b --anim-framerate bake60 -i "$in" -o "$WORK/$stem.source.sdk60" >/dev/null &&
       "$KEYFIT" fit "$in" -o "$WORK/$stem.1mm.fbx" --world-tolerance 1mm -q &&
       "$FBX2GLTF" -b -i "$WORK/$stem.1mm.fbx" -o "$WORK/$stem.1mm.fbx.sdk" >/dev/null &&
-      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk.glb" "$WORK/$stem.1mm.fbx.sdk.glb" 0 0.001
+      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.1mm.fbx" \
+        -o "$WORK/$stem.1mm.fbx.sdk60" >/dev/null &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk.glb" "$WORK/$stem.1mm.fbx.sdk.glb" 0 0.001 &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk60.glb" "$WORK/$stem.1mm.fbx.sdk60.glb" \
+        0 0.001
   }
   for f in "$M"/fbx/mixamo_*.fbx; do
     check "fbx_out_$(basename "$f" .fbx)" fbx_out_fbx "$f"
@@ -374,6 +410,8 @@ if [ -d "$M" ]; then
     check "fbx_three_$(basename "$f" .fbx)" fbx_three_fbx "$f"
   done
   check fbx_out_pybvh_mixed_orders fbx_out_bvh "$M/pybvh_test3_mixed_orders_fingers.bvh" in 0.03937 0.0254 0.001
+  check fbx_between_frames_bandai_ds1 fbx_between_frames "$M/bandai_ds1_walk_happy_001.bvh"
+  check fbx_between_frames_bandai_ds2 fbx_between_frames "$M/bandai_ds2_walk-turn-left_normal_001.bvh"
   check blender_world_cmu_05_20 blender_world $M/cmu_05_20_cgspeed_daz.bvh 0.5 5mm
   for clip in "$M"/*.bvh; do
     check "blender_import_$(basename "$clip" .bvh)" blender_import "$clip"

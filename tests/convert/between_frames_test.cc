@@ -1,8 +1,10 @@
-// A skeleton's motion written as glTF (keyfit fit IN.bvh -o OUT.glb) through the library's entry
-// points (convert/fit.h, convert/bake.h), played between the source's frames: the source as a
-// player interpolates its frames is its LINEAR glTF (keyfit bake: a key on every frame, rotations
-// slerped between them), and the tests' own player (tests/test_gltf.h) plays both at 3 points
-// inside every frame span and every 1/120 s.
+// A skeleton's motion written as glTF or FBX (keyfit fit IN.bvh -o OUT.glb / OUT.fbx) through the
+// library's entry points (convert/fit.h, convert/bake.h), played between the source's frames. For
+// glTF the source as a player interpolates its frames is its LINEAR glTF (keyfit bake: a key on
+// every frame, rotations slerped between them), and the tests' own player (tests/test_gltf.h)
+// plays both at 3 points inside every frame span and every 1/120 s; for FBX, the FBX read at 120
+// fps is posed by the tests' own forward kinematics (tests/test_kinematics.h) against the frames
+// slerped there.
 
 #include <gtest/gtest.h>
 
@@ -15,7 +17,10 @@
 #include "convert/bake.h"
 #include "convert/fit.h"
 #include "convert/verify.h"
+#include "io/bvh.h"
+#include "io/fbx.h"
 #include "test_gltf.h"
+#include "test_kinematics.h"
 #include "test_util.h"
 
 namespace keyfit {
@@ -124,6 +129,75 @@ TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlay
       verify_worst = std::max(verify_worst, j.max_distance);
     EXPECT_EQ(verify_worst, fit_worst);
   }
+}
+
+TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
+  const TempDir dir;
+  const std::string bvh = dir.Path("arm.bvh");
+  std::ofstream(bvh) << FastArmBvh();
+  FitRequest r;
+  r.inputs = {bvh};
+  r.output = dir.Path("arm.fbx");
+  r.threads = 1;
+  r.tolerance.units = "cm";
+  r.tolerance.world = "1mm";
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  ASSERT_EQ(o.files.size(), 1u);
+  const FileReport& fr = o.files[0];
+  EXPECT_EQ(fr.report.frames, 60u);
+  EXPECT_NE(fr.measured_at.find("3 points inside every frame span"), std::string::npos)
+      << fr.measured_at;
+  // The source's frames and, 3 times inside each span, the frames slerped; the FBX's curves read
+  // at those times (every quarter frame). Each joint and the End Site, posed by the tests' own
+  // kinematics.
+  const SampledFile src = ReadBvh(bvh);
+  const SampledFile fbx = ReadFbx(r.output, "", src.samples.frame_time_s / 4);
+  ASSERT_EQ(fbx.samples.frames(), 59u * 4 + 1);
+  ASSERT_EQ(fbx.skeleton.joints.size(), src.skeleton.joints.size());
+  const std::size_t C = src.samples.channels(), D = fbx.samples.channels();
+  double worst = 0, at_frames = 0;
+  for (std::size_t i = 0; i < fbx.samples.frames(); ++i) {
+    const std::size_t f = i / 4, k = i % 4;
+    const testing::TestPose a =
+        testing::TestSideFk(src.skeleton, src.samples.infos, src.samples.values.data() + f * C);
+    const testing::TestPose want =
+        k == 0
+            ? a
+            : testing::TestSideBetween(src.skeleton, a,
+                                       testing::TestSideFk(src.skeleton, src.samples.infos,
+                                                           src.samples.values.data() + (f + 1) * C),
+                                       k / 4.0);
+    const testing::TestPose got =
+        testing::TestSideFk(fbx.skeleton, fbx.samples.infos, fbx.samples.values.data() + i * D);
+    for (std::size_t j = 0; j < want.position.size(); ++j) {
+      const double d = (got.position[j] - want.position[j]).norm();
+      worst = std::max(worst, d);
+      if (k == 0) at_frames = std::max(at_frames, d);
+    }
+  }
+  EXPECT_LE(worst, 0.1 * (1 + 1e-5) + 1e-7);  // 1 mm in cm
+  EXPECT_GT(worst, 0.05);                     // a real fit, not a key on every frame
+  // The keys: fewer than one a frame, though the bound holds between the frames.
+  double keys = 0;
+  for (const ChannelReport& c : fr.report.channels) keys += static_cast<double>(c.keys);
+  EXPECT_LT(keys, 0.5 * 60 * static_cast<double>(fr.report.channels.size()));
+  // verify measures the same times and the same worst distance.
+  VerifyRequest v;
+  v.source = bvh;
+  v.keys = r.output;
+  v.tolerance = r.tolerance;
+  const VerifyOutcome checked = Verify(v);
+  ASSERT_EQ(checked.status, Status::kOk) << checked.message;
+  ASSERT_EQ(checked.files.size(), 1u);
+  EXPECT_EQ(checked.files[0].measured_at, fr.measured_at);
+  double fit_worst = 0, verify_worst = 0;
+  for (const JointReport& j : fr.report.joints) fit_worst = std::max(fit_worst, j.max_distance);
+  for (const JointReport& j : checked.files[0].report.joints)
+    verify_worst = std::max(verify_worst, j.max_distance);
+  EXPECT_NEAR(verify_worst, fit_worst, 1e-9);
+  EXPECT_NEAR(worst, fit_worst, 1e-6);  // what the tests see is what keyfit reported
 }
 
 }  // namespace
