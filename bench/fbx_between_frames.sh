@@ -26,8 +26,8 @@ WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 M=../shared/mocap
 # The worst distance (mm) keyfit verify reports; the SDK's worst (mm) at 60 fps.
-verify_mm() {  # (it exits 1 on a file outside the bound, which is what is measured)
-  { "$KEYFIT" verify "$@" || true; } | sed -n '1s/.*world \([0-9.e+-]*\) mm.*/\1/p'
+verify_mm() {  # (outside the bound it exits 1 and reports on stderr: that is measured too)
+  { "$KEYFIT" verify "$@" 2>&1 || true; } | sed -n '1s/.*world \([0-9.e+-]*\) mm.*/\1/p'
 }
 sdk_bvh_mm() {  # BVH FBX
   "$FBX2GLTF" -b --anim-framerate bake60 -i "$2" -o "$2.sdk60" >/dev/null
