@@ -76,6 +76,30 @@ double WorstDistance(const TestGltf& source, const TestGltf& fitted) {
   return worst;
 }
 
+// The worst distance of any joint a report holds.
+double WorstOf(const FitReport& report) {
+  double worst = 0;
+  for (const JointReport& j : report.joints) worst = std::max(worst, j.max_distance);
+  return worst;
+}
+
+// `keyfit verify` of a fit's output against its source: it measures at the times the fit did
+// (the same `measured at`); its worst distance.
+double VerifiedWorst(const FitRequest& r, const FileReport& fit) {
+  VerifyRequest v;
+  v.source = r.inputs.at(0);
+  v.keys = r.output;
+  v.tolerance = r.tolerance;
+  const VerifyOutcome checked = Verify(v);
+  EXPECT_EQ(checked.status, Status::kOk) << checked.message;
+  if (checked.files.size() != 1) {
+    ADD_FAILURE() << checked.files.size() << " files verified";
+    return -1;
+  }
+  EXPECT_EQ(checked.files[0].measured_at, fit.measured_at);
+  return WorstOf(checked.files[0].report);
+}
+
 TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlayerSeesIt) {
   const TempDir dir;
   const std::string bvh = dir.Path("arm.bvh");
@@ -114,20 +138,8 @@ TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlay
     const double worst = WorstDistance(testing::ReadTestGltf(dense.output), fitted);
     EXPECT_LE(worst, 0.001 * (1 + 1e-5) + 1e-7);
     EXPECT_GT(worst, 0.0005);  // a real fit, not a key on every frame
-    // verify measures the same times: the same worst angle and distance as the fit reported.
-    VerifyRequest v;
-    v.source = bvh;
-    v.keys = r.output;
-    v.tolerance = r.tolerance;
-    const VerifyOutcome checked = Verify(v);
-    ASSERT_EQ(checked.status, Status::kOk) << checked.message;
-    ASSERT_EQ(checked.files.size(), 1u);
-    EXPECT_EQ(checked.files[0].measured_at, fr.measured_at);
-    double fit_worst = 0, verify_worst = 0;
-    for (const JointReport& j : fr.report.joints) fit_worst = std::max(fit_worst, j.max_distance);
-    for (const JointReport& j : checked.files[0].report.joints)
-      verify_worst = std::max(verify_worst, j.max_distance);
-    EXPECT_EQ(verify_worst, fit_worst);
+    // verify measures the same times: the same worst distance as the fit reported.
+    EXPECT_EQ(VerifiedWorst(r, fr), WorstOf(fr.report));
   }
 }
 
@@ -184,20 +196,8 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
   for (const ChannelReport& c : fr.report.channels) keys += static_cast<double>(c.keys);
   EXPECT_LT(keys, 0.5 * 60 * static_cast<double>(fr.report.channels.size()));
   // verify measures the same times and the same worst distance.
-  VerifyRequest v;
-  v.source = bvh;
-  v.keys = r.output;
-  v.tolerance = r.tolerance;
-  const VerifyOutcome checked = Verify(v);
-  ASSERT_EQ(checked.status, Status::kOk) << checked.message;
-  ASSERT_EQ(checked.files.size(), 1u);
-  EXPECT_EQ(checked.files[0].measured_at, fr.measured_at);
-  double fit_worst = 0, verify_worst = 0;
-  for (const JointReport& j : fr.report.joints) fit_worst = std::max(fit_worst, j.max_distance);
-  for (const JointReport& j : checked.files[0].report.joints)
-    verify_worst = std::max(verify_worst, j.max_distance);
-  EXPECT_NEAR(verify_worst, fit_worst, 1e-9);
-  EXPECT_NEAR(worst, fit_worst, 1e-6);  // what the tests see is what keyfit reported
+  EXPECT_NEAR(VerifiedWorst(r, fr), WorstOf(fr.report), 1e-9);
+  EXPECT_NEAR(worst, WorstOf(fr.report), 1e-6);  // what the tests see is what keyfit reported
 }
 
 }  // namespace
