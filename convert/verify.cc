@@ -291,7 +291,7 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           fr.measured_at = MeasuredBetween(prepared.samples, inside, bool(resample));
           // Its keys, as for an FBX read at its frames: one a frame.
           for (ChannelReport& c : fr.report.channels) {
-            c.keys = fr.report.frames;
+            c.keys = other.samples.frames();
             c.spans = std::max<std::size_t>(1, c.keys - 1);
           }
         }
