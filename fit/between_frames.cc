@@ -12,22 +12,35 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A joint whose rotation is slerped between frames: three rotation channels about three distinct
-// axes, which hold any rotation.
+// A joint whose rotation is slerped: three rotation channels about three distinct axes, which
+// hold any rotation.
 bool Slerped(const JointBinding& b) {
   return b.rotations == 3 && b.axis[0] != b.axis[1] && b.axis[1] != b.axis[2] &&
          b.axis[0] != b.axis[2];
 }
 
-// The rotation of a joint's three channels in one frame's values: the listed order's product.
-Eigen::Quaterniond Rotation(const JointBinding& b, const double* v) {
+// The rotation of a joint's three angles (degrees, listed order): their product, without the
+// joint's axis frame or pre- and post-rotation (which a slerp carries through unchanged).
+Eigen::Quaterniond RotationOf(const JointBinding& b, const double* triple) {
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  for (int r = 0; r < 3; ++r) {
-    const std::size_t k = static_cast<std::size_t>(r);
-    q = q * Eigen::Quaterniond(Eigen::AngleAxisd(v[b.rotation[k]] * (kPi / 180),
-                                                 Eigen::Vector3d::Unit(b.axis[k])));
-  }
+  for (std::size_t r = 0; r < 3; ++r)
+    q = q * Eigen::Quaterniond(
+                Eigen::AngleAxisd(triple[r] * (kPi / 180), Eigen::Vector3d::Unit(b.axis[r])));
   return q;
+}
+
+// The same of its channels in one frame's values.
+Eigen::Quaterniond Rotation(const JointBinding& b, const double* v) {
+  const double triple[3] = {v[b.rotation[0]], v[b.rotation[1]], v[b.rotation[2]]};
+  return RotationOf(b, triple);
+}
+
+// q as the joint's three angles (listed order), the equivalent triple nearest `near`.
+void Triple(const JointBinding& b, const Eigen::Quaterniond& q, const double* near, double* best) {
+  const Eigen::Vector3d e =
+      q.toRotationMatrix().eulerAngles(b.axis[0], b.axis[1], b.axis[2]) * (180 / kPi);
+  const double cur[3] = {e[0], e[1], e[2]};
+  NearestEquivalent(b, cur, near, best);
 }
 
 }  // namespace
@@ -89,19 +102,60 @@ Samples BetweenFrames(const Rig& rig, const Samples& frames, std::size_t inside,
           gap = gap || std::isnan(near[r]) || (from && std::isnan(from[c]));
           if (from) cur[r] = from[c];
         }
-        if (!gap && !from) {
-          const Eigen::Quaterniond q = Rotation(jb, a).slerp(u, Rotation(jb, b));
-          const Eigen::Vector3d e =
-              q.toRotationMatrix().eulerAngles(jb.axis[0], jb.axis[1], jb.axis[2]) * (180 / kPi);
-          for (int r = 0; r < 3; ++r) cur[r] = e[r];
-        }
-        if (!gap) NearestEquivalent(jb, cur, near, best);
+        if (!gap && !from) Triple(jb, Rotation(jb, a).slerp(u, Rotation(jb, b)), near, best);
+        if (!gap && from) NearestEquivalent(jb, cur, near, best);
         for (int r = 0; r < 3; ++r)
           v[jb.rotation[static_cast<std::size_t>(r)]] = gap ? nan : best[r];
       }
     }
   }
   return out;
+}
+
+std::vector<double> SlerpedBetweenKeys(const Clip& keys, const Rig& rig, const Samples& at) {
+  const std::size_t C = at.channels(), F = at.frames();
+  if (keys.size() != C)
+    throw InvalidArgument("the keys have " + std::to_string(keys.size()) + " channels, not " +
+                          std::to_string(C));
+  std::vector<double> v(F * C);
+  for (std::size_t f = 0; f < F; ++f)
+    for (std::size_t c = 0; c < C; ++c) v[f * C + c] = keys.channels[c].Evaluate(at.times_s[f]);
+  for (std::size_t j = 0; j < rig.joints(); ++j) {
+    const JointBinding& b = rig.binding(j);
+    if (!Slerped(b)) continue;
+    const std::vector<Keyframe>* k[3];
+    for (int r = 0; r < 3; ++r)
+      k[r] =
+          &keys.channels[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)])].keys();
+    const std::size_t n = k[0]->size();
+    bool shared = n >= 2;
+    for (int r = 1; r < 3 && shared; ++r) {
+      shared = k[r]->size() == n;
+      for (std::size_t i = 0; i < n && shared; ++i) shared = (*k[r])[i].time_s == (*k[0])[i].time_s;
+    }
+    if (!shared) continue;  // no one key before and after: as the curves are
+    std::size_t span = 0;
+    for (std::size_t f = 0; f < F; ++f) {
+      const double t = at.times_s[f];
+      if (t <= (*k[0]).front().time_s || t >= (*k[0]).back().time_s) continue;
+      while (span + 2 < n && (*k[0])[span + 1].time_s <= t) ++span;
+      while (span > 0 && (*k[0])[span].time_s > t) --span;
+      const double t0 = (*k[0])[span].time_s, t1 = (*k[0])[span + 1].time_s;
+      double a[3], z[3], best[3];
+      for (int r = 0; r < 3; ++r) {
+        a[r] = (*k[r])[span].value;
+        z[r] = (*k[r])[span + 1].ArrivingValue();
+      }
+      const Eigen::Quaterniond q = RotationOf(b, a).slerp((t - t0) / (t1 - t0), RotationOf(b, z));
+      double near[3];
+      for (int r = 0; r < 3; ++r)
+        near[r] = v[f * C + static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)])];
+      Triple(b, q, near, best);
+      for (int r = 0; r < 3; ++r)
+        v[f * C + static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)])] = best[r];
+    }
+  }
+  return v;
 }
 
 void CountFrames(const Samples& measured, std::size_t inside, FitReport* report) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 #include "fit/kinematics.h"
 #include "fit/measure.h"
@@ -26,6 +27,15 @@ namespace keyfit {
 // frame's time where a frame should be.
 Samples BetweenFrames(const Rig& rig, const Samples& frames, std::size_t inside,
                       const Samples* curves = nullptr);
+
+// A clip of linear keys at `at`'s times as a player that slerps each joint's rotation between
+// its keys plays it (three.js's FBXLoader plays an FBX so, where the FBX SDK moves each Euler
+// curve straight): every channel as it evaluates, but each three-axis joint whose three channels
+// share their key times, inside its keys, turned by the slerp (the shorter way) from its key
+// before to its key after, written as the triple nearest the curves' own. Values frame-major in
+// `at`'s channels, which are the clip's, in order (MeasureJoints takes them). Throws
+// InvalidArgument for a clip of another channel count.
+std::vector<double> SlerpedBetweenKeys(const Clip& keys, const Rig& rig, const Samples& at);
 
 // A report measured at BetweenFrames' samples made to count the source's frames: its frames and
 // each channel's samples and missing ones those at every (inside + 1)-th of `measured`; its

@@ -142,6 +142,64 @@ TEST(BetweenFramesTest, AGapAtEitherFrameIsAGapBetweenThemAndCurvesAreTakenAsThe
   EXPECT_THROW(BetweenFrames(rig, frames, 1, &off_frame), InvalidArgument);
 }
 
+// A channel of linear keys.
+Channel Linear(const std::vector<std::pair<double, double>>& keys) {
+  std::vector<Keyframe> k;
+  for (const auto& [t, v] : keys) {
+    Keyframe key;
+    key.time_s = t;
+    key.value = v;
+    key.in_rule = key.out_rule = TangentRule::kLinear;
+    k.push_back(key);
+  }
+  return Channel(std::move(k));
+}
+
+TEST(BetweenFramesTest, SlerpedBetweenKeysTurnsEachJointAsAPlayerThatSlerpsItsKeys) {
+  const Skeleton sk = Arm();
+  Samples at = TwoFrames(sk);  // the channels; the times: every 1/10 s of a second
+  at.times_s.clear();
+  for (int i = 0; i <= 10; ++i) at.times_s.push_back(i / 10.0);
+  at.values.assign(at.times_s.size() * at.channels(), 0);
+  const Rig rig(sk, at.infos);
+  // Keys at 0, 0.5 and 1 s on the root (shared: slerped); the arm's Y has its own times (as the
+  // curves are); positions and the hand straight.
+  Clip clip;
+  clip.infos = at.infos;
+  const std::vector<double> a = {1, 2, 3, 10, 0, 0, 170, 20, -10, 0, 0};
+  const std::vector<double> m = {2, 2, 2, 60, 40, -30, 200, -25, 35, 40, -20};
+  const std::vector<double> z = {3, 2, 1, 20, 10, 5, 190, 0, 0, 10, 10};
+  for (std::size_t c = 0; c < at.channels(); ++c)
+    clip.channels.push_back(c == 8 ? Linear({{0, a[c]}, {0.7, m[c]}, {1, z[c]}})
+                                   : Linear({{0, a[c]}, {0.5, m[c]}, {1, z[c]}}));
+  const std::vector<double> v = SlerpedBetweenKeys(clip, rig, at);
+  ASSERT_EQ(v.size(), at.values.size());
+  const std::size_t C = at.channels();
+  for (std::size_t f = 0; f < at.frames(); ++f) {
+    const double t = at.times_s[f];
+    // The root's rotation: the slerp of its keys' rotations, by the tests' own kinematics.
+    const bool first = t <= 0.5;
+    const double u = first ? t / 0.5 : (t - 0.5) / 0.5;
+    const TestPose from = TestSideFk(sk, at.infos, (first ? a : m).data());
+    const TestPose to = TestSideFk(sk, at.infos, (first ? m : z).data());
+    const TestPose want = TestSideBetween(sk, from, to, u);
+    const TestPose got = TestSideFk(sk, at.infos, v.data() + f * C);
+    EXPECT_LT(TestSideAngleDeg(got.local[0], want.local[0]), 1e-5) << t;
+    // Everything else as the curves evaluate.
+    for (std::size_t c : {0u, 1u, 2u, 6u, 7u, 8u, 9u, 10u})
+      EXPECT_NEAR(v[f * C + c], clip.channels[c].Evaluate(t), 1e-9) << t << " " << c;
+  }
+  // Not the curves: the root's slerp differs from its straight Euler lines between keys.
+  double off = 0;
+  for (std::size_t c : {3u, 4u, 5u})
+    off = std::max(off, std::fabs(v[2 * C + c] - clip.channels[c].Evaluate(0.2)));
+  EXPECT_GT(off, 0.1);
+  Clip fewer = clip;
+  fewer.channels.pop_back();
+  fewer.infos.pop_back();
+  EXPECT_THROW(SlerpedBetweenKeys(fewer, rig, at), InvalidArgument);
+}
+
 TEST(BetweenFramesTest, CountFramesCountsTheSourcesFrames) {
   const Skeleton sk = Arm();
   Samples frames = TwoFrames(sk);
