@@ -340,12 +340,40 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
        {&tight.bounds.world_distance, &tight.bounds.joint_angle_deg, &tight.bounds.leaf_angle_deg})
     *b *= 1 - 1e-3;
   auto fitted = std::make_shared<FittedKeys>(FitKeys(r, file, tight, options));
+  // A linear per-joint FBX is the file for players that slerp each joint's rotation between its
+  // keys (three.js's FBXLoader), where the FBX SDK moves each Euler curve straight: it is held
+  // to the bounds played both ways, its keys' values as the file's float32 holds them. Where the
+  // slerp leaves a bound, the fit is made again to bounds tighter by as much (up to 4 times).
+  const bool slerped = prepared.rig && prepared.bounds.any() &&
+                       options.tangents == TangentMode::kLinear &&
+                       options.keys == KeyMode::kPerJoint;
+  auto slerped_joints = [&](const Clip& clip) {
+    return MeasureJoints(
+        SlerpedBetweenKeys(Float32Keys(clip, input), *between.rig, between.samples),
+        between.samples, *between.rig, between.bounds.joint_angle_deg,
+        between.bounds.world_distance);
+  };
+  for (int round = 0; slerped && round < 4; ++round) {
+    double over = 0;  // the largest error over its bound
+    for (const JointReport& j : slerped_joints(fitted->keys.clip)) {
+      if (j.distance_tolerance > 0) over = std::max(over, j.max_distance / j.distance_tolerance);
+      if (j.angle_tolerance_deg > 0) over = std::max(over, j.max_angle_deg / j.angle_tolerance_deg);
+    }
+    if (over <= 1 - 2e-3) break;
+    for (double* b : {&tight.bounds.world_distance, &tight.bounds.joint_angle_deg})
+      *b *= (1 - 2e-3) / over;
+    fitted = std::make_shared<FittedKeys>(FitKeys(r, file, tight, options));
+  }
   std::vector<double> tolerances = fitted->tolerances;
   if (prepared.bounds.any())
     for (std::size_t c = 0; c < tolerances.size(); ++c) tolerances[c] += room[c];
   FileReport fr = DescribeFile(input, output, prepared);
   fr.input_note = input_note;
   if (inside > 0) fr.measured_at = MeasuredBetween(between.samples, inside, bool(resample));
+  if (slerped)
+    fr.measured_at += std::string(fr.measured_at.empty() ? "" : "; ") +
+                      "also as a player that slerps each joint's rotation between its keys plays "
+                      "it (three.js's FBXLoader)";
   FbxOutput out;
   out.path = output;
   out.skeleton = prepared.skeleton;
@@ -381,6 +409,20 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
       written = prepared.rig ? AlignedToSource(read, back.skeleton, between) : read;
       fr.report = MeasureAll(written, between, tolerances);
       CountFrames(between.samples, inside, &fr.report);
+      if (slerped) {
+        const std::vector<JointReport> other = slerped_joints(fitted->keys.clip);
+        for (std::size_t j = 0; j < other.size() && j < fr.report.joints.size(); ++j) {
+          JointReport& mine = fr.report.joints[j];
+          if (other[j].max_distance > mine.max_distance) {
+            mine.max_distance = other[j].max_distance;
+            mine.max_distance_time_s = other[j].max_distance_time_s;
+          }
+          if (other[j].max_angle_deg > mine.max_angle_deg) {
+            mine.max_angle_deg = other[j].max_angle_deg;
+            mine.max_angle_time_s = other[j].max_angle_time_s;
+          }
+        }
+      }
       // The errors are the file's (read back at every frame); its keys are the fit's.
       const Clip& keys = fitted->keys.clip;
       for (std::size_t c = 0; c < fr.report.channels.size() && c < keys.size(); ++c) {
@@ -400,7 +442,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
 // then measured on the file's text read back, as a written file is.
 void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFile& prepared,
                   const FitOptions& options, const std::string& input, const std::string& output,
-                  const std::string& input_note, FitOutcome* outcome) {
+                  const std::string& input_note, const Resample& resample, FitOutcome* outcome) {
   auto fitted = std::make_shared<FittedKeys>(FitKeys(r, file, prepared, options));
   FileReport fr = DescribeFile(input, output, prepared);
   fr.input_note = input_note;
@@ -432,6 +474,7 @@ void FitToKeyFile(const FitRequest& r, const SampledFile& file, const PreparedFi
     fitted->file = file;
     fitted->prepared = prepared;
     fitted->input_note = input_note;
+    fitted->resample = resample;
     fitted->report = fr;
     outcome->fitted = std::move(fitted);
   }
@@ -452,7 +495,7 @@ void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions opt
   } else if (FormatOf(output) == FileFormat::kFbx) {
     FitToFbx(r, file, prepared, options, input, output, input_note, resample, outcome);
   } else {
-    FitToKeyFile(r, file, prepared, options, input, output, input_note, outcome);
+    FitToKeyFile(r, file, prepared, options, input, output, input_note, resample, outcome);
   }
 }
 
@@ -721,13 +764,14 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
   });
 }
 
-FitOutcome FitSamples(const FitRequest& r, const SampledFile& file, const std::string& input_note) {
+FitOutcome FitSamples(const FitRequest& r, const SampledFile& file, const std::string& input_note,
+                      const Resample& resample) {
   const std::string output = r.output;
   FitStats stats;
   const FitOptions options = FitOptionsOf(r, &stats);
   return Guarded(file.path, output, stats, [&](FitOutcome* outcome) {
     file.samples.Validate();
-    FitSampledFile(r, file, options, file.path, output, input_note, outcome);
+    FitSampledFile(r, file, options, file.path, output, input_note, outcome, resample);
   });
 }
 

@@ -96,6 +96,7 @@ struct FittedKeys {
   PreparedFile prepared;           // the source as fitted: filtered, its unit, bounds
   std::string input_note;          // what reading had to assume
   FileReport report;               // the fit's, measured on its file's text read back
+  Resample resample;  // the source between its frames where it has curves (a file read: FBX)
 };
 
 // Checks what can be checked of a request before any file is read (lengths, overrides, the
@@ -112,8 +113,11 @@ FitOutcome Fit(const FitRequest& request, std::size_t index);
 // Fits samples a program made (or read) as Fit fits a file of them: `file.path` names them in
 // messages and reports, `file.format` says which format's rules apply (a CSV's: every channel
 // by its name, the skeleton from request.tolerance.skeleton). request.inputs is not read.
+// `resample`: the source read again at a finer frame time where it has curves between its frames
+// (formats.h's CurvesOf of a file read from its path), which glTF and FBX output are measured
+// against there; without it, the frames interpolated as a player does.
 FitOutcome FitSamples(const FitRequest& request, const SampledFile& file,
-                      const std::string& input_note = "");
+                      const std::string& input_note = "", const Resample& resample = {});
 
 // The motion inputs of a request (its ASFs are skeletons, not inputs) and, for each, the ASF
 // before it ("" where none); the output path of each ("" for a fit held in memory).

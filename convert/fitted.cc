@@ -87,7 +87,7 @@ FitOutcome WriteFitted(const FittedKeys& f, const std::string& path, const BakeR
     r.output = path;
     r.html.clear();
     r.bound = false;
-    return FitSamples(r, f.file, f.input_note);
+    return FitSamples(r, f.file, f.input_note, f.resample);
   }
   if (HasExtension(path, ".json")) return WriteKeysOrPage(f, path, false);
   bool known = false;
