@@ -228,14 +228,16 @@ fbx_pivots() {
 check fbx_pivots fbx_pivots
 # three.js's FBXLoader (r187) reads keyfit's FBX: it joins keys with straight lines, holds an axis's
 # value where only another axis has a key, and slerps rotations between keys, so the file for it is
-# --interpolation linear --keys per-joint; played at every source frame against the source's
-# forward kinematics (a BVH in cm: keyfit's FBX is in cm, which FBXLoader does not scale).
+# --interpolation linear --keys per-joint, which keyfit holds to its bounds played that way too;
+# played at every source frame and 3 times inside each against the source's forward kinematics,
+# slerped between frames (a BVH in cm: keyfit's FBX is in cm, which FBXLoader does not scale).
+# Before keyfit measured the slerp, three.js had the walk's file at 1.11 mm against 1 mm.
 fbx_three_bvh() {  # CLIP WORLD(cm) BOUND_M
   local clip=$1 world=$2 bound=$3 stem
   stem=$(basename "$clip" .bvh)
   "$KEYFIT" fit "$clip" -o "$WORK/$stem.three.fbx" --units cm --world-tolerance "$world" \
     --interpolation linear --keys per-joint -q &&
-    node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.three.fbx" 0.01 "$bound"
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.three.fbx" 0.01 "$bound"
 }
 check fbx_three_walk fbx_three_bvh testdata/walk.bvh 0.1 0.001
 
