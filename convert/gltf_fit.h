@@ -33,8 +33,8 @@ struct GltfMotion {
   double metres_per_unit = 1;
   // A skeleton's motion: its frames are every (inside + 1)-th sample, and between each two come
   // `inside` points as a player interpolates the frames (each rotation slerped, the rest
-  // straight), where the fit is measured too. frame_time_s is the source's (samples.frame_time_s
-  // is 0 when there are points inside).
+  // straight), or the source's own curves' values there (`curves`), where the fit is measured
+  // too. frame_time_s is the source's (samples.frame_time_s is 0 when there are points inside).
   std::size_t inside = 0;
   bool curves = false;  // the points inside are the source's own curves' (ToGltfMotion)
   double frame_time_s = 0;
