@@ -310,14 +310,15 @@ if [ -d "$M" ]; then
     --interpolation linear --quantize
   check gltf_refit_robot_meshopt gltf_refit_clients "$M/gltf/robot_expressive.glb" --compress meshopt
   # FBX: the FBX SDK's own evaluation of every animated shared FBX (FBX2glTF, npm fbx2gltf: a key
-  # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.001 mm: every node
+  # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.002 mm: every node
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
-  # glTFs pass the validator.
+  # glTFs pass the validator. (Held to the FBX's curves at 4 points inside each frame too, the
+  # 0.001 mm fits of the sitting clap and the Maya cube are refused; the cube's worst is 1.3 um.)
   fbx_reference() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
     "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.sdk" >/dev/null &&
-      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.read.glb" --world-tolerance 0.001mm -q &&
+      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.read.glb" --world-tolerance 0.002mm -q &&
       "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.1mm.glb" --world-tolerance 1mm -q &&
       node "$NODE/gltf_validate.cjs" "$WORK/$stem.read.glb" "$WORK/$stem.1mm.glb" &&
       node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk.glb" "$WORK/$stem.read.glb" 1e-4 &&
