@@ -76,6 +76,30 @@ double WorstDistance(const TestGltf& source, const TestGltf& fitted) {
   return worst;
 }
 
+// The arm (FastArmBvh at `bvh`) fitted to `output` at a 1 mm world bound, one thread.
+FitRequest ArmRequest(const std::string& bvh, const std::string& output) {
+  FitRequest r;
+  r.inputs = {bvh};
+  r.output = output;
+  r.threads = 1;
+  r.tolerance.units = "cm";
+  r.tolerance.world = "1mm";
+  return r;
+}
+
+// Fits r: one file, its report's frames the source's though measured at 4 times as many, and
+// the report saying so.
+void FitArm(const FitRequest& r, FileReport* fr) {
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  ASSERT_EQ(o.files.size(), 1u);
+  *fr = o.files[0];
+  EXPECT_EQ(fr->report.frames, 60u);
+  EXPECT_NE(fr->measured_at.find("3 points inside every frame span"), std::string::npos)
+      << fr->measured_at;
+}
+
 // The worst distance of any joint a report holds.
 double WorstOf(const FitReport& report) {
   double worst = 0;
@@ -111,21 +135,10 @@ TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlay
   ASSERT_EQ(Bake(dense).status, Status::kOk);
   for (bool linear : {false, true}) {
     SCOPED_TRACE(linear ? "LINEAR" : "CUBICSPLINE");
-    FitRequest r;
-    r.inputs = {bvh};
-    r.output = dir.Path(linear ? "arm.linear.glb" : "arm.glb");
-    r.threads = 1;
+    FitRequest r = ArmRequest(bvh, dir.Path(linear ? "arm.linear.glb" : "arm.glb"));
     r.linear = linear;
-    r.tolerance.units = "cm";
-    r.tolerance.world = "1mm";
-    CheckFitRequest(r);
-    const FitOutcome o = Fit(r, 0);
-    ASSERT_EQ(o.status, Status::kOk) << o.message;
-    ASSERT_EQ(o.files.size(), 1u);
-    const FileReport& fr = o.files[0];
-    EXPECT_EQ(fr.report.frames, 60u);  // the source's, though measured at 4 times as many
-    EXPECT_NE(fr.measured_at.find("3 points inside every frame span"), std::string::npos)
-        << fr.measured_at;
+    FileReport fr;
+    ASSERT_NO_FATAL_FAILURE(FitArm(r, &fr));
     // Fewer keys than frames (LINEAR needs the elbow's every frame), and within the bound
     // between the frames as the test plays them.
     const TestGltf fitted = testing::ReadTestGltf(r.output);
@@ -147,20 +160,9 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
   const TempDir dir;
   const std::string bvh = dir.Path("arm.bvh");
   std::ofstream(bvh) << FastArmBvh();
-  FitRequest r;
-  r.inputs = {bvh};
-  r.output = dir.Path("arm.fbx");
-  r.threads = 1;
-  r.tolerance.units = "cm";
-  r.tolerance.world = "1mm";
-  CheckFitRequest(r);
-  const FitOutcome o = Fit(r, 0);
-  ASSERT_EQ(o.status, Status::kOk) << o.message;
-  ASSERT_EQ(o.files.size(), 1u);
-  const FileReport& fr = o.files[0];
-  EXPECT_EQ(fr.report.frames, 60u);
-  EXPECT_NE(fr.measured_at.find("3 points inside every frame span"), std::string::npos)
-      << fr.measured_at;
+  const FitRequest r = ArmRequest(bvh, dir.Path("arm.fbx"));
+  FileReport fr;
+  ASSERT_NO_FATAL_FAILURE(FitArm(r, &fr));
   // The source's frames and, 3 times inside each span, the frames slerped; the FBX's curves read
   // at those times (every quarter frame). Each joint and the End Site, posed by the tests' own
   // kinematics.
