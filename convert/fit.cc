@@ -629,6 +629,32 @@ FitOptions FitOptionsOf(const FitRequest& r, FitStats* stats) {
   return options;
 }
 
+// Where a report leaves a joint's bound, for a message: the joint furthest over its bound (by
+// the ratio to it), by how much and when; "" when no joint is (the channels' table says the rest).
+std::string JointOutside(const FitReport& report) {
+  const JointReport* worst = nullptr;
+  bool angle = false;
+  double over = 1;
+  for (const JointReport& j : report.joints) {
+    if (j.distance_tolerance > 0 && j.max_distance > over * j.distance_tolerance) {
+      worst = &j, angle = false, over = j.max_distance / j.distance_tolerance;
+    }
+    if (j.angle_tolerance_deg > 0 && j.max_angle_deg > over * j.angle_tolerance_deg) {
+      worst = &j, angle = true, over = j.max_angle_deg / j.angle_tolerance_deg;
+    }
+  }
+  if (!worst) return "";
+  if (angle)
+    return fmt::format(
+        ": joint '{}' turns {:.4g} deg from the source at {:g} s, over its bound of "
+        "{:.4g} deg",
+        worst->name, worst->max_angle_deg, worst->max_angle_time_s, worst->angle_tolerance_deg);
+  return fmt::format(
+      ": joint '{}' is {:.4g} from the source at {:g} s, over its bound of {:.4g} (the source's "
+      "length units)",
+      worst->name, worst->max_distance, worst->max_distance_time_s, worst->distance_tolerance);
+}
+
 // Runs one input's fit: every error becomes the outcome's status and message (naming `input`),
 // and the reports get the time and the fit's statistics.
 template <typename F>
@@ -644,7 +670,8 @@ FitOutcome Guarded(const std::string& input, const std::string& output, const Fi
     outcome.status = Status::kOutsideTolerance;
     outcome.message = (output.empty() ? input : output) +
                       (output.empty() ? ": the fit is outside tolerance"
-                                      : ": not written: the fit is outside tolerance");
+                                      : ": not written: the fit is outside tolerance") +
+                      JointOutside(e.report);
     FileReport fr;
     fr.input = input;
     fr.output = output;

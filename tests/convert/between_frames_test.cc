@@ -202,5 +202,22 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
   EXPECT_NEAR(worst, WorstOf(fr.report), 1e-6);  // what the tests see is what keyfit reported
 }
 
+TEST(FbxBetweenFramesTest, ABoundFloat32CannotHoldIsRefusedNamingTheJoint) {
+  const TempDir dir;
+  const std::string bvh = dir.Path("arm.bvh");
+  std::ofstream(bvh) << FastArmBvh();
+  FitRequest r = ArmRequest(bvh, dir.Path("arm.fbx"));
+  r.tolerance.world = "0.000001mm";  // below float32's step at the arm's lengths
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  EXPECT_EQ(o.status, Status::kOutsideTolerance);
+  EXPECT_NE(o.message.find("not written: the fit is outside tolerance: joint '"), std::string::npos)
+      << o.message;
+  EXPECT_NE(o.message.find("over its bound of 1e-07 (the source's length units)"),
+            std::string::npos)
+      << o.message;
+  EXPECT_FALSE(std::ifstream(r.output).good());
+}
+
 }  // namespace
 }  // namespace keyfit
