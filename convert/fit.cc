@@ -353,13 +353,15 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
         between.samples, *between.rig, between.bounds.joint_angle_deg,
         between.bounds.world_distance);
   };
-  for (int round = 0; slerped && round < 4; ++round) {
+  std::vector<JointReport> slerp;  // the final fit played so, measured once
+  for (int round = 0; slerped; ++round) {
+    slerp = slerped_joints(fitted->keys.clip);
     double over = 0;  // the largest error over its bound
-    for (const JointReport& j : slerped_joints(fitted->keys.clip)) {
+    for (const JointReport& j : slerp) {
       if (j.distance_tolerance > 0) over = std::max(over, j.max_distance / j.distance_tolerance);
       if (j.angle_tolerance_deg > 0) over = std::max(over, j.max_angle_deg / j.angle_tolerance_deg);
     }
-    if (over <= 1 - 2e-3) break;
+    if (over <= 1 - 2e-3 || round == 4) break;
     for (double* b : {&tight.bounds.world_distance, &tight.bounds.joint_angle_deg})
       *b *= (1 - 2e-3) / over;
     fitted = std::make_shared<FittedKeys>(FitKeys(r, file, tight, options));
@@ -410,7 +412,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
       fr.report = MeasureAll(written, between, tolerances);
       CountFrames(between.samples, inside, &fr.report);
       if (slerped) {
-        const std::vector<JointReport> other = slerped_joints(fitted->keys.clip);
+        const std::vector<JointReport>& other = slerp;
         for (std::size_t j = 0; j < other.size() && j < fr.report.joints.size(); ++j) {
           JointReport& mine = fr.report.joints[j];
           if (other[j].max_distance > mine.max_distance) {
