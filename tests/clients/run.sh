@@ -27,7 +27,8 @@ if ! cmp -s tests/clients/node/package-lock.json "$NODE/package-lock.json" ||
     { echo "FAIL npm ci of the glTF clients"; exit 1; }
 fi
 cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs tests/clients/gltf_compare.mjs \
-  tests/clients/gltf_same_issues.cjs tests/clients/gltf_load.mjs tests/clients/fbx_reference.mjs "$NODE/"
+  tests/clients/gltf_same_issues.cjs tests/clients/gltf_load.mjs tests/clients/fbx_reference.mjs \
+  tests/clients/gltf_export_three.mjs "$NODE/"
 passed=0
 failed=0
 
@@ -295,6 +296,19 @@ gltf_refit_gltfpack() {
 }
 check gltf_refit_gltfpack_cc gltf_refit_gltfpack
 check gltf_refit_gltfpack_cc_meshopt gltf_refit_gltfpack --compress meshopt
+# A file three.js's GLTFExporter wrote (of a BVH as BVHLoader loads it, under a group scaled to
+# metres and turned Z-up to Y-up; or of a glTF as GLTFLoader loads it), refitted as above: the
+# validator finds nothing new, and three.js plays export and refit within keyfit's bound at 120
+# fps. INPUT EXPORT(.glb|.gltf) [SCALE [OPTIONS...]]
+gltf_refit_three_export() {
+  local in=$1 out=$WORK/$2 scale=${3:-}
+  shift 2
+  [ $# -gt 0 ] && shift
+  node "$NODE/gltf_export_three.mjs" "$in" "$out" $scale && gltf_refit_clients "$out" "$@"
+}
+check gltf_refit_three_export_walk gltf_refit_three_export testdata/walk.bvh walk.three.gltf 0.01
+check gltf_refit_three_export_walk_1mm gltf_refit_three_export testdata/walk.bvh walk.three.glb \
+  0.01 --world-tolerance 1mm
 M=../shared/mocap
 if [ -d "$M" ]; then
   check c3d_bake_phasespace c3d_bake "$M/other/c3dorg_phasespace_30hz.c3d"
@@ -309,6 +323,13 @@ if [ -d "$M" ]; then
   check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
     --interpolation linear --quantize
   check gltf_refit_robot_meshopt gltf_refit_clients "$M/gltf/robot_expressive.glb" --compress meshopt
+  check gltf_refit_three_export_robot gltf_refit_three_export "$M/gltf/robot_expressive.glb" \
+    robot.three.glb
+  check gltf_refit_three_export_cmu_05_20 gltf_refit_three_export "$M/cmu_05_20_cgspeed_daz.bvh" \
+    cmu_05_20.three.glb 0.01 --rotation-error joint
+  "$KEYFIT" fit "$M/cmu_05_20_cgspeed_daz.bvh" -o "$WORK/cmu_05_20.cubic.glb" --units cm -q
+  check gltf_refit_three_export_keyfit_cubic gltf_refit_three_export "$WORK/cmu_05_20.cubic.glb" \
+    cmu_05_20.cubic.three.gltf
   # FBX: the FBX SDK's own evaluation of every animated shared FBX (FBX2glTF, npm fbx2gltf: a key
   # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.002 mm: every node
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
