@@ -155,6 +155,51 @@ bool HasChild(const Rig& rig, std::size_t joint) noexcept {
   return false;
 }
 
+namespace {
+
+// Joint j's report before any frame is measured: its name, what it is held to.
+JointReport EmptyReport(const Rig& rig, std::size_t j, double angle_tolerance_deg,
+                        double distance_tolerance, double leaf_angle_deg) {
+  const Joint& joint = rig.skeleton().joints[j];
+  JointReport r;
+  r.end_site = joint.end_site;
+  // An End Site goes by its joint's name ("Hand/End Site"); a named one too ("Cube/corner 3").
+  r.name =
+      joint.end_site && joint.parent >= 0
+          ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/" + joint.name
+          : joint.name;
+  r.rotates = rig.binding(j).rotates();
+  r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
+  if (r.rotates && !(angle_tolerance_deg > 0) && leaf_angle_deg > 0 && !HasChild(rig, j))
+    r.angle_tolerance_deg = leaf_angle_deg;
+  r.distance_tolerance = distance_tolerance;
+  return r;
+}
+
+// RotationParts of a joint's largest angle so far.
+struct AngleParts {
+  double v = 0, w = 1;
+};
+
+// The angle between a joint's source and fitted local rotations at time t taken into its report
+// where it is the largest so far.
+void TakeAngle(const Eigen::Quaterniond& source, const Eigen::Quaterniond& fitted, double t,
+               AngleParts* largest, JointReport* r) {
+  double v, w;
+  RotationParts(source, fitted, &v, &w);
+  // Below 90 degrees the angle grows with v / w fast enough that a ratio a billionth under that
+  // of the largest so far is a smaller angle after atan2's rounding too: no atan2.
+  if (w > v && v * largest->w * (1 + 1e-9) < largest->v * w) return;
+  const double a = AngleOfPartsDeg(v, w);
+  if (!(a <= r->max_angle_deg)) {
+    r->max_angle_deg = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
+    r->max_angle_time_s = t;
+    *largest = {v, w};
+  }
+}
+
+}  // namespace
+
 std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, const Rig& rig,
                                        double angle_tolerance_deg, double distance_tolerance,
                                        double leaf_angle_deg, const SourcePoses* source_poses,
@@ -189,28 +234,12 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
        source_poses->local.size() != source.frames() * J))
     throw InvalidArgument("source poses: one per joint and frame of this rig expected");
   std::vector<JointReport> out(J);
-  for (std::size_t j = 0; j < J; ++j) {
-    const Joint& joint = rig.skeleton().joints[j];
-    JointReport& r = out[j];
-    r.end_site = joint.end_site;
-    // An End Site goes by its joint's name ("Hand/End Site"); a named one too ("Cube/corner 3").
-    r.name =
-        joint.end_site && joint.parent >= 0
-            ? rig.skeleton().joints[static_cast<std::size_t>(joint.parent)].name + "/" + joint.name
-            : joint.name;
-    r.rotates = rig.binding(j).rotates();
-    r.angle_tolerance_deg = r.rotates ? angle_tolerance_deg : 0;
-    if (r.rotates && !(angle_tolerance_deg > 0) && leaf_angle_deg > 0 && !HasChild(rig, j))
-      r.angle_tolerance_deg = leaf_angle_deg;
-    r.distance_tolerance = distance_tolerance;
-  }
+  for (std::size_t j = 0; j < J; ++j)
+    out[j] = EmptyReport(rig, j, angle_tolerance_deg, distance_tolerance, leaf_angle_deg);
   std::vector<Eigen::Quaterniond> rot_a(J), rot_b(J), own_local_a(J), local_b(J);
   std::vector<Eigen::Vector3d> own_pos_a(J), pos_b(J);
   PoseScratch scratch(rig);
-  struct Parts {
-    double v, w;
-  };
-  std::vector<Parts> largest(J, Parts{0, 1});  // RotationParts of each joint's largest angle
+  std::vector<AngleParts> largest(J);
   for (std::size_t f = 0; f < source.frames(); ++f) {
     const double t = source.times_s[f];
     const double* fit = fitted.data() + f * n;
@@ -232,22 +261,40 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
         r.max_distance = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
         r.max_distance_time_s = t;
       }
-      if (r.rotates) {
-        double v, w;
-        RotationParts(local_a[j], local_b[j], &v, &w);
-        // Below 90 degrees the angle grows with v / w fast enough that a ratio a billionth under
-        // that of the largest so far is a smaller angle after atan2's rounding too: no atan2.
-        if (w > v && v * largest[j].w * (1 + 1e-9) < largest[j].v * w) continue;
-        const double a = AngleOfPartsDeg(v, w);
-        if (!(a <= r.max_angle_deg)) {
-          r.max_angle_deg = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
-          r.max_angle_time_s = t;
-          largest[j] = {v, w};
-        }
-      }
+      if (r.rotates) TakeAngle(local_a[j], local_b[j], t, &largest[j], &r);
     }
   }
   return out;
+}
+
+void MeasureJointAngles(const std::vector<double>& fitted, const Samples& source, const Rig& rig,
+                        double angle_tolerance_deg, double leaf_angle_deg,
+                        const SourcePoses* source_poses, const std::vector<std::size_t>& joints,
+                        std::vector<JointReport>* reports) {
+  if (fitted.size() != source.values.size())
+    throw InvalidArgument("fitted values: one per sample expected");
+  const std::size_t J = rig.joints(), n = source.channels();
+  if (reports->size() != J) throw InvalidArgument("reports: one per joint of this rig expected");
+  if (source_poses &&
+      (source_poses->joints != J || source_poses->local.size() != source.frames() * J))
+    throw InvalidArgument("source poses: one per joint and frame of this rig expected");
+  std::vector<std::size_t> rotating;
+  for (std::size_t j : joints) {
+    if (j >= J) throw InvalidArgument("joint " + std::to_string(j) + ": not a joint of this rig");
+    (*reports)[j] = EmptyReport(rig, j, angle_tolerance_deg, 0, leaf_angle_deg);
+    if ((*reports)[j].rotates) rotating.push_back(j);
+  }
+  std::vector<AngleParts> largest(rotating.size());
+  for (std::size_t f = 0; f < source.frames(); ++f) {
+    const double* fit = fitted.data() + f * n;
+    for (std::size_t k = 0; k < rotating.size(); ++k) {
+      const std::size_t j = rotating[k];
+      const Eigen::Quaterniond a = source_poses
+                                       ? source_poses->local[f * J + j]
+                                       : rig.LocalRotation(j, source.values.data() + f * n);
+      TakeAngle(a, rig.LocalRotation(j, fit), source.times_s[f], &largest[k], &(*reports)[j]);
+    }
+  }
 }
 
 FitReport MeasureFit(const Clip& clip, const Samples& samples, const ToleranceOptions& tolerances) {

@@ -113,6 +113,14 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
                                        double distance_tolerance, double leaf_angle_deg = 0,
                                        const SourcePoses* source_poses = nullptr,
                                        bool distances = true);
+// MeasureJoints' angles (no distances) of the joints `joints` alone, each into its entry of
+// *reports (one per joint of the rig; every other entry left as it is), equal to what
+// MeasureJoints gives them without distances: for the rounds of a fit under joint bounds, where
+// a joint's angle depends on its own channels only and a round refits a few joints.
+void MeasureJointAngles(const std::vector<double>& fitted, const Samples& source, const Rig& rig,
+                        double angle_tolerance_deg, double leaf_angle_deg,
+                        const SourcePoses* source_poses, const std::vector<std::size_t>& joints,
+                        std::vector<JointReport>* reports);
 // Whether any joint of `rig` has `joint` as its parent.
 bool HasChild(const Rig& rig, std::size_t joint) noexcept;
 

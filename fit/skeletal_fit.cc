@@ -282,11 +282,12 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   // Straight lines have no step 5: nothing to polish at the end.
   const bool polish_at_end =
       rough.polish != options.polish && options.tangents != TangentMode::kLinear;
+  std::vector<std::size_t> refitted;  // the channels the last refit fitted
   auto refit = [&] {
     std::vector<bool> changed(C);
     for (std::size_t c = 0; c < C; ++c) changed[c] = tol[c] != fitted_at[c];
-    for (std::size_t c : RefitChannels(samples, rough, tol, changed, &out.clip))
-      fitted_at[c] = tol[c];
+    refitted = RefitChannels(samples, rough, tol, changed, &out.clip);
+    for (std::size_t c : refitted) fitted_at[c] = tol[c];
   };
   // The source's poses, once for every round's measure: up to 2^21 joint-frames (56 bytes each,
   // 117 MB); a longer clip's source is posed again in each round.
@@ -373,7 +374,21 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   for (int round = 0; round < bounds.max_rounds; ++round) {
     ++rounds;
     refit();
-    measure(round_distances);
+    if (per_joint && round > 0 && as_written) {
+      // A joint's angle depends on its own channels alone: only the joints refitted are measured
+      // again (their angles as the whole measure gives them), the others keep their reports.
+      std::vector<bool> again(rig.joints(), false);
+      for (std::size_t c : refitted)
+        if (angle_of[c] >= 0) again[static_cast<std::size_t>(angle_of[c])] = true;
+      std::vector<std::size_t> joints;
+      for (std::size_t j = 0; j < again.size(); ++j)
+        if (again[j]) joints.push_back(j);
+      as_written(out.clip, &written);
+      MeasureJointAngles(written, samples, rig, bounds.joint_angle_deg, bounds.leaf_angle_deg,
+                         poses, joints, &out.joints);
+    } else {
+      measure(round_distances);
+    }
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty()) continue;
       JointBest& b = joint_best[j];

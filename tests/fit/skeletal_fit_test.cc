@@ -171,6 +171,60 @@ TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
   EXPECT_THROW(MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &short_by_one), InvalidArgument);
 }
 
+TEST(SkeletalFitTest, MeasuresTheAnglesOfSomeJointsAloneAsTheWholeMeasureDoes) {
+  // The rounds under a joint bound measure again only the joints they refitted: their angles and
+  // times bit for bit as MeasureJoints gives them (with the source posed here or given), every
+  // other report left as it was; a joint the rig lacks, reports of another count, are refused.
+  const Figure fig = MakeFigure(5);
+  const Rig rig(fig.skeleton, fig.samples.infos);
+  FitOptions o;
+  o.threads = 1;
+  o.tolerance.rotation_deg = 2;
+  o.tolerance.position = 1;
+  const Clip clip = FitClip(fig.samples, o);
+  const std::size_t J = rig.joints(), n = fig.samples.channels();
+  std::vector<double> fitted(fig.samples.values.size());
+  for (std::size_t f = 0; f < fig.samples.frames(); ++f)
+    for (std::size_t c = 0; c < n; ++c)
+      fitted[f * n + c] = clip.channels[c].Evaluate(fig.samples.times_s[f]);
+  const SourcePoses poses = PoseSource(fig.samples, rig);
+  const std::vector<JointReport> whole =
+      MeasureJoints(fitted, fig.samples, rig, 0.5, 0, 0, &poses, false);
+  std::vector<std::size_t> some;
+  for (std::size_t j = 0; j < J; j += 2) some.push_back(j);
+  for (const SourcePoses* p : {static_cast<const SourcePoses*>(nullptr), &poses}) {
+    std::vector<JointReport> reports(J);
+    for (JointReport& r : reports) r.max_angle_deg = -1;  // untouched unless measured
+    MeasureJointAngles(fitted, fig.samples, rig, 0.5, 0, p, some, &reports);
+    std::size_t measured = 0, rotating = 0;
+    for (std::size_t j = 0; j < J; ++j) {
+      if (j % 2 != 0) {
+        EXPECT_EQ(reports[j].max_angle_deg, -1) << whole[j].name;
+        continue;
+      }
+      ++measured;
+      rotating += whole[j].rotates;
+      EXPECT_EQ(reports[j].name, whole[j].name);
+      EXPECT_EQ(reports[j].rotates, whole[j].rotates) << whole[j].name;
+      EXPECT_EQ(reports[j].angle_tolerance_deg, whole[j].angle_tolerance_deg) << whole[j].name;
+      EXPECT_EQ(reports[j].max_angle_deg, whole[j].max_angle_deg) << whole[j].name;
+      EXPECT_EQ(reports[j].max_angle_time_s, whole[j].max_angle_time_s) << whole[j].name;
+      EXPECT_EQ(reports[j].max_distance, 0.0) << whole[j].name;
+    }
+    EXPECT_GE(measured, 3u);
+    EXPECT_GE(rotating, 2u);
+  }
+  double worst = 0;
+  for (std::size_t j : some) worst = std::max(worst, whole[j].max_angle_deg);
+  EXPECT_GT(worst, 0.1);  // angles there are, to compare
+  std::vector<JointReport> reports(J);
+  EXPECT_THROW(MeasureJointAngles(fitted, fig.samples, rig, 0.5, 0, &poses, {J}, &reports),
+               InvalidArgument);
+  std::vector<JointReport> fewer(J - 1);
+  EXPECT_THROW(MeasureJointAngles(fitted, fig.samples, rig, 0.5, 0, &poses, some, &fewer),
+               InvalidArgument);
+}
+
 // One thread (the rounds are the same on any number), and a joint-angle bound alone.
 FitOptions OneThread() {
   FitOptions o;
