@@ -751,7 +751,16 @@ void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
   }
   const double scale = animation.source.metres_per_unit;
   std::vector<double>& out = *values;
-  out.assign(times.size() * N, 0.0);
+  // Every column is written below where the tracks' components are all of SkeletonOf's channels:
+  // a buffer kept from an earlier call is then not cleared first.
+  std::size_t written = 0;
+  for (std::size_t j = 0; j < J; ++j)
+    for (std::size_t p = 0; p < 4; ++p)
+      if (track[j][p]) written += track[j][p]->components();
+  if (written == N)
+    out.resize(times.size() * N);
+  else
+    out.assign(times.size() * N, 0.0);
   if (cache && (cache->times != times || cache->metres_per_unit != scale)) {
     cache->entries.clear();
     cache->times = times;
