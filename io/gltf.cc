@@ -73,6 +73,11 @@ void Slerp(const double* a, const double* b, double u, double* out) noexcept {
 }  // namespace
 
 void GltfTrack::Evaluate(double t, double* out) const noexcept {
+  std::size_t cursor = std::numeric_limits<std::size_t>::max();
+  Evaluate(t, out, &cursor);
+}
+
+void GltfTrack::Evaluate(double t, double* out, std::size_t* cursor) const noexcept {
   const std::size_t n = components(), e = elements(), K = keys();
   const bool rotation = path == GltfPath::kRotation;
   const std::size_t value_at = e == 3 ? 1 : 0;  // the value's element within a key
@@ -87,8 +92,21 @@ void GltfTrack::Evaluate(double t, double* out) const noexcept {
     if (rotation) Normalize4(out);
     return;
   }
-  const std::size_t k =
-      static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin()) - 1;
+  // The last key at or before t (times[0] < t < times[K - 1] here): forward from the cursor
+  // while it is at or before t, else a binary search.
+  std::size_t k = *cursor;
+  if (k < K - 1 && times[k] <= t) {
+    for (int step = 0; step < 8 && times[k + 1] <= t; ++step) ++k;
+    if (times[k + 1] <= t)
+      k = static_cast<std::size_t>(
+              std::upper_bound(times.begin() + static_cast<long>(k), times.end(), t) -
+              times.begin()) -
+          1;
+  } else {
+    k = static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin()) -
+        1;
+  }
+  *cursor = k;
   const double td = times[k + 1] - times[k], u = (t - times[k]) / td;
   const double* v0 = value(k);
   const double* v1 = value(k + 1);
@@ -679,9 +697,10 @@ void SampleTrack(const GltfTrack& t, const std::vector<double>& times, double me
   out->resize(times.size() * n);
   std::array<double, 4> previous{0, 0, 0, 0};
   std::vector<double> buf(n);
+  std::size_t cursor = 0;
   for (std::size_t f = 0; f < times.size(); ++f) {
     double* v = out->data() + f * n;
-    t.Evaluate(times[f], buf.data());
+    t.Evaluate(times[f], buf.data(), &cursor);
     switch (t.path) {
       case GltfPath::kTranslation:
         for (std::size_t a = 0; a < 3; ++a) v[a] = buf[a] / metres_per_unit;

@@ -62,6 +62,9 @@ struct GltfTrack {
   // The sampler at time t per Appendix C (times before the first key or after the last clamp to
   // it; rotations normalized after interpolation) into out[0, components()).
   void Evaluate(double t, double* out) const noexcept;
+  // The same, the span found from *cursor on (a key index, 0 to start): sampling at times in
+  // order walks forward in place of a binary search each time; any time gives the same values.
+  void Evaluate(double t, double* out, std::size_t* cursor) const noexcept;
 };
 
 // The bytes of a track's accessors as WriteGltf writes them alone: times (float) and values

@@ -98,6 +98,42 @@ TEST(GltfTrackTest, EvaluatesAsTheSpecificationSaysForEveryInterpolationAndPath)
     }
 }
 
+TEST(GltfTrackTest, ACursorGivesTheSameValuesAtTimesInOrderAndOutOfIt) {
+  // Evaluate with a cursor walks forward from the span it last found: in order (a step within a
+  // span, across one, across many keys), backwards, at keys exactly and out of range, each value
+  // bit for bit as Evaluate without one, which searches the times.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> at(-0.5, 2.5);
+  for (GltfInterpolation i :
+       {GltfInterpolation::kStep, GltfInterpolation::kLinear, GltfInterpolation::kCubicSpline}) {
+    GltfTrack t = HandMadeTrack(GltfPath::kRotation, i, rng);
+    // Forty keys, a cursor's walk of more than 8 of them from one time to the next.
+    GltfTrack many = HandMadeTrack(GltfPath::kTranslation, i, rng);
+    many.times.clear();
+    many.values.clear();
+    for (int k = 0; k < 40; ++k) {
+      many.times.push_back(0.05 * k);
+      for (std::size_t v = 0; v < 3 * many.elements(); ++v) many.values.push_back(at(rng));
+    }
+    for (const GltfTrack* track : {&t, &many}) {
+      std::vector<double> times;
+      for (double time = -0.5; time <= 2.5; time += 0.0371) times.push_back(time);
+      for (double k : track->times) times.push_back(k);
+      for (double time : {0.01, 0.9, 1.95, 0.02, 2.4, -1.0, 1.0}) times.push_back(time);
+      for (int r = 0; r < 50; ++r) times.push_back(at(rng));
+      std::size_t cursor = 0;
+      for (double time : times) {
+        double want[4], got[4];
+        track->Evaluate(time, want);
+        track->Evaluate(time, got, &cursor);
+        for (std::size_t c = 0; c < track->components(); ++c)
+          EXPECT_EQ(got[c], want[c]) << "t " << time << " component " << c;
+        EXPECT_LT(cursor, track->keys());
+      }
+    }
+  }
+}
+
 // --- quaternion curves from Euler channels -----------------------------------------------------
 
 Skeleton OneJoint(const std::vector<Dof>& rotations) {
