@@ -361,6 +361,9 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
+    // Keys tried on the frames, the points inside them held within the bounds: as small a file
+    // in all on the shared clips (0.7% smaller, -2.9% to +2.0% a clip), 25 to 35% faster.
+    fit.key_stride = motion.inside + 1;
     if (interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
     auto to_gltf = [&](const Clip& clip) {
       std::vector<GltfTrack> tracks =

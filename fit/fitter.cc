@@ -317,6 +317,7 @@ std::vector<Channel> FitGroup(const Samples& samples, const std::vector<std::siz
   detail::SegmentFitOptions so;
   so.polish = options.polish;
   so.remove_keys = options.remove_keys;
+  so.key_stride = options.key_stride;
   so.broken_tangents = options.tangents == TangentMode::kBroken;
   if (!so.broken_tangents) {
     // Tuned on the mocap clips: one slope per key needs more freedom to keep spans long.
@@ -476,6 +477,7 @@ std::vector<Channel> FitSeen(const Samples& samples, const std::vector<std::size
   sub.progress = nullptr;
   sub.channel_tolerances.clear();
   sub.vectors.clear();
+  sub.key_stride = 1;  // the frames it has are not every key_stride-th of them
   for (std::size_t c : channels) {
     seen.infos.push_back(samples.infos[c]);
     sub.channel_tolerances.push_back(options.ToleranceFor(samples, c));
@@ -517,6 +519,7 @@ std::vector<double> UnwrapDegrees(const std::vector<double>& degrees) {
 void FitOptions::Validate() const {
   tolerance.Validate();
   if (threads < 0) throw InvalidArgument("threads must be 0 (all cores) or more");
+  if (key_stride < 1) throw InvalidArgument("key_stride must be 1 (every sample) or more");
   if (polish && !KEYFIT_HAVE_CERES)
     throw InvalidArgument(
         "polish (step 5) needs Ceres: this keyfit was built without it "

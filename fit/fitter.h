@@ -53,6 +53,13 @@ struct FitOptions {
   // together (one group: KeyMode::kPerJoint, one joint) and bounded together: at every sample
   // the length of the vector of their errors is within the smallest of their tolerances.
   std::vector<int> vectors;
+  // Steps 2 to 4 try keys on every key_stride-th sample (0, key_stride, 2 key_stride, ...) and the
+  // last, rather than on every sample, where one can be: for samples that are frames with points
+  // inside each frame span (key_stride - 1 of them), keys go on frames and the points inside are
+  // only held within tolerance, which takes fewer window solves. A key still falls between them
+  // where no frame after the last key can take the next (the samples before the next frame are
+  // tried then), and a group with gaps tries every sample. >= 1; 1: every sample.
+  std::size_t key_stride = 1;
   // Called after each group is fitted with (groups done, groups in all); from worker threads.
   std::function<void(std::size_t, std::size_t)> progress;
   // When set, receives what the fit did (FitStats); it must outlive the fit.
@@ -63,6 +70,7 @@ struct FitOptions {
     return channel_tolerances.empty() ? tolerance.For(samples.infos[c]) : channel_tolerances[c];
   }
   // Throws InvalidArgument: a tolerance that is not a positive finite number, threads < 0,
+  // key_stride 0,
   // channel_tolerances neither empty nor one per channel (checked by FitClip).
   void Validate() const;
 };

@@ -115,6 +115,11 @@ class SegmentFitter {
 
   double KeyTime(std::size_t sample) const { return sample == last_ ? t1_ : s_.t[sample]; }
 
+  // The last sample at or before i that step 3 tries a key on (SegmentFitOptions::key_stride).
+  std::size_t Candidate(std::size_t i) const {
+    return i >= last_ ? last_ : i / o_.key_stride * o_.key_stride;
+  }
+
   // Step 3, as a forward sweep: from the last key, the furthest sample that the next key can be
   // put on while every sample since the last fixed key stays within tolerance (galloping, then
   // bisection). The `lookback` keys before the new one move with it; keys before them stay.
@@ -144,7 +149,7 @@ class SegmentFitter {
       std::size_t hi = last_ + 1;  // first candidate known to fail (last_ + 1: none yet)
       std::size_t step = guess;
       while (lo < last_) {
-        const std::size_t c = std::min(cur + step, last_);
+        const std::size_t c = Candidate(std::min(cur + step, last_));
         step *= 2;
         if (c <= lo) continue;
         if (!TryExtend(j, back, c, &trial)) {
@@ -156,7 +161,13 @@ class SegmentFitter {
         have_best = true, on_sample = false;
       }
       while (hi <= last_ && hi - lo > 1) {
-        const std::size_t mid = lo + (hi - lo) / 2;
+        std::size_t mid = Candidate(lo + (hi - lo) / 2);
+        if (mid <= lo) {
+          // No candidate between them: done, unless none after the last key fits, when the
+          // samples before the first that does not are tried, as without a stride.
+          if (have_best) break;
+          mid = lo + (hi - lo) / 2;
+        }
         if (TryExtend(j, back, mid, &trial)) {
           lo = mid;
           best.swap(trial);

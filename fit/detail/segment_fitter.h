@@ -17,6 +17,9 @@ struct SegmentFitOptions {
   bool polish = true;            // step 5: the joint Ceres pass over the whole segment
   bool dense = false;            // the last resort: a key on every sample, nothing else
   int polish_iterations = 1;     // least squares: one Gauss-Newton step solves it
+  // Step 3 tries keys on samples i with i % key_stride == 0 (indices into the group's samples) and
+  // on the last; the trivial step puts one on the next sample. FitOptions::key_stride.
+  std::size_t key_stride = 1;
 };
 
 // Fits samples [first, last] with keys at t0 (= t[first]) and t1 (>= t[last]). Every window the

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -220,6 +221,54 @@ TEST(FitterPropertyTest, EverySampleWithinToleranceOnManySignals) {
       }
     }
   }
+}
+
+TEST(FitterPropertyTest, AKeyStrideKeepsKeysOnEveryKthSampleAndEverySampleWithin) {
+  // Frames with 3 points inside each span (key_stride 4): keys go on the frames (the first and
+  // the last sample too) but where no frame after a key can take the next one, which then goes
+  // before that frame; every sample stays within tolerance, and the keys are about as few.
+  for (const Case& c : {Case{"smooth", 601}, Case{"sine", 401}, Case{"ramp", 301}}) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+      const Samples s = MakeSignal(c, seed, false);
+      for (TangentMode mode : {TangentMode::kBroken, TangentMode::kSmooth}) {
+        FitOptions o = Options(0.5, 0.1);
+        o.tangents = mode;
+        const Clip every = FitClip(s, o);
+        o.key_stride = 4;
+        const Clip frames = FitClip(s, o);
+        EXPECT_LE(WorstRatio(frames, s, 0.5, 0.1), 1.0) << c.kind << " seed " << seed;
+        EXPECT_LE(frames.KeyCount(), every.KeyCount() * 5 / 4 + 2) << c.kind << " seed " << seed;
+        // Where step 3 put them (step 4 then drops some, which leaves the next further on).
+        o.remove_keys = false;
+        const Clip placed = FitClip(s, o);
+        EXPECT_LE(WorstRatio(placed, s, 0.5, 0.1), 1.0) << c.kind << " seed " << seed;
+        std::size_t off = 0, keys = 0;
+        for (const Channel& ch : placed.channels) {
+          std::size_t previous = 0;
+          for (const Keyframe& k : ch.keys()) {
+            const auto at = std::find(s.times_s.begin(), s.times_s.end(), k.time_s);
+            ASSERT_NE(at, s.times_s.end()) << c.kind << ": a key off the samples at " << k.time_s;
+            const std::size_t i = static_cast<std::size_t>(at - s.times_s.begin());
+            ++keys;
+            if (i % 4 != 0) {
+              ++off;
+              EXPECT_LE(i / 4 * 4, previous) << c.kind << ": a key at " << i << " past the frame "
+                                             << "after the key at " << previous;
+            }
+            previous = i;
+          }
+        }
+        EXPECT_LE(off * 5, keys) << c.kind << " seed " << seed;  // most keys on frames
+      }
+    }
+  }
+  FitOptions zero = Options();
+  zero.key_stride = 0;
+  ExpectThrowsWithMessage<InvalidArgument>(
+      [&] {
+        FitClip(MakeSignal({"sine", 20}, 1, false), zero);
+      },
+      "key_stride must be 1 (every sample) or more");
 }
 
 TEST(FitterPropertyTest, TighterToleranceNeverNeedsFewerKeys) {
