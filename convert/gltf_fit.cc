@@ -361,8 +361,9 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
-    // Keys tried on the frames, the points inside them held within the bounds: as small a file
-    // in all on the shared clips (0.7% smaller, -2.9% to +2.0% a clip), 25 to 35% faster.
+    // Cubic keys tried on the frames, the points inside them held within the bounds: about as
+    // small a file (0.3% smaller in all on the shared clips), a fit 1.1x to 1.6x as fast
+    // (docs/performance.md). Straight lines (FitLinear) place their keys on any sample.
     fit.key_stride = motion.inside + 1;
     if (interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
     auto to_gltf = [&](const Clip& clip) {
