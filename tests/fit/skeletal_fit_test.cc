@@ -110,16 +110,21 @@ TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
   }
 }
 
+// A fit of the figure loose enough to leave errors to measure (2 degrees, 1 unit a channel).
+Clip LooseFit(const Figure& fig) {
+  FitOptions o;
+  o.threads = 1;
+  o.tolerance.rotation_deg = 2;
+  o.tolerance.position = 1;
+  return FitClip(fig.samples, o);
+}
+
 TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
   // The rounds pose the source once (PoseSource) and measure against that: the same reports,
   // bit for bit, as MeasureJoints posing the source itself; poses of another length are refused.
   const Figure fig = MakeFigure(5);
   const Rig rig(fig.skeleton, fig.samples.infos);
-  FitOptions o;
-  o.threads = 1;
-  o.tolerance.rotation_deg = 2;
-  o.tolerance.position = 1;
-  const Clip clip = FitClip(fig.samples, o);
+  const Clip clip = LooseFit(fig);
   const SourcePoses poses = PoseSource(fig.samples, rig);
   const std::vector<JointReport> posed_here = MeasureJoints(clip, fig.samples, rig, 0.5, 0.5);
   const std::vector<JointReport> given = MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &poses);
@@ -177,11 +182,7 @@ TEST(SkeletalFitTest, MeasuresTheAnglesOfSomeJointsAloneAsTheWholeMeasureDoes) {
   // other report left as it was; a joint the rig lacks, reports of another count, are refused.
   const Figure fig = MakeFigure(5);
   const Rig rig(fig.skeleton, fig.samples.infos);
-  FitOptions o;
-  o.threads = 1;
-  o.tolerance.rotation_deg = 2;
-  o.tolerance.position = 1;
-  const Clip clip = FitClip(fig.samples, o);
+  const Clip clip = LooseFit(fig);
   const std::size_t J = rig.joints(), n = fig.samples.channels();
   std::vector<double> fitted(fig.samples.values.size());
   for (std::size_t f = 0; f < fig.samples.frames(); ++f)
