@@ -53,7 +53,7 @@ struct FitOptions {
   // together (one group: KeyMode::kPerJoint, one joint) and bounded together: at every sample
   // the length of the vector of their errors is within the smallest of their tolerances.
   std::vector<int> vectors;
-  // Steps 2 to 4 try keys on every key_stride-th sample (0, key_stride, 2 key_stride, ...) and the
+  // Step 3 tries keys on every key_stride-th sample (0, key_stride, 2 key_stride, ...) and the
   // last, rather than on every sample, where one can be: for samples that are frames with points
   // inside each frame span (key_stride - 1 of them), keys go on frames and the points inside are
   // only held within tolerance, which takes fewer window solves. A key still falls between them

@@ -115,8 +115,9 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
                                        bool distances = true);
 // MeasureJoints' angles (no distances) of the joints `joints` alone, each into its entry of
 // *reports (one per joint of the rig; every other entry left as it is), equal to what
-// MeasureJoints gives them without distances: for the rounds of a fit under joint bounds, where
-// a joint's angle depends on its own channels only and a round refits a few joints.
+// MeasureJoints gives them without distances (and a distance tolerance of 0): for the rounds of a
+// fit under joint bounds, where a joint's angle depends on its own channels only and a round refits
+// a few joints.
 void MeasureJointAngles(const std::vector<double>& fitted, const Samples& source, const Rig& rig,
                         double angle_tolerance_deg, double leaf_angle_deg,
                         const SourcePoses* source_poses, const std::vector<std::size_t>& joints,
