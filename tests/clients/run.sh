@@ -306,6 +306,16 @@ gltf_refit_three_export() {
   [ $# -gt 0 ] && shift
   node "$NODE/gltf_export_three.mjs" "$in" "$out" $scale && gltf_refit_clients "$out" "$@"
 }
+# The same for a file Blender's glTF exporter wrote (a BVH imported as an armature; scale tracks
+# on every bone). INPUT EXPORT(.glb|.gltf) [OPTIONS...]
+gltf_refit_blender_export() {
+  local in=$1 out=$WORK/$2
+  shift 2
+  blender -b --factory-startup -noaudio --python-exit-code 3 \
+    --python tests/clients/blender_export_gltf.py -- "$in" "$out" 2>&1 | grep '^blender:' &&
+    gltf_refit_clients "$out" "$@"
+}
+check gltf_refit_blender_export_walk gltf_refit_blender_export testdata/walk.bvh walk.blender.glb
 check gltf_refit_three_export_walk gltf_refit_three_export testdata/walk.bvh walk.three.gltf 0.01
 check gltf_refit_three_export_walk_1mm gltf_refit_three_export testdata/walk.bvh walk.three.glb \
   0.01 --world-tolerance 1mm
@@ -327,6 +337,8 @@ if [ -d "$M" ]; then
     robot.three.glb
   check gltf_refit_three_export_cmu_05_20 gltf_refit_three_export "$M/cmu_05_20_cgspeed_daz.bvh" \
     cmu_05_20.three.glb 0.01 --rotation-error joint
+  check gltf_refit_blender_export_cmu_05_20 gltf_refit_blender_export \
+    "$M/cmu_05_20_cgspeed_daz.bvh" cmu_05_20.blender.gltf --world-tolerance 1mm
   "$KEYFIT" fit "$M/cmu_05_20_cgspeed_daz.bvh" -o "$WORK/cmu_05_20.cubic.glb" --units cm -q
   check gltf_refit_three_export_keyfit_cubic gltf_refit_three_export "$WORK/cmu_05_20.cubic.glb" \
     cmu_05_20.cubic.three.gltf
