@@ -378,10 +378,14 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     // kept for the next round, up to 2^24 values (134 MB) in all.
     GltfSampleCache cache;
     GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
-    const SkeletalFit result = FitSkeletal(s, motion.rig, fit, options.bounds, caps, 3.0,
-                                           [&](const Clip& clip, std::vector<double>* values) {
-                                             SampledAsMotion(to_gltf(clip), motion, kept, values);
-                                           });
+    // The rounds measured each fit as written, and the file is measured once it is written:
+    // the fit's own last report (every joint's distances too) is not needed.
+    const SkeletalFit result = FitSkeletal(
+        s, motion.rig, fit, options.bounds, caps, 3.0,
+        [&](const Clip& clip, std::vector<double>* values) {
+          SampledAsMotion(to_gltf(clip), motion, kept, values);
+        },
+        /*report=*/false);
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);

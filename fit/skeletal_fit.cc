@@ -221,7 +221,7 @@ Influence InfluenceOf(const Rig& rig, std::size_t C) {
 
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps,
-                        double optimism, const AsWritten& as_written) {
+                        double optimism, const AsWritten& as_written, bool report) {
   samples.Validate();
   if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
   if (!caps.empty() && caps.size() != samples.channels())
@@ -480,7 +480,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   }
   // Each joint's angle as measured with its fit, its distances (not bounded here) with every
   // other joint's: the whole fit measured once more.
-  measure(true);
+  if (report)
+    measure(true);
+  else
+    out.joints.clear();
   return out;
 }
 

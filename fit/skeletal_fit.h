@@ -62,9 +62,12 @@ struct SkeletalFit {
 // rounding, say), evaluated at the sample times (frame-major, in the samples' channel order),
 // into its second argument (the same buffer every round); the rounds measure that, so the file
 // as written meets the bounds.
+// `report` false: the fit returned is not measured whole once more (its `joints` empty), for a
+// caller that measures what it makes of the fit itself; the clip is the same.
 using AsWritten = std::function<void(const Clip&, std::vector<double>*)>;
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
-                        double optimism = 3.0, const AsWritten& as_written = {});
+                        double optimism = 3.0, const AsWritten& as_written = {},
+                        bool report = true);
 
 }  // namespace keyfit

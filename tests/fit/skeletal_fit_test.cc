@@ -252,6 +252,22 @@ TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
   const Clip per_channel = FitClip(fig.samples, o);
   WorstErrors(fig, per_channel, &distance, &angle);
   EXPECT_GT(angle, 0.5);
+  // Without the last report: the same clip, no joints measured.
+  ASSERT_FALSE(fit.joints.empty());
+  const SkeletalFit unreported = FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false);
+  EXPECT_TRUE(unreported.joints.empty());
+  ASSERT_EQ(unreported.clip.channels.size(), fit.clip.channels.size());
+  for (std::size_t c = 0; c < fit.clip.channels.size(); ++c) {
+    const std::vector<Keyframe>&a = unreported.clip.channels[c].keys(),
+          &k = fit.clip.channels[c].keys();
+    ASSERT_EQ(a.size(), k.size()) << c;
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      EXPECT_EQ(a[i].time_s, k[i].time_s) << c;
+      EXPECT_EQ(a[i].value, k[i].value) << c;
+      EXPECT_EQ(a[i].in_slope_per_s, k[i].in_slope_per_s) << c;
+      EXPECT_EQ(a[i].out_slope_per_s, k[i].out_slope_per_s) << c;
+    }
+  }
 }
 
 TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
