@@ -324,6 +324,20 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     }
     return s;
   };
+  // Under a joint bound alone a joint's angle depends on its own channels: after the first
+  // round only the joints the last refit fitted are measured again (their angles as the whole
+  // measure gives them), the others keep their reports.
+  auto measure_refitted = [&] {
+    std::vector<bool> again(rig.joints(), false);
+    for (std::size_t c : refitted)
+      if (angle_of[c] >= 0) again[static_cast<std::size_t>(angle_of[c])] = true;
+    std::vector<std::size_t> joints;
+    for (std::size_t j = 0; j < again.size(); ++j)
+      if (again[j]) joints.push_back(j);
+    as_written(out.clip, &written);
+    MeasureJointAngles(written, samples, rig, bounds.joint_angle_deg, bounds.leaf_angle_deg, poses,
+                       joints, &out.joints);
+  };
   auto all_within = [&] {
     return std::all_of(out.joints.begin(), out.joints.end(),
                        [](const JointReport& r) { return r.within(); });
@@ -374,21 +388,10 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   for (int round = 0; round < bounds.max_rounds; ++round) {
     ++rounds;
     refit();
-    if (per_joint && round > 0 && as_written) {
-      // A joint's angle depends on its own channels alone: only the joints refitted are measured
-      // again (their angles as the whole measure gives them), the others keep their reports.
-      std::vector<bool> again(rig.joints(), false);
-      for (std::size_t c : refitted)
-        if (angle_of[c] >= 0) again[static_cast<std::size_t>(angle_of[c])] = true;
-      std::vector<std::size_t> joints;
-      for (std::size_t j = 0; j < again.size(); ++j)
-        if (again[j]) joints.push_back(j);
-      as_written(out.clip, &written);
-      MeasureJointAngles(written, samples, rig, bounds.joint_angle_deg, bounds.leaf_angle_deg,
-                         poses, joints, &out.joints);
-    } else {
+    if (per_joint && round > 0 && as_written)
+      measure_refitted();
+    else
       measure(round_distances);
-    }
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty()) continue;
       JointBest& b = joint_best[j];
