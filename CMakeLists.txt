@@ -100,6 +100,9 @@ if(KEYFIT_WITH_CERES)
   list(APPEND keyfit_fit_sources fit/detail/ceres_polish.cc)
 endif()
 add_library(keyfit_fit STATIC ${keyfit_fit_sources})
+# std::sqrt without errno (results unchanged: it is correctly rounded either way), so that
+# the window solver's four square roots of four rows are one vector instruction.
+set_source_files_properties(fit/detail/window_solver.cc PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 target_compile_options(keyfit_fit PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(keyfit_fit PUBLIC KEYFIT_HAVE_CERES=$<BOOL:${KEYFIT_WITH_CERES}>)
 target_link_libraries(keyfit_fit PRIVATE TBB::tbb GLPK::GLPK PUBLIC keyfit_runtime Eigen3::Eigen)

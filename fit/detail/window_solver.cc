@@ -221,6 +221,11 @@ constexpr long long kMagnitudeBits = 0x7fffffffffffffffLL;  // all but the sign
 #define KEYFIT_QUAD_ABS(q) ((Quad)((QuadBits)(q)&magnitude))
 #define KEYFIT_QUAD_MAX(a, b) ((a) > (b) ? (a) : (b))
 #define KEYFIT_QUAD_NAN(q) ((q) != (q))
+// Lane by lane (std::sqrt, correctly rounded); one vector square root where errno is not set.
+// (By pointer: a Quad returned by value would be passed differently in the AVX2 clone.)
+inline void QuadSqrt(const Quad& q, Quad* s) {
+  for (int l = 0; l < 4; ++l) (*s)[l] = std::sqrt(q[l]);
+}
 #define KEYFIT_SPLAT(v) \
   Quad { (v), (v), (v), (v) }
 #else
@@ -246,6 +251,9 @@ inline QuadBits QuadNan(const Quad& q) {
 #define KEYFIT_QUAD_ABS(q) QuadAbs(q)
 #define KEYFIT_QUAD_MAX(a, b) QuadMax(a, b)
 #define KEYFIT_QUAD_NAN(q) QuadNan(q)
+inline void QuadSqrt(const Quad& q, Quad* s) {
+  for (int l = 0; l < 4; ++l) s->v[l] = std::sqrt(q[l]);
+}
 #define KEYFIT_SPLAT(v)    \
   Quad {                   \
     { (v), (v), (v), (v) } \
@@ -317,6 +325,92 @@ KEYFIT_CLONES_AVX2 double SpanPass(const double* KEYFIT_RESTRICT c0,
   }
   *weight += sum;
   return any_nan ? std::numeric_limits<double>::quiet_NaN() : most;
+}
+
+// SolveVector's pass over rows [begin, end) of a span for N components (1 to kMaxVector): row r's
+// residual is the length of its components' residuals e_g = a . xs[g] - b_g (b_g = r + g *
+// stride; a fixed control's xs is 0, its term in b), each row's weight becomes `scale` times itself
+// (1 when unit) times that length, their sum goes to *weight; returns the largest length (NaN if
+// one is). Four rows at a time (their four square roots one instruction where the CPU has it),
+// then the rest one by one; each row's length, and the sum, the same in every build as one row at
+// a time.
+template <std::size_t N>
+inline __attribute__((always_inline)) double VectorSpanPassN(
+    const double* KEYFIT_RESTRICT c0, const double* KEYFIT_RESTRICT c1,
+    const double* KEYFIT_RESTRICT c2, const double* KEYFIT_RESTRICT c3,
+    const double* KEYFIT_RESTRICT r, std::size_t stride, const double (*xs)[4], std::size_t begin,
+    std::size_t end, double* KEYFIT_RESTRICT wt, bool unit, double scale, double* weight) {
+  Quad x[N][4];
+  for (std::size_t g = 0; g < N; ++g)
+    for (int p = 0; p < 4; ++p) x[g][p] = KEYFIT_SPLAT(xs[g][p]);
+  const Quad k = KEYFIT_SPLAT(scale);
+  Quad worst{};
+  QuadBits nan{};
+  double sum = 0;
+  std::size_t i = begin;
+  for (; i + 3 < end; i += 4) {
+    Quad a0, a1, a2, a3, sq{};
+    KEYFIT_LOAD_QUAD(a0, c0 + i);
+    KEYFIT_LOAD_QUAD(a1, c1 + i);
+    KEYFIT_LOAD_QUAD(a2, c2 + i);
+    KEYFIT_LOAD_QUAD(a3, c3 + i);
+    for (std::size_t g = 0; g < N; ++g) {
+      Quad b;
+      KEYFIT_LOAD_QUAD(b, r + g * stride + i);
+      const Quad e = a0 * x[g][0] + a1 * x[g][1] + a2 * x[g][2] + a3 * x[g][3] - b;
+      sq += e * e;
+    }
+    Quad a;
+    QuadSqrt(sq, &a);
+    Quad w = k;
+    if (!unit) {
+      KEYFIT_LOAD_QUAD(w, wt + i);
+      w = w * k;
+    }
+    const Quad next = w * a;
+    std::memcpy(wt + i, &next, sizeof next);
+    sum = (((sum + next[0]) + next[1]) + next[2]) + next[3];  // in the rows' order
+    worst = KEYFIT_QUAD_MAX(a, worst);
+    nan |= KEYFIT_QUAD_NAN(a);
+  }
+  double most = 0;
+  bool any_nan = false;
+  for (int l = 0; l < 4; ++l) {
+    most = worst[l] > most ? worst[l] : most;
+    any_nan = any_nan || nan[l];
+  }
+  for (; i < end; ++i) {
+    double sq = 0;
+    for (std::size_t g = 0; g < N; ++g) {
+      const double e = c0[i] * xs[g][0] + c1[i] * xs[g][1] + c2[i] * xs[g][2] + c3[i] * xs[g][3] -
+                       r[g * stride + i];
+      sq += e * e;
+    }
+    const double a = std::sqrt(sq);
+    const double w = (unit ? 1.0 : wt[i]) * scale;
+    sum += (wt[i] = w * a);
+    most = a > most ? a : most;
+    any_nan = any_nan || a != a;
+  }
+  *weight += sum;
+  return any_nan ? std::numeric_limits<double>::quiet_NaN() : most;
+}
+
+KEYFIT_CLONES_AVX2 double VectorSpanPass(const double* c0, const double* c1, const double* c2,
+                                         const double* c3, const double* r, std::size_t stride,
+                                         const double (*xs)[4], std::size_t n, std::size_t begin,
+                                         std::size_t end, double* wt, bool unit, double scale,
+                                         double* weight) {
+  switch (n) {
+    case 4:
+      return VectorSpanPassN<4>(c0, c1, c2, c3, r, stride, xs, begin, end, wt, unit, scale, weight);
+    case 3:
+      return VectorSpanPassN<3>(c0, c1, c2, c3, r, stride, xs, begin, end, wt, unit, scale, weight);
+    case 2:
+      return VectorSpanPassN<2>(c0, c1, c2, c3, r, stride, xs, begin, end, wt, unit, scale, weight);
+    default:
+      return VectorSpanPassN<1>(c0, c1, c2, c3, r, stride, xs, begin, end, wt, unit, scale, weight);
+  }
 }
 #undef KEYFIT_LOAD_QUAD
 #undef KEYFIT_QUAD_ABS
@@ -547,18 +641,9 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
       for (std::size_t g = 0; g < G; ++g)
         for (int p = 0; p < 4; ++p)
           xs[g][p] = sp.col[p] >= 0 ? x[g * stride + static_cast<std::size_t>(sp.col[p])] : 0.0;
-      double most;
-      switch (G) {
-        case 4:
-          most = VectorPass<4>(sp.begin, sp.end, xs, iter == 0, scale, &total);
-          break;
-        case 3:
-          most = VectorPass<3>(sp.begin, sp.end, xs, iter == 0, scale, &total);
-          break;
-        default:
-          most = VectorPass<0>(sp.begin, sp.end, xs, iter == 0, scale, &total, G);
-          break;
-      }
+      const double most = VectorSpanPass(coef_[0].data(), coef_[1].data(), coef_[2].data(),
+                                         coef_[3].data(), rhs_.data(), rows_, xs, G, sp.begin,
+                                         sp.end, weight_.data(), iter == 0, scale, &total);
       if (!(most <= worst)) {
         worst = most;
         if (!(most <= limit)) {
@@ -577,35 +662,6 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
     scale = static_cast<double>(rows_) / total;
   }
   return false;
-}
-
-template <std::size_t N>
-double WindowSolver::VectorPass(std::size_t begin, std::size_t end, const double (*xs)[4],
-                                bool unit, double scale, double* total, std::size_t G) {
-  const std::size_t n = N > 0 ? N : G;
-  const double* KEYFIT_RESTRICT c0 = coef_[0].data();
-  const double* KEYFIT_RESTRICT c1 = coef_[1].data();
-  const double* KEYFIT_RESTRICT c2 = coef_[2].data();
-  const double* KEYFIT_RESTRICT c3 = coef_[3].data();
-  const double* KEYFIT_RESTRICT b = rhs_.data();
-  double* KEYFIT_RESTRICT wt = weight_.data();
-  double most = 0, sum = 0;
-  bool nan = false;
-  for (std::size_t r = begin; r < end; ++r) {
-    double sq = 0;
-    for (std::size_t g = 0; g < n; ++g) {
-      const double e = c0[r] * xs[g][0] + c1[r] * xs[g][1] + c2[r] * xs[g][2] + c3[r] * xs[g][3] -
-                       b[g * rows_ + r];
-      sq += e * e;
-    }
-    const double a = std::sqrt(sq);
-    const double w = (unit ? 1.0 : wt[r]) * scale;
-    sum += (wt[r] = w * a);
-    most = a > most ? a : most;
-    nan = nan || a != a;
-  }
-  *total += sum;
-  return nan ? std::numeric_limits<double>::quiet_NaN() : most;
 }
 
 void WindowSolver::NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const {

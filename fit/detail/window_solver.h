@@ -63,13 +63,6 @@ class WindowSolver {
   // The lower triangle of the normal matrix into A (m x m) and the right-hand side into x, which
   // holds the priors of the solved unknowns on entry (unit: all weights 1).
   void Normal(int m, double scale, bool unit, double* A, double* x) const;
-  // SolveVector's pass over rows [begin, end) of a span whose components' controls are xs (0
-  // for a fixed one's: its term is in the right-hand side): each row's weight becomes itself (1
-  // when unit) times `scale` times the length of its residuals, their sum is added to *total;
-  // returns the largest length (NaN where one is). N components, or G when N is 0.
-  template <std::size_t N>
-  double VectorPass(std::size_t begin, std::size_t end, const double (*xs)[4], bool unit,
-                    double scale, double* total, std::size_t G = N);
   // Normal's right-hand side alone, for the right-hand side at rows `offset` on (the rows' columns
   // and weights those at 0).
   void NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const;
