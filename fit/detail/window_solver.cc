@@ -228,6 +228,8 @@ inline void QuadSqrt(const Quad& q, Quad* s) {
 }
 #define KEYFIT_SPLAT(v) \
   Quad { (v), (v), (v), (v) }
+#define KEYFIT_QUAD4(a, b, c, d) \
+  Quad { (a), (b), (c), (d) }
 #else
 struct QuadBits {
   bool v[4];
@@ -257,6 +259,10 @@ inline void QuadSqrt(const Quad& q, Quad* s) {
 #define KEYFIT_SPLAT(v)    \
   Quad {                   \
     { (v), (v), (v), (v) } \
+  }
+#define KEYFIT_QUAD4(a, b, c, d) \
+  Quad {                         \
+    { (a), (b), (c), (d) }       \
   }
 #endif
 
@@ -412,11 +418,48 @@ KEYFIT_CLONES_AVX2 double VectorSpanPass(const double* c0, const double* c1, con
       return VectorSpanPassN<1>(c0, c1, c2, c3, r, stride, xs, begin, end, wt, unit, scale, weight);
   }
 }
+// NormalRhs's sums over rows [begin, end) for N components (1 to kMaxVector - 1): out[g][p] =
+// sum over the rows of a_p w b_g (w = wt, or 1 without it; b_g = r + g * stride), each sum in
+// the rows' order, the four of a component in the lanes of one Quad.
+template <std::size_t N>
+inline __attribute__((always_inline)) void RhsSumsN(
+    const double* KEYFIT_RESTRICT c0, const double* KEYFIT_RESTRICT c1,
+    const double* KEYFIT_RESTRICT c2, const double* KEYFIT_RESTRICT c3,
+    const double* KEYFIT_RESTRICT r, std::size_t stride, const double* KEYFIT_RESTRICT wt,
+    std::size_t begin, std::size_t end, double (*out)[4]) {
+  Quad s[N];
+  for (std::size_t g = 0; g < N; ++g) s[g] = KEYFIT_SPLAT(0.0);
+  for (std::size_t i = begin; i < end; ++i) {
+    const Quad a = KEYFIT_QUAD4(c0[i], c1[i], c2[i], c3[i]);
+    for (std::size_t g = 0; g < N; ++g) {
+      const double bg = r[g * stride + i];
+      const double wb = wt ? wt[i] * bg : bg;
+      s[g] += a * KEYFIT_SPLAT(wb);
+    }
+  }
+  for (std::size_t g = 0; g < N; ++g) std::memcpy(out[g], &s[g], sizeof s[g]);
+}
+
+KEYFIT_CLONES_AVX2 void RhsSums(const double* c0, const double* c1, const double* c2,
+                                const double* c3, const double* r, std::size_t stride,
+                                const double* wt, std::size_t n, std::size_t begin, std::size_t end,
+                                double (*out)[4]) {
+  switch (n) {
+    case 3:
+      return RhsSumsN<3>(c0, c1, c2, c3, r, stride, wt, begin, end, out);
+    case 2:
+      return RhsSumsN<2>(c0, c1, c2, c3, r, stride, wt, begin, end, out);
+    default:
+      return RhsSumsN<1>(c0, c1, c2, c3, r, stride, wt, begin, end, out);
+  }
+}
+
 #undef KEYFIT_LOAD_QUAD
 #undef KEYFIT_QUAD_ABS
 #undef KEYFIT_QUAD_MAX
 #undef KEYFIT_QUAD_NAN
 #undef KEYFIT_SPLAT
+#undef KEYFIT_QUAD4
 
 }  // namespace
 
@@ -624,12 +667,9 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
         double* xg = x.data() + g * stride;
         for (int u = 0; u < n_; ++u)
           if (index_[u] >= 0) xg[index_[u]] = Prior(keys[g], u);
-        if (g == 0) {
-          Normal(m, scale, iter == 0, A, xg);
-        } else {
-          NormalRhs(m, scale, iter == 0, g * rows_, xg);
-        }
       }
+      Normal(m, scale, iter == 0, A, x.data());
+      NormalRhs(m, scale, iter == 0, G, x.data() + stride, stride);
       if (!FactorSolve(m, A, x.data(), G, stride)) return false;
     }
     // The residual of a row is the length of the vector of its components' residuals.
@@ -664,23 +704,20 @@ bool WindowSolver::SolveVector(const double* t, const double* const* y, std::siz
   return false;
 }
 
-void WindowSolver::NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const {
-  for (int i = 0; i < m; ++i) x[i] = solved_penalty_[i] / scale * x[i];
-  const double* KEYFIT_RESTRICT b = rhs_.data() + offset;
-  const double* KEYFIT_RESTRICT wt = weight_.data();
-  const double *KEYFIT_RESTRICT a0 = coef_[0].data(), *KEYFIT_RESTRICT a1 = coef_[1].data(),
-                                *KEYFIT_RESTRICT a2 = coef_[2].data(),
-                                *KEYFIT_RESTRICT a3 = coef_[3].data();
+void WindowSolver::NormalRhs(int m, double scale, bool unit, std::size_t G, double* x,
+                             std::size_t stride) const {
+  if (G < 2) return;
+  const std::size_t n = G - 1;
+  for (std::size_t g = 0; g < n; ++g)
+    for (int i = 0; i < m; ++i) x[g * stride + i] = solved_penalty_[i] / scale * x[g * stride + i];
   for (const SpanRows& sp : spans_) {
-    // The four sums in one pass over the rows (a fixed control's is not used).
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    for (std::size_t r = sp.begin; r < sp.end; ++r) {
-      const double wb = unit ? b[r] : wt[r] * b[r];
-      s0 += a0[r] * wb, s1 += a1[r] * wb, s2 += a2[r] * wb, s3 += a3[r] * wb;
-    }
-    const double sums[4] = {s0, s1, s2, s3};
-    for (int p = 0; p < 4; ++p)
-      if (sp.col[p] >= 0) x[sp.col[p]] += sums[p];
+    // Each component's four sums, in one pass over the rows (a fixed control's is not used).
+    double sums[kMaxVector - 1][4];
+    RhsSums(coef_[0].data(), coef_[1].data(), coef_[2].data(), coef_[3].data(), rhs_.data() + rows_,
+            rows_, unit ? nullptr : weight_.data(), n, sp.begin, sp.end, sums);
+    for (std::size_t g = 0; g < n; ++g)
+      for (int p = 0; p < 4; ++p)
+        if (sp.col[p] >= 0) x[g * stride + static_cast<std::size_t>(sp.col[p])] += sums[g][p];
   }
 }
 

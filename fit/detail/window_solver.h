@@ -63,9 +63,10 @@ class WindowSolver {
   // The lower triangle of the normal matrix into A (m x m) and the right-hand side into x, which
   // holds the priors of the solved unknowns on entry (unit: all weights 1).
   void Normal(int m, double scale, bool unit, double* A, double* x) const;
-  // Normal's right-hand side alone, for the right-hand side at rows `offset` on (the rows' columns
-  // and weights those at 0).
-  void NormalRhs(int m, double scale, bool unit, std::size_t offset, double* x) const;
+  // Normal's right-hand side alone for components 1 to G - 1 of SolveVector (x + (g - 1) * stride
+  // for component g, its rows at g * rows_; the rows' columns and weights component 0's).
+  void NormalRhs(int m, double scale, bool unit, std::size_t G, double* x,
+                 std::size_t stride) const;
   // Solves A x_g = b_g for G right-hand sides (x + g * stride, replaced by the solutions) with one
   // factorization of A (m x m, its lower triangle read; spent). False unless positive definite.
   static bool FactorSolve(int m, double* A, double* x, std::size_t G, std::size_t stride);
