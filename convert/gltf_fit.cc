@@ -358,6 +358,11 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
   Sources sources(motion, options);
+  // The source's poses, once for both fits' rounds (FitSkeletal's own limit on their size); their
+  // positions only under a world bound: no report is asked for.
+  const bool world = options.bounds.world_distance > 0;
+  const bool keep_poses = s.frames() * motion.rig.joints() <= (std::size_t{1} << 21);
+  const SourcePoses poses = keep_poses ? PoseSource(s, motion.rig, world) : SourcePoses{};
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
@@ -385,7 +390,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
         [&](const Clip& clip, std::vector<double>* values) {
           SampledAsMotion(to_gltf(clip), motion, kept, values);
         },
-        /*report=*/false);
+        /*report=*/false, keep_poses ? &poses : nullptr);
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);

@@ -208,17 +208,17 @@ std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, 
                        distance_tolerance, leaf_angle_deg, source_poses, distances);
 }
 
-SourcePoses PoseSource(const Samples& source, const Rig& rig) {
+SourcePoses PoseSource(const Samples& source, const Rig& rig, bool positions) {
   const std::size_t J = rig.joints(), n = source.channels();
   SourcePoses out;
   out.joints = J;
-  out.position.resize(source.frames() * J);
+  if (positions) out.position.resize(source.frames() * J);
   out.local.resize(source.frames() * J);
   std::vector<Eigen::Quaterniond> rotation(J);
   PoseScratch scratch(rig);
   for (std::size_t f = 0; f < source.frames(); ++f)
-    rig.Pose(source.values.data() + f * n, scratch, rotation.data(), &out.position[f * J],
-             &out.local[f * J]);
+    rig.Pose(source.values.data() + f * n, scratch, positions ? rotation.data() : nullptr,
+             positions ? &out.position[f * J] : nullptr, &out.local[f * J]);
   return out;
 }
 
@@ -230,9 +230,12 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
     throw InvalidArgument("fitted values: one per sample expected");
   const std::size_t J = rig.joints(), n = source.channels();
   if (source_poses &&
-      (source_poses->joints != J || source_poses->position.size() != source.frames() * J ||
-       source_poses->local.size() != source.frames() * J))
-    throw InvalidArgument("source poses: one per joint and frame of this rig expected");
+      (source_poses->joints != J || source_poses->local.size() != source.frames() * J ||
+       (distances && source_poses->position.size() != source.frames() * J)))
+    throw InvalidArgument(distances
+                              ? "source poses: a position and rotation per joint and frame of "
+                                "this rig expected"
+                              : "source poses: one per joint and frame of this rig expected");
   std::vector<JointReport> out(J);
   for (std::size_t j = 0; j < J; ++j)
     out[j] = EmptyReport(rig, j, angle_tolerance_deg, distance_tolerance, leaf_angle_deg);
@@ -246,7 +249,7 @@ std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const 
     const Eigen::Vector3d* pos_a = own_pos_a.data();
     const Eigen::Quaterniond* local_a = own_local_a.data();
     if (source_poses) {
-      pos_a = &source_poses->position[f * J];
+      if (distances) pos_a = &source_poses->position[f * J];
       local_a = &source_poses->local[f * J];
     } else {
       rig.Pose(source.values.data() + f * n, scratch, distances ? rot_a.data() : nullptr,

@@ -99,13 +99,15 @@ std::vector<JointReport> MeasureJoints(const Clip& clip, const Samples& source, 
                                        const SourcePoses* source_poses = nullptr,
                                        bool distances = true);
 // The source's side of MeasureJoints, once for many measures of the same source (the rounds of a
-// skeletal fit): every joint's world position and local rotation at every frame.
+// skeletal fit): every joint's world position and local rotation at every frame. Without
+// `positions`, the local rotations alone (position empty): enough for measures without distances
+// (MeasureJoints refuses them for one with).
 struct SourcePoses {
   std::size_t joints = 0;
   std::vector<Eigen::Vector3d> position;  // [frame * joints + joint]
   std::vector<Eigen::Quaterniond> local;  // likewise
 };
-SourcePoses PoseSource(const Samples& source, const Rig& rig);
+SourcePoses PoseSource(const Samples& source, const Rig& rig, bool positions = true);
 // The same with the fitted values given, frame-major in the source's channel order (as
 // source.values).
 std::vector<JointReport> MeasureJoints(const std::vector<double>& fitted, const Samples& source,

@@ -221,7 +221,8 @@ Influence InfluenceOf(const Rig& rig, std::size_t C) {
 
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps,
-                        double optimism, const AsWritten& as_written, bool report) {
+                        double optimism, const AsWritten& as_written, bool report,
+                        const SourcePoses* source_poses) {
   samples.Validate();
   if (!bounds.any()) throw InvalidArgument("no joint or world bound to fit to");
   if (!caps.empty() && caps.size() != samples.channels())
@@ -289,11 +290,16 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     refitted = RefitChannels(samples, rough, tol, changed, &out.clip);
     for (std::size_t c : refitted) fitted_at[c] = tol[c];
   };
-  // The source's poses, once for every round's measure: up to 2^21 joint-frames (56 bytes each,
-  // 117 MB); a longer clip's source is posed again in each round.
-  const bool keep_poses = samples.frames() * rig.joints() <= (std::size_t{1} << 21);
-  const SourcePoses source_poses = keep_poses ? PoseSource(samples, rig) : SourcePoses{};
-  const SourcePoses* poses = keep_poses ? &source_poses : nullptr;
+  // The source's poses, once for every round's measure (the caller's, or up to 2^21 joint-frames
+  // of its own, 56 bytes each, 117 MB: a longer clip's source is posed again in each round); their
+  // positions only where a measure takes distances.
+  const bool positions = !per_joint || report;
+  if (source_poses && positions && source_poses->position.size() != samples.frames() * rig.joints())
+    throw InvalidArgument("source poses: positions expected (a world bound, or a report)");
+  const bool keep_poses =
+      !source_poses && samples.frames() * rig.joints() <= (std::size_t{1} << 21);
+  const SourcePoses own_poses = keep_poses ? PoseSource(samples, rig, positions) : SourcePoses{};
+  const SourcePoses* poses = source_poses ? source_poses : keep_poses ? &own_poses : nullptr;
   std::vector<double> written;  // as_written's values, kept from round to round
   // Under a joint bound alone the rounds measure angles only; the fit returned, everything.
   auto measure = [&](bool distances) {

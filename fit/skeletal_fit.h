@@ -64,10 +64,13 @@ struct SkeletalFit {
 // as written meets the bounds.
 // `report` false: the fit returned is not measured whole once more (its `joints` empty), for a
 // caller that measures what it makes of the fit itself; the clip is the same.
+// `source_poses`, when given, are PoseSource(samples, rig, ...) for the rounds' measures (for a
+// caller that fits the same source more than once): with positions unless the bounds are on
+// joint angles alone and `report` is false. Else the fit poses the source itself.
 using AsWritten = std::function<void(const Clip&, std::vector<double>*)>;
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
-                        double optimism = 3.0, const AsWritten& as_written = {},
-                        bool report = true);
+                        double optimism = 3.0, const AsWritten& as_written = {}, bool report = true,
+                        const SourcePoses* source_poses = nullptr);
 
 }  // namespace keyfit

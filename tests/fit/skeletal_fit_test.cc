@@ -83,6 +83,21 @@ void WorstErrors(const Figure& fig, const Clip& clip, double* distance, double* 
   }
 }
 
+// The two clips' keys are the same, bit for bit.
+void ExpectSameKeys(const Clip& got, const Clip& want) {
+  ASSERT_EQ(got.channels.size(), want.channels.size());
+  for (std::size_t c = 0; c < want.channels.size(); ++c) {
+    const std::vector<Keyframe>&a = got.channels[c].keys(), &k = want.channels[c].keys();
+    ASSERT_EQ(a.size(), k.size()) << c;
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      EXPECT_EQ(a[i].time_s, k[i].time_s) << c;
+      EXPECT_EQ(a[i].value, k[i].value) << c;
+      EXPECT_EQ(a[i].in_slope_per_s, k[i].in_slope_per_s) << c;
+      EXPECT_EQ(a[i].out_slope_per_s, k[i].out_slope_per_s) << c;
+    }
+  }
+}
+
 TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
   for (std::uint64_t seed : {1u, 2u}) {
     const Figure fig = MakeFigure(seed);
@@ -93,6 +108,13 @@ TEST(SkeletalFitTest, EveryJointAndEndSiteWithinTheWorldBound) {
       SkeletalBounds b;
       b.world_distance = bound;
       const SkeletalFit fit = FitSkeletal(fig.samples, rig, o, b);
+      // The source's poses given: the same clip; without their positions, refused.
+      const SourcePoses poses = PoseSource(fig.samples, rig);
+      ExpectSameKeys(FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false, &poses).clip,
+                     fit.clip);
+      const SourcePoses rotations = PoseSource(fig.samples, rig, false);
+      EXPECT_THROW(FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false, &rotations),
+                   InvalidArgument);
       double distance, angle;
       WorstErrors(fig, fit.clip, &distance, &angle);
       SCOPED_TRACE(::testing::Message() << "seed " << seed << " bound " << bound);
@@ -137,8 +159,11 @@ TEST(SkeletalFitTest, MeasuresTheLargestErrorsWithOrWithoutTheSourcePoses) {
     worst = std::max(worst, given[j].max_distance);
   }
   EXPECT_GT(worst, 0.5);  // errors there are, to compare
-  // Angles alone (no forward kinematics of the fit): the same angles and times, no distance.
-  for (const SourcePoses* p : {static_cast<const SourcePoses*>(nullptr), &poses}) {
+  // Angles alone (no forward kinematics of the fit): the same angles and times, no distance;
+  // the source's rotations alone are enough for them, not for distances.
+  const SourcePoses rotations = PoseSource(fig.samples, rig, /*positions=*/false);
+  EXPECT_THROW(MeasureJoints(clip, fig.samples, rig, 0.5, 0.5, 0, &rotations), InvalidArgument);
+  for (const SourcePoses* p : {static_cast<const SourcePoses*>(nullptr), &poses, &rotations}) {
     const std::vector<JointReport> angles =
         MeasureJoints(clip, fig.samples, rig, 0.5, 0, 0, p, false);
     ASSERT_EQ(angles.size(), given.size());
@@ -256,18 +281,28 @@ TEST(SkeletalFitTest, EveryJointAngleWithinTheJointBound) {
   ASSERT_FALSE(fit.joints.empty());
   const SkeletalFit unreported = FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false);
   EXPECT_TRUE(unreported.joints.empty());
-  ASSERT_EQ(unreported.clip.channels.size(), fit.clip.channels.size());
-  for (std::size_t c = 0; c < fit.clip.channels.size(); ++c) {
-    const std::vector<Keyframe>&a = unreported.clip.channels[c].keys(),
-          &k = fit.clip.channels[c].keys();
-    ASSERT_EQ(a.size(), k.size()) << c;
-    for (std::size_t i = 0; i < k.size(); ++i) {
-      EXPECT_EQ(a[i].time_s, k[i].time_s) << c;
-      EXPECT_EQ(a[i].value, k[i].value) << c;
-      EXPECT_EQ(a[i].in_slope_per_s, k[i].in_slope_per_s) << c;
-      EXPECT_EQ(a[i].out_slope_per_s, k[i].out_slope_per_s) << c;
-    }
+  ExpectSameKeys(unreported.clip, fit.clip);
+  // The source's poses given (a caller fitting it twice): the same clip, and with the rotations
+  // alone where there is no report; poses of another source length are refused, as the rounds
+  // measure with them.
+  const SourcePoses whole = PoseSource(fig.samples, rig),
+                    rotations = PoseSource(fig.samples, rig, false);
+  EXPECT_TRUE(rotations.position.empty());
+  ASSERT_EQ(rotations.local.size(), whole.local.size());
+  const SkeletalFit given = FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, true, &whole);
+  ExpectSameKeys(given.clip, fit.clip);
+  ASSERT_EQ(given.joints.size(), fit.joints.size());
+  for (std::size_t j = 0; j < fit.joints.size(); ++j) {
+    EXPECT_EQ(given.joints[j].max_angle_deg, fit.joints[j].max_angle_deg);
+    EXPECT_EQ(given.joints[j].max_distance, fit.joints[j].max_distance);
   }
+  ExpectSameKeys(FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false, &rotations).clip,
+                 fit.clip);
+  EXPECT_THROW(FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, true, &rotations), InvalidArgument);
+  SourcePoses short_by_one = rotations;
+  short_by_one.local.pop_back();
+  EXPECT_THROW(FitSkeletal(fig.samples, rig, o, b, {}, 3.0, {}, false, &short_by_one),
+               InvalidArgument);
 }
 
 TEST(SkeletalFitTest, UnderAJointBoundEachJointFitsWhateverTheOthersDo) {
