@@ -112,16 +112,24 @@ std::vector<std::size_t> FindJumps(const std::vector<std::vector<double>>& y,
 bool LinesFit(const std::vector<std::vector<double>>& y, const std::vector<double>& tol,
               const std::vector<std::size_t>& vector, double vector_tol, const double* t,
               std::size_t i, std::size_t j) {
+  // Each channel's slope, once (a group is a joint's channels: a few).
+  constexpr std::size_t kSmall = 16;
+  double small[kSmall];
+  std::vector<double> large;
+  double* slope = small;
+  if (y.size() > kSmall) {
+    large.resize(y.size());
+    slope = large.data();
+  }
   for (std::size_t g = 0; g < y.size(); ++g) {
-    const double slope = (y[g][j] - y[g][i]) / (t[j] - t[i]);
+    slope[g] = (y[g][j] - y[g][i]) / (t[j] - t[i]);
     for (std::size_t m = i + 1; m < j; ++m)
-      if (!(std::fabs(y[g][i] + slope * (t[m] - t[i]) - y[g][m]) <= tol[g])) return false;
+      if (!(std::fabs(y[g][i] + slope[g] * (t[m] - t[i]) - y[g][m]) <= tol[g])) return false;
   }
   for (std::size_t m = i + 1; m < j && !vector.empty(); ++m) {
     double sq = 0;
     for (std::size_t g : vector) {
-      const double slope = (y[g][j] - y[g][i]) / (t[j] - t[i]);
-      const double e = y[g][i] + slope * (t[m] - t[i]) - y[g][m];
+      const double e = y[g][i] + slope[g] * (t[m] - t[i]) - y[g][m];
       sq += e * e;
     }
     if (!(std::sqrt(sq) <= vector_tol)) return false;
