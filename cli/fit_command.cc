@@ -39,7 +39,8 @@ void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish) {
                 "channel keeps room for float32's rounding within its tolerance, and the report "
                 "measures the keys rounded to float32");
   cmd->add_flag("--quantize", r.quantize,
-                "glTF: rotations of LINEAR tracks as normalized int16 (half their bytes), the "
+                "glTF: rotations as normalized int16 (half their bytes): every LINEAR track's, "
+                "and each CUBICSPLINE track's whose tangents are within -1 to 1 per second; the "
                 "rounding held within the tolerance with everything else");
   AddChoice(cmd, "--compress", &r.meshopt, CompressChoices(),
             "glTF: meshopt writes the animation data with EXT_meshopt_compression "

@@ -66,14 +66,16 @@ constexpr int kCoarsestMantissaBits = 4;
 constexpr double kFilterRoom = 0.1;
 
 // Marks the tracks as the options write them: LINEAR and STEP rotations as int16 (quantize, or
-// meshopt's QUATERNION filter), with meshopt compressed and (with `filters`) filtered at the
-// finest bits. The fit itself runs without the filters (int16 and float32 values, about as
-// fine as the finest filters, and much faster to round): they are set after it.
+// meshopt's QUATERNION filter), and with quantize and no meshopt CUBICSPLINE ones whose tangents
+// int16 holds (within -1 to 1 per second), with meshopt compressed and (with `filters`) filtered
+// at the finest bits. The fit itself runs without the filters (int16 and float32 values, about
+// as fine as the finest filters, and much faster to round): they are set after it.
 void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters = false) {
   for (GltfTrack& t : *tracks) {
+    const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
     t.quantized = (o.quantize || (o.meshopt && o.int16_rotations)) &&
                   t.path == GltfPath::kRotation &&
-                  t.interpolation != GltfInterpolation::kCubicSpline;
+                  (!cubic || (o.quantize && !o.meshopt && Int16Tangents(t)));
     t.meshopt = o.meshopt;
     t.filter_bits = !o.meshopt || !filters || t.path == GltfPath::kWeights ? 0
                     : t.quantized                                          ? kFinestQuaternionBits

@@ -538,13 +538,29 @@ GltfScene ToGltf(const Skeleton& skeleton, const Clip& clip,
   return out;
 }
 
+bool Int16Tangents(const GltfTrack& t) {
+  if (t.interpolation != GltfInterpolation::kCubicSpline) return true;
+  const std::size_t n = t.components();
+  for (std::size_t k = 0; k < t.keys(); ++k)
+    for (std::size_t e : {std::size_t{0}, std::size_t{2}})
+      for (std::size_t c = 0; c < n; ++c)
+        if (!(std::abs(t.values[(k * 3 + e) * n + c]) <= 1)) return false;
+  return true;
+}
+
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes) {
   for (GltfTrack& t : *tracks) {
     const std::string node = t.node < nodes.size() ? nodes[t.node].name : std::to_string(t.node);
-    if (t.quantized &&
-        (t.path != GltfPath::kRotation || t.interpolation == GltfInterpolation::kCubicSpline))
+    if (t.quantized && t.path != GltfPath::kRotation)
+      throw InvalidArgument("node '" + node + "': only rotations are written as int16");
+    const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
+    if (t.quantized && cubic && t.meshopt && t.filter_bits > 0)
       throw InvalidArgument("node '" + node +
-                            "': only LINEAR and STEP rotations are written as int16");
+                            "': a CUBICSPLINE rotation does not go through the QUATERNION filter");
+    if (t.quantized && cubic && !Int16Tangents(t))
+      throw InvalidArgument("node '" + node +
+                            "': a CUBICSPLINE rotation with a tangent beyond -1 to 1 per second "
+                            "cannot be int16");
     if (t.meshopt && t.filter_bits > 0 && t.path != GltfPath::kWeights) {
       // Through the filter, once: its words kept as the writer writes them.
       if (t.filtered.size() != t.values.size() * (t.quantized ? 2 : 4)) {
@@ -560,8 +576,14 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
     } else if (t.quantized) {
       // Each quaternion's int16 components rounded up or down, whichever of the 16 choices is
       // nearest unit length: clients that do not normalize after slerp (three.js) then see the
-      // rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4.
+      // rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4. A CUBICSPLINE key's
+      // tangents (its first and third elements) are rounded to the nearest.
       for (std::size_t at = 0; at + 4 <= t.values.size(); at += 4) {
+        if (cubic && (at / 4) % 3 != 1) {
+          for (std::size_t c = 0; c < 4; ++c)
+            t.values[at + c] = std::round(std::clamp(t.values[at + c], -1.0, 1.0) * 32767) / 32767;
+          continue;
+        }
         double best[4], best_error = std::numeric_limits<double>::infinity();
         for (int choice = 0; choice < 16; ++choice) {
           double q[4], norm = 0;

@@ -39,8 +39,9 @@ struct GltfTrack {
   std::size_t width = 0;  // components per element: 3, 4, or (weights) the morph target count
   std::vector<double> times;
   std::vector<double> values;
-  // Written as normalized int16 (rotations of LINEAR and STEP samplers only, as the core spec
-  // allows): RoundToFloat rounds the values to what the file then holds.
+  // Written as normalized int16 (rotations only, as the core spec allows; a CUBICSPLINE one's
+  // tangents, per second, within -1 to 1, and not through a meshopt filter): RoundToFloat rounds
+  // the values to what the file then holds.
   bool quantized = false;
   // Written with EXT_meshopt_compression (meshoptimizer's vertex codec; TrackBytes counts the
   // compressed bytes). With filter_bits > 0 the values go through a lossy filter first: a quantized
@@ -162,10 +163,14 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
                                 GltfInterpolation interpolation, double metres_per_unit,
                                 const std::vector<std::size_t>& node_of = {});
 
+// Whether a track's tangents (CUBICSPLINE; true for any other) are all within -1 to 1 per second:
+// what a normalized int16 accessor holds.
+bool Int16Tangents(const GltfTrack& track);
 // Every value rounded to float32 (to int16 / 32767 where quantized; through the filter of a
 // meshopt track with filter_bits), as the file holds it. Throws InvalidArgument when two key times
-// of a track become equal, a quantized track is not a LINEAR or STEP rotation, or filter_bits is
-// out of its filter's range.
+// of a track become equal, a quantized track is not a rotation (or is a CUBICSPLINE one with a
+// tangent beyond -1 to 1, or through the QUATERNION filter), or filter_bits is out of its
+// filter's range.
 void RoundToFloat(GltfScene* scene);
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes);
 

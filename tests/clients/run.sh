@@ -61,8 +61,9 @@ blender_world() {
 # CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
 # A CUBICSPLINE .glb, a LINEAR .gltf (+ .bin), a --quantize .glb and a --compress meshopt .glb,
 # fitted to the world bound: validated and played by three.js (with its MeshoptDecoder) against the
-# source; an angle-only fit (glTF's default bound, 0.5 degrees a joint) played by three.js against
-# the source's joint angles; it and the LINEAR one imported by Blender.
+# source; an angle-only fit (glTF's default bound, 0.5 degrees a joint), and one with --quantize
+# (int16 CUBICSPLINE rotations among its tracks), played by three.js against the source's joint
+# angles; they and the LINEAR one imported by Blender.
 gltf_clients() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
@@ -76,8 +77,15 @@ gltf_clients() {
       --quantize --report "$WORK/$stem.q.json" -q &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.mo.glb" --units "$units" --world-tolerance "$world" \
       --compress meshopt --report "$WORK/$stem.mo.json" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.qa.gltf" --units "$units" --quantize \
+      --report "$WORK/$stem.qa.json" -q &&
+    grep -q '"componentType": *5122' "$WORK/$stem.qa.gltf" &&
     node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" \
-      "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" "$WORK/$stem.mo.glb" &&
+      "$WORK/$stem.angle.gltf" "$WORK/$stem.q.glb" "$WORK/$stem.mo.glb" "$WORK/$stem.qa.gltf" &&
+    BETWEEN=4 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.qa.gltf" "$scale" 1e9 \
+      "$WORK/$stem.qa.json" &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.qa.gltf" "$scale" "$bound" &&
     BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.q.glb" "$scale" "$bound" "$WORK/$stem.q.json" &&
     BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.mo.glb" "$scale" "$bound" "$WORK/$stem.mo.json" &&
     BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" "$WORK/$stem.glb.json" &&

@@ -794,6 +794,61 @@ TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
   }
 }
 
+TEST(GltfFitTest, QuantizedCubicRotationsAreInt16WhereInt16HoldsTheirTangents) {
+  // --quantize with CUBICSPLINE: a rotation track whose tangents are within -1 to 1 per second is
+  // normalized int16, tangents and all; one with a faster tangent stays float; the file as the
+  // specification plays it within the bound, and smaller than without.
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const GltfMotion motion = WalkMotion(bvh);
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 0.5;
+  o.mix_linear = false;  // every track CUBICSPLINE
+  const GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
+  o.quantize = true;
+  const GltfScene quantized = FitAndWrite(dir.Path("q.glb"), motion, o);
+  const testing::TestGltf g = testing::ReadTestGltf(dir.Path("q.glb"));
+  const GltfScene back = ReadGltf(dir.Path("q.glb"));
+  const nlohmann::json& anim = g.json["animations"][0];
+  std::size_t shorts = 0, floats = 0;
+  for (std::size_t c = 0; c < anim["channels"].size(); ++c) {
+    const nlohmann::json& channel = anim["channels"][c];
+    const nlohmann::json& sampler = anim["samplers"][channel["sampler"].get<std::size_t>()];
+    if (channel["target"]["path"] != "rotation" ||
+        sampler.value("interpolation", "") != "CUBICSPLINE")
+      continue;
+    const nlohmann::json& out = g.json["accessors"][sampler["output"].get<std::size_t>()];
+    const GltfTrack& t = back.animations[0].tracks[c];
+    ASSERT_EQ(t.path, GltfPath::kRotation);
+    if (out["componentType"] == 5122) {
+      EXPECT_EQ(out["normalized"], true);
+      ++shorts;
+      for (double v : t.values) EXPECT_EQ(std::round(v * 32767) / 32767, v);  // k / 32767
+    } else {
+      EXPECT_EQ(out["componentType"], 5126);
+      ++floats;
+      EXPECT_FALSE(Int16Tangents(t));  // float only where int16 cannot hold a tangent
+    }
+  }
+  EXPECT_GT(shorts, 0u);
+  ExpectWithinBySpec(dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0.5, 0, 0.01, motion.inside);
+  EXPECT_LT(quantized.animations[0].animation_bytes, plain.animations[0].animation_bytes);
+  // RoundToFloat refuses an int16 CUBICSPLINE rotation with a tangent int16 cannot hold.
+  GltfTrack fast;
+  fast.interpolation = GltfInterpolation::kCubicSpline;
+  fast.times = {0, 1};
+  fast.values = {0, 0, 1.5, 0, 0, 0,      0, 1,      0, 0, 1.5, 0,
+                 0, 0, 1.5, 0, 0, 0.7071, 0, 0.7071, 0, 0, 0,   0};
+  fast.quantized = true;
+  EXPECT_FALSE(Int16Tangents(fast));
+  std::vector<GltfTrack> tracks{fast};
+  EXPECT_THROW(RoundToFloat(&tracks, {}), InvalidArgument);
+  tracks[0].values[2] = tracks[0].values[10] = tracks[0].values[14] = 0.5;
+  EXPECT_TRUE(Int16Tangents(tracks[0]));
+  RoundToFloat(&tracks, {});
+  EXPECT_EQ(tracks[0].values[2], std::round(0.5 * 32767) / 32767);
+}
+
 TEST(MeshoptFilterTest, ExponentialWordsKeepFullScaleValuesAtTheFinestBitsKeyfitUses) {
   // meshoptimizer 0.18 at 24 bits: 1.0 (a quaternion's w, a unit scale) decodes as -1.0.
   const std::vector<double> v = {1.0, -1.0, 0.5, 0.999999, 90.0, -0.001};
