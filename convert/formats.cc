@@ -104,6 +104,12 @@ SampledFile GltfAsSamples(GltfScene scene, std::size_t a, const std::string& pat
   const double start = anim.StartTime(), end = anim.EndTime();
   anim.tracks = std::move(kept);
   anim.source.metres_per_unit = 1;
+  if (frame_time_s > 0 && std::isfinite(end - start) &&
+      !((end - start) / frame_time_s < static_cast<double>(kMaxMeasureTimes)))
+    throw UnsupportedError(fmt::format(
+        "{}: animation '{}': unsupported: {:g} s ({:g} to {:g} s) at {:g} s a frame is more than "
+        "the {} frames keyfit samples (a longer frame time, --fps, takes fewer)",
+        path, anim.name, end - start, start, end, frame_time_s, kMaxMeasureTimes));
   const std::size_t frames = FrameCount(start, end, frame_time_s);
   std::vector<double> times(frames);
   for (std::size_t f = 0; f < frames; ++f) times[f] = start + static_cast<double>(f) * frame_time_s;

@@ -15,6 +15,7 @@
 #include "fit/between_frames.h"
 #include "fit/error.h"
 #include "fit/units.h"
+#include "io/error.h"
 
 namespace keyfit {
 namespace {
@@ -557,6 +558,11 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
   if (times.empty()) throw InvalidArgument("animation '" + a.name + "' has no keys");
   if (frame_time_s > 0) {
     const std::size_t n = FrameCount(times.front(), times.back(), frame_time_s);
+    if (n > kMaxMeasureTimes - times.size())
+      throw UnsupportedError(fmt::format(
+          "animation '{}': unsupported: {} frames at {:g} s a frame and {} times of its own: "
+          "more than the {} times keyfit measures (a longer frame time, --fps, takes fewer)",
+          a.name, n, frame_time_s, times.size(), kMaxMeasureTimes));
     for (std::size_t f = 0; f < n; ++f)
       times.push_back(times.front() + static_cast<double>(f) * frame_time_s);
     std::sort(times.begin(), times.end());
@@ -979,7 +985,11 @@ GltfPlan PlanGltfRefit(const GltfScene& scene, std::size_t animation, const Tole
         "--world-tolerance, --rotation-tolerance (each node's angle), --position-tolerance and "
         "--weight-tolerance");
   GltfPlan g;
-  g.motion = GltfRefitMotion(scene, animation, frame_time_s);
+  try {
+    g.motion = GltfRefitMotion(scene, animation, frame_time_s);
+  } catch (const UnsupportedError& e) {  // the animation's: named with its file
+    throw UnsupportedError(file->input + ": " + e.what());
+  }
   const Samples& s = g.motion.samples;
   const GltfAnimation& anim = g.motion.scene.animations[animation];
   // The world bound: given, or 0.1% of the extent of what the animation moves.

@@ -1,5 +1,7 @@
 #include "io/gltf.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <charconv>
@@ -830,6 +832,20 @@ void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
 
 std::vector<double> MeasureTimes(const GltfAnimation& animation) {
   std::vector<double> keys, points;
+  std::size_t count = 0;
+  double first = std::numeric_limits<double>::infinity(), last = -first;
+  for (const GltfTrack& t : animation.tracks) {
+    count += 4 * t.times.size();
+    if (!t.times.empty())
+      first = std::min(first, t.times.front()), last = std::max(last, t.times.back());
+  }
+  const double every = count == 0 ? 0.0 : (last - first) * 120;
+  if (!(static_cast<double>(count) + every <= static_cast<double>(kMaxMeasureTimes)))
+    throw UnsupportedError(fmt::format(
+        "animation '{}': unsupported: its keys span {:g} s ({:g} to {:g} s): measured at every "
+        "key, 3 points inside each span and every 1/120 s, that is more than {} times (keys "
+        "spanning about 9.7 hours), more than keyfit measures",
+        animation.name, last - first, first, last, kMaxMeasureTimes));
   for (const GltfTrack& t : animation.tracks)
     for (std::size_t k = 0; k < t.times.size(); ++k) {
       keys.push_back(t.times[k]);

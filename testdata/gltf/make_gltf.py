@@ -3,7 +3,7 @@
 wrong (Mixamo rigs in centimetres under a 0.01 root, a rig exported in centimetres under an
 unscaled root, three.js-style armature scales, node and animated scales, matrix nodes, STEP,
 CUBICSPLINE and sparse LINEAR sources, several animations, morph weights, a required extension
-keyfit does not know). Standard library only; each file one .gltf with its buffer as a data: URI.
+keyfit does not know, keys spanning more time than keyfit measures). Standard library only; each file one .gltf with its buffer as a data: URI.
 
     python3 testdata/gltf/make_gltf.py [OUT_DIR]
 
@@ -348,6 +348,16 @@ def unknown_required():
                                       "extensionsRequired": ["EXT_keyfit_test_unknown"]})
 
 
+def long_span():
+    """Valid, but its keys span 1e6 s (11.6 days): more times than keyfit measures at 120 a
+    second, so unsupported (it once ran out of memory)."""
+    b = Builder()
+    n = b.node("Node")
+    b.animation("Long", [(n, "rotation", "LINEAR", [0, 1, 1e6],
+                          quat([0, 1, 0], 0) + quat([0, 1, 0], 30) + quat([0, 1, 0], 60), "VEC4")])
+    b.write("long_span.gltf")
+
+
 if __name__ == "__main__":
     os.makedirs(OUT, exist_ok=True)
     soldier("soldier_mixamo.gltf", 0.01)
@@ -361,3 +371,4 @@ if __name__ == "__main__":
     two_animations()
     morph()
     unknown_required()
+    long_span()

@@ -313,6 +313,16 @@ run(refit_unsupported 5 STDERR_EXACT
     ARGS fit gltf/unknown_required.gltf -o ${WORK}/unknown.glb)
 check(refit_unsupported_nothing NOT EXISTS "${WORK}/unknown.glb")
 run(info_unsupported 5 STDERR "unsupported: the extension EXT_keyfit_test_unknown" ARGS info gltf/unknown_required.gltf)
+# Keys spanning 1e6 s: more times than keyfit measures (it once ran out of memory): unsupported,
+# the file and animation named, nothing written; info still describes the file.
+set(long_span "gltf/long_span.gltf: animation 'Long': unsupported: its keys span 1e\\+06 s \\(0 to 1e\\+06 s\\).*more than 4194304 times")
+run(refit_long_span 5 STDERR "${long_span}" ARGS fit gltf/long_span.gltf -o ${WORK}/long.glb)
+check(refit_long_span_nothing NOT EXISTS "${WORK}/long.glb")
+run(verify_long_span 5 STDERR "${long_span}" ARGS verify gltf/long_span.gltf gltf/long_span.gltf)
+run(fbx_long_span 5 STDERR "gltf/long_span.gltf: animation 'Long': unsupported: 1e\\+06 s .*more than the 4194304 frames keyfit samples \\(a longer frame time, --fps, takes fewer\\)"
+    ARGS fit gltf/long_span.gltf -o ${WORK}/long.fbx)
+check(fbx_long_span_nothing NOT EXISTS "${WORK}/long.fbx")
+run(info_long_span 0 STDOUT "'Long': 1 tracks \\(1 rotation LINEAR\\), 3 keys, 0 to 1e\\+06 s" ARGS info gltf/long_span.gltf)
 run(verify_gltf_itself 0 STDOUT "within tolerance" ARGS verify gltf/scales.gltf gltf/scales.gltf)
 run(verify_refit 0 STDOUT "within tolerance" ARGS verify gltf/soldier_mixamo.gltf ${WORK}/soldier.glb --world-tolerance 1mm)
 run(verify_wrong_unit 1 STDERR "soldier_cm_wrong_unit.gltf \\[Walk\\]: .*OUTSIDE tolerance"

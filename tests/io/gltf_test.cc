@@ -849,6 +849,30 @@ TEST(GltfFitTest, QuantizedCubicRotationsAreInt16WhereInt16HoldsTheirTangents) {
   EXPECT_EQ(tracks[0].values[2], std::round(0.5 * 32767) / 32767);
 }
 
+TEST(GltfMeasureTimesTest, KeysSpanningMoreThanKeyfitMeasuresAreUnsupported) {
+  // Every 1/120 s of an hour is measured; keys spanning 1e6 s would be 1.2e8 times (the fuzzer's
+  // file ran out of memory): unsupported, the animation named, before anything is allocated.
+  GltfAnimation a;
+  a.name = "Long";
+  GltfTrack t;
+  t.interpolation = GltfInterpolation::kLinear;
+  t.times = {0, 1, 3600};
+  t.values = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  a.tracks = {t};
+  const std::vector<double> hour = MeasureTimes(a);
+  EXPECT_GE(hour.size(), 3600u * 120);
+  EXPECT_LE(hour.size(), 3600u * 120 + 8);
+  a.tracks[0].times.back() = 1e6;
+  try {
+    MeasureTimes(a);
+    ADD_FAILURE() << "no error";
+  } catch (const UnsupportedError& e) {
+    EXPECT_NE(std::string(e.what()).find("animation 'Long': unsupported: its keys span 1e+06 s"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(MeshoptFilterTest, ExponentialWordsKeepFullScaleValuesAtTheFinestBitsKeyfitUses) {
   // meshoptimizer 0.18 at 24 bits: 1.0 (a quaternion's w, a unit scale) decodes as -1.0.
   const std::vector<double> v = {1.0, -1.0, 0.5, 0.999999, 90.0, -0.001};
