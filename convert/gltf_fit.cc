@@ -361,10 +361,10 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
   Sources sources(motion, options);
-  // The source's poses, once for both fits' rounds (FitSkeletal's own limit on their size); their
-  // positions only under a world bound: no report is asked for.
+  // The source's poses, once for both fits' rounds; their positions only under a world bound: no
+  // report is asked for.
   const bool world = options.bounds.world_distance > 0;
-  const bool keep_poses = s.frames() * motion.rig.joints() <= (std::size_t{1} << 21);
+  const bool keep_poses = s.frames() * motion.rig.joints() <= kMaxKeptSourcePoses;
   const SourcePoses poses = keep_poses ? PoseSource(s, motion.rig, world) : SourcePoses{};
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;

@@ -290,14 +290,12 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     refitted = RefitChannels(samples, rough, tol, changed, &out.clip);
     for (std::size_t c : refitted) fitted_at[c] = tol[c];
   };
-  // The source's poses, once for every round's measure (the caller's, or up to 2^21 joint-frames
-  // of its own, 56 bytes each, 117 MB: a longer clip's source is posed again in each round); their
-  // positions only where a measure takes distances.
+  // The source's poses, once for every round's measure (the caller's, or its own up to
+  // kMaxKeptSourcePoses joint-frames); their positions only where a measure takes distances.
   const bool positions = !per_joint || report;
   if (source_poses && positions && source_poses->position.size() != samples.frames() * rig.joints())
     throw InvalidArgument("source poses: positions expected (a world bound, or a report)");
-  const bool keep_poses =
-      !source_poses && samples.frames() * rig.joints() <= (std::size_t{1} << 21);
+  const bool keep_poses = !source_poses && samples.frames() * rig.joints() <= kMaxKeptSourcePoses;
   const SourcePoses own_poses = keep_poses ? PoseSource(samples, rig, positions) : SourcePoses{};
   const SourcePoses* poses = source_poses ? source_poses : keep_poses ? &own_poses : nullptr;
   std::vector<double> written;  // as_written's values, kept from round to round

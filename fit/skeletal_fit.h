@@ -68,6 +68,9 @@ struct SkeletalFit {
 // caller that fits the same source more than once): with positions unless the bounds are on
 // joint angles alone and `report` is false. Else the fit poses the source itself.
 using AsWritten = std::function<void(const Clip&, std::vector<double>*)>;
+// The most joint-frames whose source poses a fit keeps for its rounds (56 bytes each, 117 MB); a
+// longer clip's source is posed again in each round.
+inline constexpr std::size_t kMaxKeptSourcePoses = std::size_t{1} << 21;
 SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions& options,
                         const SkeletalBounds& bounds, const std::vector<double>& caps = {},
                         double optimism = 3.0, const AsWritten& as_written = {}, bool report = true,
