@@ -136,11 +136,13 @@ Eigen::Vector4d ThreeQuaternion(const GltfTrack& t, double time) {
 // Per joint, the worst distance (file units) of its world position as three.js poses the
 // (rounded) tracks on `nodes` (the motion's nodes, one per joint, then mesh corners) from the
 // motion's own, and the time of it; the whole pose when `stop_beyond` > 0 is not passed first
-// (otherwise the first joint beyond it ends the count, its distance the one returned).
+// (otherwise the first joint beyond it ends the count, its distance the one returned). The
+// motion's positions from `poses` (PoseSource's, with positions) where given.
 std::vector<std::pair<double, double>> ThreeJsDistances(const std::vector<GltfTrack>& rounded,
                                                         const GltfMotion& motion,
                                                         const std::vector<GltfNode>& nodes,
-                                                        double stop_beyond = 0) {
+                                                        double stop_beyond = 0,
+                                                        const SourcePoses* poses = nullptr) {
   const Samples& s = motion.samples;
   const std::size_t N = nodes.size(), J = motion.rig.joints();
   std::vector<std::pair<double, double>> worst(J, {0.0, 0.0});
@@ -156,7 +158,10 @@ std::vector<std::pair<double, double>> ThreeJsDistances(const std::vector<GltfTr
   double out[4];
   for (std::size_t f = 0; f < s.frames(); ++f) {
     const double time = s.times_s[f];
-    motion.rig.Pose(&s.values[f * s.channels()], scratch, world_rotation.data(), want.data());
+    if (poses && poses->position.size() == s.frames() * J)
+      std::copy_n(poses->position.begin() + static_cast<long>(f * J), J, want.begin());
+    else
+      motion.rig.Pose(&s.values[f * s.channels()], scratch, world_rotation.data(), want.data());
     for (std::size_t j = 0; j < J; ++j) {
       const Joint& joint = motion.skeleton.joints[j];
       Eigen::Vector3d t(joint.offset[0] * m, joint.offset[1] * m, joint.offset[2] * m);
@@ -206,16 +211,30 @@ bool NonUnitRotations(const std::vector<GltfTrack>& tracks) {
   return false;
 }
 
+// The source's poses for the measures of one fit (PoseSource: up to kMaxKeptSourcePoses
+// joint-frames, else none, and each measure poses the source itself); their positions only under
+// a world bound.
+struct FitPoses {
+  FitPoses(const GltfMotion& motion, const SkeletalBounds& bounds)
+      : kept(motion.samples.frames() * motion.rig.joints() <= kMaxKeptSourcePoses),
+        poses(kept ? PoseSource(motion.samples, motion.rig, bounds.world_distance > 0)
+                   : SourcePoses{}) {}
+  const SourcePoses* get() const { return kept ? &poses : nullptr; }
+  bool kept;
+  SourcePoses poses;
+};
+
 // Whether every joint of the tracks (as written) meets the bounds, and every channel its
-// tolerance in `held` (infinity: none).
+// tolerance in `held` (infinity: none); `poses` the source's (FitPoses), or nullptr.
 bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
-            const SkeletalBounds& bounds, const std::vector<double>& held) {
+            const SkeletalBounds& bounds, const std::vector<double>& held,
+            const SourcePoses* poses) {
   if (bounds.world_distance > 0) {
     std::vector<GltfTrack> rounded = tracks;
     RoundToFloat(&rounded, motion.scene.nodes);
     if (NonUnitRotations(rounded)) {
       const auto beyond =
-          ThreeJsDistances(rounded, motion, motion.scene.nodes, bounds.world_distance);
+          ThreeJsDistances(rounded, motion, motion.scene.nodes, bounds.world_distance, poses);
       if (beyond.size() == 1 && beyond[0].first > bounds.world_distance) return false;
     }
   }
@@ -223,8 +242,9 @@ bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
   const Samples& s = motion.samples;
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!(std::abs(v[i] - s.values[i]) <= held[i % s.channels()])) return false;
-  for (const JointReport& r : MeasureJoints(v, s, motion.rig, bounds.joint_angle_deg,
-                                            bounds.world_distance, bounds.leaf_angle_deg))
+  for (const JointReport& r :
+       MeasureJoints(v, s, motion.rig, bounds.joint_angle_deg, bounds.world_distance,
+                     bounds.leaf_angle_deg, poses, /*distances=*/bounds.world_distance > 0))
     if (!r.within()) return false;
   return true;
 }
@@ -351,7 +371,8 @@ class Sources {
   std::map<std::pair<std::size_t, GltfPath>, std::size_t> bytes_;
 };
 
-std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& options) {
+std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& options,
+                               const FitPoses& poses) {
   const Samples& s = motion.samples;
   // Channels held to a tolerance are fitted inside it by what the file's float32 values and key
   // times can move them (fit/tolerance.h's LessFloat32Room).
@@ -361,11 +382,6 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
   Sources sources(motion, options);
-  // The source's poses, once for both fits' rounds; their positions only under a world bound: no
-  // report is asked for.
-  const bool world = options.bounds.world_distance > 0;
-  const bool keep_poses = s.frames() * motion.rig.joints() <= kMaxKeptSourcePoses;
-  const SourcePoses poses = keep_poses ? PoseSource(s, motion.rig, world) : SourcePoses{};
   auto fit_as = [&](GltfInterpolation interpolation) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
@@ -393,7 +409,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
         [&](const Clip& clip, std::vector<double>* values) {
           SampledAsMotion(to_gltf(clip), motion, kept, values);
         },
-        /*report=*/false, keep_poses ? &poses : nullptr);
+        /*report=*/false, poses.get());
     return to_gltf(result.clip);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation);
@@ -405,7 +421,7 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     std::vector<GltfTrack> mix = out;
     for (std::size_t k = 0; k < mix.size() && k < linear.size(); ++k)
       if (TrackBytes(linear[k]) < TrackBytes(mix[k])) mix[k] = linear[k];
-    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds, held))
+    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds, held, poses.get()))
       out = std::move(mix);
     else if (Bytes(linear) < Bytes(out))
       out = linear;
@@ -636,7 +652,8 @@ GltfFitOptions LessFilterRoom(const GltfFitOptions& options) {
 // for each track, largest first, one or two bits fewer. False (the tracks as they were) when even
 // the finest bits miss a bound.
 bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
-                     const SkeletalBounds& bounds, const std::vector<double>& held) {
+                     const SkeletalBounds& bounds, const std::vector<double>& held,
+                     const SourcePoses* poses) {
   const std::vector<GltfTrack> unrounded = *tracks;
   auto filtered = [](const GltfTrack& t) { return t.meshopt && t.filter_bits > 0; };
   // Each track as written with some bits, rounded once (RoundToFloat keeps a rounded track).
@@ -657,7 +674,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   };
   std::vector<int> bits(tracks->size());
   for (std::size_t k = 0; k < bits.size(); ++k) bits[k] = (*tracks)[k].filter_bits;
-  if (!Within(with(bits), motion, bounds, held)) return false;
+  if (!Within(with(bits), motion, bounds, held, poses)) return false;
   for (const bool quaternion : {true, false}) {
     int lo = quaternion ? kCoarsestQuaternionBits : kCoarsestMantissaBits;
     int hi = quaternion ? kFinestQuaternionBits : kFinestMantissaBits;  // meets the bounds
@@ -669,7 +686,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
     };
     while (lo < hi) {
       const int mid = (lo + hi) / 2;
-      if (Within(with(of_kind(mid)), motion, bounds, held))
+      if (Within(with(of_kind(mid)), motion, bounds, held, poses))
         hi = mid;
       else
         lo = mid + 1;
@@ -692,7 +709,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
       v[k] -= less;
       const std::vector<GltfTrack> next = with(v);
       const std::size_t b = TrackBytes(next[k]);
-      if (b >= bytes[k] || !Within(next, motion, bounds, held)) continue;
+      if (b >= bytes[k] || !Within(next, motion, bounds, held, poses)) continue;
       bits = v;
       bytes[k] = b;
       break;
@@ -706,23 +723,26 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
                                std::string* note) {
   const std::vector<double> held = Held(motion, options);
+  // The source's poses, once for every fit and measure below (the bounds only scale between
+  // them: their positions are wanted or not alike).
+  const FitPoses poses(motion, options.bounds);
   GltfFitOptions used = options;
-  std::vector<GltfTrack> out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used);
+  std::vector<GltfTrack> out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used, poses);
   const bool int16 = options.quantize || (options.meshopt && options.int16_rotations);
-  if (int16 && !Within(out, motion, options.bounds, held)) {
+  if (int16 && !Within(out, motion, options.bounds, held, poses.get())) {
     // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
     used.quantize = false;
     used.int16_rotations = false;
-    out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used);
+    out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used, poses);
     if (note)
       *note = options.meshopt
                   ? "--compress meshopt: int16 rotations cannot meet these bounds; "
                     "rotations written as float32 through the EXPONENTIAL filter"
                   : "--quantize: int16 rotations cannot meet these bounds; written as float32";
   }
-  if (used.meshopt && !Within(out, motion, options.bounds, held)) {
+  if (used.meshopt && !Within(out, motion, options.bounds, held, poses.get())) {
     used.meshopt = false;
-    out = FitOnce(motion, used);
+    out = FitOnce(motion, used, poses);
     if (note)
       *note = "--compress meshopt: the bounds cannot be met compressed; written uncompressed";
   }
@@ -730,7 +750,8 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
     // The filters at their finest, lowered; or, when even the finest miss a bound, none (the
     // codec alone: the values the fit measured).
     Mark(&out, used, /*filters=*/true);
-    if (!LowerFilterBits(&out, motion, options.bounds, held)) Mark(&out, used, /*filters=*/false);
+    if (!LowerFilterBits(&out, motion, options.bounds, held, poses.get()))
+      Mark(&out, used, /*filters=*/false);
   }
   return out;
 }
