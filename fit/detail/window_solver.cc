@@ -266,6 +266,34 @@ inline void QuadSqrt(const Quad& q, Quad* s) {
   }
 #endif
 
+// Lawson's step for four rows whose residuals' lengths are `a`: each row's weight becomes `k`
+// times itself (1 when unit) times its length, stored at wt and into *next; *worst and *nan take
+// the largest length and whether one is NaN, lane by lane.
+inline __attribute__((always_inline)) void Reweigh(const Quad& a, const Quad& k, bool unit,
+                                                   double* KEYFIT_RESTRICT wt, Quad* next,
+                                                   Quad* worst, QuadBits* nan) {
+  Quad w = k;
+  if (!unit) {
+    KEYFIT_LOAD_QUAD(w, wt);
+    w = w * k;
+  }
+  *next = w * a;
+  std::memcpy(wt, next, sizeof *next);
+  *worst = KEYFIT_QUAD_MAX(a, *worst);
+  *nan |= KEYFIT_QUAD_NAN(a);
+}
+
+// The largest lane of `worst` (0 if none is larger), and whether a lane of `nan` is set.
+inline __attribute__((always_inline)) void Lanes(const Quad& worst, const QuadBits& nan,
+                                                 double* most, bool* any_nan) {
+  *most = 0;
+  *any_nan = false;
+  for (int l = 0; l < 4; ++l) {
+    *most = worst[l] > *most ? worst[l] : *most;
+    *any_nan = *any_nan || nan[l];
+  }
+}
+
 // Lawson's pass over the residuals of a span, e = a . x - b with only some columns of a multiplied
 // in, as SpanRows::free says (`cols` 4: all four; 0: columns 0 and 1; 2: columns 2 and 3; the
 // others' controls are fixed, their terms zero, left out): each row's weight becomes `scale` times
@@ -302,23 +330,13 @@ KEYFIT_CLONES_AVX2 double SpanPass(const double* KEYFIT_RESTRICT c0,
       e = left ? e + a2 * x2 + a3 * x3 : a2 * x2 + a3 * x3;
     }
     const Quad a = KEYFIT_QUAD_ABS(e - b);
-    Quad w = k;
-    if (!unit) {
-      KEYFIT_LOAD_QUAD(w, wt + i);
-      w = w * k;
-    }
-    const Quad next = w * a;
-    std::memcpy(wt + i, &next, sizeof next);
+    Quad next;
+    Reweigh(a, k, unit, wt + i, &next, &worst, &nan);
     total += next;
-    worst = KEYFIT_QUAD_MAX(a, worst);
-    nan |= KEYFIT_QUAD_NAN(a);
   }
-  double most = 0, sum = Total(total);
-  bool any_nan = false;
-  for (int l = 0; l < 4; ++l) {
-    most = worst[l] > most ? worst[l] : most;
-    any_nan = any_nan || nan[l];
-  }
+  double most, sum = Total(total);
+  bool any_nan;
+  Lanes(worst, nan, &most, &any_nan);
   for (; i < end; ++i) {
     double e = 0;
     if (left) e = c0[i] * xs[0] + c1[i] * xs[1];
@@ -366,25 +384,14 @@ inline __attribute__((always_inline)) double VectorSpanPassN(
       const Quad e = a0 * x[g][0] + a1 * x[g][1] + a2 * x[g][2] + a3 * x[g][3] - b;
       sq += e * e;
     }
-    Quad a;
+    Quad a, next;
     QuadSqrt(sq, &a);
-    Quad w = k;
-    if (!unit) {
-      KEYFIT_LOAD_QUAD(w, wt + i);
-      w = w * k;
-    }
-    const Quad next = w * a;
-    std::memcpy(wt + i, &next, sizeof next);
+    Reweigh(a, k, unit, wt + i, &next, &worst, &nan);
     sum = (((sum + next[0]) + next[1]) + next[2]) + next[3];  // in the rows' order
-    worst = KEYFIT_QUAD_MAX(a, worst);
-    nan |= KEYFIT_QUAD_NAN(a);
   }
-  double most = 0;
-  bool any_nan = false;
-  for (int l = 0; l < 4; ++l) {
-    most = worst[l] > most ? worst[l] : most;
-    any_nan = any_nan || nan[l];
-  }
+  double most;
+  bool any_nan;
+  Lanes(worst, nan, &most, &any_nan);
   for (; i < end; ++i) {
     double sq = 0;
     for (std::size_t g = 0; g < N; ++g) {
