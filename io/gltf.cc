@@ -832,19 +832,17 @@ void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
 
 std::vector<double> MeasureTimes(const GltfAnimation& animation) {
   std::vector<double> keys, points;
-  std::size_t count = 0;
+  // The points every 1/120 s are the ones the keys do not bound (the others are 4 a key, as many
+  // as the file holds): refused before they are made where they would be too many.
   double first = std::numeric_limits<double>::infinity(), last = -first;
-  for (const GltfTrack& t : animation.tracks) {
-    count += 4 * t.times.size();
+  for (const GltfTrack& t : animation.tracks)
     if (!t.times.empty())
       first = std::min(first, t.times.front()), last = std::max(last, t.times.back());
-  }
-  const double every = count == 0 ? 0.0 : (last - first) * 120;
-  if (!(static_cast<double>(count) + every <= static_cast<double>(kMaxMeasureTimes)))
+  if (first <= last && !((last - first) * 120 <= static_cast<double>(kMaxMeasureTimes)))
     throw UnsupportedError(fmt::format(
-        "animation '{}': unsupported: its keys span {:g} s ({:g} to {:g} s): measured at every "
-        "key, 3 points inside each span and every 1/120 s, that is more than {} times (keys "
-        "spanning about 9.7 hours), more than keyfit measures",
+        "animation '{}': unsupported: its keys span {:g} s ({:g} to {:g} s): measured every "
+        "1/120 s, that is more than {} times (keys spanning about 9.7 hours), more than keyfit "
+        "measures",
         animation.name, last - first, first, last, kMaxMeasureTimes));
   for (const GltfTrack& t : animation.tracks)
     for (std::size_t k = 0; k < t.times.size(); ++k) {

@@ -217,8 +217,8 @@ struct GltfSampleCache {
 // The times at which a fit of `animation` is measured: every key of every track, 3 points inside
 // every span (at a quarter, half and three quarters), and every 1/120 s from 0 that falls in the
 // animation's range, merged where closer than a microsecond (a key wins). Throws UnsupportedError
-// ("animation 'NAME': unsupported: ...") for an animation that would be measured at more than
-// kMaxMeasureTimes times (keys spanning more than about 9.7 hours).
+// ("animation 'NAME': unsupported: ...") for keys spanning more than kMaxMeasureTimes / 120 s
+// (about 9.7 hours), before the points every 1/120 s are made.
 inline constexpr std::size_t kMaxMeasureTimes = std::size_t{1} << 22;
 std::vector<double> MeasureTimes(const GltfAnimation& animation);
 

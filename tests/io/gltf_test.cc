@@ -862,6 +862,17 @@ TEST(GltfMeasureTimesTest, KeysSpanningMoreThanKeyfitMeasuresAreUnsupported) {
   const std::vector<double> hour = MeasureTimes(a);
   EXPECT_GE(hour.size(), 3600u * 120);
   EXPECT_LE(hour.size(), 3600u * 120 + 8);
+  // Many keys in a short time are what the file holds: measured, however many tracks share them.
+  GltfAnimation dense;
+  dense.name = "Dense";
+  GltfTrack d = t;
+  d.times.resize(4000);
+  d.values.assign(4 * d.times.size(), 0.0);
+  for (std::size_t k = 0; k < d.times.size(); ++k) d.times[k] = k / 400.0, d.values[4 * k + 3] = 1;
+  dense.tracks.assign(300, d);  // 1.2 million keys, 4.8 million times before they are merged
+  const std::vector<double> shared = MeasureTimes(dense);
+  EXPECT_GE(shared.size(), 4 * 3999u);
+  EXPECT_LE(shared.size(), 4 * 4000u + 1200);
   a.tracks[0].times.back() = 1e6;
   try {
     MeasureTimes(a);
