@@ -574,7 +574,7 @@ GltfMotion GltfRefitMotion(const GltfScene& scene, std::size_t animation, double
   if (times.empty()) throw InvalidArgument("animation '" + a.name + "' has no keys");
   if (frame_time_s > 0) {
     const std::size_t n = FrameCount(times.front(), times.back(), frame_time_s);
-    if (n > kMaxMeasureTimes - times.size())
+    if (n > kMaxMeasureTimes - std::min(times.size(), kMaxMeasureTimes))
       throw UnsupportedError(fmt::format(
           "animation '{}': unsupported: {} frames at {:g} s a frame and {} times of its own: "
           "more than the {} times keyfit measures (a longer frame time, --fps, takes fewer)",
