@@ -288,7 +288,7 @@ check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
 check c3d_bake_markers c3d_bake testdata/c3d/markers_intel_int16.c3d
 for f in testdata/gltf/*.gltf; do
-  case $f in *unknown_required*) continue ;; esac
+  case $f in *unknown_required* | *long_span*) continue ;; esac  # unsupported (cli_test.cmake checks them)
   check "gltf_refit_$(basename "$f" .gltf)" gltf_refit_clients "$f"
 done
 check gltf_refit_cubic_as_linear gltf_refit_clients testdata/gltf/cubic.gltf --interpolation linear
