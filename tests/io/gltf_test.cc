@@ -465,6 +465,23 @@ TEST(GltfFitTest, CubicAndLinearFitsAreWithinTheirBoundsByTheSpecification) {
     }
 }
 
+// The walk fitted with `o` as it is (p.glb in dir) and with --quantize (q.glb): the two scenes.
+std::pair<GltfScene, GltfScene> FitPlainAndQuantized(const TempDir& dir, const GltfMotion& motion,
+                                                     GltfFitOptions o) {
+  o.quantize = false;
+  GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
+  o.quantize = true;
+  return {std::move(plain), FitAndWrite(dir.Path("q.glb"), motion, o)};
+}
+
+// The sampler of channel c of a glTF's JSON animation, and the accessor of its output.
+const nlohmann::json& SamplerOf(const nlohmann::json& anim, const nlohmann::json& channel) {
+  return anim["samplers"][channel["sampler"].get<std::size_t>()];
+}
+const nlohmann::json& OutputOf(const nlohmann::json& doc, const nlohmann::json& sampler) {
+  return doc["accessors"][sampler["output"].get<std::size_t>()];
+}
+
 TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBounds) {
   const TempDir dir;
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
@@ -473,16 +490,12 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   o.bounds.joint_angle_deg = 0.5;
   o.bounds.world_distance = 0.1;
   o.interpolation = GltfInterpolation::kLinear;
-  const GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
-  o.quantize = true;
-  const GltfScene quantized = FitAndWrite(dir.Path("q.glb"), motion, o);
+  const auto [plain, quantized] = FitPlainAndQuantized(dir, motion, o);
   const testing::TestGltf g = testing::ReadTestGltf(dir.Path("q.glb"));
   std::size_t shorts = 0;
   const nlohmann::json& anim = g.json["animations"][0];
   for (const nlohmann::json& c : anim["channels"]) {
-    const nlohmann::json& out =
-        g.json["accessors"]
-              [anim["samplers"][c["sampler"].get<std::size_t>()]["output"].get<std::size_t>()];
+    const nlohmann::json& out = OutputOf(g.json, SamplerOf(anim, c));
     if (c["target"]["path"] == "rotation") {
       EXPECT_EQ(out["componentType"], 5122);
       EXPECT_EQ(out["normalized"], true);
@@ -804,20 +817,18 @@ TEST(GltfFitTest, QuantizedCubicRotationsAreInt16WhereInt16HoldsTheirTangents) {
   GltfFitOptions o;
   o.bounds.joint_angle_deg = 0.5;
   o.mix_linear = false;  // every track CUBICSPLINE
-  const GltfScene plain = FitAndWrite(dir.Path("p.glb"), motion, o);
-  o.quantize = true;
-  const GltfScene quantized = FitAndWrite(dir.Path("q.glb"), motion, o);
+  const auto [plain, quantized] = FitPlainAndQuantized(dir, motion, o);
   const testing::TestGltf g = testing::ReadTestGltf(dir.Path("q.glb"));
   const GltfScene back = ReadGltf(dir.Path("q.glb"));
   const nlohmann::json& anim = g.json["animations"][0];
   std::size_t shorts = 0, floats = 0;
   for (std::size_t c = 0; c < anim["channels"].size(); ++c) {
     const nlohmann::json& channel = anim["channels"][c];
-    const nlohmann::json& sampler = anim["samplers"][channel["sampler"].get<std::size_t>()];
+    const nlohmann::json& sampler = SamplerOf(anim, channel);
     if (channel["target"]["path"] != "rotation" ||
         sampler.value("interpolation", "") != "CUBICSPLINE")
       continue;
-    const nlohmann::json& out = g.json["accessors"][sampler["output"].get<std::size_t>()];
+    const nlohmann::json& out = OutputOf(g.json, sampler);
     const GltfTrack& t = back.animations[0].tracks[c];
     ASSERT_EQ(t.path, GltfPath::kRotation);
     if (out["componentType"] == 5122) {
