@@ -760,9 +760,11 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
         RefitGltf(r, options, input, output, outcome);
       return;
     }
-    if (r.every_take && !output.empty() && r.tolerance.take.empty() &&
-        FormatOf(input) == FileFormat::kFbx) {
-      const FbxInfo info = ReadFbxInfo(input);
+    // An FBX is read from disk once: its takes, each take's samples and its curves between frames
+    // (CurvesOf) from the same bytes.
+    const std::shared_ptr<const std::string> bytes = FbxBytes(input);
+    if (r.every_take && !output.empty() && r.tolerance.take.empty() && bytes) {
+      const FbxInfo info = ParseFbxInfo(*bytes, input);
       if (info.takes.size() > 1) {
         // Each take its own clip, as several inputs are.
         std::set<std::string> paths;
@@ -775,13 +777,13 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
           std::string note;
           SampledFile file;
           try {
-            file = ReadInput(input, r.frame_time_s, asf, &note, take.name);
+            file = ParseFbxInput(*bytes, input, r.frame_time_s, &note, take.name);
           } catch (const ParseError& e) {  // a take that animates nothing is left out, said
             if (e.message().rfind("no animation", 0) != 0) throw;
             outcome->notes.push_back(input + ": take '" + take.name + "' left out: " + e.message());
             continue;
           }
-          FitSampledFile(one, file, options, input, path, note, outcome, CurvesOf(file));
+          FitSampledFile(one, file, options, input, path, note, outcome, CurvesOf(file, bytes));
         }
         if (outcome->files.empty())
           throw ParseError(input, 0, 0,
@@ -791,8 +793,10 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
       }
     }
     std::string input_note;
-    const SampledFile file = ReadInput(input, r.frame_time_s, asf, &input_note, r.tolerance.take);
-    FitSampledFile(r, file, options, input, output, input_note, outcome, CurvesOf(file));
+    const SampledFile file =
+        bytes ? ParseFbxInput(*bytes, input, r.frame_time_s, &input_note, r.tolerance.take)
+              : ReadInput(input, r.frame_time_s, asf, &input_note, r.tolerance.take);
+    FitSampledFile(r, file, options, input, output, input_note, outcome, CurvesOf(file, bytes));
   });
 }
 

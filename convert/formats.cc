@@ -18,17 +18,14 @@
 #include "io/error.h"
 #include "io/fbx.h"
 #include "io/gltf.h"
+#include "io/text.h"
 
 namespace keyfit {
 
-SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
-                      std::string* note, const std::string& take) {
-  if (IsGltfPath(path))
-    throw UsageError(path +
-                     ": a glTF is read as a scene of animations, not as samples (fit it to "
-                     "glTF, or verify it against a glTF)");
-  if (FormatOf(path) == FileFormat::kFbx && !take.empty()) {
-    const FbxInfo info = ReadFbxInfo(path);
+SampledFile ParseFbxInput(std::string_view bytes, const std::string& path, double frame_time_s,
+                          std::string* note, const std::string& take) {
+  if (!take.empty()) {
+    const FbxInfo info = ParseFbxInfo(bytes, path);
     std::string names;
     for (const FbxTakeInfo& t : info.takes) {
       if (t.name == take) names.clear();
@@ -39,12 +36,20 @@ SampledFile ReadInput(const std::string& path, double frame_time_s, const std::s
       throw UsageError("--take " + take + ": " + path +
                        " has no such take (its takes: " + (names.empty() ? "none" : names) + ")");
   }
-  if (FormatOf(path) == FileFormat::kFbx) {
-    SampledFile file = ReadFbx(path, take, frame_time_s);
-    if (note)
-      for (const std::string& n : file.notes) *note += (note->empty() ? "" : "; ") + n;
-    return file;
-  }
+  SampledFile file = ParseFbx(bytes, path, take, frame_time_s);
+  if (note)
+    for (const std::string& n : file.notes) *note += (note->empty() ? "" : "; ") + n;
+  return file;
+}
+
+SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
+                      std::string* note, const std::string& take) {
+  if (IsGltfPath(path))
+    throw UsageError(path +
+                     ": a glTF is read as a scene of animations, not as samples (fit it to "
+                     "glTF, or verify it against a glTF)");
+  if (FormatOf(path) == FileFormat::kFbx)
+    return ParseFbxInput(detail::ReadFile(path), path, frame_time_s, note, take);
   if (FormatOf(path) != FileFormat::kAmc) {
     SampledFile file = ReadSampled(path, frame_time_s);
     if (note)
@@ -167,11 +172,17 @@ std::string WithGltfDefaultBounds(const SampledFile& f, ToleranceArgs* t) {
                  : std::string("what the animation moves has no extent"));
 }
 
-Resample CurvesOf(const SampledFile& file) {
+Resample CurvesOf(const SampledFile& file, std::shared_ptr<const std::string> bytes) {
   if (file.format != SampleFormat::kFbx) return {};
-  return [path = file.path, take = file.take](double frame_time_s) {
-    return ReadFbx(path, take, frame_time_s).samples;
+  return [path = file.path, take = file.take, bytes = std::move(bytes)](double frame_time_s) {
+    return bytes ? ParseFbx(*bytes, path, take, frame_time_s).samples
+                 : ReadFbx(path, take, frame_time_s).samples;
   };
+}
+
+std::shared_ptr<const std::string> FbxBytes(const std::string& path) {
+  if (FormatOf(path) != FileFormat::kFbx) return nullptr;
+  return std::make_shared<const std::string>(detail::ReadFile(path));
 }
 
 PreparedFile BetweenFramesOf(const PreparedFile& prepared, const Resample& resample,

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
+#include <string_view>
 
 #include "convert/tolerances.h"
 #include "io/sampled.h"
@@ -17,6 +19,10 @@ namespace keyfit {
 // active one; an unknown name is a UsageError listing the takes).
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note, const std::string& take = "");
+// ReadInput of an FBX whose contents (`bytes`, of `path`) the caller has read: a caller that reads
+// each of its takes in turn reads the file once.
+SampledFile ParseFbxInput(std::string_view bytes, const std::string& path, double frame_time_s,
+                          std::string* note, const std::string& take = "");
 
 struct GltfScene;
 
@@ -37,9 +43,12 @@ SampledFile GltfAsSamples(GltfScene scene, std::size_t animation, const std::str
 // degrees. Returns a note ("world bound ...") or "" when options were given.
 std::string WithGltfDefaultBounds(const SampledFile& samples, ToleranceArgs* t);
 
-// A file read from its path again at a finer frame time: an FBX's take (ReadFbx); empty for the
-// other formats, whose samples are all there is.
-Resample CurvesOf(const SampledFile& file);
+// A file read again at a finer frame time: an FBX's take, from `bytes` (its contents as the caller
+// read them) or else from its path again; empty for the other formats, whose samples are all there
+// is.
+Resample CurvesOf(const SampledFile& file, std::shared_ptr<const std::string> bytes = nullptr);
+// An FBX's contents, for ParseFbxInput and CurvesOf; null for any other format.
+std::shared_ptr<const std::string> FbxBytes(const std::string& path);
 
 // An FBX's curves are evaluated between the frames too (the FBX SDK, a player at the display's
 // rate): a skeleton's motion fitted to FBX, or verified against one, is measured at the source's

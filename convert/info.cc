@@ -167,7 +167,8 @@ InfoOutcome Info(const InfoRequest& r) {
       out << fmt::format("channels: {} (an AMC of this skeleton has these per frame)\n",
                          asf.channels.size());
     } else if (FormatOf(r.input) == FileFormat::kFbx) {
-      const FbxInfo info = ReadFbxInfo(r.input);
+      const std::shared_ptr<const std::string> bytes = FbxBytes(r.input);  // read once
+      const FbxInfo info = ParseFbxInfo(*bytes, r.input);
       out << fmt::format("format: FBX {}.{} {}\n", info.version / 1000, info.version / 100 % 10,
                          info.binary ? "binary" : "ASCII");
       out << fmt::format("unit: {} cm per unit (UnitScaleFactor); axes: {}\n",
@@ -181,7 +182,7 @@ InfoOutcome Info(const InfoRequest& r) {
                            t.frames);
       std::string note;
       try {
-        PrintSampled(out, ReadInput(r.input, r.frame_time_s, r.skeleton, &note, r.take));
+        PrintSampled(out, ParseFbxInput(*bytes, r.input, r.frame_time_s, &note, r.take));
       } catch (const ParseError& e) {
         if (e.message().rfind("no animation", 0) != 0) throw;
         out << "animation: none (" << e.message() << ")\n";

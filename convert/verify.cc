@@ -138,8 +138,9 @@ void GltfAgainstGltf(const VerifyRequest& r, VerifyOutcome* out) {
                                                " has none of that name");
 }
 
-// A glTF against a skeleton's source: in glTF's curve space, lengths per the file's extras.
-void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
+// A glTF against a skeleton's source (`resample`: its curves between frames, CurvesOf): in glTF's
+// curve space, lengths per the file's extras.
+void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source, const Resample& resample,
                         const std::string& input_note, VerifyOutcome* out) {
   const GltfScene gltf = ReadGltf(r.keys);
   if (gltf.animations.empty()) throw UsageError(r.keys + " has no animation to verify");
@@ -161,7 +162,7 @@ void GltfAgainstSamples(const VerifyRequest& r, const SampledFile& source,
                      " m per source unit, " + r.source + " is in " +
                      std::to_string(MillimetresPer(prepared.unit) / 1000) +
                      " m units: give --units");
-  const GltfPlan plan = PlanGltf(prepared, tolerance, metres, CurvesOf(source));
+  const GltfPlan plan = PlanGltf(prepared, tolerance, metres, resample);
   FileReport fr = DescribeFile(r.source, "", prepared);
   fr.input_note = input_note;
   fr.joint_angle_bound_deg = plan.bounds.joint_angle_deg;
@@ -198,9 +199,17 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       SampledFile source, fbx;  // fbx: the keys, read first (their take and frame rate)
       Resample resample;        // the source between its frames, where it has curves there
       GltfScene scene;
+      // An FBX read from disk once, however often it is read at other times.
+      const std::shared_ptr<const std::string> source_bytes = FbxBytes(r.source);
+      const std::shared_ptr<const std::string> keys_bytes = FbxBytes(r.keys);
+      auto read_keys = [&](double frame_time_s) {
+        return keys_bytes
+                   ? ParseFbxInput(*keys_bytes, r.keys, frame_time_s, nullptr, r.tolerance.take)
+                   : ReadInput(r.keys, frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
+      };
       if (gltf_fbx) {
         // The animation: --animation's, else the one named as the FBX's take, else the only one.
-        fbx = ReadInput(r.keys, r.frame_time_s, "", nullptr, r.tolerance.take);
+        fbx = read_keys(r.frame_time_s);
         scene = ReadGltf(r.source);
         const std::string& name = r.animation.empty() ? fbx.take : r.animation;
         std::size_t a = scene.animations.size();
@@ -218,11 +227,14 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         const std::string bounds = WithGltfDefaultBounds(source, &tolerance);
         if (!bounds.empty()) input_note += (input_note.empty() ? "" : "; ") + bounds;
       } else {
-        source = ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
-        resample = CurvesOf(source);
+        source = source_bytes
+                     ? ParseFbxInput(*source_bytes, r.source, r.frame_time_s, &input_note,
+                                     r.tolerance.take)
+                     : ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
+        resample = CurvesOf(source, source_bytes);
       }
       if (IsGltfPath(r.keys)) {
-        GltfAgainstSamples(r, source, input_note, &out);
+        GltfAgainstSamples(r, source, resample, input_note, &out);
       } else {
         KeyFile keys;
         bool sampled = false;  // KEYS is a sampled file
@@ -244,8 +256,7 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         if (IsKeyFilePath(r.keys)) {
           keys = ReadKeyFile(r.keys);
         } else {
-          other = gltf_fbx ? std::move(fbx)
-                           : ReadInput(r.keys, r.frame_time_s, AsfOf(r), nullptr, r.tolerance.take);
+          other = gltf_fbx ? std::move(fbx) : read_keys(r.frame_time_s);
           sampled_keys(other);
         }
         // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether
@@ -264,8 +275,7 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         if (inside > 0) {
           // At the source's frames, the FBX as read there (a curve that steps on a frame steps
           // at the same time in both readings); inside them, as read at the finer times.
-          SampledFile between =
-              ReadInput(r.keys, prepared.samples.frame_time_s, "", nullptr, r.tolerance.take);
+          SampledFile between = read_keys(prepared.samples.frame_time_s);
           const Samples& at = other.samples;
           bool same_frames = at.frames() == source_prepared.samples.frames();
           for (std::size_t f = 0; same_frames && f < at.frames(); ++f)

@@ -1,18 +1,28 @@
 #include "io/fbx.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "convert/fit.h"
+#include "convert/info.h"
+#include "convert/verify.h"
 #include "fit/kinematics.h"
 #include "io/asf.h"
 #include "io/bvh.h"
@@ -856,9 +866,8 @@ TEST(FbxWriteTest, WhatFbxCurvesCannotHoldIsUnsupported) {
 namespace keyfit {
 namespace {
 
-// An FBX of two takes (the scene's, and one moving the root up) with no --take: each take fitted
-// to its own output, FILE.TAKE.keys.json; with --take, the one named, to OUT itself.
-TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
+// An FBX of two takes: the scene's, and "Up high", which moves the root up 30 in 0.5 s.
+std::string TwoTakes() {
   std::string text = Scene(kRootX, kArmZ, kArmX);
   const std::string objects =
       "\tAnimationStack: 40, \"AnimStack::Up high\", \"\" {\n\t\tProperties70:  {\n"
@@ -872,6 +881,13 @@ TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
   text.insert(text.rfind("}\n"),
               "\tC: \"OO\",41,40\n\tC: \"OO\",42,41\n"
               "\tC: \"OP\",42,1, \"Lcl Translation\"\n\tC: \"OP\",43,42, \"d|Y\"\n");
+  return text;
+}
+
+// With no --take, each take fitted to its own output, FILE.TAKE.keys.json; with --take, the one
+// named, to OUT itself.
+TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
+  const std::string text = TwoTakes();
   const testing::TempDir dir;
   const std::string in = dir.Path("two.fbx");
   std::ofstream(in, std::ios::binary) << text;
@@ -902,6 +918,111 @@ TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
   const FitOutcome one = Fit(r, 0);
   ASSERT_EQ(one.status, Status::kOk) << one.message;
   EXPECT_NEAR(y(ReadKeyFile(r.output), 0.5), 30, 0.1);
+}
+
+// A named pipe that gives `bytes` to its first reader and an empty file to any later one: a file
+// read from disk twice reads nothing the second time.
+class OnceReadPipe {
+ public:
+  OnceReadPipe(std::string path, std::string bytes) : path_(std::move(path)) {
+    if (mkfifo(path_.c_str(), 0600) != 0) throw std::runtime_error("mkfifo " + path_);
+    writer_ = std::thread([this, bytes = std::move(bytes)] {
+      const int fd = open(path_.c_str(), O_WRONLY);  // waits for the first reader
+      for (std::size_t at = 0; fd >= 0 && at < bytes.size();) {
+        const ssize_t n = write(fd, bytes.data() + at, bytes.size() - at);
+        if (n <= 0) break;
+        at += static_cast<std::size_t>(n);
+      }
+      if (fd >= 0) close(fd);
+      first_done_ = true;
+      while (!stop_) {  // a later reader waiting to open is given end of file at once
+        const int again = open(path_.c_str(), O_WRONLY | O_NONBLOCK);
+        if (again >= 0) close(again);
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    });
+  }
+  OnceReadPipe(const OnceReadPipe&) = delete;
+  OnceReadPipe& operator=(const OnceReadPipe&) = delete;
+  ~OnceReadPipe() {
+    stop_ = true;
+    if (!first_done_) {  // never read: read it here, so that the writer finishes
+      const int fd = open(path_.c_str(), O_RDONLY | O_NONBLOCK);
+      char buf[4096];
+      while (fd >= 0 && !first_done_)
+        if (read(fd, buf, sizeof buf) <= 0)
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      if (fd >= 0) close(fd);
+    }
+    writer_.join();
+    std::remove(path_.c_str());
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::atomic<bool> stop_{false}, first_done_{false};
+  std::thread writer_;
+};
+
+// An FBX is read from disk once by fit (every take, one take, its curves between frames for a
+// glTF or FBX output), verify (the source, and FBX keys read at their frames and between them)
+// and info: each reads it here from a pipe that has the file once (a second read finds it empty).
+TEST(FbxTakesTest, AnFbxIsReadFromDiskOnce) {
+  const std::string text = TwoTakes();
+  const testing::TempDir dir;
+  {
+    const OnceReadPipe in(dir.Path("every.fbx"), text);
+    FitRequest r;
+    r.inputs = {in.path()};
+    r.output = dir.Path("every.keys.json");
+    CheckFitRequest(r);
+    const FitOutcome o = Fit(r, 0);
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+    EXPECT_EQ(o.files.size(), 2u);
+  }
+  for (const char* out : {"up.glb", "up.fbx"}) {
+    SCOPED_TRACE(out);
+    const OnceReadPipe in(dir.Path(std::string(out) + ".in.fbx"), text);
+    FitRequest r;
+    r.inputs = {in.path()};
+    r.output = dir.Path(out);
+    r.tolerance.take = "Up high";
+    r.tolerance.units = "cm";
+    CheckFitRequest(r);
+    const FitOutcome o = Fit(r, 0);
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+  }
+  {
+    // The .fbx fitted above, against the source: both from pipes.
+    const OnceReadPipe source(dir.Path("source.fbx"), text);
+    const OnceReadPipe keys(dir.Path("keys.fbx"), testing::ReadText(dir.Path("up.fbx")));
+    VerifyRequest v;
+    v.source = source.path();
+    v.keys = keys.path();
+    v.tolerance.take = "Up high";
+    v.tolerance.units = "cm";
+    const VerifyOutcome o = Verify(v);
+    EXPECT_EQ(o.status, Status::kOk) << o.message;
+  }
+  {
+    const OnceReadPipe source(dir.Path("glb_source.fbx"), text);
+    VerifyRequest v;
+    v.source = source.path();
+    v.keys = dir.Path("up.glb");
+    v.tolerance.take = "Up high";
+    const VerifyOutcome o = Verify(v);
+    EXPECT_EQ(o.status, Status::kOk) << o.message;
+  }
+  {
+    const OnceReadPipe in(dir.Path("info.fbx"), text);
+    InfoRequest i;
+    i.input = in.path();
+    i.take = "Up high";
+    const InfoOutcome o = Info(i);
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+    EXPECT_NE(o.text.find("takes: 2"), std::string::npos) << o.text;
+  }
 }
 
 }  // namespace
