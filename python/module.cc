@@ -141,6 +141,9 @@ FitRequest FitRequestOf(const py::dict& options) {
 // A sampled file: read, or made from arrays.
 struct Source {
   std::shared_ptr<const SampledFile> file;
+  // Its curves between frames where it has them (an FBX's, CurvesOf of the bytes read), which a
+  // fit to glTF or FBX is measured against there, as `keyfit fit` measures it.
+  Resample resample;
 };
 
 // A skeleton, as read.
@@ -194,10 +197,14 @@ Source Read(const std::string& path, double frame_time_s, const std::string& asf
       file->length_unit = "m";
     } else {
       std::string note;
-      *file = ReadInput(path, frame_time_s, asf, &note);
+      std::shared_ptr<const std::string> bytes = FbxBytes(path);
+      *file = bytes ? ParseFbxInput(*bytes, path, frame_time_s, &note)
+                    : ReadInput(path, frame_time_s, asf, &note);
       if (!note.empty()) file->notes.push_back(note);
+      Resample resample = CurvesOf(*file, std::move(bytes));
+      return Source{std::move(file), std::move(resample)};
     }
-    return Source{std::move(file)};
+    return Source{std::move(file), {}};
   });
 }
 
@@ -236,7 +243,7 @@ Source FromArrays(py::array_t<double, py::array::c_style | py::array::forcecast>
     }
     return 0;
   });
-  return Source{std::move(file)};
+  return Source{std::move(file), {}};
 }
 
 Fitted FitPath(const std::string& path, const std::string& output, const py::dict& options) {
@@ -261,7 +268,7 @@ Fitted FitSource(const Source& source, const std::string& output, const py::dict
                               "output='OUT.glb')");
   return Finish(Unlocked([&] {
     CheckFitRequest(r);
-    return FitSamples(r, *source.file);
+    return FitSamples(r, *source.file, "", source.resample);
   }));
 }
 
@@ -502,7 +509,8 @@ PYBIND11_MODULE(_keyfit, m) {
           "source",
           [](const Fitted& f) -> py::object {
             if (!f.keys) return py::none();
-            return py::cast(Source{std::shared_ptr<const SampledFile>(f.keys, &f.keys->file)});
+            return py::cast(Source{std::shared_ptr<const SampledFile>(f.keys, &f.keys->file),
+                                   f.keys->resample});
           })
       .def("evaluate", &Evaluate)
       .def("bake_times", &BakeTimes)

@@ -263,8 +263,9 @@ class Verification(NamedTuple):
 
 def read(path: Path, *, frame_time: Optional[float] = None, fps: Optional[float] = None,
          skeleton: Optional[Path] = None, animation: Optional[str] = None) -> Samples:
-    """Reads sampled motion: BVH, CSV, C3D, FBX (its only or active take), an AMC (give its ASF
-    as `skeleton`), or a glTF's animation (`animation`: its name; default the first), which
+    """Reads sampled motion: BVH, CSV, C3D, FBX (its only or active take, with its curves
+    between frames, which a fit of it to glTF or FBX is measured against there, as the command's
+    is), an AMC (give its ASF as `skeleton`), or a glTF's animation (`animation`: its name; default the first), which
     reads as keyfit measures it: glTF's curve space (quaternion rotations, positions in metres,
     scales, weights) at its keys, 3 points inside each span and every 1/120 s.
 

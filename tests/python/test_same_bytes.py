@@ -125,3 +125,29 @@ def test_gltf_into_fbx(cli, mocap, tmp_path):
         assert names and names == sorted(p.name for p in mine.iterdir()), gltf
         for name in names:
             assert (mine / name).read_bytes() == (theirs / name).read_bytes(), (gltf, name)
+
+
+def test_an_fbx_read_then_fitted_is_measured_against_its_curves(cli, mocap, tmp_path):
+    """keyfit.read(fbx) keeps the take's curves between frames: its fits to glTF and FBX (with an
+    output, written from memory, and again from the fit's source) are the command's, byte for
+    byte, and verify against the FBX (its curves) finds them within. Measured against its frames
+    slerped instead, mixamo_jump's glTF was 3.0 degrees off a 0.5-degree bound there."""
+    for fbx in sorted(mocap.glob("fbx/mixamo_*.fbx")):
+        for name in ("out.glb", "out.fbx"):
+            theirs = tmp_path / fbx.stem / "command" / name
+            theirs.parent.mkdir(parents=True, exist_ok=True)
+            ran = command(cli, [fbx], theirs, [])
+            assert ran.returncode == 0, (fbx, ran.stderr)
+            mine = tmp_path / fbx.stem / "package"
+            mine.mkdir(exist_ok=True)
+            source = keyfit.read(fbx)
+            fitted = keyfit.fit(source, output=mine / name)
+            assert "the source's own curves" in fitted.report["measured_at"], fitted.report
+            assert (mine / name).read_bytes() == theirs.read_bytes(), (fbx, name)
+            if name.endswith(".fbx"):
+                held = keyfit.fit(source)
+                held.write(mine / ("held." + name))
+                assert (mine / ("held." + name)).read_bytes() == theirs.read_bytes(), fbx
+                keyfit.fit(held.source, output=mine / ("again." + name))
+                assert (mine / ("again." + name)).read_bytes() == theirs.read_bytes(), fbx
+            assert keyfit.verify(fbx, mine / name).within, (fbx, name)
