@@ -6,16 +6,19 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "runtime/hermite.h"
 
 namespace keyfit::detail {
 namespace {
 
-// Householder QR in place of an n x 5 matrix (n >= 5) stored column by column, as far as its
-// first four columns: afterwards its top four rows are those of the upper triangle R of Q R = the
-// matrix (what is below them is left undefined).
-void HouseholderTriangulate(std::size_t n, double* m) {
+// Householder QR in place of an n x `cols` matrix (n >= 5, cols >= 5) stored column by column, as
+// far as its first four columns: afterwards its top four rows are those of the upper triangle R of
+// Q R = the matrix (what is below them is left undefined). Each column from the fifth on sees the
+// same reflections, in the same order, whatever the others are.
+void HouseholderTriangulate(std::size_t n, std::size_t cols, double* m) {
   for (std::size_t j = 0; j < 4; ++j) {
     double* v = m + j * n;
     double norm2 = 0;
@@ -28,7 +31,7 @@ void HouseholderTriangulate(std::size_t n, double* m) {
     const double vj = v[j];
     v[j] = vj - alpha;
     const double u2 = norm2 - vj * vj + v[j] * v[j];
-    for (std::size_t k = j + 1; k < 5; ++k) {
+    for (std::size_t k = j + 1; k < cols; ++k) {
       double* col = m + k * n;
       double dot = 0;
       for (std::size_t i = j; i < n; ++i) dot += v[i] * col[i];
@@ -43,33 +46,65 @@ void HouseholderTriangulate(std::size_t n, double* m) {
 // parameter blocks, one per key: (value, slope), or (value, in slope, out slope) with broken
 // tangents, of which it uses the left key's out slope and the right key's in slope. Linear in
 // them; the Jacobian is analytic.
+// One row of a span's least squares: the Hermite controls' coefficients and the sample.
+struct Row {
+  std::array<double, 4> a;
+  double y;
+};
+
+// The rows of each span with samples of [first, last] under the K keys at key_times, for G
+// right-hand sides y[g] over the same times: rows[s][g] for span s (empty where it holds no
+// sample). A span of up to four samples keeps their rows; a longer one's sum of squares
+// |A x - y|^2 is |R x - c|^2 plus a constant, where Q [R c; 0 rho] = [A y]: four rows instead of
+// one a sample, the same least squares for Ceres with far fewer rows to evaluate and multiply.
+// One triangulation of A serves every y.
+std::vector<std::vector<std::vector<Row>>> SpanRowsOf(const double* t,
+                                                      const std::vector<const double*>& y,
+                                                      std::size_t first, std::size_t last,
+                                                      const std::vector<double>& key_times) {
+  const std::size_t G = y.size(), K = key_times.size();
+  std::vector<std::vector<std::vector<Row>>> rows(K > 0 ? K - 1 : 0,
+                                                  std::vector<std::vector<Row>>(G));
+  std::vector<double> m;
+  ForEachSpan(
+      t, first, last, K, [&](std::size_t k) { return key_times[k]; },
+      [&](std::size_t s, std::size_t begin, std::size_t end) {
+        const double t0 = key_times[s], dt = key_times[s + 1] - t0;
+        const std::size_t n = end - begin;
+        if (n <= 4) {
+          for (std::size_t g = 0; g < G; ++g)
+            for (std::size_t i = begin; i < end; ++i)
+              rows[s][g].push_back({HermiteRow((t[i] - t0) / dt, dt), y[g][i]});
+          return;
+        }
+        m.assign((4 + G) * n, 0.0);  // [A y_0 .. y_G-1], column by column
+        for (std::size_t i = 0; i < n; ++i) {
+          const auto a = HermiteRow((t[begin + i] - t0) / dt, dt);
+          for (std::size_t j = 0; j < 4; ++j) m[j * n + i] = a[j];
+          for (std::size_t g = 0; g < G; ++g) m[(4 + g) * n + i] = y[g][begin + i];
+        }
+        HouseholderTriangulate(n, 4 + G, m.data());
+        for (std::size_t g = 0; g < G; ++g)
+          for (std::size_t j = 0; j < 4; ++j) {
+            Row row{{0, 0, 0, 0}, m[(4 + g) * n + j]};
+            for (std::size_t k = j; k < 4; ++k) row.a[k] = m[k * n + j];
+            rows[s][g].push_back(row);
+          }
+      });
+  return rows;
+}
+
+// The residuals of one span's rows: r_i = (a_i . x - y_i) / tol. The span reads two parameter
+// blocks, one per key: (value, slope), or (value, in slope, out slope) with broken tangents, of
+// which it uses the left key's out slope and the right key's in slope. Linear in them; the
+// Jacobian is analytic.
 class SpanCost : public ceres::CostFunction {
  public:
-  SpanCost(const double* t, const double* y, std::size_t begin, std::size_t end, double t0,
-           double t1, double tol, int block_size)
-      : inv_tol_(1.0 / tol), block_size_(block_size), out_(block_size == 3 ? 2 : 1) {
-    const double dt = t1 - t0;
-    const std::size_t n = end - begin;
-    if (n <= 4) {
-      for (std::size_t i = begin; i < end; ++i)
-        rows_.push_back({HermiteRow((t[i] - t0) / dt, dt), y[i]});
-    } else {
-      // The span's sum of squares |A x - y|^2 is |R x - c|^2 plus a constant, where
-      // Q [R c; 0 rho] = [A y]: four rows instead of one a sample, the same least squares for
-      // Ceres with far fewer rows to evaluate and multiply.
-      std::vector<double> m(5 * n);  // [A y], column by column
-      for (std::size_t i = 0; i < n; ++i) {
-        const auto a = HermiteRow((t[begin + i] - t0) / dt, dt);
-        for (std::size_t j = 0; j < 4; ++j) m[j * n + i] = a[j];
-        m[4 * n + i] = y[begin + i];
-      }
-      HouseholderTriangulate(n, m.data());
-      for (std::size_t j = 0; j < 4; ++j) {
-        Row row{{0, 0, 0, 0}, m[4 * n + j]};
-        for (std::size_t k = j; k < 4; ++k) row.a[k] = m[k * n + j];
-        rows_.push_back(row);
-      }
-    }
+  SpanCost(std::vector<Row> rows, double tol, int block_size)
+      : rows_(std::move(rows)),
+        inv_tol_(1.0 / tol),
+        block_size_(block_size),
+        out_(block_size == 3 ? 2 : 1) {
     set_num_residuals(static_cast<int>(rows_.size()));
     mutable_parameter_block_sizes()->push_back(block_size);
     mutable_parameter_block_sizes()->push_back(block_size);
@@ -98,24 +133,21 @@ class SpanCost : public ceres::CostFunction {
   }
 
  private:
-  struct Row {
-    std::array<double, 4> a;
-    double y;
-  };
   std::vector<Row> rows_;
   double inv_tol_;
   int block_size_;
   int out_;  // index of the out slope in a block
 };
 
-}  // namespace
-
-bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
-                       std::vector<double>* in_slope, std::vector<double>* out_slope) {
-  const std::size_t K = p.key_times.size();
+// OptimizeWithCeres over the rows of each span (SpanRowsOf's, of one right-hand side; spans
+// without rows are left out), of K keys.
+bool OptimizeRows(std::vector<std::vector<Row>> span_rows, std::size_t K, double tol,
+                  bool broken_tangents, int max_iterations, std::vector<double>* value,
+                  std::vector<double>* in_slope, std::vector<double>* out_slope) {
   if (K < 2 || value->size() != K || in_slope->size() != K || out_slope->size() != K) return false;
+  if (span_rows.size() + 1 != K) return false;
   // Parameters live in one contiguous array that outlives the Problem, a block per key.
-  const std::size_t B = p.broken_tangents ? 3 : 2;
+  const std::size_t B = broken_tangents ? 3 : 2;
   std::vector<double> x(B * K);
   for (std::size_t k = 0; k < K; ++k) {
     x[B * k] = (*value)[k];
@@ -126,13 +158,10 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   ceres::Problem::Options problem_options;
   problem_options.disable_all_safety_checks = true;  // the blocks are built right here
   ceres::Problem problem(problem_options);
-  ForEachSpan(
-      p.t, p.first, p.last, K, [&](std::size_t k) { return p.key_times[k]; },
-      [&](std::size_t s, std::size_t begin, std::size_t end) {
-        problem.AddResidualBlock(new SpanCost(p.t, p.y, begin, end, p.key_times[s],
-                                              p.key_times[s + 1], p.tol, static_cast<int>(B)),
-                                 nullptr, &x[B * s], &x[B * (s + 1)]);
-      });
+  for (std::size_t s = 0; s + 1 < K; ++s)
+    if (!span_rows[s].empty())
+      problem.AddResidualBlock(new SpanCost(std::move(span_rows[s]), tol, static_cast<int>(B)),
+                               nullptr, &x[B * s], &x[B * (s + 1)]);
   // A key whose spans hold no samples is in no residual block, so Ceres leaves it as it is.
   if (problem.NumResidualBlocks() == 0) return false;
   // With broken tangents no sample sees the first key's in slope or the last key's out slope:
@@ -147,7 +176,7 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  options.max_num_iterations = p.max_iterations;
+  options.max_num_iterations = max_iterations;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
@@ -181,6 +210,19 @@ bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
   return true;
 }
 
+}  // namespace
+
+bool OptimizeWithCeres(const CeresFitProblem& p, std::vector<double>* value,
+                       std::vector<double>* in_slope, std::vector<double>* out_slope) {
+  const std::size_t K = p.key_times.size();
+  if (K < 2) return false;
+  std::vector<std::vector<Row>> rows;
+  for (auto& span : SpanRowsOf(p.t, {p.y}, p.first, p.last, p.key_times))
+    rows.push_back(std::move(span[0]));
+  return OptimizeRows(std::move(rows), K, p.tol, p.broken_tangents, p.max_iterations, value,
+                      in_slope, out_slope);
+}
+
 namespace {
 
 // Channel c's least-squares problem over samples [first, last] with these key times.
@@ -207,10 +249,17 @@ void PolishVector(const GroupSamples& samples, std::size_t first, std::size_t la
                   bool broken_tangents, int iterations, SegmentKeys* keys) {
   const std::size_t V = samples.vector.size(), n = last + 1 - first;
   SegmentKeys end = *keys;
-  for (std::size_t c : samples.vector) {
-    const CeresFitProblem p = ProblemOf(samples, c, first, last, keys->time, samples.vector_tol,
-                                        broken_tangents, iterations);
-    if (!OptimizeWithCeres(p, &end.value[c], &end.in_slope[c], &end.out_slope[c])) return;
+  // The components' rows: the same times and key times, one triangulation of each span.
+  std::vector<const double*> y;
+  for (std::size_t c : samples.vector) y.push_back(samples.y[c]);
+  auto rows = SpanRowsOf(samples.t, y, first, last, keys->time);
+  for (std::size_t v = 0; v < V; ++v) {
+    const std::size_t c = samples.vector[v];
+    std::vector<std::vector<Row>> own;
+    for (auto& span : rows) own.push_back(std::move(span[v]));
+    if (!OptimizeRows(std::move(own), keys->time.size(), samples.vector_tol, broken_tangents,
+                      iterations, &end.value[c], &end.in_slope[c], &end.out_slope[c]))
+      return;
   }
   std::vector<double> a(n, 0.0), b(n, 0.0), e0_sq(n, 0.0), e0, e1;
   for (std::size_t c : samples.vector) {
