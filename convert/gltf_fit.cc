@@ -224,11 +224,22 @@ struct FitPoses {
   SourcePoses poses;
 };
 
+// Each track's samples kept from one measure of a motion to the next, which then samples only the
+// tracks that changed (GltfSampleCache), up to 2^24 values (134 MB) in all; else none.
+struct SampleCache {
+  explicit SampleCache(const GltfMotion& motion)
+      : kept(motion.samples.values.size() <= (std::size_t{1} << 24)) {}
+  GltfSampleCache* get() { return kept ? &cache : nullptr; }
+  bool kept;
+  GltfSampleCache cache;
+};
+
 // Whether every joint of the tracks (as written) meets the bounds, and every channel its
-// tolerance in `held` (infinity: none); `poses` the source's (FitPoses), or nullptr.
+// tolerance in `held` (infinity: none); `poses` the source's (FitPoses), or nullptr; `cache`, when
+// given, the samples of an earlier measure of the same motion (SampleCache).
 bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
-            const SkeletalBounds& bounds, const std::vector<double>& held,
-            const SourcePoses* poses) {
+            const SkeletalBounds& bounds, const std::vector<double>& held, const SourcePoses* poses,
+            GltfSampleCache* cache = nullptr) {
   if (bounds.world_distance > 0) {
     std::vector<GltfTrack> rounded = tracks;
     RoundToFloat(&rounded, motion.scene.nodes);
@@ -238,7 +249,7 @@ bool Within(const std::vector<GltfTrack>& tracks, const GltfMotion& motion,
       if (beyond.size() == 1 && beyond[0].first > bounds.world_distance) return false;
     }
   }
-  const std::vector<double> v = SampledAsMotion(tracks, motion);
+  const std::vector<double> v = SampledAsMotion(tracks, motion, cache);
   const Samples& s = motion.samples;
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!(std::abs(v[i] - s.values[i]) <= held[i % s.channels()])) return false;
@@ -382,7 +393,10 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
   for (std::size_t c = 0; c < s.channels(); ++c)
     if (std::isfinite(held[c])) caps[c] = LessFloat32Room(held[c], s, c, /*times=*/true);
   Sources sources(motion, options);
-  auto fit_as = [&](GltfInterpolation interpolation) {
+  // The rounds refit some joints and leave the other tracks as they were: each fit's tracks'
+  // samples kept for its next round, and for the mix's check below.
+  SampleCache cubic_samples(motion), linear_samples(motion);
+  auto fit_as = [&](GltfInterpolation interpolation, GltfSampleCache* kept) {
     FitOptions fit = options.fit;
     fit.keys = KeyMode::kPerJoint;  // a sampler's components share key times
     // Cubic keys tried on the frames, the points inside them held within the bounds: about as
@@ -398,10 +412,6 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
         if (const GltfTrack* source = sources.Instead(t)) t = *source;
       return tracks;
     };
-    // The rounds refit some joints and leave the other tracks as they were: each track's samples
-    // kept for the next round, up to 2^24 values (134 MB) in all.
-    GltfSampleCache cache;
-    GltfSampleCache* kept = s.values.size() <= (std::size_t{1} << 24) ? &cache : nullptr;
     // The rounds measured each fit as written, and the file is measured once it is written:
     // the fit's own last report (every joint's distances too) is not needed.
     const SkeletalFit result = FitSkeletal(
@@ -412,16 +422,26 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
         /*report=*/false, poses.get());
     return to_gltf(result.clip);
   };
-  std::vector<GltfTrack> out = fit_as(options.interpolation);
+  std::vector<GltfTrack> out = fit_as(options.interpolation, cubic_samples.get());
   if (options.interpolation == GltfInterpolation::kCubicSpline && options.mix_linear) {
     // Straight lines are cheaper per key (one value, no tangents): where a track fitted with
     // them takes fewer bytes, use it, if the mix as written still meets every bound; else the
     // smaller of the two whole fits.
-    const std::vector<GltfTrack> linear = fit_as(GltfInterpolation::kLinear);
+    const std::vector<GltfTrack> linear = fit_as(GltfInterpolation::kLinear, linear_samples.get());
     std::vector<GltfTrack> mix = out;
     for (std::size_t k = 0; k < mix.size() && k < linear.size(); ++k)
-      if (TrackBytes(linear[k]) < TrackBytes(mix[k])) mix[k] = linear[k];
-    if (Bytes(mix) < Bytes(out) && Within(mix, motion, options.bounds, held, poses.get()))
+      if (TrackBytes(linear[k]) < TrackBytes(mix[k])) {
+        mix[k] = linear[k];
+        // Its samples as the straight-line fit's rounds last took them (a track that differs
+        // from what an entry holds is sampled again).
+        if (cubic_samples.kept) {
+          auto it = linear_samples.cache.entries.find({linear[k].node, linear[k].path});
+          if (it != linear_samples.cache.entries.end())
+            cubic_samples.cache.entries[it->first] = std::move(it->second);
+        }
+      }
+    if (Bytes(mix) < Bytes(out) &&
+        Within(mix, motion, options.bounds, held, poses.get(), cubic_samples.get()))
       out = std::move(mix);
     else if (Bytes(linear) < Bytes(out))
       out = linear;
@@ -650,11 +670,15 @@ GltfFitOptions LessFilterRoom(const GltfFitOptions& options) {
 // Lowers the meshopt filters' bits while the tracks still meet the bounds and get smaller: for
 // each kind (QUATERNION, EXPONENTIAL) the fewest bits all its tracks can take (bisection), then
 // for each track, largest first, one or two bits fewer. False (the tracks as they were) when even
-// the finest bits miss a bound.
+// the finest bits miss a bound. `cache`: a SampleCache's, or nullptr.
 bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
                      const SkeletalBounds& bounds, const std::vector<double>& held,
-                     const SourcePoses* poses) {
+                     const SourcePoses* poses, GltfSampleCache* cache) {
   const std::vector<GltfTrack> unrounded = *tracks;
+  // Each try changes some tracks' bits: the others' samples are kept from try to try (`cache`).
+  auto within = [&](const std::vector<GltfTrack>& t) {
+    return Within(t, motion, bounds, held, poses, cache);
+  };
   auto filtered = [](const GltfTrack& t) { return t.meshopt && t.filter_bits > 0; };
   // Each track as written with some bits, rounded once (RoundToFloat keeps a rounded track).
   std::map<std::pair<std::size_t, int>, GltfTrack> rounded;
@@ -674,7 +698,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   };
   std::vector<int> bits(tracks->size());
   for (std::size_t k = 0; k < bits.size(); ++k) bits[k] = (*tracks)[k].filter_bits;
-  if (!Within(with(bits), motion, bounds, held, poses)) return false;
+  if (!within(with(bits))) return false;
   for (const bool quaternion : {true, false}) {
     int lo = quaternion ? kCoarsestQuaternionBits : kCoarsestMantissaBits;
     int hi = quaternion ? kFinestQuaternionBits : kFinestMantissaBits;  // meets the bounds
@@ -686,7 +710,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
     };
     while (lo < hi) {
       const int mid = (lo + hi) / 2;
-      if (Within(with(of_kind(mid)), motion, bounds, held, poses))
+      if (within(with(of_kind(mid))))
         hi = mid;
       else
         lo = mid + 1;
@@ -709,7 +733,7 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
       v[k] -= less;
       const std::vector<GltfTrack> next = with(v);
       const std::size_t b = TrackBytes(next[k]);
-      if (b >= bytes[k] || !Within(next, motion, bounds, held, poses)) continue;
+      if (b >= bytes[k] || !within(next)) continue;
       bits = v;
       bytes[k] = b;
       break;
@@ -726,10 +750,11 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
   // The source's poses, once for every fit and measure below (the bounds only scale between
   // them: their positions are wanted or not alike).
   const FitPoses poses(motion, options.bounds);
+  SampleCache checks(motion);  // the tracks' samples from check to check below
   GltfFitOptions used = options;
   std::vector<GltfTrack> out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used, poses);
   const bool int16 = options.quantize || (options.meshopt && options.int16_rotations);
-  if (int16 && !Within(out, motion, options.bounds, held, poses.get())) {
+  if (int16 && !Within(out, motion, options.bounds, held, poses.get(), checks.get())) {
     // int16 steps (up to about 0.004 degrees a joint) can be more than a tight bound allows.
     used.quantize = false;
     used.int16_rotations = false;
@@ -740,7 +765,7 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
                     "rotations written as float32 through the EXPONENTIAL filter"
                   : "--quantize: int16 rotations cannot meet these bounds; written as float32";
   }
-  if (used.meshopt && !Within(out, motion, options.bounds, held, poses.get())) {
+  if (used.meshopt && !Within(out, motion, options.bounds, held, poses.get(), checks.get())) {
     used.meshopt = false;
     out = FitOnce(motion, used, poses);
     if (note)
@@ -750,7 +775,7 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
     // The filters at their finest, lowered; or, when even the finest miss a bound, none (the
     // codec alone: the values the fit measured).
     Mark(&out, used, /*filters=*/true);
-    if (!LowerFilterBits(&out, motion, options.bounds, held, poses.get()))
+    if (!LowerFilterBits(&out, motion, options.bounds, held, poses.get(), checks.get()))
       Mark(&out, used, /*filters=*/false);
   }
   return out;
