@@ -175,8 +175,10 @@ Fitted Finish(FitOutcome o) {
 }
 
 Source Read(const std::string& path, double frame_time_s, const std::string& asf,
-            const std::string& animation) {
+            const std::string& animation, const std::string& take) {
   return Unlocked([&] {
+    if (!take.empty() && FormatOf(path) != FileFormat::kFbx)
+      throw UsageError(path + ": take '" + take + "': only an FBX has takes");
     auto file = std::make_shared<SampledFile>();
     if (IsGltfPath(path)) {
       // A glTF's animation as keyfit measures it: glTF's curve space (quaternions), sampled at
@@ -198,7 +200,7 @@ Source Read(const std::string& path, double frame_time_s, const std::string& asf
     } else {
       std::string note;
       std::shared_ptr<const std::string> bytes = FbxBytes(path);
-      *file = bytes ? ParseFbxInput(*bytes, path, frame_time_s, &note)
+      *file = bytes ? ParseFbxInput(*bytes, path, frame_time_s, &note, take)
                     : ReadInput(path, frame_time_s, asf, &note);
       if (!note.empty()) file->notes.push_back(note);
       Resample resample = CurvesOf(*file, std::move(bytes));

@@ -262,20 +262,23 @@ class Verification(NamedTuple):
 
 
 def read(path: Path, *, frame_time: Optional[float] = None, fps: Optional[float] = None,
-         skeleton: Optional[Path] = None, animation: Optional[str] = None) -> Samples:
-    """Reads sampled motion: BVH, CSV, C3D, FBX (its only or active take, with its curves
-    between frames, which a fit of it to glTF or FBX is measured against there, as the command's
-    is), an AMC (give its ASF as `skeleton`), or a glTF's animation (`animation`: its name; default the first), which
-    reads as keyfit measures it: glTF's curve space (quaternion rotations, positions in metres,
-    scales, weights) at its keys, 3 points inside each span and every 1/120 s.
+         skeleton: Optional[Path] = None, animation: Optional[str] = None,
+         take: Optional[str] = None) -> Samples:
+    """Reads sampled motion: BVH, CSV, C3D, FBX (`take`: its name; default its only or active
+    one), an AMC (give its ASF as `skeleton`), or a glTF's animation (`animation`: its name;
+    default the first), which reads as keyfit measures it: glTF's curve space (quaternion
+    rotations, positions in metres, scales, weights) at its keys, 3 points inside each span and
+    every 1/120 s. An FBX keeps its curves between frames: a fit of it to glTF or FBX is measured
+    against them there, as the command's is.
 
     frame_time (s) or fps: the sampling of a CSV without a time column, or of an AMC (default
-    1/120 s). Raises InputError for an unreadable or malformed file (naming the file and the
-    place), UnsupportedError for a valid one keyfit cannot carry."""
+    1/120 s). Raises UsageError for a take the FBX does not have (naming its takes), InputError
+    for an unreadable or malformed file (naming the file and the place), UnsupportedError for a
+    valid one keyfit cannot carry."""
     step = _frame_time(fps, frame_time)
     return Samples._wrap(_keyfit.read(_os.fspath(path), step,
                                       "" if skeleton is None else _os.fspath(skeleton),
-                                      animation or ""))
+                                      animation or "", take or ""))
 
 
 def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,

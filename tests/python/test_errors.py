@@ -100,3 +100,13 @@ def test_outside_tolerance_carries_its_report(walk, tmp_path):
     v = keyfit.verify(walk, tmp_path / "walk.keys.json", rotation_tolerance=0.1)
     assert not v.within and v.report["totals"]["channels_outside"] > 0
     assert keyfit.verify(walk, tmp_path / "walk.keys.json").within
+
+
+def test_an_fbx_take_by_name(mocap, walk):
+    fbx = mocap / "fbx" / "mixamo_jump.fbx"
+    named = keyfit.read(fbx, take="mixamo.com")  # its only take
+    assert (named.values == keyfit.read(fbx).values).all()
+    with pytest.raises(keyfit.UsageError, match="its takes: 'mixamo.com'"):
+        keyfit.read(fbx, take="Take 001")
+    with pytest.raises(keyfit.UsageError, match="only an FBX has takes"):
+        keyfit.read(walk, take="mixamo.com")
