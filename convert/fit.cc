@@ -619,6 +619,11 @@ void CheckFitRequest(const FitRequest& r) {
   if (!r.animation.empty())
     for (const std::string& in : inputs)
       if (!IsGltfPath(in)) throw UsageError("--animation NAME picks a glTF input's animation");
+  if (!r.tolerance.take.empty())
+    for (const std::string& in : inputs)
+      if (FormatOf(in) != FileFormat::kFbx)
+        throw UsageError("--take " + r.tolerance.take + " picks an FBX input's take: " + in +
+                         " has none");
 }
 
 namespace {

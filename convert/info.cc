@@ -156,6 +156,8 @@ void PrintGltf(std::ostream& out, const GltfScene& scene) {
 InfoOutcome Info(const InfoRequest& r) {
   std::ostringstream out;
   try {
+    if (!r.take.empty() && FormatOf(r.input) != FileFormat::kFbx)
+      throw UsageError("--take " + r.take + " picks an FBX's take: this is not an FBX");
     if (IsKeyFilePath(r.input)) {
       PrintKeyFile(out, ReadKeyFile(r.input));
     } else if (IsGltfPath(r.input)) {

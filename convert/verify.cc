@@ -187,6 +187,10 @@ VerifyOutcome Verify(const VerifyRequest& r) {
     const bool gltf_fbx = IsGltfPath(r.source) && FormatOf(r.keys) == FileFormat::kFbx;
     if (!r.animation.empty() && !(IsGltfPath(r.source) && (IsGltfPath(r.keys) || gltf_fbx)))
       throw UsageError("--animation NAME is for a glTF verified against a glTF or an FBX");
+    if (!r.tolerance.take.empty() && FormatOf(r.source) != FileFormat::kFbx &&
+        FormatOf(r.keys) != FileFormat::kFbx)
+      throw UsageError("--take " + r.tolerance.take +
+                       " picks an FBX's take: neither file is an FBX");
     if (IsGltfPath(r.source) && !gltf_fbx) {
       if (!IsGltfPath(r.keys))
         throw UsageError(r.source +

@@ -268,6 +268,10 @@ Fitted FitSource(const Source& source, const std::string& output, const py::dict
     Raise(Status::kUsage, source.file->path +
                               ": a glTF is refitted from its file: keyfit.fit(path, "
                               "output='OUT.glb')");
+  if (!r.tolerance.take.empty())
+    Raise(Status::kUsage, "take " + r.tolerance.take +
+                              ": samples are one take already; read the take: "
+                              "keyfit.read(path, take=NAME)");
   return Finish(Unlocked([&] {
     CheckFitRequest(r);
     return FitSamples(r, *source.file, "", source.resample);

@@ -303,6 +303,14 @@ run(refit_units_refused 2 STDERR_EXACT
     ARGS fit gltf/soldier_mixamo.gltf -o ${WORK}/u.glb --units cm)
 run(refit_every_animation 0 STDOUT "\\[Wave\\]: .*\\[Nod\\]: .*\\[Grow\\]: "
     ARGS fit gltf/two_animations.gltf -o ${WORK}/two.glb)
+# --take picks an FBX's take: of any other file it is a usage error, not an option left unread.
+run(fit_take_of_a_bvh 2 STDERR "--take Run picks an FBX input's take: walk.bvh has none"
+    ARGS fit walk.bvh -o ${WORK}/take.keys.json --take Run)
+run(verify_take_of_no_fbx 2 STDERR "--take Run picks an FBX's take: neither file is an FBX"
+    ARGS verify walk.bvh walk.bvh --take Run)
+run(info_take_of_a_bvh 2 STDERR "walk.bvh: --take Run picks an FBX's take: this is not an FBX"
+    ARGS info walk.bvh --take Run)
+check(fit_take_of_a_bvh_writes_nothing NOT EXISTS "${WORK}/take.keys.json")
 run(refit_no_such_animation 2 STDERR "--animation Run: gltf/two_animations.gltf has no animation of that name \\(its animations: 'Wave', 'Nod', 'Grow'\\)"
     ARGS fit gltf/two_animations.gltf -o ${WORK}/run.glb --animation Run)
 check(refit_no_such_animation_nothing NOT EXISTS "${WORK}/run.glb")

@@ -110,3 +110,7 @@ def test_an_fbx_take_by_name(mocap, walk):
         keyfit.read(fbx, take="Take 001")
     with pytest.raises(keyfit.UsageError, match="only an FBX has takes"):
         keyfit.read(walk, take="mixamo.com")
+    with pytest.raises(keyfit.UsageError, match="samples are one take already"):
+        keyfit.fit(named, take="mixamo.com")
+    with pytest.raises(keyfit.UsageError, match="picks an FBX input's take"):
+        keyfit.fit(walk, take="mixamo.com")
