@@ -390,6 +390,8 @@ ClipRecord RunClip(const BatchRequest& r, const Found& f, const std::string& set
         f.asf.empty() ? std::vector<std::string>{f.path} : std::vector<std::string>{f.asf, f.path};
     fit.output = out.string();
     fit.every_take = false;  // one output a clip: an FBX of several takes gives its active one
+    // --take picks the take of each FBX clip; a clip of any other format has none to pick.
+    if (FormatOf(f.path) != FileFormat::kFbx) fit.tolerance.take.clear();
     fit.threads = static_cast<int>(fit_threads);
     fit.progress = nullptr;
     fit.html.clear();

@@ -168,6 +168,11 @@ echo '{"rotation-tolerance": 0.3, "paths": {"deep/*": {"keys": "per-joint"}}}' >
 check "a profile's per-path options are those the clip was fitted with" \
   same "$WORK/deep.keys.json" "$WORK/profiled/deep/walk.keys.json"
 
+# --take picks each FBX clip's take: the clips of other formats, which have none, are fitted as
+# without it.
+"$KEYFIT" batch "$D/a/deep" -o "$WORK/take" --take "Take 001" -q
+check "--take leaves a BVH clip as it is" same "$WORK/take/walk.keys.json" "$WORK/one/a/deep/walk.keys.json"
+
 # Per-clip HTML reports, linked from the summary; glTF outputs.
 "$KEYFIT" batch "$D/a" -o "$WORK/html" --html -q
 check "--html writes each clip's report" [ -f "$WORK/html/reports/deep/walk.html" ]
