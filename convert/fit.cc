@@ -19,6 +19,7 @@
 #include "fit/error.h"
 #include "fit/kinematics.h"
 #include "fit/skeletal_fit.h"
+#include "fit/tolerance.h"
 #include "io/atomic_file.h"
 #include "io/bvh.h"
 #include "io/error.h"
@@ -35,10 +36,30 @@ namespace fs = std::filesystem;
 
 // A fit whose file as written misses a bound: nothing is written, the report says where.
 struct OutsideTolerance : std::runtime_error {
-  explicit OutsideTolerance(FitReport r)
-      : std::runtime_error("outside tolerance"), report(std::move(r)) {}
+  explicit OutsideTolerance(FitReport r, std::string why = "")
+      : std::runtime_error("outside tolerance"), report(std::move(r)), why(std::move(why)) {}
   FitReport report;
+  std::string why;  // what keeps the fit from its tolerance, where that is known (": ...")
 };
+
+// Why a glTF of `samples` (the motion as fitted) misses the tolerance of a channel outside it in
+// `report`, where float32 is why: its room for float32 values and key times (LessFloat32Room) is
+// more than half its tolerance, which is all the fit keeps of it; "" otherwise.
+std::string Float32Why(const FitReport& report, const Samples& samples) {
+  for (std::size_t c = 0; c < report.channels.size() && c < samples.channels(); ++c) {
+    const ChannelReport& r = report.channels[c];
+    if (r.within() || !(r.tolerance > 0) || samples.infos[c].name != r.name) continue;
+    const double room = Float32Room(samples, c, /*times=*/true);
+    if (!(room > 0.5 * r.tolerance)) continue;
+    return fmt::format(
+        "; channel {} is too fast, too late in the clip, for glTF's float32 key times: the room "
+        "keyfit keeps for float32 (its largest value, and its fastest speed times its latest "
+        "time, {:g} s, over 2^22) is {:.3g}, more than half its tolerance of {:.4g}: loosen it, "
+        "fit a shorter clip, or fit to FBX or a keyframe file, whose key times are exact",
+        r.name, samples.times_s.back(), room, r.tolerance);
+  }
+  return "";
+}
 
 // An output that could not be written (IoError), or whose written bytes do not read back.
 struct WriteFailure : Error {
@@ -155,7 +176,8 @@ void FitToGltf(const FitRequest& r, const PreparedFile& prepared, const FitOptio
             throw OutsideTolerance(FitReport());  // not what was written: never within
           fr.report =
               MeasureGltf(back.animations[0], back, plan.motion, plan.promised, plan.bounds);
-          if (!fr.report.within()) throw OutsideTolerance(fr.report);
+          if (!fr.report.within())
+            throw OutsideTolerance(fr.report, Float32Why(fr.report, plan.motion.samples));
         },
         &outcome->notes);
   });
@@ -681,7 +703,7 @@ FitOutcome Guarded(const std::string& input, const std::string& output, const Fi
     outcome.message = (output.empty() ? input : output) +
                       (output.empty() ? ": the fit is outside tolerance"
                                       : ": not written: the fit is outside tolerance") +
-                      JointOutside(e.report);
+                      JointOutside(e.report) + e.why;
     FileReport fr;
     fr.input = input;
     fr.output = output;

@@ -11,6 +11,10 @@
 namespace keyfit {
 
 double LessFloat32Room(double tolerance, const Samples& samples, std::size_t c, bool times) {
+  return std::max(0.5 * tolerance, tolerance - Float32Room(samples, c, times));
+}
+
+double Float32Room(const Samples& samples, std::size_t c, bool times) {
   double largest = 0, speed = 0, previous = std::nan(""), previous_t = 0;
   for (std::size_t f = 0; f < samples.frames(); ++f) {
     const double v = samples.at(f, c);
@@ -21,8 +25,7 @@ double LessFloat32Room(double tolerance, const Samples& samples, std::size_t c, 
     previous = v, previous_t = samples.times_s[f];
   }
   const double last = samples.frames() ? std::fabs(samples.times_s.back()) : 0;
-  const double room = (largest + (times ? speed * last : 0)) * std::ldexp(1.0, -22);
-  return std::max(0.5 * tolerance, tolerance - room);
+  return (largest + (times ? speed * last : 0)) * std::ldexp(1.0, -22);
 }
 
 bool GlobMatch(std::string_view p, std::string_view s) noexcept {

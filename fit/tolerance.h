@@ -33,6 +33,9 @@ struct ToleranceOptions {
 // 2^-22. The one float32 room, for every format that stores floats (glTF, a C3D bake). Missing
 // samples (NaN) are passed over.
 double LessFloat32Room(double tolerance, const Samples& samples, std::size_t c, bool times);
+// That room itself, (largest + speed * last time) x 2^-22 (more than half the tolerance: the fit
+// has half of it and may miss it as written).
+double Float32Room(const Samples& samples, std::size_t c, bool times);
 
 bool GlobMatch(std::string_view pattern, std::string_view name) noexcept;
 // "PATTERN=VALUE", e.g. "*Hand*.?rotation=0.2"; throws InvalidArgument with the reason.

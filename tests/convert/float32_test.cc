@@ -129,5 +129,44 @@ TEST(Float32Test, RefusedWhereItDoesNotApply) {
   EXPECT_FALSE(std::filesystem::exists(r.output));
 }
 
+// A root that jumps 1,000 units in one frame 500 s into a clip: a float32 key time there is a step
+// of 3e-5 s, which at that speed moves it about 0.15 units, more than its 0.1. The glTF is not
+// written, and the message says why and what to do; FBX's key times are exact and meet it.
+TEST(Float32Test, AGltfWhoseKeyTimesCannotHoldAChannelSaysSo) {
+  const testing::TempDir dir;
+  std::string bvh =
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition "
+      "Zrotation Xrotation Yrotation\n  End Site\n  {\n    OFFSET 0 -10 0\n  }\n}\n"
+      "MOTION\nFrames: 5200\nFrame Time: 0.1\n";
+  char line[160];
+  for (int f = 0; f < 5200; ++f) {
+    const double t = f * 0.1;
+    std::snprintf(line, sizeof line, "%.6f 0 0 0 %.4f 0\n",
+                  10 * std::sin(t) + (f >= 5000 ? 1000 : 0), 10 * std::sin(0.5 * t));
+    bvh += line;
+  }
+  testing::WriteText(dir.Path("jump.bvh"), bvh);
+  FitRequest r;
+  r.inputs = {dir.Path("jump.bvh")};
+  r.tolerance.units = "cm";
+  for (const char* out : {"jump.glb", "jump.fbx"}) {
+    SCOPED_TRACE(out);
+    r.output = dir.Path(out);
+    CheckFitRequest(r);
+    const FitOutcome o = Fit(r, 0);
+    if (std::string(out) == "jump.fbx") {
+      EXPECT_EQ(o.status, Status::kOk) << o.message;
+      continue;
+    }
+    EXPECT_EQ(o.status, Status::kOutsideTolerance) << o.message;
+    EXPECT_NE(o.message.find("not written"), std::string::npos) << o.message;
+    EXPECT_NE(o.message.find("channel Hips.Xposition is too fast, too late in the clip, for "
+                             "glTF's float32 key times"),
+              std::string::npos)
+        << o.message;
+    EXPECT_FALSE(std::filesystem::exists(r.output));
+  }
+}
+
 }  // namespace
 }  // namespace keyfit
