@@ -993,24 +993,18 @@ TEST(FbxTakesTest, AnFbxIsReadFromDiskOnce) {
     const FitOutcome o = Fit(r, 0);
     ASSERT_EQ(o.status, Status::kOk) << o.message;
   }
-  {
-    // The .fbx fitted above, against the source: both from pipes.
-    const OnceReadPipe source(dir.Path("source.fbx"), text);
-    const OnceReadPipe keys(dir.Path("keys.fbx"), testing::ReadText(dir.Path("up.fbx")));
+  // The source from a pipe against the keys fitted above: the .glb from its file, the .fbx from a
+  // pipe too.
+  for (const char* keys : {"up.glb", "up.fbx"}) {
+    SCOPED_TRACE(keys);
+    const OnceReadPipe source(dir.Path(std::string(keys) + ".source.fbx"), text);
+    const bool fbx = std::string(keys) == "up.fbx";
+    const OnceReadPipe piped(dir.Path("piped.fbx"), fbx ? testing::ReadText(dir.Path(keys)) : "");
     VerifyRequest v;
     v.source = source.path();
-    v.keys = keys.path();
+    v.keys = fbx ? piped.path() : dir.Path(keys);
     v.tolerance.take = "Up high";
     v.tolerance.units = "cm";
-    const VerifyOutcome o = Verify(v);
-    EXPECT_EQ(o.status, Status::kOk) << o.message;
-  }
-  {
-    const OnceReadPipe source(dir.Path("glb_source.fbx"), text);
-    VerifyRequest v;
-    v.source = source.path();
-    v.keys = dir.Path("up.glb");
-    v.tolerance.take = "Up high";
     const VerifyOutcome o = Verify(v);
     EXPECT_EQ(o.status, Status::kOk) << o.message;
   }

@@ -106,11 +106,12 @@ def test_an_fbx_take_by_name(mocap, walk):
     fbx = mocap / "fbx" / "mixamo_jump.fbx"
     named = keyfit.read(fbx, take="mixamo.com")  # its only take
     assert (named.values == keyfit.read(fbx).values).all()
-    with pytest.raises(keyfit.UsageError, match="its takes: 'mixamo.com'"):
-        keyfit.read(fbx, take="Take 001")
-    with pytest.raises(keyfit.UsageError, match="only an FBX has takes"):
-        keyfit.read(walk, take="mixamo.com")
-    with pytest.raises(keyfit.UsageError, match="samples are one take already"):
-        keyfit.fit(named, take="mixamo.com")
-    with pytest.raises(keyfit.UsageError, match="picks an FBX input's take"):
-        keyfit.fit(walk, take="mixamo.com")
+    refused = {
+        "its takes: 'mixamo.com'": lambda: keyfit.read(fbx, take="Take 001"),
+        "only an FBX has takes": lambda: keyfit.read(walk, take="mixamo.com"),
+        "samples are one take already": lambda: keyfit.fit(named, take="mixamo.com"),
+        "picks an FBX input's take": lambda: keyfit.fit(walk, take="mixamo.com"),
+    }
+    for message, call in refused.items():
+        with pytest.raises(keyfit.UsageError, match=message):
+            call()
