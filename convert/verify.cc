@@ -203,7 +203,8 @@ VerifyOutcome Verify(const VerifyRequest& r) {
       SampledFile source, fbx;  // fbx: the keys, read first (their take and frame rate)
       Resample resample;        // the source between its frames, where it has curves there
       GltfScene scene;
-      // An FBX read from disk once, however often it is read at other times.
+      // Each FBX read from disk once, and parsed from those bytes at every frame time it is read
+      // at.
       const std::shared_ptr<const std::string> source_bytes = FbxBytes(r.source);
       const std::shared_ptr<const std::string> keys_bytes = FbxBytes(r.keys);
       auto read_keys = [&](double frame_time_s) {
