@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -925,6 +926,8 @@ TEST(FbxTakesTest, EveryTakeIsFittedToItsOwnOutput) {
 class OnceReadPipe {
  public:
   OnceReadPipe(std::string path, std::string bytes) : path_(std::move(path)) {
+    // A reader that stops early makes a write fail (EPIPE) rather than end the test's process.
+    std::signal(SIGPIPE, SIG_IGN);
     if (mkfifo(path_.c_str(), 0600) != 0) throw std::runtime_error("mkfifo " + path_);
     writer_ = std::thread([this, bytes = std::move(bytes)] {
       const int fd = open(path_.c_str(), O_WRONLY);  // waits for the first reader
