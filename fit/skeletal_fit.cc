@@ -383,6 +383,26 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
     out.joints[j] = b.report;
   };
 
+  // Per joint, whether the next round is worth its time: it refits a channel of no joint, or a
+  // joint with no fit within yet, or joints whose best fits could lose (at most all but one key
+  // a channel) 0.1% or more of the keys. A joint of few keys can go on trying tolerances between
+  // one it met and one it missed for every round left, at the cost of a round of the whole clip
+  // (its tracks sampled as written) each time, for a key or none.
+  auto worth_another_round = [&] {
+    std::size_t could_save = 0;
+    std::vector<bool> counted(owned.size(), false);
+    for (std::size_t c = 0; c < C; ++c) {
+      if (tol[c] == fitted_at[c]) continue;
+      if (owner[c] < 0) return true;
+      const auto j = static_cast<std::size_t>(owner[c]);
+      if (!joint_best[j].found()) return true;
+      if (counted[j]) continue;
+      counted[j] = true;
+      could_save += joint_best[j].keys - owned[j].size();
+    }
+    return could_save * 1000 >= out.clip.KeyCount();
+  };
+
   // Rounds: tighten the channels of what misses its bound; once everything is within (per
   // joint: once its joint is), loosen each channel by the slack of everything it moves, keeping
   // the fit with the fewest keys.
@@ -444,6 +464,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (next != tol[c]) tol[c] = next, changed = true;
     }
     if (!changed) break;
+    if (per_joint && !worth_another_round()) break;
   }
   if (per_joint) {
     // Each joint at its best fit; one that never met its bound at the guaranteed split.

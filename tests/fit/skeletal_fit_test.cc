@@ -23,7 +23,7 @@ struct Figure {
   Samples samples;
 };
 
-Figure MakeFigure(std::uint64_t seed) {
+Figure MakeFigure(std::uint64_t seed, std::size_t frames = 360) {
   Figure fig;
   auto add = [&](const std::string& name, int parent, std::array<double, 3> offset,
                  std::vector<Dof> dofs, bool end = false) {
@@ -54,7 +54,7 @@ Figure MakeFigure(std::uint64_t seed) {
       fig.samples.infos.push_back({j.name + "." + kDofName[static_cast<int>(d)], j.name, d,
                                    IsRotation(d) ? "deg" : "units"});
   std::mt19937_64 rng(seed);
-  const auto t = testing::UniformTimes(360, 1.0 / 120);
+  const auto t = testing::UniformTimes(frames, 1.0 / 120);
   std::vector<std::vector<double>> channels;
   for (const ChannelInfo& info : fig.samples.infos)
     channels.push_back(testing::SmoothSignal(t, rng, info.is_angle() ? 40 : 20, 1.5));
@@ -466,6 +466,55 @@ TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
   WorstErrors(fig, fit.clip, &distance, &angle);
   EXPECT_LE(distance, 1.0);
   EXPECT_LE(angle, 1.0);
+}
+
+TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
+  // A long clip (3,600 frames, thousands of keys) where the left hand only tilts 1.5 degrees and
+  // back: two keys a component hold it far inside its bound, so the rounds loosen it, miss with
+  // one key, and would try tolerances between the two for every round left, each a round of the
+  // whole clip, for at most a key a component. They end instead, the hand on its best fit.
+  Figure fig = MakeFigure(9, 3600);
+  const std::size_t n = fig.samples.channels(), frames = fig.samples.frames();
+  for (std::size_t c = 0; c < n; ++c)
+    if (fig.samples.infos[c].joint == "lhand")
+      for (std::size_t f = 0; f < frames; ++f)
+        fig.samples.values[f * n + c] =
+            fig.samples.values[c] +
+            1.5 * (1 - std::fabs(2.0 * static_cast<double>(f) / static_cast<double>(frames) - 1));
+  const Rig euler(fig.skeleton, fig.samples.infos);
+  Skeleton skeleton;
+  Samples q;
+  ToQuaternionSkeleton(euler, fig.samples.values.data(), frames, n, &skeleton, &q.infos, &q.values);
+  q.times_s = fig.samples.times_s;
+  q.frame_time_s = fig.samples.frame_time_s;
+  const Rig rig(skeleton, q.infos);
+  FitOptions o = OneThread();
+  o.keys = KeyMode::kPerJoint;
+  const SkeletalFit fit = FitSkeletal(q, rig, o, JointBound(0.5));
+  EXPECT_LE(fit.rounds, 2);
+  std::size_t hand = 0;
+  while (skeleton.joints[hand].name != "lhand") ++hand;
+  EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(hand).quaternion[0])].size(),
+            2u);
+  EXPECT_GT(fit.clip.KeyCount(), 4000u);
+  // Every joint within, measured here from the curves.
+  constexpr double kDegree = 3.14159265358979323846 / 180;
+  for (std::size_t j = 0; j < rig.joints(); ++j) {
+    const JointBinding& b = rig.binding(j);
+    if (!b.has_quaternion()) continue;
+    double worst = 0;
+    for (std::size_t f = 0; f < frames; f += 3) {
+      double dot = 0, norm = 0;
+      for (int c : b.quaternion) {
+        const double v = fit.clip.channels[static_cast<std::size_t>(c)].Evaluate(q.times_s[f]);
+        dot += v * q.at(f, static_cast<std::size_t>(c));
+        norm += v * v;
+      }
+      worst =
+          std::max(worst, 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(norm))) / kDegree);
+    }
+    EXPECT_LE(worst, 0.5) << skeleton.joints[j].name;
+  }
 }
 
 }  // namespace
