@@ -57,9 +57,9 @@ CLI::App* RegisterFit(CLI::App& app, FitArgs* args) {
   FitRequest& r = args->request;
   CLI::App* cmd = app.add_subcommand(
       "fit",
-      "Fit keyframe channels to sampled data (BVH, CSV, ASF/AMC, C3D, glTF) within tolerance");
+      "Fit keyframe channels to sampled data (BVH, CSV, ASF/AMC, C3D, FBX, glTF) within tolerance");
   cmd->add_option("INPUT", r.inputs,
-                  "Files to fit: BVH, CSV, C3D, glTF (.glb, .gltf), or an ASF then its AMCs")
+                  "Files to fit: BVH, CSV, C3D, FBX, glTF (.glb, .gltf), or an ASF then its AMCs")
       ->required();
   cmd->add_option("-o,--output", r.output,
                   "The keyframe file (one input; .gltf or .glb writes glTF 2.0, .fbx FBX), or a "

@@ -44,7 +44,7 @@ void UseHugePages() {
 int Run(int argc, char** argv) {
   using namespace keyfit::cli;
   CLI::App app{
-      "keyfit: compress motion-capture samples (BVH, CSV, ASF/AMC, C3D, glTF) into keyframe "
+      "keyfit: compress motion-capture samples (BVH, CSV, ASF/AMC, C3D, FBX, glTF) into keyframe "
       "curves that stay within a tolerance, verify them, and bake them back into samples."};
   app.require_subcommand(1);
   app.footer(kExitCodesHelp);

@@ -29,7 +29,8 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
       "verify",
       "Evaluate keys (a keyframe file, a glTF, a bake) at every sample of INPUT and compare with "
       "the tolerance");
-  cmd->add_option("INPUT", r.source, "The source (BVH, CSV, C3D, AMC with --skeleton, or glTF)")
+  cmd->add_option("INPUT", r.source,
+                  "The source (BVH, CSV, C3D, FBX, AMC with --skeleton, or glTF)")
       ->required();
   cmd->add_option("KEYS", r.keys,
                   "The keyframe file (.json), a glTF (.glb, .gltf; against a glTF source, any "

@@ -498,6 +498,23 @@ int RunBake(const BakeRequest& args, std::ostream& out, std::ostream& err) {
         g.unit == LengthUnit::kUnknown ? "" : std::string(ToString(g.unit)), out, err);
   }
   if (const int code = CheckBakeOutput(args, err); code != kExitOk) return code;
+  // A file of samples (by its extension) given as the keys: say so, rather than fail to parse
+  // it as a keyframe file.
+  const FileFormat f = FormatOf(args.input);
+  bool samples = false;
+  for (const char* e : {".bvh", ".csv", ".c3d", ".amc", ".asf", ".fbx"})
+    samples = samples || HasExtension(args.input, e);
+  if (samples) {
+    const bool an = f == FileFormat::kAmc || f == FileFormat::kAsf || f == FileFormat::kFbx;
+    err << "keyfit bake: " << args.input << ": " << (an ? "an " : "a ") << InfoOf(f).name
+        << (f == FileFormat::kAsf ? " holds a skeleton" : " holds samples")
+        << ", not keys: bake evaluates a keyframe file (.json) or a glTF (fit it "
+           "first: keyfit fit "
+        << (f == FileFormat::kAsf ? "SKELETON.asf MOTION.amc" : args.input) << " -o KEYS.json)"
+        << (f == FileFormat::kBvh ? "; a BVH bakes to .glb or .gltf as its dense glTF" : "")
+        << "\n";
+    return kExitUsage;
+  }
   if (IsGltfPath(args.input)) {
     if (HasExtension(args.output, ".amc")) {
       err << "keyfit bake: " << args.input << ": a glTF bakes to .bvh or .csv\n";

@@ -712,7 +712,9 @@ FitOutcome Guarded(const std::string& input, const std::string& output, const Fi
     return outcome;
   } catch (const UsageError& e) {
     outcome.status = Status::kUsage;
-    outcome.message = input + ": " + e.what();
+    // Named after the input, unless the message names it first already.
+    const std::string what = e.what();
+    outcome.message = what.rfind(input + ": ", 0) == 0 ? what : input + ": " + what;
     return outcome;
   } catch (const UnsupportedError& e) {
     outcome.status = Status::kUnsupported;

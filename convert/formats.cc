@@ -48,6 +48,11 @@ SampledFile ReadInput(const std::string& path, double frame_time_s, const std::s
     throw UsageError(path +
                      ": a glTF is read as a scene of animations, not as samples (fit it to "
                      "glTF, or verify it against a glTF)");
+  if (FormatOf(path) == FileFormat::kKeyFile)
+    throw UsageError(path +
+                     ": a keyfit keyframe file, not samples (to compare it with its source: "
+                     "keyfit verify SOURCE " +
+                     path + "; to evaluate it into samples: keyfit bake " + path + " -o OUT)");
   if (FormatOf(path) == FileFormat::kFbx)
     return ParseFbxInput(detail::ReadFile(path), path, frame_time_s, note, take);
   if (FormatOf(path) != FileFormat::kAmc) {

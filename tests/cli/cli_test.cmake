@@ -311,6 +311,20 @@ run(verify_take_of_no_fbx 2 STDERR "--take Run picks an FBX's take: neither file
 run(info_take_of_a_bvh 2 STDERR "walk.bvh: --take Run picks an FBX's take: this is not an FBX"
     ARGS info walk.bvh --take Run)
 check(fit_take_of_a_bvh_writes_nothing NOT EXISTS "${WORK}/take.keys.json")
+# A file in the wrong place is named for what it is, exit 2: keys given as samples (fit's input,
+# verify's source first, as in a swapped verify), samples given as the keys to bake.
+run(keys_for_samples_fit 0 ARGS fit walk.bvh -o ${WORK}/wrong_place.keys.json -q)
+# (CMake reads a ";" as a list's separator: "." stands for it below.)
+run(fit_of_keys 2 STDERR "^keyfit fit: [^\n]*wrong_place.keys.json: a keyfit keyframe file, not samples \\(to compare it with its source: keyfit verify SOURCE [^\n]*wrong_place.keys.json. to evaluate it into samples: keyfit bake [^\n]*wrong_place.keys.json -o OUT\\)\n$"
+    ARGS fit ${WORK}/wrong_place.keys.json -o ${WORK}/wrong_place.glb)
+check(fit_of_keys_writes_nothing NOT EXISTS "${WORK}/wrong_place.glb")
+run(verify_swapped 2 STDERR "^keyfit verify: .*wrong_place.keys.json: a keyfit keyframe file, not samples \\(to compare it with its source: keyfit verify SOURCE "
+    ARGS verify ${WORK}/wrong_place.keys.json walk.bvh)
+run(bake_of_samples 2 STDERR "^keyfit bake: walk.bvh: a BVH holds samples, not keys: bake evaluates a keyframe file \\(.json\\) or a glTF \\(fit it first: keyfit fit walk.bvh -o KEYS.json\\). a BVH bakes to .glb or .gltf as its dense glTF\n$"
+    ARGS bake walk.bvh -o ${WORK}/wrong_place.bvh)
+run(bake_of_a_skeleton 2 STDERR "keyfit bake: asf/tiny.asf: an ASF holds a skeleton, not keys: .*keyfit fit SKELETON.asf MOTION.amc"
+    ARGS bake asf/tiny.asf -o ${WORK}/wrong_place.csv)
+check(bake_of_samples_writes_nothing NOT EXISTS "${WORK}/wrong_place.bvh")
 run(refit_no_such_animation 2 STDERR "--animation Run: gltf/two_animations.gltf has no animation of that name \\(its animations: 'Wave', 'Nod', 'Grow'\\)"
     ARGS fit gltf/two_animations.gltf -o ${WORK}/run.glb --animation Run)
 check(refit_no_such_animation_nothing NOT EXISTS "${WORK}/run.glb")
