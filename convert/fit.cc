@@ -422,14 +422,8 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
   Clip written;
   Writing([&] {
     WriteFbx(output, out, r.inputs, [&](const std::string& temporary) {
-      SampledFile back = ReadFbx(temporary, "", between.samples.frame_time_s);
-      // FBX names channels as BVH does; the source's names (an ASF's "root.tx") by joint and DOF.
-      std::map<std::pair<std::string, Dof>, std::string> name_of;
-      for (const ChannelInfo& info : s.infos)
-        name_of.emplace(std::make_pair(info.joint, info.dof), info.name);
-      for (ChannelInfo& info : back.samples.infos)
-        if (const auto it = name_of.find({info.joint, info.dof}); it != name_of.end())
-          info.name = it->second;
+      const SampledFile back = ReadFbx(temporary, "", between.samples.frame_time_s);
+      // FBX names channels as BVH does: an ASF's "root.tx" is matched by joint and DOF.
       PoseArray poses(back.samples.times_s, back.samples.channels());
       poses.values() = back.samples.values;
       Clip read = ToKeyframes(poses, back.samples.infos);

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -35,19 +36,46 @@ bool SameRotationChannels(const Joint& a, const Joint& b) {
   return ra == rb;
 }
 
-// `clip` at the source's sample times, each joint's Euler triples replaced by the equivalent ones
-// nearest the source's (AlignEulerTo), as a clip with a key on every sample. A joint of
-// `clip_skeleton` (the sampled file's) that writes its rotation otherwise than the source's
-// (another order, the source's axis frames or pre-rotations folded in: a baked BVH of an ASF or
-// FBX fit) has its local rotation re-expressed as the source's channels. Throws InvalidArgument
-// naming a source channel the clip lacks.
+// The angles (degrees) about `axes` (the first n, in their order of composition: R = R_a0 R_a1
+// ...) of a rotation r made of rotations about those axes alone. With three, Eigen's Euler
+// angles; with fewer, the missing axes complete a Tait-Bryan sequence (three distinct axes),
+// of whose two solutions (a, b, c) and (a + 180, 180 - b, c + 180) the one whose added angles
+// are nearer 0 is taken.
+std::array<double, 3> AnglesAbout(const Eigen::Quaterniond& r, const std::array<int, 3>& axes,
+                                  int n) {
+  constexpr double kPi = 3.14159265358979323846;
+  const Eigen::Matrix3d m = r.toRotationMatrix();
+  std::array<int, 3> all = axes;
+  int k = n;
+  for (int a = 0; a < 3 && k < 3; ++a)
+    if (std::find(all.begin(), all.begin() + n, a) == all.begin() + n) all[k++] = a;
+  const Eigen::Vector3d e = m.eulerAngles(all[0], all[1], all[2]);
+  std::array<double, 3> out{e[0], e[1], e[2]};
+  if (n < 3) {
+    const auto wrap = [&](double a) { return std::remainder(a, 2 * kPi); };
+    const std::array<double, 3> other{e[0] + kPi, kPi - e[1], e[2] + kPi};
+    double added = 0, added_other = 0;
+    for (int i = n; i < 3; ++i)
+      added += std::fabs(wrap(out[i])), added_other += std::fabs(wrap(other[i]));
+    if (added_other < added) out = other;
+    for (double& a : out) a = wrap(a);
+  }
+  for (double& a : out) a *= 180 / kPi;
+  return out;
+}
+
 }  // namespace
 
 Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const PreparedFile& source) {
   const Samples& s = source.samples;
   const Rig& rig = *source.rig;
   std::map<std::string, std::size_t> by_name, joint_of;
-  for (std::size_t c = 0; c < clip.size(); ++c) by_name.emplace(clip.infos[c].name, c);
+  std::map<std::pair<std::string, Dof>, std::size_t> by_dof;
+  for (std::size_t c = 0; c < clip.size(); ++c) {
+    by_name.emplace(clip.infos[c].name, c);
+    if (!clip.infos[c].joint.empty() && clip.infos[c].dof != Dof::kOther)
+      by_dof.emplace(std::make_pair(clip.infos[c].joint, clip.infos[c].dof), c);
+  }
   for (std::size_t j = 0; j < clip_skeleton.joints.size(); ++j)
     joint_of.emplace(clip_skeleton.joints[j].name, j);
   // Source joints re-expressed: source joint -> the clip's.
@@ -58,24 +86,31 @@ Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const Prep
   for (std::size_t j = 0; j < skeleton.joints.size() && !clip_skeleton.empty(); ++j) {
     const JointBinding& b = rig.binding(j);
     const auto it = joint_of.find(skeleton.joints[j].name);
-    if (b.rotations != 3 || it == joint_of.end() ||
+    if (b.rotations == 0 || it == joint_of.end() ||
         SameRotationChannels(skeleton.joints[j], clip_skeleton.joints[it->second]))
       continue;
     if (!clip_rig) clip_rig.emplace(clip_skeleton, clip.infos);
     if (!clip_rig->binding(it->second).rotates()) continue;
     converted.push_back({j, it->second});
-    for (int r = 0; r < 3; ++r)
+    for (int r = 0; r < b.rotations; ++r)
       by_rotation[static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(r)])] = true;
   }
   PoseArray poses(s.times_s, s.channels());
   std::vector<double>& v = poses.values();
   for (std::size_t c = 0; c < s.channels(); ++c) {
     if (by_rotation[c]) continue;
-    const auto it = by_name.find(s.infos[c].name);
-    if (it == by_name.end())
+    // By name, else by joint and DOF: a BVH or FBX names channels "root.Xposition" where an
+    // ASF names the same one "root.tx".
+    std::size_t k = clip.size();
+    if (const auto it = by_name.find(s.infos[c].name); it != by_name.end())
+      k = it->second;
+    else if (const auto d = by_dof.find({s.infos[c].joint, s.infos[c].dof});
+             d != by_dof.end() && s.infos[c].dof != Dof::kOther)
+      k = d->second;
+    if (k == clip.size())
       throw InvalidArgument("the keyframes have no channel '" + s.infos[c].name + "'");
     for (std::size_t f = 0; f < s.frames(); ++f)
-      v[f * s.channels() + c] = clip.channels[it->second].Evaluate(s.times_s[f]);
+      v[f * s.channels() + c] = clip.channels[k].Evaluate(s.times_s[f]);
   }
   if (!converted.empty()) {
     std::vector<double> cv(clip.size());
@@ -92,10 +127,8 @@ Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const Prep
         const Eigen::Quaterniond r = a.conjugate() * p.conjugate() *
                                      clip_rig->LocalRotation(k, cv.data()) * o.conjugate() * a;
         const JointBinding& b = rig.binding(j);
-        const Eigen::Vector3d e =
-            r.toRotationMatrix().eulerAngles(b.axis[0], b.axis[1], b.axis[2]) *
-            (180 / 3.14159265358979323846);
-        for (int i = 0; i < 3; ++i)
+        const std::array<double, 3> e = AnglesAbout(r, b.axis, b.rotations);
+        for (int i = 0; i < b.rotations; ++i)
           v[f * s.channels() + static_cast<std::size_t>(b.rotation[static_cast<std::size_t>(i)])] =
               e[i];
       }

@@ -41,8 +41,9 @@ VerifyOutcome Verify(const VerifyRequest& request);
 // A sampled file's frames (`clip`, a key on every frame, its skeleton `clip_skeleton`) as the
 // source's channels at the source's times: each joint's Euler triples the equivalent ones nearest
 // the source's, and a joint that writes its rotation otherwise (another order, axis frames or
-// pre-rotations folded in) re-expressed in the source's channels. Throws InvalidArgument naming
-// a source channel the clip lacks.
+// pre-rotations folded in) re-expressed in the source's channels. Channels are matched by name,
+// else by joint and DOF (an ASF's "root.tx" is an FBX's or BVH's "root.Xposition"). Throws
+// InvalidArgument naming a source channel the clip lacks.
 Clip AlignedToSource(const Clip& clip, const Skeleton& clip_skeleton, const PreparedFile& source);
 
 }  // namespace keyfit

@@ -205,6 +205,16 @@ run(fit_asf_amc 0 STDOUT "tiny.amc: 12 channels, 240 frames.*within tolerance.*n
     ARGS fit asf/tiny.asf asf/tiny.amc -o ${WORK}/tiny.keys.json)
 run(verify_amc 0 STDOUT "within tolerance"
     ARGS verify asf/tiny.amc ${WORK}/tiny.keys.json --skeleton asf/tiny.asf)
+# The fit written as FBX and baked to BVH verify against the AMC: their joints hold the ASF's axis
+# frames folded in (a neck of two DOFs and an arm of one, each with an axis), re-expressed in the
+# ASF's own, and their channels are matched by joint and DOF ("root.Xposition" is "root.tx").
+run(fit_amc_to_fbx 0 STDOUT "within tolerance"
+    ARGS fit asf/tiny.asf asf/tiny.amc -o ${WORK}/tiny.fbx)
+run(verify_amc_fbx 0 STDOUT "tiny.fbx: 12 channels, 240 frames.*within tolerance"
+    ARGS verify asf/tiny.amc ${WORK}/tiny.fbx --skeleton asf/tiny.asf)
+run(bake_amc_fit 0 ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.bvh -q)
+run(verify_amc_bake 0 STDOUT "tiny.bvh: 12 channels, 240 frames.*within tolerance"
+    ARGS verify asf/tiny.amc ${WORK}/tiny.bvh --skeleton asf/tiny.asf)
 run(fit_amc_without_asf 2 STDERR_EXACT
     "keyfit fit: asf/tiny.amc: an AMC needs its ASF: give it before the AMC (keyfit fit subject.asf trial.amc) or with --skeleton subject.asf"
     ARGS fit asf/tiny.amc -o ${WORK}/x.json)

@@ -34,6 +34,17 @@ for f in "$M"/*.bvh "$M"/other/*.c3d "$M"/gltf/*.glb "$M"/gltf/*/*.gltf "$M"/fbx
   [ -f "$f" ] && self "$f"
 done
 self "$M/other/cmu_01_01.amc" --skeleton "$M/other/cmu_01.asf"
+# An AMC's fit as FBX and baked to BVH (the ASF's axis frames folded into the joints, joints of one
+# and two DOFs among them) against the AMC; the bake's 6 decimals, re-expressed, get 0.1% of room.
+asf=("$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc")
+"$KEYFIT" fit "${asf[@]}" -o "$WORK/cmu_01_01_amc.fbx" -q &&
+  "$KEYFIT" verify "$M/other/cmu_01_01.amc" "$WORK/cmu_01_01_amc.fbx" --skeleton "${asf[0]}" -q &&
+  "$KEYFIT" fit "${asf[@]}" -o "$WORK/cmu_01_01_amc.keys.json" -q &&
+  "$KEYFIT" bake "$WORK/cmu_01_01_amc.keys.json" -o "$WORK/cmu_01_01_amc.bvh" -q &&
+  "$KEYFIT" verify "$M/other/cmu_01_01.amc" "$WORK/cmu_01_01_amc.bvh" --skeleton "${asf[0]}" \
+    --rotation-tolerance 0.5005 -q &&
+  echo "ok   fit cmu_01_01.amc to FBX and to a baked BVH, verify both" ||
+  { echo "FAIL fit cmu_01_01.amc to FBX and to a baked BVH, verify both"; status=1; }
 # A fit with the filter off, baked: the bake's triples are not the filtered source's.
 for f in "$M"/*.bvh; do
   stem=$(basename "$f" .bvh)
