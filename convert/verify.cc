@@ -1,5 +1,7 @@
 #include "convert/verify.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -62,6 +64,24 @@ std::array<double, 3> AnglesAbout(const Eigen::Quaterniond& r, const std::array<
   }
   for (double& a : out) a *= 180 / kPi;
   return out;
+}
+
+// A BVH or an AMC has no start time (its first frame is at 0 s): given as the keys of a source
+// whose first frame is later (an FBX take, a CSV's times; what a bake of its fit starts at), its
+// frames are taken from the source's first, and the note says so.
+void StartWithSource(const SampledFile& source, const std::string& keys_path, SampledFile* keys,
+                     std::string* note) {
+  const FileFormat f = FormatOf(keys_path);
+  if (f != FileFormat::kBvh && f != FileFormat::kAmc) return;
+  std::vector<double>& t = keys->samples.times_s;
+  if (t.empty() || t.front() != 0 || source.samples.times_s.empty()) return;
+  const double start = source.samples.times_s.front();
+  if (start == 0) return;
+  for (double& time : t) time += start;
+  *note += fmt::format(
+      "{}{}: {} has no start time: its frames are taken from the source's first, "
+      "at {:g} s",
+      note->empty() ? "" : "; ", keys_path, f == FileFormat::kBvh ? "a BVH" : "an AMC", start);
 }
 
 }  // namespace
@@ -295,6 +315,7 @@ VerifyOutcome Verify(const VerifyRequest& r) {
           keys = ReadKeyFile(r.keys);
         } else {
           other = gltf_fbx ? std::move(fbx) : read_keys(r.frame_time_s);
+          StartWithSource(source, r.keys, &other, &input_note);
           sampled_keys(other);
         }
         // What the fit knew: the skeleton a CSV was fitted with, the unit it was given, whether

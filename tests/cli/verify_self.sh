@@ -34,6 +34,17 @@ for f in "$M"/*.bvh "$M"/other/*.c3d "$M"/gltf/*.glb "$M"/gltf/*/*.gltf "$M"/fbx
   [ -f "$f" ] && self "$f"
 done
 self "$M/other/cmu_01_01.amc" --skeleton "$M/other/cmu_01.asf"
+# A take that starts after 0 s (1/24 s): its fit baked to BVH, which has no start time, verifies
+# against it frame for frame (its frames taken from the take's first), not one frame behind.
+f="$M/fbx/ufbx_maya_anim_extrapolation_7700_binary.fbx"
+if [ -f "$f" ]; then
+  "$KEYFIT" fit "$f" -o "$WORK/late_start.keys.json" -q &&
+    "$KEYFIT" bake "$WORK/late_start.keys.json" -o "$WORK/late_start.bvh" -q &&
+    "$KEYFIT" verify "$f" "$WORK/late_start.bvh" | grep -q "a BVH has no start time: its frames are taken from the source's first, at 0.0416667 s" &&
+    "$KEYFIT" verify "$f" "$WORK/late_start.bvh" -q &&
+    echo "ok   a take from 1/24 s baked to BVH verifies against it" ||
+    { echo "FAIL a take from 1/24 s baked to BVH verifies against it"; status=1; }
+fi
 # An AMC's fit as FBX and baked to BVH (the ASF's axis frames folded into the joints, joints of one
 # and two DOFs among them) against the AMC; the bake's 6 decimals, re-expressed, get 0.1% of room.
 asf=("$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc")
