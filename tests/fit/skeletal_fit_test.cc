@@ -392,6 +392,44 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsAreUnpolishedAndTheEndIsPolishedW
   }
 }
 
+// The figure's motion as quaternions (glTF's form): its skeleton into *skeleton.
+Samples AsQuaternions(const Figure& fig, Skeleton* skeleton) {
+  const Rig euler(fig.skeleton, fig.samples.infos);
+  Samples q;
+  ToQuaternionSkeleton(euler, fig.samples.values.data(), fig.samples.frames(),
+                       fig.samples.channels(), skeleton, &q.infos, &q.values);
+  q.times_s = fig.samples.times_s;
+  q.frame_time_s = fig.samples.frame_time_s;
+  return q;
+}
+
+// The figure as quaternions (*skeleton, *q) fitted with per-joint keys to a 0.5-degree joint bound.
+SkeletalFit FitQuaternions(const Figure& fig, Skeleton* skeleton, Samples* q) {
+  *q = AsQuaternions(fig, skeleton);
+  FitOptions o = OneThread();
+  o.keys = KeyMode::kPerJoint;
+  return FitSkeletal(*q, Rig(*skeleton, q->infos), o, JointBound(0.5));
+}
+
+// The largest angle (degrees) between a quaternion joint's fitted rotation (its four channels,
+// normalized) and the source's, at every `step`-th frame, measured here from the components.
+double WorstAngleDeg(const Clip& clip, const Samples& q, const JointBinding& b,
+                     std::size_t step = 1) {
+  constexpr double kDegree = 3.14159265358979323846 / 180;
+  double worst = 0;
+  for (std::size_t f = 0; f < q.frames(); f += step) {
+    double dot = 0, norm = 0;
+    for (int c : b.quaternion) {
+      const double v = clip.channels[static_cast<std::size_t>(c)].Evaluate(q.times_s[f]);
+      dot += v * q.at(f, static_cast<std::size_t>(c));
+      norm += v * v;
+    }
+    worst =
+        std::max(worst, 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(norm))) / kDegree);
+  }
+  return worst;
+}
+
 TEST(SkeletalFitTest, UnderAJointBoundAQuaternionIsFittedAsOneVector) {
   // The figure as quaternions (glTF's): under a joint bound with per-joint keys each joint's four
   // components are one vector, fitted from 98% of the length sin(0.25 degrees) that bounds the
@@ -404,17 +442,10 @@ TEST(SkeletalFitTest, UnderAJointBoundAQuaternionIsFittedAsOneVector) {
     if (fig.samples.infos[c].joint == "lhand")
       for (std::size_t f = 0; f < fig.samples.frames(); ++f)
         fig.samples.values[f * n + c] = fig.samples.values[c];
-  const Rig euler(fig.skeleton, fig.samples.infos);
   Skeleton skeleton;
   Samples q;
-  ToQuaternionSkeleton(euler, fig.samples.values.data(), fig.samples.frames(),
-                       fig.samples.channels(), &skeleton, &q.infos, &q.values);
-  q.times_s = fig.samples.times_s;
-  q.frame_time_s = fig.samples.frame_time_s;
+  const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
   const Rig rig(skeleton, q.infos);
-  FitOptions o = OneThread();
-  o.keys = KeyMode::kPerJoint;
-  const SkeletalFit fit = FitSkeletal(q, rig, o, JointBound(0.5));
   std::size_t still = 0;
   while (skeleton.joints[still].name != "lhand") ++still;
   constexpr double kDegree = 3.14159265358979323846 / 180;
@@ -426,17 +457,7 @@ TEST(SkeletalFitTest, UnderAJointBoundAQuaternionIsFittedAsOneVector) {
     ++joints;
     const std::size_t w = static_cast<std::size_t>(b.quaternion[0]);
     at_start += std::fabs(fit.channel_tolerances[w] - 0.98 * r) <= 1e-12 * r;
-    double worst = 0;
-    for (std::size_t f = 0; f < q.frames(); ++f) {
-      double dot = 0, norm = 0;
-      for (int c : b.quaternion) {
-        const double v = fit.clip.channels[static_cast<std::size_t>(c)].Evaluate(q.times_s[f]);
-        dot += v * q.at(f, static_cast<std::size_t>(c));
-        norm += v * v;
-      }
-      worst =
-          std::max(worst, 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(norm))) / kDegree);
-    }
+    const double worst = WorstAngleDeg(fit.clip, q, b);
     EXPECT_LE(worst, 0.5) << skeleton.joints[j].name;
     if (j != still) {
       EXPECT_GT(worst, 0.4) << skeleton.joints[j].name;
@@ -481,40 +502,21 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
         fig.samples.values[f * n + c] =
             fig.samples.values[c] +
             1.5 * (1 - std::fabs(2.0 * static_cast<double>(f) / static_cast<double>(frames) - 1));
-  const Rig euler(fig.skeleton, fig.samples.infos);
   Skeleton skeleton;
   Samples q;
-  ToQuaternionSkeleton(euler, fig.samples.values.data(), frames, n, &skeleton, &q.infos, &q.values);
-  q.times_s = fig.samples.times_s;
-  q.frame_time_s = fig.samples.frame_time_s;
+  const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
   const Rig rig(skeleton, q.infos);
-  FitOptions o = OneThread();
-  o.keys = KeyMode::kPerJoint;
-  const SkeletalFit fit = FitSkeletal(q, rig, o, JointBound(0.5));
   EXPECT_LE(fit.rounds, 2);
   std::size_t hand = 0;
   while (skeleton.joints[hand].name != "lhand") ++hand;
   EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(hand).quaternion[0])].size(),
             2u);
   EXPECT_GT(fit.clip.KeyCount(), 4000u);
-  // Every joint within, measured here from the curves.
-  constexpr double kDegree = 3.14159265358979323846 / 180;
-  for (std::size_t j = 0; j < rig.joints(); ++j) {
-    const JointBinding& b = rig.binding(j);
-    if (!b.has_quaternion()) continue;
-    double worst = 0;
-    for (std::size_t f = 0; f < frames; f += 3) {
-      double dot = 0, norm = 0;
-      for (int c : b.quaternion) {
-        const double v = fit.clip.channels[static_cast<std::size_t>(c)].Evaluate(q.times_s[f]);
-        dot += v * q.at(f, static_cast<std::size_t>(c));
-        norm += v * v;
-      }
-      worst =
-          std::max(worst, 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(norm))) / kDegree);
+  // Every joint within, measured here from the curves (every third frame).
+  for (std::size_t j = 0; j < rig.joints(); ++j)
+    if (rig.binding(j).has_quaternion()) {
+      EXPECT_LE(WorstAngleDeg(fit.clip, q, rig.binding(j), 3), 0.5) << skeleton.joints[j].name;
     }
-    EXPECT_LE(worst, 0.5) << skeleton.joints[j].name;
-  }
 }
 
 }  // namespace
