@@ -53,7 +53,8 @@ CLI::App* RegisterVerify(CLI::App& app, VerifyArgs* args) {
 int RunVerify(const VerifyArgs& args, std::ostream& out, std::ostream& err) {
   const VerifyOutcome o = Verify(args.request);
   if (o.status != Status::kOk && o.status != Status::kOutsideTolerance) {
-    err << (o.status == Status::kUsage ? "keyfit verify: " : "") << o.message << "\n";
+    const char* command = args.request.html.empty() ? "keyfit verify: " : "keyfit report: ";
+    err << (o.status == Status::kUsage ? command : "") << o.message << "\n";
     return static_cast<int>(o.status);
   }
   for (const FileReport& f : o.files) {

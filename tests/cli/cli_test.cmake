@@ -330,6 +330,9 @@ run(fit_of_keys 2 STDERR "^keyfit fit: [^\n]*wrong_place.keys.json: a keyfit key
 check(fit_of_keys_writes_nothing NOT EXISTS "${WORK}/wrong_place.glb")
 run(verify_swapped 2 STDERR "^keyfit verify: .*wrong_place.keys.json: a keyfit keyframe file, not samples \\(to compare it with its source: keyfit verify SOURCE "
     ARGS verify ${WORK}/wrong_place.keys.json walk.bvh)
+run(report_swapped 2 STDERR "^keyfit report: [^\n]*wrong_place.keys.json: a keyfit keyframe file, not samples"
+    ARGS report walk.bvh ${WORK}/wrong_place.keys.json -o ${WORK}/wrong_place.html)
+check(report_swapped_writes_nothing NOT EXISTS "${WORK}/wrong_place.html")
 run(bake_of_samples 2 STDERR "^keyfit bake: walk.bvh: a BVH holds samples, not keys: bake evaluates a keyframe file \\(.json\\) or a glTF \\(fit it first: keyfit fit walk.bvh -o KEYS.json\\). a BVH bakes to .glb or .gltf as its dense glTF\n$"
     ARGS bake walk.bvh -o ${WORK}/wrong_place.bvh)
 run(bake_of_a_skeleton 2 STDERR "keyfit bake: asf/tiny.asf: an ASF holds a skeleton, not keys: .*keyfit fit SKELETON.asf MOTION.amc"
