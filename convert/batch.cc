@@ -112,6 +112,8 @@ void FindAsf(Found* f) {
 std::string OutputName(const std::string& relative, BatchFormat format) {
   fs::path p(relative);
   std::string stem = p.stem().string();
+  // A glTF's animations are refitted into glTF, never a keyframe file: with --format keys, .glb.
+  if (format == BatchFormat::kKeys && IsGltfPath(relative)) format = BatchFormat::kGlb;
   const std::string ext = format == BatchFormat::kKeys  ? ".keys.json"
                           : format == BatchFormat::kGlb ? ".glb"
                                                         : ".gltf";
@@ -395,7 +397,7 @@ ClipRecord RunClip(const BatchRequest& r, const Found& f, const std::string& set
     fit.threads = static_cast<int>(fit_threads);
     fit.progress = nullptr;
     fit.html.clear();
-    if (r.html && r.format == BatchFormat::kKeys)
+    if (r.html && HasExtension(out_rel, ".keys.json"))
       fit.html =
           (fs::path(r.output) / "reports" / (out_rel.substr(0, out_rel.size() - 10) + ".html"))
               .string();

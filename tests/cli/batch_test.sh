@@ -185,5 +185,14 @@ check "--format glb: glTF at the mirrored paths (several inputs under their name
 check "and the glTF verifies against its input" [ $? -eq 0 ]
 check "a CSV without a skeleton cannot be glTF: its line says why" \
   grep -q '"status":"failed"' <(grep nonuniform "$WORK/glb/manifest.jsonl")
+# A glTF among keyframe files (--format keys, the default): its animations are refitted into a
+# .glb beside them (a glTF is fitted to glTF), not refused.
+mkdir -p "$WORK/mixed"
+cp testdata/walk.bvh testdata/gltf/two_animations.gltf "$WORK/mixed/"
+"$KEYFIT" batch "$WORK/mixed" -o "$WORK/mixed_out" -q
+check "--format keys: a glTF input is refitted to .glb, the BVH to keys" \
+  [ $? -eq 0 ] && [ -f "$WORK/mixed_out/two_animations.glb" ] && [ -f "$WORK/mixed_out/walk.keys.json" ]
+check "and the .glb verifies against its glTF" \
+  "$KEYFIT" verify "$WORK/mixed/two_animations.gltf" "$WORK/mixed_out/two_animations.glb" -q
 
 exit $failed
