@@ -801,17 +801,16 @@ FitOutcome Fit(const FitRequest& r, std::size_t index) {
           SampledFile file;
           try {
             file = ParseFbxInput(*bytes, input, r.frame_time_s, &note, take.name);
-          } catch (const ParseError& e) {  // a take that animates nothing is left out, said
-            if (e.message().rfind("no animation", 0) != 0) throw;
-            outcome->notes.push_back(input + ": take '" + take.name + "' left out: " + e.message());
+          } catch (const NoAnimationError& e) {  // a take that animates nothing is left out, said
+            outcome->notes.push_back(input + ": take '" + take.name +
+                                     "' left out: no animation: " + e.why());
             continue;
           }
           FitSampledFile(one, file, options, input, path, note, outcome, CurvesOf(file, bytes));
         }
         if (outcome->files.empty())
-          throw ParseError(input, 0, 0,
-                           "no animation: none of its " + std::to_string(info.takes.size()) +
-                               " takes animates a node");
+          throw NoAnimationError(
+              input, "none of its " + std::to_string(info.takes.size()) + " takes animates a node");
         return;
       }
     }

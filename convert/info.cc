@@ -185,9 +185,8 @@ InfoOutcome Info(const InfoRequest& r) {
       std::string note;
       try {
         PrintSampled(out, ParseFbxInput(*bytes, r.input, r.frame_time_s, &note, r.take));
-      } catch (const ParseError& e) {
-        if (e.message().rfind("no animation", 0) != 0) throw;
-        out << "animation: none (" << e.message() << ")\n";
+      } catch (const NoAnimationError& e) {
+        out << "animation: none (no animation: " << e.why() << ")\n";
       }
       if (!note.empty()) out << "note: " << note << "\n";
     } else {

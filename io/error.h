@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 
 #include "fit/error.h"
 
@@ -28,6 +29,18 @@ class ParseError : public Error {
 class UnsupportedError : public Error {
  public:
   using Error::Error;
+};
+
+// A valid file with nothing to fit (an FBX whose takes animate no node): unsupported, as a glTF
+// without an animation is. Reads "path: unsupported: no animation: why".
+class NoAnimationError : public UnsupportedError {
+ public:
+  NoAnimationError(const std::string& path, std::string why)
+      : UnsupportedError(path + ": unsupported: no animation: " + why), why_(std::move(why)) {}
+  const std::string& why() const noexcept { return why_; }  // what the file lacks
+
+ private:
+  std::string why_;
 };
 
 // A file that cannot be opened, read or written, or a write that would replace an input.

@@ -808,9 +808,7 @@ FbxInfo ReadFbxInfo(const std::string& path) { return ParseFbxInfo(detail::ReadF
 SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std::string& take,
                      double frame_time_s) {
   const Scene s = Load(bytes, path);
-  auto no_animation = [&](const std::string& why) -> void {
-    throw ParseError(path, 0, 0, "no animation: " + why);
-  };
+  auto no_animation = [&](const std::string& why) -> void { throw NoAnimationError(path, why); };
   if (s.doc.version > 0 && s.doc.version < 7000) {
     // An FBX 6 take whose channels hold one key each (as Blender 2.79 writes a still scene)
     // animates nothing.

@@ -66,7 +66,7 @@ for f in "$M"/*.bvh; do
 done
 # FBX: a fit verifies against its source, and so does a 1 mm world fit baked to BVH (pre-rotations
 # folded into ZXY triples, re-expressed by verify in the source's channels; BVH's 6 decimals get
-# 0.1% of room) and one written as FBX (read back by keyfit's reader); a file with nothing animated is refused with exit 3 and a message naming it, and
+# 0.1% of room) and one written as FBX (read back by keyfit's reader); a file with nothing animated is refused as unsupported (exit 5) with a message naming it, and
 # nothing is written.
 for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
   stem=$(basename "$f" .fbx)
@@ -91,7 +91,8 @@ for f in "$M"/fbx/ufbx_maya_human_ik_7400_binary.fbx "$M"/fbx/ufbx_blender_279_b
   rm -f "$WORK/none.glb"
   out=$("$KEYFIT" fit "$f" -o "$WORK/none.glb" 2>&1)
   code=$?
-  if [ $code -eq 3 ] && echo "$out" | grep -q "^$f: no animation: " && [ ! -e "$WORK/none.glb" ]; then
+  if [ $code -eq 5 ] && echo "$out" | grep -q "^$f: unsupported: no animation: " &&
+    [ ! -e "$WORK/none.glb" ]; then
     echo "ok   $(basename "$f"): $out"
   else
     echo "FAIL $(basename "$f"): exit $code: $out"

@@ -517,8 +517,10 @@ TEST(FbxTest, TakesAreChosenByName) {
   try {
     ParseFbx(text, "takes.fbx", "Other");
     FAIL() << "no exception";
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.message(), "no animation: take 'Other' animates none of the file's 4 nodes");
+  } catch (const NoAnimationError& e) {  // a valid file: unsupported (exit 5), not malformed
+    EXPECT_STREQ(e.what(),
+                 "takes.fbx: unsupported: no animation: take 'Other' animates none of the file's 4 "
+                 "nodes");
   }
   try {
     ParseFbx(text, "takes.fbx", "Missing");
@@ -578,12 +580,7 @@ TEST(FbxTest, MalformedBinaryFilesNameTheByte) {
   // A good array parses: the document holds it.
   const std::string good = header + Record(header.size(), "Values", FloatArray(v, true, false), 1) +
                            std::string(13, '\0');
-  EXPECT_THROW(ParseFbx(good, "good.fbx"), ParseError);  // valid, but no animation
-  try {
-    ParseFbx(good, "good.fbx");
-  } catch (const ParseError& e) {
-    EXPECT_EQ(e.message().rfind("no animation", 0), 0u) << e.what();
-  }
+  EXPECT_THROW(ParseFbx(good, "good.fbx"), NoAnimationError);  // valid, but no animation
   const std::string bad = header + Record(header.size(), "Values", FloatArray(v, true, true), 1) +
                           std::string(13, '\0');
   testing::ExpectThrowsWithMessage<ParseError>(
@@ -597,8 +594,8 @@ TEST(FbxTest, MalformedBinaryFilesNameTheByte) {
       ParseFbx(good.substr(0, cut), "cut.fbx");
       ADD_FAILURE() << "no error at " << cut;
     } catch (const ParseError& e) {
-      const std::string m = e.message();
-      EXPECT_TRUE(m.rfind("byte ", 0) == 0 || m.rfind("no animation", 0) == 0) << cut << ": " << m;
+      EXPECT_EQ(e.message().rfind("byte ", 0), 0u) << cut << ": " << e.message();
+    } catch (const NoAnimationError&) {  // a prefix that is itself a whole file, of no animation
     }
   }
   // A record that claims to end past its parent.
@@ -662,8 +659,10 @@ TEST(FbxTest, EverySharedFileReadsOrSaysWhyNot) {
     try {
       ReadFbx(dir + name + ".fbx");
       ADD_FAILURE() << name << ": no error";
-    } catch (const ParseError& e) {
-      EXPECT_EQ(e.message().rfind("no animation: ", 0), 0u) << e.what();
+    } catch (const NoAnimationError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(dir + name + ".fbx: unsupported: no animation: ", 0),
+                0u)
+          << e.what();
     }
   }
 }

@@ -80,7 +80,7 @@ def test_fbx_keys_and_fbx(cli, mocap, walk, tmp_path):
         same(cli, tmp_path, fbx, fbx.stem + ".1mm.fbx", ["--world-tolerance", "1mm"],
              world_tolerance="1mm")
     same(cli, tmp_path, walk, "walk.fbx", ["--units", "cm"], units="cm")
-    # Nothing animated: the command's exit 3 is the package's InputError.
+    # Nothing animated: the command's exit 5 (unsupported) is the package's UnsupportedError.
     same(cli, tmp_path, mocap / "fbx" / "ufbx_maya_human_ik_7400_binary.fbx", "none.fbx", [])
 
 
