@@ -356,14 +356,24 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         fr.input_note = input_note;
         fr.report = MeasureAll(keys.clip, prepared, tolerances);
         CountFrames(prepared.samples, inside, &fr.report);
-        if (inside > 0) {
-          fr.measured_at = MeasuredBetween(prepared.samples, inside, bool(resample));
-          // Its keys, as for an FBX read at its frames: one a frame.
+        if (inside > 0) fr.measured_at = MeasuredBetween(prepared.samples, inside, bool(resample));
+        // An FBX's keys are its curves' (the channel's of the same name, or joint and DOF), not
+        // one a frame as it was read; a frame's where no curve matches.
+        if (inside > 0 || !other.curve_keys.empty())
           for (ChannelReport& c : fr.report.channels) {
             c.keys = other.samples.frames();
+            const std::size_t s = static_cast<std::size_t>(&c - fr.report.channels.data());
+            const ChannelInfo& want = prepared.samples.infos[s];
+            for (std::size_t k = 0; k < other.curve_keys.size(); ++k) {
+              const ChannelInfo& have = other.samples.infos[k];
+              if (have.name == want.name ||
+                  (have.joint == want.joint && have.dof == want.dof && want.dof != Dof::kOther)) {
+                c.keys = std::max<std::size_t>(other.curve_keys[k], 1);
+                break;
+              }
+            }
             c.spans = std::max<std::size_t>(1, c.keys - 1);
           }
-        }
         if (r.bound) AddLowerBounds(&fr.report, source_prepared.samples);
         if (!r.html.empty())
           WriteFileAtomically(r.html,

@@ -1135,8 +1135,10 @@ SampledFile ParseFbx(std::string_view bytes, const std::string& path, const std:
   samples.frame_time_s = frames > 1 ? frame_time : 0;
   const std::size_t n = sources.size();
   samples.values.resize(frames * n);
+  file.curve_keys.assign(n, 0);
   for (std::size_t c = 0; c < n; ++c) {
     const Source& src = sources[c];
+    if (src.curve) file.curve_keys[c] = src.curve->t.size();
     for (std::size_t f = 0; f < frames; ++f)
       samples.values[f * n + c] = src.curve ? src.curve->Evaluate(times[f]) : src.value;
   }

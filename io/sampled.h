@@ -35,6 +35,9 @@ struct SampledFile {
   std::string take;                // an FBX's take (animation stack) that was read
   // An FBX's axis system (its values are in it); unset for the other formats.
   std::optional<AxisSystem> axes;
+  // An FBX: each channel's keys in the file (its curve's; 0 where no curve drives it). Empty for
+  // the other formats, whose samples are their keys.
+  std::vector<std::size_t> curve_keys;
 };
 
 // Reads a BVH, C3D, FBX (its only or active take) or CSV file, as FormatOf(path) says (a format of

@@ -212,6 +212,15 @@ run(fit_amc_to_fbx 0 STDOUT "within tolerance"
     ARGS fit asf/tiny.asf asf/tiny.amc -o ${WORK}/tiny.fbx)
 run(verify_amc_fbx 0 STDOUT "tiny.fbx: 12 channels, 240 frames.*within tolerance"
     ARGS verify asf/tiny.amc ${WORK}/tiny.fbx --skeleton asf/tiny.asf)
+# verify counts an FBX's keys as its curves hold them (not one a frame as it reads it): the fit's.
+execute_process(COMMAND "${KEYFIT}" fit walk.bvh -o ${WORK}/walk_keys.fbx --units cm
+                WORKING_DIRECTORY "${TESTDATA}" OUTPUT_VARIABLE fit_out ERROR_QUIET)
+execute_process(COMMAND "${KEYFIT}" verify walk.bvh ${WORK}/walk_keys.fbx --units cm
+                WORKING_DIRECTORY "${TESTDATA}" OUTPUT_VARIABLE verify_out ERROR_QUIET)
+string(REGEX MATCH "[0-9]+ keys \\([0-9.]+% of samples\\)" fit_keys "${fit_out}")
+string(REGEX MATCH "[0-9]+ keys \\([0-9.]+% of samples\\)" verify_keys "${verify_out}")
+check(verify_counts_an_fbx_s_keys fit_keys MATCHES "^[0-9]+ keys" AND fit_keys STREQUAL verify_keys
+      AND NOT fit_keys MATCHES "100.0%")
 run(bake_amc_fit 0 ARGS bake ${WORK}/tiny.keys.json -o ${WORK}/tiny.bvh -q)
 run(verify_amc_bake 0 STDOUT "tiny.bvh: 12 channels, 240 frames.*within tolerance"
     ARGS verify asf/tiny.amc ${WORK}/tiny.bvh --skeleton asf/tiny.asf)
