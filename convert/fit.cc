@@ -507,6 +507,7 @@ void FitSampledFile(const FitRequest& r, const SampledFile& file, FitOptions opt
                     const std::string& input, const std::string& output,
                     const std::string& input_note, FitOutcome* outcome,
                     const Resample& resample = {}) {
+  RequireFrames(file, "fit");
   const PreparedFile prepared = PrepareFile(r.tolerance, file, r.euler_filter);
   options.tolerance = prepared.tolerance;
   if (IsGltfPath(output)) {

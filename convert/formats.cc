@@ -42,6 +42,12 @@ SampledFile ParseFbxInput(std::string_view bytes, const std::string& path, doubl
   return file;
 }
 
+void RequireFrames(const SampledFile& file, const std::string& what) {
+  if (file.samples.frames() == 0)
+    throw UnsupportedError(
+        file.path + ": unsupported: no frames (a skeleton and no motion): " + "nothing to " + what);
+}
+
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note, const std::string& take) {
   if (IsGltfPath(path))

@@ -290,6 +290,7 @@ VerifyOutcome Verify(const VerifyRequest& r) {
                                      r.tolerance.take)
                      : ReadInput(r.source, r.frame_time_s, AsfOf(r), &input_note, r.tolerance.take);
         resample = CurvesOf(source, source_bytes);
+        RequireFrames(source, "verify against");
       }
       if (IsGltfPath(r.keys)) {
         GltfAgainstSamples(r, source, resample, input_note, &out);

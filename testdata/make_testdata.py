@@ -164,6 +164,10 @@ def quirks():
     write("bvh/one_joint.bvh",
           "HIERARCHY\nROOT Only\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
           "MOTION\nFrames: 1\nFrame Time: 0.04\n1.5 -2.25 3\n")
+    # No frames: valid, a skeleton and no motion (unsupported: nothing to fit).
+    write("bvh/no_frames.bvh",
+          "HIERARCHY\nROOT Only\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
+          "MOTION\nFrames: 0\nFrame Time: 0.04\n")
 
     # CSV: quoted names, CRLF; no time column; non-uniform times.
     write("csv/quoted_crlf.csv",
