@@ -27,7 +27,8 @@ const CLI::Validator kGreaterThanZero(
 const char kExitCodesHelp[] =
     "Exit codes: 0 done (every sample within tolerance); 1 outside tolerance; 2 usage error;\n"
     "3 an input unreadable or malformed; 4 an output not written, or an internal error;\n"
-    "5 a valid input that uses something keyfit cannot carry (\"unsupported: ...\").";
+    "5 a valid input that uses something keyfit cannot carry, or that holds nothing to fit\n"
+    "(\"unsupported: ...\").";
 
 void AddQuietFlag(CLI::App* app, bool* quiet) {
   app->add_flag("-q,--quiet", *quiet, "Print only errors (and, for verify, what is outside)");
