@@ -13,8 +13,9 @@ degrees, lengths in the file's units, times in seconds).
 Errors are ``keyfit.Error`` subclasses whose message names the file and the place, and whose
 ``status`` is the command's exit code: ``UsageError`` (2: options that do not fit together or do
 not fit the file), ``InputError`` (3: unreadable or malformed input), ``WriteError`` (4),
-``UnsupportedError`` (5: a valid file keyfit cannot carry), ``OutsideToleranceError`` (1: a
-written file would miss a bound; nothing is written; its ``report`` says where).
+``UnsupportedError`` (5: a valid file keyfit cannot carry, or with nothing to fit),
+``OutsideToleranceError`` (1: a written file would miss a bound; nothing is written; its
+``report`` says where).
 """
 
 from __future__ import annotations
