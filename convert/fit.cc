@@ -829,6 +829,7 @@ FitOutcome FitSamples(const FitRequest& r, const SampledFile& file, const std::s
   FitStats stats;
   const FitOptions options = FitOptionsOf(r, &stats);
   return Guarded(file.path, output, stats, [&](FitOutcome* outcome) {
+    RequireFrames(file, "fit");
     file.samples.Validate();
     FitSampledFile(r, file, options, file.path, output, input_note, outcome, resample);
   });

@@ -44,8 +44,7 @@ SampledFile ParseFbxInput(std::string_view bytes, const std::string& path, doubl
 
 void RequireFrames(const SampledFile& file, const std::string& what) {
   if (file.samples.frames() == 0)
-    throw UnsupportedError(
-        file.path + ": unsupported: no frames (a skeleton and no motion): " + "nothing to " + what);
+    throw UnsupportedError(file.path + ": unsupported: no frames: nothing to " + what);
 }
 
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,

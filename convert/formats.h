@@ -17,8 +17,9 @@ namespace keyfit {
 // (0: none given). Sets *note when it had to assume something (an AMC's 120 fps). A glTF is not
 // samples (io/gltf.h reads it as a scene): UsageError. An FBX: its take `take` ("" for its only or
 // active one; an unknown name is a UsageError listing the takes).
-// Throws UnsupportedError where `file` has no frames (a BVH of "Frames: 0": valid, a skeleton and
-// no motion), for `what` ("fit", "verify against").
+// Throws UnsupportedError ("PATH: unsupported: no frames: nothing to WHAT") where `file` has no
+// frames: a BVH of "Frames: 0" is valid, a skeleton and no motion. `what`: "fit", "verify
+// against".
 void RequireFrames(const SampledFile& file, const std::string& what);
 SampledFile ReadInput(const std::string& path, double frame_time_s, const std::string& asf,
                       std::string* note, const std::string& take = "");

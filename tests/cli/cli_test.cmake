@@ -333,10 +333,10 @@ check(fit_take_of_a_bvh_writes_nothing NOT EXISTS "${WORK}/take.keys.json")
 # A BVH of no frames is valid, a skeleton and no motion: unsupported, for fit and verify, and
 # described by info; nothing is written.
 run(fit_no_frames 5 STDERR_EXACT
-    "bvh/no_frames.bvh: unsupported: no frames (a skeleton and no motion): nothing to fit"
+    "bvh/no_frames.bvh: unsupported: no frames: nothing to fit"
     ARGS fit bvh/no_frames.bvh -o ${WORK}/no_frames.keys.json)
 check(fit_no_frames_writes_nothing NOT EXISTS "${WORK}/no_frames.keys.json")
-run(verify_no_frames 5 STDERR "bvh/no_frames.bvh: unsupported: no frames .*nothing to verify against"
+run(verify_no_frames 5 STDERR "bvh/no_frames.bvh: unsupported: no frames: nothing to verify against"
     ARGS verify bvh/no_frames.bvh bvh/one_joint.bvh)
 run(info_no_frames 0 STDOUT "frames: 0" ARGS info bvh/no_frames.bvh)
 # A file in the wrong place is named for what it is, exit 2: keys given as samples (fit's input,

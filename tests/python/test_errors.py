@@ -115,3 +115,16 @@ def test_an_fbx_take_by_name(mocap, walk):
     for message, call in refused.items():
         with pytest.raises(keyfit.UsageError, match=message):
             call()
+
+
+def test_a_file_of_no_frames_is_unsupported(tmp_path):
+    # A BVH of "Frames: 0" is valid, a skeleton and no motion: nothing to fit, as the command says
+    # (exit 5), not a malformed file; and a keyframe file is not samples to read.
+    from conftest import TESTDATA
+    source = keyfit.read(TESTDATA / "bvh" / "no_frames.bvh")
+    with pytest.raises(keyfit.UnsupportedError, match="no_frames.bvh: unsupported: no frames"):
+        keyfit.fit(source, tmp_path / "none.keys.json")
+    assert not (tmp_path / "none.keys.json").exists()
+    keyfit.fit(keyfit.read(TESTDATA / "walk.bvh"), tmp_path / "walk.keys.json")
+    with pytest.raises(keyfit.UsageError, match="a keyfit keyframe file, not samples"):
+        keyfit.read(tmp_path / "walk.keys.json")
