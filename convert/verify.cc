@@ -361,9 +361,9 @@ VerifyOutcome Verify(const VerifyRequest& r) {
         // An FBX's keys are its curves' (the channel's of the same name, or joint and DOF), not
         // one a frame as it was read; a frame's where no curve matches.
         if (inside > 0 || !other.curve_keys.empty())
-          for (ChannelReport& c : fr.report.channels) {
+          for (std::size_t s = 0; s < fr.report.channels.size(); ++s) {
+            ChannelReport& c = fr.report.channels[s];
             c.keys = other.samples.frames();
-            const std::size_t s = static_cast<std::size_t>(&c - fr.report.channels.data());
             const ChannelInfo& want = prepared.samples.infos[s];
             for (std::size_t k = 0; k < other.curve_keys.size(); ++k) {
               const ChannelInfo& have = other.samples.infos[k];
