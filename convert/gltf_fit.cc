@@ -412,12 +412,17 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
         if (const GltfTrack* source = sources.Instead(t)) t = *source;
       return tracks;
     };
+    // A motion too long for its tracks' samples to be kept (SampleCache) still samples only the
+    // tracks a round changed, into the rounds' own buffer.
+    GltfSampleCache in_buffer;
+    in_buffer.columns = false;
+    GltfSampleCache* rounds = kept ? kept : &in_buffer;
     // The rounds measured each fit as written, and the file is measured once it is written:
     // the fit's own last report (every joint's distances too) is not needed.
     const SkeletalFit result = FitSkeletal(
         s, motion.rig, fit, options.bounds, caps, 3.0,
         [&](const Clip& clip, std::vector<double>* values) {
-          SampledAsMotion(to_gltf(clip), motion, kept, values);
+          SampledAsMotion(to_gltf(clip), motion, rounds, values);
         },
         /*report=*/false, poses.get());
     return to_gltf(result.clip);

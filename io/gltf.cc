@@ -800,11 +800,15 @@ void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
   for (std::size_t j = 0; j < J; ++j)
     for (std::size_t p = 0; p < 4; ++p)
       if (track[j][p]) written += track[j][p]->components();
+  // Without the columns, the entries hold for `out` only as the last call left it.
+  const bool in_out = cache && !cache->columns;
+  const bool out_as_left = written == N && out.size() == times.size() * N;
   if (written == N)
     out.resize(times.size() * N);
   else
     out.assign(times.size() * N, 0.0);
-  if (cache && (cache->times != times || cache->metres_per_unit != scale)) {
+  if (cache &&
+      (cache->times != times || cache->metres_per_unit != scale || (in_out && !out_as_left))) {
     cache->entries.clear();
     cache->times = times;
     cache->metres_per_unit = scale;
@@ -819,6 +823,17 @@ void SampleGltf(const GltfScene& scene, const GltfAnimation& animation,
       if (!t) continue;
       const std::size_t n = t->components();
       GltfSampleCache::Entry* entry = cache ? &cache->entries[{t->node, t->path}] : nullptr;
+      if (in_out) {
+        if (entry->column != c || !SameCurve(entry->track, *t)) {
+          SampleTrack(*t, times, scale, &own);
+          for (std::size_t f = 0; f < times.size(); ++f)
+            std::copy_n(own.data() + f * n, n, out.data() + f * N + c);
+          entry->track = *t;
+          entry->column = c;
+        }
+        c += n;
+        continue;
+      }
       std::vector<double>* columns = entry ? &entry->columns : &own;
       if (!entry || !SameCurve(entry->track, *t) || columns->size() != times.size() * n) {
         SampleTrack(*t, times, scale, columns);

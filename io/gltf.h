@@ -9,6 +9,7 @@
 #include <array>
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -208,10 +209,16 @@ struct GltfSampleCache {
   struct Entry {
     GltfTrack track;              // as sampled
     std::vector<double> columns;  // times x its components, as SampleGltf gives them
+    std::size_t column = std::numeric_limits<std::size_t>::max();  // its first, in `out`
   };
   std::vector<double> times;  // what the entries were sampled at, and with
   double metres_per_unit = 0;
   std::map<std::pair<std::size_t, GltfPath>, Entry> entries;  // by node and path
+  // False: the entries keep each track as sampled and where it went, not its samples, which are
+  // taken from `out` itself: a buffer the last call filled, with the same tracks' columns, not
+  // changed since (a fit's rounds, each into the buffer of the last: no memory of the cache's
+  // own). A buffer of another size, or a track whose column moved, is sampled again.
+  bool columns = true;
 };
 
 // The times at which a fit of `animation` is measured: every key of every track, 3 points inside

@@ -766,6 +766,30 @@ TEST(GltfSampleTest, ACacheGivesTheSameValuesAndResamplesWhatChanged) {
   EXPECT_EQ(kept, SampleGltf(scene, a, times));
   SampleGltf(scene, a, other, false, nullptr, &kept);
   EXPECT_EQ(kept, SampleGltf(scene, a, other));
+
+  // Without the columns: each call into the buffer the last one filled samples only the tracks
+  // that changed, and takes the others' columns from the buffer as it is.
+  GltfSampleCache in_buffer;
+  in_buffer.columns = false;
+  std::vector<double> buffer;
+  SampleGltf(scene, a, times, false, &in_buffer, &buffer);
+  EXPECT_EQ(buffer, SampleGltf(scene, a, times));
+  for (const auto& [key, entry] : in_buffer.entries) EXPECT_TRUE(entry.columns.empty());
+  // Channels: node 0's translation (0-2) and rotation (3-6), node 1's (7-9, 10-13).
+  const std::size_t N = 14;
+  ASSERT_EQ(buffer.size(), times.size() * N);
+  buffer[2 * N + 0] = 99;      // node 0's translation, as the buffer holds it: kept
+  a.tracks[3].times[1] = 0.7;  // node 1's rotation changes: sampled again
+  SampleGltf(scene, a, times, false, &in_buffer, &buffer);
+  std::vector<double> want = SampleGltf(scene, a, times);
+  EXPECT_EQ(buffer[2 * N + 0], 99);
+  want[2 * N + 0] = 99;
+  EXPECT_EQ(buffer, want);
+  // A buffer of another size (or a fresh one) is every track sampled again.
+  buffer.assign(3, 99.0);
+  SampleGltf(scene, a, times, false, &in_buffer, &buffer);
+  EXPECT_EQ(buffer, SampleGltf(scene, a, times));
+  EXPECT_EQ(SampleGltf(scene, a, times, false, &in_buffer), SampleGltf(scene, a, times));
 }
 
 TEST(MeshoptFilterTest, QuaternionWordsDecodeNearTheRotationAndNearUnitLength) {
