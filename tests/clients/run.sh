@@ -472,11 +472,15 @@ if [ -d "$M" ]; then
   # at every frame and 3 times inside each span against the take as a BVH (keyfit's, fitted at
   # 1e-6 a channel and baked: the axis frames folded in), slerped between frames as BVHLoader
   # does; every joint within the bound and agreeing with keyfit's report.
+  amc_source() {  # the take as a BVH, once
+    [ -s "$WORK/amc_src.bvh" ] ||
+      { "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc_src.keys.json" \
+        --tolerance '*=0.000001' -q &&
+        "$KEYFIT" bake "$WORK/amc_src.keys.json" -o "$WORK/amc_src.bvh" >/dev/null; }
+  }
   gltf_amc() {
     local s=0.056444
-    "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc_src.keys.json" \
-      --tolerance '*=0.000001' -q &&
-      "$KEYFIT" bake "$WORK/amc_src.keys.json" -o "$WORK/amc_src.bvh" >/dev/null &&
+    amc_source &&
       "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.w.glb" \
         --scale $s --world-tolerance 0.02 --report "$WORK/amc.w.json" -q &&
       "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.a.glb" \
@@ -487,6 +491,22 @@ if [ -d "$M" ]; then
         1e9 "$WORK/amc.a.json"
   }
   check gltf_cmu_01_01_amc gltf_amc
+  # ASF/AMC to FBX: the FBX SDK (FBX2glTF, at 60 fps) plays a world-bound and a joint-bound fit
+  # against the same BVH: every joint within the bound at each of the SDK's frames. The FBX's
+  # lengths are the AMC's, said to be centimetres (its default for a unit keyfit cannot know).
+  fbx_amc() {
+    amc_source &&
+      "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.w.fbx" \
+        --world-tolerance 0.02 -q &&
+      "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.a.fbx" \
+        --rotation-error joint -q &&
+      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/amc.w.fbx" -o "$WORK/amc.w.fbx.sdk" >/dev/null &&
+      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/amc.a.fbx" -o "$WORK/amc.a.fbx.sdk" >/dev/null &&
+      AT_KEYS=1 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" "$WORK/amc.w.fbx.sdk.glb" 0.01 0.0002 &&
+      AT_KEYS=1 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" \
+        "$WORK/amc.a.fbx.sdk.glb" 0.01 1e9
+  }
+  check fbx_cmu_01_01_amc fbx_amc
   check blender_reduce_cmu_05_20 blender_reduce "$M/cmu_05_20_cgspeed_daz.bvh" 0.1
   # Clips of unknown unit are read as metres (--units m) with a bound of 0.1% of their height.
   while read -r clip units world scale bound; do
