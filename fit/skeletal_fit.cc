@@ -398,7 +398,15 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (!joint_best[j].found()) return true;
       if (counted[j]) continue;
       counted[j] = true;
-      could_save += joint_best[j].keys - owned[j].size();
+      // Keys go as the tolerance to about -1/4 for cubic spans (errors as the span to the
+      // fourth), -1/2 for straight lines: at most as -1/2, from the joint's best to the looser
+      // of its channels' next tolerances.
+      const JointBest& b = joint_best[j];
+      double ratio = 1;  // best / next
+      for (std::size_t i = 0; i < owned[j].size(); ++i)
+        ratio = std::min(ratio, b.tolerances[i] / tol[owned[j][i]]);
+      const double fewer = static_cast<double>(b.keys) * (1 - std::sqrt(ratio));
+      could_save += std::min(b.keys - owned[j].size(), static_cast<std::size_t>(std::ceil(fewer)));
     }
     return could_save * 1000 >= out.clip.KeyCount();
   };

@@ -519,5 +519,50 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
     }
 }
 
+TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenALooserTryCouldSaveLittle) {
+  // The left hand swings slowly (tens of keys) in a clip of thousands, and is written with 1.2
+  // times its fit's error: it misses at first, meets once tightened, and a try halfway back could
+  // save a few per cent of its keys, under 0.1% of the clip's, though far more than one key a
+  // component. The rounds end there, the hand on the fit that met.
+  Figure fig = MakeFigure(9, 3600);
+  const std::size_t n = fig.samples.channels(), frames = fig.samples.frames();
+  for (std::size_t c = 0; c < n; ++c)
+    if (fig.samples.infos[c].joint == "lhand")
+      for (std::size_t f = 0; f < frames; ++f)
+        fig.samples.values[f * n + c] =
+            fig.samples.values[c] + 20 * std::sin(8 * M_PI * static_cast<double>(f) / frames);
+  Skeleton skeleton;
+  const Samples q = AsQuaternions(fig, &skeleton);
+  const Rig rig(skeleton, q.infos);
+  std::size_t hand = 0;
+  while (skeleton.joints[hand].name != "lhand") ++hand;
+  const auto& components = rig.binding(hand).quaternion;
+  auto as_written = [&](const Clip& clip, std::vector<double>* out) {
+    out->resize(q.values.size());
+    for (std::size_t f = 0; f < q.frames(); ++f)
+      for (std::size_t c = 0; c < q.channels(); ++c)
+        (*out)[f * q.channels() + c] = clip.channels[c].Evaluate(q.times_s[f]);
+    for (int c : components)
+      for (std::size_t f = 0; f < q.frames(); ++f) {
+        double& v = (*out)[f * q.channels() + static_cast<std::size_t>(c)];
+        v = q.at(f, static_cast<std::size_t>(c)) + 1.2 * (v - q.at(f, static_cast<std::size_t>(c)));
+      }
+  };
+  FitOptions o = OneThread();
+  o.keys = KeyMode::kPerJoint;
+  const SkeletalFit fit = FitSkeletal(q, rig, o, JointBound(0.5), {}, 3.0, as_written);
+  const std::size_t hand_keys =
+      4 * fit.clip.channels[static_cast<std::size_t>(components[0])].size();
+  // More keys than the rounds' old test (all but one a component: 0.1% of the clip's) let end,
+  // under 2% of the clip's.
+  EXPECT_GE(hand_keys, 4 + fit.clip.KeyCount() / 1000)
+      << hand_keys << " of " << fit.clip.KeyCount();
+  EXPECT_LT(hand_keys * 50, fit.clip.KeyCount()) << hand_keys << " of " << fit.clip.KeyCount();
+  EXPECT_EQ(fit.rounds, 2);
+  for (const JointReport& r : fit.joints) EXPECT_TRUE(r.within()) << r.name;
+  // The hand as written (1.2 times the curves' error) within, measured here.
+  EXPECT_LE(1.2 * WorstAngleDeg(fit.clip, q, rig.binding(hand)), 0.5 * 1.001);
+}
+
 }  // namespace
 }  // namespace keyfit
