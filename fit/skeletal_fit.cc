@@ -17,6 +17,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // most fourfold a round: errors grow less than the tolerance does, and a larger step would
 // overshoot the bound on the next round and take two rounds back.
 constexpr double kTighten = 0.9;
+// Under a joint bound alone a joint that misses is tightened by less: what takes it over is
+// mostly what writing adds (float32 key times and values, the division of each key by its
+// length), which does not shrink with the tolerance, so a 10% margin cost keys everywhere on the
+// joint for a miss at a few samples. On cmu_01_01 played forward and back 10 times (7.6 minutes,
+// float32 times coarser as they grow) 7 joints miss the first round by 0.02% to 1.7%; at 0.97
+// each meets in the second, where 0.9 took three rounds and 0.6% more bytes.
+constexpr double kTightenJoint = 0.97;
 constexpr double kLoosenAbove = 1.05;
 constexpr double kLoosenInto = 0.95;
 constexpr double kLoosenAtMost = 4.0;
@@ -460,7 +467,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       if (!std::isfinite(s)) continue;
       double next = tol[c];
       if (s < 1) {
-        next = std::max(guaranteed[c], tol[c] * kTighten * s);
+        next = std::max(guaranteed[c], tol[c] * s * (per_joint ? kTightenJoint : kTighten));
       } else if ((within || per_joint) && s > kLoosenAbove &&
                  !(owner[c] >= 0 && per_joint && fewest[static_cast<std::size_t>(owner[c])])) {
         next = std::min(cap[c], tol[c] * std::min(kLoosenAtMost, kLoosenInto * s));
