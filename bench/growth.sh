@@ -28,7 +28,9 @@ for kind, body in (("whole", frames), ("no_tpose", frames[1:])):
         with open(f"{sys.argv[2]}/{kind}{n}.bvh", "w") as f:
             f.write("\n".join(head + [f"Frames: {len(out)}", frame_time] + out) + "\n")
 PY
-median() { sort -g | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
+median() {
+  sort -g | awk '{a[NR] = $1} END {printf "%.3f\n", (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'
+}
 for kind in whole no_tpose; do
   declare -A t=()
   for n in 2 20; do
