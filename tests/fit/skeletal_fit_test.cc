@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 #include <string>
 
@@ -489,19 +490,25 @@ TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
   EXPECT_LE(angle, 1.0);
 }
 
-TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
-  // A long clip (3,600 frames, thousands of keys) where the left hand only tilts 1.5 degrees and
-  // back: two keys a component hold it far inside its bound, so the rounds loosen it, miss with
-  // one key, and would try tolerances between the two for every round left, each a round of the
-  // whole clip, for at most a key a component. They end instead, the hand on its best fit.
+// A long figure (3,600 frames, thousands of keys) whose left hand's channels are each frame 0's
+// value plus move(u) degrees, u the frame's place in the clip (0 to 1).
+Figure LongFigureWithHand(const std::function<double(double)>& move) {
   Figure fig = MakeFigure(9, 3600);
   const std::size_t n = fig.samples.channels(), frames = fig.samples.frames();
   for (std::size_t c = 0; c < n; ++c)
     if (fig.samples.infos[c].joint == "lhand")
       for (std::size_t f = 0; f < frames; ++f)
         fig.samples.values[f * n + c] =
-            fig.samples.values[c] +
-            1.5 * (1 - std::fabs(2.0 * static_cast<double>(f) / static_cast<double>(frames) - 1));
+            fig.samples.values[c] + move(static_cast<double>(f) / static_cast<double>(frames));
+  return fig;
+}
+
+TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
+  // A long clip (3,600 frames, thousands of keys) where the left hand only tilts 1.5 degrees and
+  // back: two keys a component hold it far inside its bound, so the rounds loosen it, miss with
+  // one key, and would try tolerances between the two for every round left, each a round of the
+  // whole clip, for at most a key a component. They end instead, the hand on its best fit.
+  const Figure fig = LongFigureWithHand([](double u) { return 1.5 * (1 - std::fabs(2 * u - 1)); });
   Skeleton skeleton;
   Samples q;
   const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
@@ -524,13 +531,7 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenALooserTryCouldSaveLittle)
   // times its fit's error: it misses at first, meets once tightened, and a try halfway back could
   // save a few per cent of its keys, under 0.1% of the clip's, though far more than one key a
   // component. The rounds end there, the hand on the fit that met.
-  Figure fig = MakeFigure(9, 3600);
-  const std::size_t n = fig.samples.channels(), frames = fig.samples.frames();
-  for (std::size_t c = 0; c < n; ++c)
-    if (fig.samples.infos[c].joint == "lhand")
-      for (std::size_t f = 0; f < frames; ++f)
-        fig.samples.values[f * n + c] =
-            fig.samples.values[c] + 20 * std::sin(8 * M_PI * static_cast<double>(f) / frames);
+  const Figure fig = LongFigureWithHand([](double u) { return 20 * std::sin(8 * M_PI * u); });
   Skeleton skeleton;
   const Samples q = AsQuaternions(fig, &skeleton);
   const Rig rig(skeleton, q.infos);
