@@ -424,6 +424,7 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
   SkeletalFit best;
   std::size_t best_keys = std::numeric_limits<std::size_t>::max();
   int rounds = 0;
+  std::vector<bool> settled(owned.size(), false);
   for (int round = 0; round < bounds.max_rounds; ++round) {
     ++rounds;
     refit();
@@ -431,6 +432,9 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       measure_refitted();
     else
       measure(round_distances);
+    std::vector<bool> refit_now(owned.size(), false);
+    for (std::size_t c : refitted)
+      if (owner[c] >= 0) refit_now[static_cast<std::size_t>(owner[c])] = true;
     for (std::size_t j = 0; j < owned.size(); ++j) {
       if (owned[j].empty()) continue;
       JointBest& b = joint_best[j];
@@ -441,6 +445,8 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
         continue;
       }
       const std::size_t k = keys_of(j);
+      // Refitted looser, within, and no fewer keys than its best: it is not loosened again.
+      if (refit_now[j] && k == b.keys) settled[j] = true;
       if (k >= b.keys) continue;
       b.keys = k;
       b.channels.clear();
@@ -457,10 +463,11 @@ SkeletalFit FitSkeletal(const Samples& samples, const Rig& rig, const FitOptions
       best = out;
       best.channel_tolerances = fitted_at;
     }
-    // A joint whose channels have one key each has no fewer to find: it is not loosened.
+    // A joint whose channels have one key each has no fewer to find: it is not loosened; nor is
+    // one settled (a looser fit kept as many keys).
     std::vector<bool> fewest(owned.size(), false);
     for (std::size_t j = 0; j < owned.size(); ++j)
-      fewest[j] = !owned[j].empty() && keys_of(j) == owned[j].size();
+      fewest[j] = !owned[j].empty() && (keys_of(j) == owned[j].size() || settled[j]);
     bool changed = false;
     for (std::size_t c = 0; c < C; ++c) {
       const double s = slack(c);

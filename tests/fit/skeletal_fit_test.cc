@@ -490,11 +490,11 @@ TEST(SkeletalFitTest, TheGuaranteedSplitHoldsWithoutMeasuring) {
   EXPECT_LE(angle, 1.0);
 }
 
-// A long figure (3,600 frames, thousands of keys) whose left hand's channels are each frame 0's
+// A figure of `frames` (3,600: thousands of keys) whose left hand's channels are each frame 0's
 // value plus move(u) degrees, u the frame's place in the clip (0 to 1).
-Figure LongFigureWithHand(const std::function<double(double)>& move) {
-  Figure fig = MakeFigure(9, 3600);
-  const std::size_t n = fig.samples.channels(), frames = fig.samples.frames();
+Figure FigureWithHand(const std::function<double(double)>& move, std::size_t frames = 3600) {
+  Figure fig = MakeFigure(9, frames);
+  const std::size_t n = fig.samples.channels();
   for (std::size_t c = 0; c < n; ++c)
     if (fig.samples.infos[c].joint == "lhand")
       for (std::size_t f = 0; f < frames; ++f)
@@ -508,7 +508,7 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
   // back: two keys a component hold it far inside its bound, so the rounds loosen it, miss with
   // one key, and would try tolerances between the two for every round left, each a round of the
   // whole clip, for at most a key a component. They end instead, the hand on its best fit.
-  const Figure fig = LongFigureWithHand([](double u) { return 1.5 * (1 - std::fabs(2 * u - 1)); });
+  const Figure fig = FigureWithHand([](double u) { return 1.5 * (1 - std::fabs(2 * u - 1)); });
   Skeleton skeleton;
   Samples q;
   const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
@@ -526,12 +526,34 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
     }
 }
 
+TEST(SkeletalFitTest, UnderAJointBoundAJointLoosenedToNoFewerKeysIsNotLoosenedAgain) {
+  // A short clip (a few hundred keys) where the left hand turns 3 degrees at an even pace: two
+  // keys a component hold it far inside its bound, and one cannot. Loosened fourfold, it keeps
+  // its two keys, and the rounds then end, where they loosened it for every round left (each a
+  // key or more in a thousand of the clip's), the fit the same.
+  const Figure fig = FigureWithHand([](double u) { return 3 * u; }, 360);
+  Skeleton skeleton;
+  Samples q;
+  const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
+  const Rig rig(skeleton, q.infos);
+  std::size_t hand = 0;
+  while (skeleton.joints[hand].name != "lhand") ++hand;
+  EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(hand).quaternion[0])].size(),
+            2u);
+  EXPECT_LT(fit.clip.KeyCount(), 1000u);
+  EXPECT_LE(fit.rounds, 3);
+  for (std::size_t j = 0; j < rig.joints(); ++j)
+    if (rig.binding(j).has_quaternion()) {
+      EXPECT_LE(WorstAngleDeg(fit.clip, q, rig.binding(j)), 0.5) << skeleton.joints[j].name;
+    }
+}
+
 TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenALooserTryCouldSaveLittle) {
   // The left hand swings slowly (tens of keys) in a clip of thousands, and is written with 1.2
   // times its fit's error: it misses at first, meets once tightened, and a try halfway back could
   // save a few per cent of its keys, under 0.1% of the clip's, though far more than one key a
   // component. The rounds end there, the hand on the fit that met.
-  const Figure fig = LongFigureWithHand([](double u) { return 20 * std::sin(8 * M_PI * u); });
+  const Figure fig = FigureWithHand([](double u) { return 20 * std::sin(8 * M_PI * u); });
   Skeleton skeleton;
   const Samples q = AsQuaternions(fig, &skeleton);
   const Rig rig(skeleton, q.infos);
