@@ -337,9 +337,13 @@ class Sources {
              std::none_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
   }
 
-  // The source track to write in place of `t`, or nullptr.
-  const GltfTrack* Instead(const GltfTrack& t) {
+  // The source track to write in place of `t`, or nullptr. `in_rounds`: for the fit's rounds,
+  // which measure each fit as written: a source that is exact as written (`sized_`: a key on
+  // every frame, float32 alone between it and the samples) stands in only once they are done, so
+  // that a joint is loosened by its fit's own error, not by the source's (none).
+  const GltfTrack* Instead(const GltfTrack& t, bool in_rounds = false) {
     const std::pair<std::size_t, GltfPath> key{t.node, t.path};
+    if (sized_ && in_rounds) return nullptr;
     if (sized_) {
       auto it = bytes_.find(key);
       if (it == bytes_.end()) {
@@ -404,14 +408,20 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     // (docs/performance.md). Straight lines (FitLinear) place their keys on any sample.
     fit.key_stride = motion.inside + 1;
     if (interpolation == GltfInterpolation::kLinear) fit.tangents = TangentMode::kLinear;
-    auto to_gltf = [&](const Clip& clip) {
+    auto to_gltf = [&](const Clip& clip, bool in_rounds) {
       std::vector<GltfTrack> tracks =
           TracksOf(motion.skeleton, clip, s.times_s, interpolation, motion.metres_per_unit);
       Mark(&tracks, options);
       for (GltfTrack& t : tracks)
-        if (const GltfTrack* source = sources.Instead(t)) t = *source;
+        if (const GltfTrack* source = sources.Instead(t, in_rounds)) t = *source;
       return tracks;
     };
+    // Under a joint bound alone the rounds measure the fits' own tracks where a source that is
+    // exact as written would stand in (Sources::Instead): such a track's joint, within by nothing,
+    // was loosened by its source's slack and missed with its own fit for the rounds left. With a
+    // world bound the points share channels, and the rounds measure the stand-ins (their slack
+    // lets the channels that share the points loosen: 0.7% to 6% fewer bytes there).
+    const bool defer_stand_ins = !(options.bounds.world_distance > 0);
     // A motion too long for its tracks' samples to be kept (SampleCache) still samples only the
     // tracks a round changed, into the rounds' own buffer.
     GltfSampleCache in_buffer;
@@ -422,10 +432,10 @@ std::vector<GltfTrack> FitOnce(const GltfMotion& motion, const GltfFitOptions& o
     const SkeletalFit result = FitSkeletal(
         s, motion.rig, fit, options.bounds, caps, 3.0,
         [&](const Clip& clip, std::vector<double>* values) {
-          SampledAsMotion(to_gltf(clip), motion, rounds, values);
+          SampledAsMotion(to_gltf(clip, defer_stand_ins), motion, rounds, values);
         },
         /*report=*/false, poses.get());
-    return to_gltf(result.clip);
+    return to_gltf(result.clip, /*in_rounds=*/false);
   };
   std::vector<GltfTrack> out = fit_as(options.interpolation, cubic_samples.get());
   if (options.interpolation == GltfInterpolation::kCubicSpline && options.mix_linear) {

@@ -671,6 +671,23 @@ TEST(GltfFitTest, ATrackThatFitsLargerThanAKeyOnEverySampleIsWrittenWithOne) {
       EXPECT_EQ(dense, 1u);
       EXPECT_GT(cubic, 5u);
     }
+  // The rounds weigh that joint by its own fit, not by the key on every frame (no error) that
+  // stands in for it once they end, which had it loosened and refitted for every round left:
+  // it is fitted no more often than the same joint of the walk as it is (each joint searches
+  // alone under a joint bound), one fit of the noisy joint once.
+  auto groups_fitted = [&](const Samples& samples) {
+    const GltfMotion motion = ToGltfMotion(Rig(bvh.skeleton, samples.infos), samples, 0.01, 3);
+    FitStats stats;
+    GltfFitOptions o;
+    o.fit.threads = 1;
+    o.fit.stats = &stats;
+    o.bounds.joint_angle_deg = 0.5;
+    o.mix_linear = false;
+    FitGltf(motion, o, nullptr);
+    return stats.groups.load();
+  };
+  const std::size_t walk = groups_fitted(bvh.samples), with_noise = groups_fitted(noisy);
+  EXPECT_LE(with_noise, walk) << walk;
 }
 
 TEST(GltfFitTest, StillTracksFoldIntoTheRestPoseAndThePoseStaysTheSame) {
