@@ -404,6 +404,14 @@ Samples AsQuaternions(const Figure& fig, Skeleton* skeleton) {
   return q;
 }
 
+// The index of the joint named `name` (which the skeleton has).
+std::size_t JointNamed(const Skeleton& skeleton, const std::string& name) {
+  std::size_t j = 0;
+  while (j < skeleton.joints.size() && skeleton.joints[j].name != name) ++j;
+  EXPECT_LT(j, skeleton.joints.size()) << name;
+  return j;
+}
+
 // The figure as quaternions (*skeleton, *q) fitted with per-joint keys to a 0.5-degree joint bound.
 SkeletalFit FitQuaternions(const Figure& fig, Skeleton* skeleton, Samples* q) {
   *q = AsQuaternions(fig, skeleton);
@@ -447,8 +455,7 @@ TEST(SkeletalFitTest, UnderAJointBoundAQuaternionIsFittedAsOneVector) {
   Samples q;
   const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
   const Rig rig(skeleton, q.infos);
-  std::size_t still = 0;
-  while (skeleton.joints[still].name != "lhand") ++still;
+  const std::size_t still = JointNamed(skeleton, "lhand");
   constexpr double kDegree = 3.14159265358979323846 / 180;
   const double r = std::sin(0.25 * kDegree);
   std::size_t joints = 0, at_start = 0;
@@ -514,8 +521,7 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenWhatIsLeftToSaveIsSmall) {
   const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
   const Rig rig(skeleton, q.infos);
   EXPECT_LE(fit.rounds, 2);
-  std::size_t hand = 0;
-  while (skeleton.joints[hand].name != "lhand") ++hand;
+  const std::size_t hand = JointNamed(skeleton, "lhand");
   EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(hand).quaternion[0])].size(),
             2u);
   EXPECT_GT(fit.clip.KeyCount(), 4000u);
@@ -536,8 +542,7 @@ TEST(SkeletalFitTest, UnderAJointBoundAJointLoosenedToNoFewerKeysIsNotLoosenedAg
   Samples q;
   const SkeletalFit fit = FitQuaternions(fig, &skeleton, &q);
   const Rig rig(skeleton, q.infos);
-  std::size_t hand = 0;
-  while (skeleton.joints[hand].name != "lhand") ++hand;
+  const std::size_t hand = JointNamed(skeleton, "lhand");
   EXPECT_EQ(fit.clip.channels[static_cast<std::size_t>(rig.binding(hand).quaternion[0])].size(),
             2u);
   EXPECT_LT(fit.clip.KeyCount(), 1000u);
@@ -557,8 +562,7 @@ TEST(SkeletalFitTest, UnderAJointBoundTheRoundsEndWhenALooserTryCouldSaveLittle)
   Skeleton skeleton;
   const Samples q = AsQuaternions(fig, &skeleton);
   const Rig rig(skeleton, q.infos);
-  std::size_t hand = 0;
-  while (skeleton.joints[hand].name != "lhand") ++hand;
+  const std::size_t hand = JointNamed(skeleton, "lhand");
   const auto& components = rig.binding(hand).quaternion;
   auto as_written = [&](const Clip& clip, std::vector<double>* out) {
     out->resize(q.values.size());
