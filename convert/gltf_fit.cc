@@ -65,6 +65,8 @@ constexpr int kFinestMantissaBits = 23;
 constexpr int kCoarsestMantissaBits = 4;
 // With meshopt, the fit leaves this fraction of every bound to the filters.
 constexpr double kFilterRoom = 0.1;
+// The checks --quantize spends finding the rotations int8 holds, after the first (all of them).
+constexpr int kInt8Tries = 16;
 
 // Marks the tracks as the options write them: LINEAR and STEP rotations as int16 (quantize, or
 // meshopt's QUATERNION filter), and with quantize and no meshopt CUBICSPLINE ones whose tangents
@@ -82,6 +84,7 @@ void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters 
                     : t.quantized                                          ? kFinestQuaternionBits
                                                                            : kFinestMantissaBits;
     t.filtered.clear();
+    t.int8 = false;
   }
 }
 
@@ -757,6 +760,79 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   return true;
 }
 
+// Writes quantized rotations as int8 where the tracks still meet the bounds. Only under a world
+// bound: int8 quaternions are unit only to about 1e-3, and three.js, which does not normalize
+// them, then stretches what hangs below by up to about 0.2%, which Within measures as three.js
+// poses it only there. All at once; else in order of the chain that hangs below each track's node
+// (shortest first: an int8 step moves least there; then larger tracks first), the longest run
+// of that order the tracks still meet the bounds with (bisection), the track after it left int16,
+// and so on while tries are left: about log2(tracks) checks a run, not a check a track.
+// `cache`: a SampleCache's, or nullptr.
+void LowerToInt8(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
+                 const SkeletalBounds& bounds, const std::vector<double>& held,
+                 const SourcePoses* poses, GltfSampleCache* cache) {
+  if (!(bounds.world_distance > 0)) return;
+  std::vector<std::size_t> rest;
+  for (std::size_t k = 0; k < tracks->size(); ++k)
+    if ((*tracks)[k].quantized && !(*tracks)[k].meshopt) rest.push_back(k);
+  if (rest.empty()) return;
+  // The longest chain below each node (rest lengths, nodes after their parents).
+  const std::vector<GltfNode>& nodes = motion.scene.nodes;
+  std::vector<double> below(nodes.size(), 0);
+  for (std::size_t n = nodes.size(); n-- > 0;) {
+    const int p = nodes[n].parent;
+    if (p < 0 || static_cast<std::size_t>(p) >= n) continue;
+    const auto& t = nodes[n].translation;
+    below[static_cast<std::size_t>(p)] =
+        std::max(below[static_cast<std::size_t>(p)],
+                 below[n] + std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]));
+  }
+  std::vector<std::size_t> bytes(tracks->size());
+  for (std::size_t k : rest) bytes[k] = TrackBytes((*tracks)[k]);
+  auto lever = [&](std::size_t k) {
+    const std::size_t n = (*tracks)[k].node;
+    return n < below.size() ? below[n] : 0.0;
+  };
+  std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) {
+    return lever(a) != lever(b) ? lever(a) < lever(b) : bytes[a] > bytes[b];
+  });
+  // Whether the tracks meet the bounds with the first `n` of `rest` int8 too.
+  std::vector<GltfTrack> now = *tracks;
+  auto with = [&](std::size_t n) {
+    std::vector<GltfTrack> t = now;
+    for (std::size_t i = 0; i < n; ++i) t[rest[i]].int8 = true;
+    return t;
+  };
+  int tries = kInt8Tries;
+  if (Within(with(rest.size()), motion, bounds, held, poses, cache)) {
+    *tracks = with(rest.size());
+    return;
+  }
+  std::size_t fails = rest.size();  // the first `fails` of rest miss a bound
+  while (tries > 0) {
+    std::size_t meets = 0;
+    while (fails - meets > 1 && tries > 0) {
+      const std::size_t mid = (meets + fails) / 2;
+      --tries;
+      if (Within(with(mid), motion, bounds, held, poses, cache))
+        meets = mid;
+      else
+        fails = mid;
+    }
+    now = with(meets);
+    if (fails - meets > 1) break;  // out of tries inside a run
+    // rest[meets] is the track that took them over: it stays int16; the tracks after it next.
+    rest.erase(rest.begin(), rest.begin() + static_cast<long>(meets) + 1);
+    if (rest.empty() || tries-- <= 0) break;
+    if (Within(with(rest.size()), motion, bounds, held, poses, cache)) {
+      now = with(rest.size());
+      break;
+    }
+    fails = rest.size();
+  }
+  *tracks = std::move(now);
+}
+
 }  // namespace
 
 std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& options,
@@ -786,6 +862,8 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
     if (note)
       *note = "--compress meshopt: the bounds cannot be met compressed; written uncompressed";
   }
+  if (used.quantize && !used.meshopt)
+    LowerToInt8(&out, motion, options.bounds, held, poses.get(), checks.get());
   if (used.meshopt) {
     // The filters at their finest, lowered; or, when even the finest miss a bound, none (the
     // codec alone: the values the fit measured).

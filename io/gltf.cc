@@ -142,6 +142,12 @@ namespace {
 std::int16_t QuantizeShort(double x) {
   return static_cast<std::int16_t>(std::lround(std::clamp(x, -1.0, 1.0) * 32767.0));
 }
+// The normalized int8 nearest x in [-1, 1].
+std::int8_t QuantizeByte(double x) {
+  return static_cast<std::int8_t>(std::lround(std::clamp(x, -1.0, 1.0) * 127.0));
+}
+// The bytes of one value component as the file holds it: 4 (float), 2 (int16) or 1 (int8).
+std::size_t ComponentBytes(const GltfTrack& t) { return !t.quantized ? 4 : t.int8 ? 1 : 2; }
 double F32(double x) { return static_cast<double>(static_cast<float>(x)); }
 
 // x rounded to float32, as the double nearest the float's shortest decimal: what the JSON then
@@ -198,7 +204,7 @@ struct ValueStream {
 };
 ValueStream StreamOf(const GltfTrack& t) {
   const std::size_t n = t.components();
-  const std::size_t width = (t.quantized ? 2 : 4) * n;
+  const std::size_t width = ComponentBytes(t) * n;
   // A one-key CUBICSPLINE track is written as its value (the middle element of three).
   const bool middle = t.keys() == 1 && t.interpolation == GltfInterpolation::kCubicSpline;
   ValueStream out;
@@ -215,7 +221,11 @@ ValueStream StreamOf(const GltfTrack& t) {
     if (middle)
       v.assign(t.values.begin() + static_cast<long>(n),
                t.values.begin() + 2 * static_cast<long>(n));
-    if (t.quantized) {
+    if (t.quantized && t.int8) {
+      std::vector<std::int8_t> q(v.size());
+      for (std::size_t i = 0; i < v.size(); ++i) q[i] = QuantizeByte(v[i]);
+      out.bytes = BytesOf(q);
+    } else if (t.quantized) {
       std::vector<std::int16_t> q(v.size());
       for (std::size_t i = 0; i < v.size(); ++i) q[i] = QuantizeShort(v[i]);
       out.bytes = BytesOf(q);
@@ -237,7 +247,7 @@ std::size_t Padded(std::size_t bytes) { return (bytes + 3) / 4 * 4; }
 std::size_t ValueBytes(const GltfTrack& t) {
   if (!t.meshopt) {
     const std::size_t elements = t.keys() == 1 ? 1 : t.elements();
-    return Padded(t.keys() * elements * t.components() * (t.quantized ? 2 : 4));
+    return Padded(t.keys() * elements * t.components() * ComponentBytes(t));
   }
   const ValueStream v = StreamOf(t);
   return Padded(detail::MeshoptEncodeAttributes(v.bytes, v.count, v.stride).size());
@@ -563,6 +573,8 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
       throw InvalidArgument("node '" + node +
                             "': a CUBICSPLINE rotation with a tangent beyond -1 to 1 per second "
                             "cannot be int16");
+    if (t.int8 && (!t.quantized || t.meshopt))
+      throw InvalidArgument("node '" + node + "': int8 is for quantized rotations, uncompressed");
     if (t.meshopt && t.filter_bits > 0 && t.path != GltfPath::kWeights) {
       // Through the filter, once: its words kept as the writer writes them.
       if (t.filtered.size() != t.values.size() * (t.quantized ? 2 : 4)) {
@@ -576,14 +588,16 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
         t.values = std::move(decoded);
       }
     } else if (t.quantized) {
-      // Each quaternion's int16 components rounded up or down, whichever of the 16 choices is
-      // nearest unit length: clients that do not normalize after slerp (three.js) then see the
-      // rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4. A CUBICSPLINE key's
-      // tangents (its first and third elements) are rounded to the nearest.
+      // Each quaternion's int16 (int8) components rounded up or down, whichever of the 16
+      // choices is nearest unit length: clients that do not normalize after slerp (three.js) then
+      // see the rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4 (int8: to about
+      // 1e-3, which the fit measures as three.js poses it). A CUBICSPLINE key's tangents (its first
+      // and third elements) are rounded to the nearest.
+      const double steps = t.int8 ? 127 : 32767;
       for (std::size_t at = 0; at + 4 <= t.values.size(); at += 4) {
         if (cubic && (at / 4) % 3 != 1) {
           for (std::size_t c = 0; c < 4; ++c)
-            t.values[at + c] = std::round(std::clamp(t.values[at + c], -1.0, 1.0) * 32767) / 32767;
+            t.values[at + c] = std::round(std::clamp(t.values[at + c], -1.0, 1.0) * steps) / steps;
           continue;
         }
         double best[4], best_error = std::numeric_limits<double>::infinity();
@@ -591,8 +605,8 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
           double q[4], norm = 0;
           for (int c = 0; c < 4; ++c) {
             const double x =
-                std::clamp(t.values[at + static_cast<std::size_t>(c)], -1.0, 1.0) * 32767;
-            q[c] = ((choice >> c) & 1 ? std::ceil(x) : std::floor(x)) / 32767.0;
+                std::clamp(t.values[at + static_cast<std::size_t>(c)], -1.0, 1.0) * steps;
+            q[c] = ((choice >> c) & 1 ? std::ceil(x) : std::floor(x)) / steps;
             norm += q[c] * q[c];
           }
           if (std::abs(norm - 1) < best_error)
@@ -1277,13 +1291,20 @@ class AccessorWriter {
     return static_cast<int>(doc_["accessors"].size()) - 1;
   }
 
-  // Normalized int16 (values already in [-1, 1]).
-  int Shorts(const std::vector<double>& data, const char* type, std::size_t count) {
-    std::vector<std::int16_t> q(data.size());
-    for (std::size_t i = 0; i < data.size(); ++i) q[i] = QuantizeShort(data[i]);
-    const int view = View(reinterpret_cast<const char*>(q.data()), q.size() * 2);
+  // Normalized int16, or int8 (values already in [-1, 1]).
+  int Shorts(const std::vector<double>& data, const char* type, std::size_t count, bool int8) {
+    int view = -1;
+    if (int8) {
+      std::vector<std::int8_t> q(data.size());
+      for (std::size_t i = 0; i < data.size(); ++i) q[i] = QuantizeByte(data[i]);
+      view = View(reinterpret_cast<const char*>(q.data()), q.size());
+    } else {
+      std::vector<std::int16_t> q(data.size());
+      for (std::size_t i = 0; i < data.size(); ++i) q[i] = QuantizeShort(data[i]);
+      view = View(reinterpret_cast<const char*>(q.data()), q.size() * 2);
+    }
     doc_["accessors"].push_back({{"bufferView", view},
-                                 {"componentType", 5122},
+                                 {"componentType", int8 ? 5120 : 5122},
                                  {"normalized", true},
                                  {"count", count},
                                  {"type", type}});
@@ -1405,7 +1426,8 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
       if (t.quantized) accessor["normalized"] = true;
       output = w.Compressed(v.bytes, v.count, v.stride, v.filter, accessor);
     } else {
-      output = t.quantized ? w.Shorts(values, type, count) : w.Floats(values, type, count, false);
+      output = t.quantized ? w.Shorts(values, type, count, t.int8)
+                           : w.Floats(values, type, count, false);
     }
     json sampler = {{"input", it->second}, {"output", output}};
     if (interpolation != GltfInterpolation::kLinear)  // LINEAR is the default

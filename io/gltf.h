@@ -44,6 +44,8 @@ struct GltfTrack {
   // tangents, per second, within -1 to 1, and not through a meshopt filter): RoundToFloat rounds
   // the values to what the file then holds.
   bool quantized = false;
+  // With quantized, and not meshopt: normalized int8 (steps of 1/127) in place of int16.
+  bool int8 = false;
   // Written with EXT_meshopt_compression (meshoptimizer's vertex codec; TrackBytes counts the
   // compressed bytes). With filter_bits > 0 the values go through a lossy filter first: a quantized
   // rotation through the QUATERNION filter with that many bits (4 to 16), floats through the
@@ -70,8 +72,8 @@ struct GltfTrack {
 };
 
 // The bytes of a track's accessors as WriteGltf writes them alone: times (float) and values
-// (float, or int16 padded to 4 bytes; a one-key track its value alone), compressed for a meshopt
-// track.
+// (float, or int16 or int8 padded to 4 bytes; a one-key track its value alone), compressed for a
+// meshopt track.
 std::size_t TrackBytes(const GltfTrack& track);
 // The bytes of an animation's accessors as WriteGltf writes them: each track's values, and one
 // time accessor for every set of equal key times (compared as float32). The one count: the
@@ -167,11 +169,11 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
 // Whether a track's tangents (CUBICSPLINE; true for any other) are all within -1 to 1 per second:
 // what a normalized int16 accessor holds.
 bool Int16Tangents(const GltfTrack& track);
-// Every value rounded to float32 (to int16 / 32767 where quantized; through the filter of a
-// meshopt track with filter_bits), as the file holds it. Throws InvalidArgument when two key times
-// of a track become equal, a quantized track is not a rotation (or is a CUBICSPLINE one with a
-// tangent beyond -1 to 1, or through the QUATERNION filter), or filter_bits is out of its
-// filter's range.
+// Every value rounded to float32 (to int16 / 32767 where quantized, int8 / 127 where int8; through
+// the filter of a meshopt track with filter_bits), as the file holds it. Throws InvalidArgument
+// when two key times of a track become equal, a quantized track is not a rotation (or is a
+// CUBICSPLINE one with a tangent beyond -1 to 1, or through the QUATERNION filter), an int8 one
+// is not quantized or is meshopt, or filter_bits is out of its filter's range.
 void RoundToFloat(GltfScene* scene);
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes);
 

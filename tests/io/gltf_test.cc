@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <random>
 #include <set>
 
@@ -525,6 +526,74 @@ TEST(GltfFitTest, QuantizedLinearRotationsAreInt16InTheFileAndStillWithinTheBoun
   WriteGltf(dir.Path("d.glb"), &dense, GltfWriteOptions{});
   EXPECT_EQ(dense.animations[0].animation_bytes,
             DenseGltfBytes(dense.animations[0].tracks, motion.samples.frames()));
+}
+
+TEST(GltfFitTest, QuantizedRotationsAreInt8WhereAWorldBoundStillHoldsAsThreeJsPlaysThem) {
+  // --quantize under a world bound: a rotation track is normalized int8 where the whole still
+  // meets the bound as three.js plays it (no normalizing of the keys); under a joint bound alone
+  // (which does not measure what three.js stretches) every one stays int16.
+  const TempDir dir;
+  const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
+  const GltfMotion motion = WalkMotion(bvh);
+  auto component_types = [](const std::string& path) {
+    const testing::TestGltf g = testing::ReadTestGltf(path);
+    const nlohmann::json& anim = g.json["animations"][0];
+    std::map<int, std::size_t> types;
+    for (const nlohmann::json& c : anim["channels"])
+      if (c["target"]["path"] == "rotation")
+        ++types[OutputOf(g.json, SamplerOf(anim, c))["componentType"].get<int>()];
+    return types;
+  };
+  GltfFitOptions o;
+  o.bounds.joint_angle_deg = 0;
+  o.bounds.world_distance = 0.5;  // 5 mm
+  o.interpolation = GltfInterpolation::kLinear;
+  const auto [plain, quantized] = FitPlainAndQuantized(dir, motion, o);
+  std::map<int, std::size_t> types = component_types(dir.Path("q.glb"));
+  EXPECT_GT(types[5120], 0u);
+  EXPECT_GT(types[5122], 0u);  // not every track: the bound decides
+  const GltfScene back = ReadGltf(dir.Path("q.glb"));
+  std::vector<GltfTrack> as_int16 = quantized.animations[0].tracks;
+  std::size_t int8 = 0;
+  for (GltfTrack& t : as_int16)
+    if (t.int8) {
+      ++int8;
+      t.int8 = false;
+    }
+  EXPECT_EQ(int8, types[5120]);
+  for (const GltfTrack& t : back.animations[0].tracks)
+    if (t.path == GltfPath::kRotation) {
+      std::size_t on_bytes = 0;
+      for (double v : t.values) on_bytes += std::round(v * 127) / 127 == v;
+      // An int8 track's values are k / 127 exactly (an int16 one's only by chance).
+      if (on_bytes == t.values.size()) --int8;
+    }
+  EXPECT_EQ(int8, 0u);
+  // One count of bytes, and smaller than the same tracks as int16.
+  EXPECT_EQ(quantized.animations[0].animation_bytes,
+            AnimationBytes(quantized.animations[0].tracks));
+  EXPECT_LT(AnimationBytes(quantized.animations[0].tracks), AnimationBytes(as_int16));
+  // Within the bound as three.js plays the file.
+  ExpectWithinBy(testing::TestPlayer::kThreeJs, dir.Path("q.glb"), bvh.skeleton, bvh.samples, 0,
+                 0.5, 0.01, motion.inside);
+  // A joint bound alone, however loose: int16 only.
+  o.bounds.joint_angle_deg = 5;
+  o.bounds.world_distance = 0;
+  FitPlainAndQuantized(dir, motion, o);
+  types = component_types(dir.Path("q.glb"));
+  EXPECT_EQ(types[5120], 0u);
+  EXPECT_GT(types[5122], 0u);
+  // RoundToFloat refuses int8 but on a quantized track written uncompressed.
+  GltfTrack t = quantized.animations[0].tracks[0];
+  for (const GltfTrack& q : quantized.animations[0].tracks)
+    if (q.int8) t = q;
+  ASSERT_TRUE(t.int8);
+  for (const bool meshopt : {false, true}) {
+    std::vector<GltfTrack> one{t};
+    one[0].quantized = meshopt;
+    one[0].meshopt = meshopt;
+    EXPECT_THROW(RoundToFloat(&one, {}), InvalidArgument) << meshopt;
+  }
 }
 
 // The animation accessors' buffer views of a written glTF, and their EXT_meshopt_compression.
