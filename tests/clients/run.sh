@@ -101,6 +101,30 @@ gltf_clients() {
       "$bound" linear "$WORK/$stem.slerp.bvh"
 }
 
+# CLIP UNITS WORLD(for keyfit, file units) METRES_PER_UNIT BOUND_M
+# --quantize under a world bound: rotations int8 where the bound holds (the file must have some),
+# validated, played by three.js (which does not normalize them) at every frame and 3 points inside
+# each, and the LINEAR one imported by Blender and measured there.
+gltf_int8() {
+  local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
+  stem=$(basename "$clip" .bvh).int8
+  "$KEYFIT" fit "$clip" -o "$WORK/$stem.glb" --units "$units" --world-tolerance "$world" \
+    --quantize --report "$WORK/$stem.glb.json" -q &&
+    "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.gltf" --units "$units" --world-tolerance "$world" \
+      --quantize --interpolation linear --report "$WORK/$stem.linear.json" -q &&
+    grep -aq '"componentType":5120' "$WORK/$stem.glb" &&
+    grep -q '"componentType": *5120' "$WORK/$stem.linear.gltf" &&
+    node "$NODE/gltf_validate.cjs" "$WORK/$stem.glb" "$WORK/$stem.linear.gltf" &&
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.glb" "$scale" "$bound" \
+      "$WORK/$stem.glb.json" &&
+    BETWEEN=4 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.linear.gltf" "$scale" "$bound" \
+      "$WORK/$stem.linear.json" &&
+    "$KEYFIT" bake "$WORK/$stem.linear.gltf" -o "$WORK/$stem.slerp.bvh" >/dev/null &&
+    blender -b --factory-startup -noaudio --python-exit-code 3 \
+      --python tests/clients/blender_gltf.py -- "$clip" "$WORK/$stem.linear.gltf" "$scale" \
+      "$bound" linear "$WORK/$stem.slerp.bvh"
+}
+
 # glTF in: a dense glTF of the clip (keyfit bake) refitted to a world bound, the animation replaced
 # in place; validated and played by three.js against the source BVH.
 gltf_refit() {
@@ -286,6 +310,7 @@ check blender_synthetic blender_synthetic
 check blender_errors blender_errors
 check gltf_refit_walk gltf_refit
 check gltf_walk gltf_clients testdata/walk.bvh cm 0.1 0.01 0.001
+check gltf_walk_int8 gltf_int8 testdata/walk.bvh cm 0.5 0.01 0.005
 check c3d_bake_markers c3d_bake testdata/c3d/markers_intel_int16.c3d
 for f in testdata/gltf/*.gltf; do
   case $f in *unknown_required* | *long_span*) continue ;; esac  # unsupported (cli_test.cmake checks them)
@@ -521,6 +546,7 @@ cmu_pirouette_threejs2018_daz cm 0.1 0.01 0.001
 dynamicus_pelvis_full_spine_100fps m 0.027 1 0.027
 pybvh_test3_mixed_orders_fingers in 0.03937 0.0254 0.001
 CLIPS
+  check gltf_cmu_05_20_int8 gltf_int8 "$M/cmu_05_20_cgspeed_daz.bvh" cm 1 0.01 0.01
 elif [ -n "${KEYFIT_REQUIRE_MOCAP:-}" ]; then
   echo "FAIL the mocap clients: ../shared/mocap is absent (KEYFIT_REQUIRE_MOCAP)"
   failed=$((failed + 1))
