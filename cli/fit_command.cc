@@ -41,8 +41,9 @@ void AddFitModeOptions(CLI::App* cmd, FitRequest* request, bool* no_polish) {
   cmd->add_flag("--quantize", r.quantize,
                 "glTF: rotations as normalized int16 (half their bytes): every LINEAR track's, "
                 "and each CUBICSPLINE track's whose tangents are within -1 to 1 per second; "
-                "under --world-tolerance int8 (a quarter) where the file still meets it as "
-                "three.js plays it; the rounding held within the tolerance with everything else");
+                "morph weights within -1 to 1 too; int8 (a quarter) where the file still meets "
+                "the bounds (rotations: under --world-tolerance, as three.js plays them); the "
+                "rounding held within the tolerance with everything else");
   AddChoice(cmd, "--compress", &r.meshopt, CompressChoices(),
             "glTF: meshopt writes the animation data with EXT_meshopt_compression "
             "(meshoptimizer's codec and filters, the filters' rounding held within the "

@@ -48,7 +48,7 @@ struct FitRequest {
   bool euler_filter = true;
   bool embed = false;     // .gltf output: the buffer inside it, not in a .bin
   bool linear = false;    // straight lines between keys (glTF LINEAR)
-  bool quantize = false;  // glTF: LINEAR rotations as normalized int16 (int8 where it holds)
+  bool quantize = false;  // glTF: rotations, weights as normalized int16 (int8 where it holds)
   bool meshopt = false;   // glTF: animation data with EXT_meshopt_compression (--compress meshopt)
   bool z_up = false;      // glTF output of a Z-up source (--up z)
   bool bound = false;     // each channel's lower bound of spans (keyframe files)

@@ -65,20 +65,24 @@ constexpr int kFinestMantissaBits = 23;
 constexpr int kCoarsestMantissaBits = 4;
 // With meshopt, the fit leaves this fraction of every bound to the filters.
 constexpr double kFilterRoom = 0.1;
-// The checks --quantize spends finding the rotations int8 holds, after the first (all of them).
+// The checks --quantize spends finding the tracks int8 holds, after the first (all of them).
 constexpr int kInt8Tries = 16;
 
 // Marks the tracks as the options write them: LINEAR and STEP rotations as int16 (quantize, or
 // meshopt's QUATERNION filter), and with quantize and no meshopt CUBICSPLINE ones whose tangents
-// int16 holds (within -1 to 1 per second), with meshopt compressed and (with `filters`) filtered
-// at the finest bits. The fit itself runs without the filters (int16 and float32 values, about
-// as fine as the finest filters, and much faster to round): they are set after it.
+// int16 holds (within -1 to 1 per second) and morph weights within -1 to 1 (tangents too), with
+// meshopt compressed and (with `filters`) filtered at the finest bits. The fit itself runs
+// without the filters (int16 and float32 values, about as fine as the finest filters, and much
+// faster to round): they are set after it.
 void Mark(std::vector<GltfTrack>* tracks, const GltfFitOptions& o, bool filters = false) {
   for (GltfTrack& t : *tracks) {
     const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
-    t.quantized = (o.quantize || (o.meshopt && o.int16_rotations)) &&
-                  t.path == GltfPath::kRotation &&
-                  (!cubic || (o.quantize && !o.meshopt && Int16Tangents(t)));
+    if (t.path == GltfPath::kWeights)
+      t.quantized = o.quantize && !o.meshopt && NormalizedHolds(t);
+    else
+      t.quantized = (o.quantize || (o.meshopt && o.int16_rotations)) &&
+                    t.path == GltfPath::kRotation &&
+                    (!cubic || (o.quantize && !o.meshopt && NormalizedHolds(t)));
     t.meshopt = o.meshopt;
     t.filter_bits = !o.meshopt || !filters || t.path == GltfPath::kWeights ? 0
                     : t.quantized                                          ? kFinestQuaternionBits
@@ -760,21 +764,24 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   return true;
 }
 
-// Writes quantized rotations as int8 where the tracks still meet the bounds. Only under a world
-// bound: int8 quaternions are unit only to about 1e-3, and three.js, which does not normalize
-// them, then stretches what hangs below by up to about 0.2%, which Within measures as three.js
-// poses it only there. All at once; else in order of the chain that hangs below each track's node
-// (shortest first: an int8 step moves least there; then larger tracks first), the longest run
-// of that order the tracks still meet the bounds with (bisection), the track after it left int16,
-// and so on while tries are left: about log2(tracks) checks a run, not a check a track.
-// `cache`: a SampleCache's, or nullptr.
+// Writes quantized tracks as int8 where the tracks still meet the bounds: morph weights, and
+// rotations under a world bound only (int8 quaternions are unit only to about 1e-3, and three.js,
+// which does not normalize them, then stretches what hangs below by up to about 0.2%, which
+// Within measures as three.js poses it only there). All at once; else in an order (weights first,
+// then rotations by the chain that hangs below the track's node, shortest first: an int8 step
+// moves least there; then larger tracks first), the longest run of that order the tracks still
+// meet the bounds with (bisection), the track after it left int16, and so on while tries are
+// left: about log2(tracks) checks a run, not a check a track. `cache`: a SampleCache's, or
+// nullptr.
 void LowerToInt8(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
                  const SkeletalBounds& bounds, const std::vector<double>& held,
                  const SourcePoses* poses, GltfSampleCache* cache) {
-  if (!(bounds.world_distance > 0)) return;
+  const bool world = bounds.world_distance > 0;
   std::vector<std::size_t> rest;
-  for (std::size_t k = 0; k < tracks->size(); ++k)
-    if ((*tracks)[k].quantized && !(*tracks)[k].meshopt) rest.push_back(k);
+  for (std::size_t k = 0; k < tracks->size(); ++k) {
+    const GltfTrack& t = (*tracks)[k];
+    if (t.quantized && !t.meshopt && (world || t.path == GltfPath::kWeights)) rest.push_back(k);
+  }
   if (rest.empty()) return;
   // The longest chain below each node (rest lengths, nodes after their parents).
   const std::vector<GltfNode>& nodes = motion.scene.nodes;
@@ -791,6 +798,7 @@ void LowerToInt8(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
   for (std::size_t k : rest) bytes[k] = TrackBytes((*tracks)[k]);
   auto lever = [&](std::size_t k) {
     const std::size_t n = (*tracks)[k].node;
+    if ((*tracks)[k].path == GltfPath::kWeights) return -1.0;
     return n < below.size() ? below[n] : 0.0;
   };
   std::stable_sort(rest.begin(), rest.end(), [&](std::size_t a, std::size_t b) {
@@ -851,10 +859,10 @@ std::vector<GltfTrack> FitGltf(const GltfMotion& motion, const GltfFitOptions& o
     used.int16_rotations = false;
     out = FitOnce(motion, used.meshopt ? LessFilterRoom(used) : used, poses);
     if (note)
-      *note = options.meshopt
-                  ? "--compress meshopt: int16 rotations cannot meet these bounds; "
-                    "rotations written as float32 through the EXPONENTIAL filter"
-                  : "--quantize: int16 rotations cannot meet these bounds; written as float32";
+      *note = options.meshopt ? "--compress meshopt: int16 rotations cannot meet these bounds; "
+                                "rotations written as float32 through the EXPONENTIAL filter"
+                              : "--quantize: int16 rotations and weights cannot meet these bounds; "
+                                "written as float32";
   }
   if (used.meshopt && !Within(out, motion, options.bounds, held, poses.get(), checks.get())) {
     used.meshopt = false;

@@ -67,9 +67,10 @@ struct GltfFitOptions {
   // CUBICSPLINE only: also fit straight lines, and take them for the tracks where they are
   // smaller (a sampler's interpolation is its own), when the mix still meets the bounds.
   bool mix_linear = true;
-  // Rotations of LINEAR tracks (and CUBICSPLINE ones whose tangents int16 holds) written as
-  // normalized int16 (half the bytes), and under a world bound int8 where the tracks still meet
-  // every bound as three.js poses them; the quantization is measured with everything else.
+  // Rotations of LINEAR tracks (and CUBICSPLINE ones whose tangents int16 holds) and morph
+  // weights within -1 to 1 written as normalized int16 (half the bytes), and as int8 where the
+  // tracks still meet every bound (rotations only under a world bound, as three.js poses them);
+  // the quantization is measured with everything else.
   bool quantize = false;
   // EXT_meshopt_compression: every track compressed, LINEAR and STEP rotations as int16 through
   // the QUATERNION filter (as with quantize), the other tracks' floats through the EXPONENTIAL

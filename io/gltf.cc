@@ -560,11 +560,25 @@ bool Int16Tangents(const GltfTrack& t) {
   return true;
 }
 
+bool NormalizedHolds(const GltfTrack& t) {
+  if (t.path == GltfPath::kRotation) return Int16Tangents(t);
+  if (t.path != GltfPath::kWeights) return false;
+  for (double x : t.values)
+    if (!(std::abs(x) <= 1)) return false;
+  return true;
+}
+
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes) {
   for (GltfTrack& t : *tracks) {
     const std::string node = t.node < nodes.size() ? nodes[t.node].name : std::to_string(t.node);
-    if (t.quantized && t.path != GltfPath::kRotation)
-      throw InvalidArgument("node '" + node + "': only rotations are written as int16");
+    const bool weights = t.path == GltfPath::kWeights;
+    if (t.quantized && t.path != GltfPath::kRotation && !weights)
+      throw InvalidArgument("node '" + node +
+                            "': only rotations and morph weights are written normalized");
+    if (t.quantized && weights && (t.meshopt || !NormalizedHolds(t)))
+      throw InvalidArgument("node '" + node +
+                            "': normalized morph weights are within -1 to 1 (tangents too, per "
+                            "second) and uncompressed");
     const bool cubic = t.interpolation == GltfInterpolation::kCubicSpline;
     if (t.quantized && cubic && t.meshopt && t.filter_bits > 0)
       throw InvalidArgument("node '" + node +
@@ -574,7 +588,7 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
                             "': a CUBICSPLINE rotation with a tangent beyond -1 to 1 per second "
                             "cannot be int16");
     if (t.int8 && (!t.quantized || t.meshopt))
-      throw InvalidArgument("node '" + node + "': int8 is for quantized rotations, uncompressed");
+      throw InvalidArgument("node '" + node + "': int8 is for quantized tracks, uncompressed");
     if (t.meshopt && t.filter_bits > 0 && t.path != GltfPath::kWeights) {
       // Through the filter, once: its words kept as the writer writes them.
       if (t.filtered.size() != t.values.size() * (t.quantized ? 2 : 4)) {
@@ -587,6 +601,9 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
         }
         t.values = std::move(decoded);
       }
+    } else if (t.quantized && weights) {
+      const double steps = t.int8 ? 127 : 32767;
+      for (double& x : t.values) x = std::round(std::clamp(x, -1.0, 1.0) * steps) / steps;
     } else if (t.quantized) {
       // Each quaternion's int16 (int8) components rounded up or down, whichever of the 16
       // choices is nearest unit length: clients that do not normalize after slerp (three.js) then

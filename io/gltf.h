@@ -40,9 +40,9 @@ struct GltfTrack {
   std::size_t width = 0;  // components per element: 3, 4, or (weights) the morph target count
   std::vector<double> times;
   std::vector<double> values;
-  // Written as normalized int16 (rotations only, as the core spec allows; a CUBICSPLINE one's
-  // tangents, per second, within -1 to 1, and not through a meshopt filter): RoundToFloat rounds
-  // the values to what the file then holds.
+  // Written as normalized int16 (rotations and morph weights, as the core spec allows: where
+  // NormalizedHolds, and a rotation not through a meshopt filter, weights not meshopt at all):
+  // RoundToFloat rounds the values to what the file then holds.
   bool quantized = false;
   // With quantized, and not meshopt: normalized int8 (steps of 1/127) in place of int16.
   bool int8 = false;
@@ -169,11 +169,16 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
 // Whether a track's tangents (CUBICSPLINE; true for any other) are all within -1 to 1 per second:
 // what a normalized int16 accessor holds.
 bool Int16Tangents(const GltfTrack& track);
+// Whether a normalized accessor holds the track's outputs: a rotation whose tangents it holds
+// (Int16Tangents), or morph weights all within -1 to 1 (tangents too); never a translation or
+// scale, which the core spec keeps float.
+bool NormalizedHolds(const GltfTrack& track);
 // Every value rounded to float32 (to int16 / 32767 where quantized, int8 / 127 where int8; through
 // the filter of a meshopt track with filter_bits), as the file holds it. Throws InvalidArgument
-// when two key times of a track become equal, a quantized track is not a rotation (or is a
-// CUBICSPLINE one with a tangent beyond -1 to 1, or through the QUATERNION filter), an int8 one
-// is not quantized or is meshopt, or filter_bits is out of its filter's range.
+// when two key times of a track become equal; a quantized track is neither a rotation nor morph
+// weights, or is one a normalized accessor cannot hold (!NormalizedHolds), a CUBICSPLINE rotation
+// through the QUATERNION filter or meshopt weights; an int8 one is not quantized or is meshopt; or
+// filter_bits is out of its filter's range.
 void RoundToFloat(GltfScene* scene);
 void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& nodes);
 

@@ -351,7 +351,8 @@ def fit(source: Union[Path, Samples], output: Optional[Path] = None, *,
         float32's rounding where it needs it, and the report measures the keys rounded to float32
         (keyframe fits; glTF and FBX hold float32 already).
     quantize: glTF: rotations as normalized int16 (LINEAR ones, and CUBICSPLINE ones whose
-        tangents int16 holds), within the tolerance; under a world bound int8 where that holds.
+        tangents int16 holds) and morph weights within -1 to 1, within the tolerance; int8 where
+        that still holds (rotations under a world bound).
     compress: glTF: "meshopt" writes the animation with EXT_meshopt_compression (filters held
         within the tolerance; three.js reads it, Blender 3.4 does not); "none" (default).
     embed: a .gltf output holds its buffer as a data: URI.

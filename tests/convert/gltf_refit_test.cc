@@ -12,6 +12,7 @@
 
 #include "convert/fit.h"
 #include "convert/verify.h"
+#include "fit/error.h"
 #include "fit/kinematics.h"
 #include "io/fbx.h"
 #include "io/gltf.h"
@@ -177,6 +178,67 @@ TEST(GltfRefitTest, EverySharedGltfCompressedIsWithinItsBoundsAsThreeJsPlaysIt) 
             r->linear = linear;
           },
           testing::TestPlayer::kThreeJs);
+}
+
+// The component types of the outputs of animation a's channels of `path`: count by type.
+std::map<int, std::size_t> OutputTypes(const TestGltf& g, std::size_t a, const std::string& path) {
+  std::map<int, std::size_t> types;
+  const nlohmann::json& anim = g.json["animations"][a];
+  for (const nlohmann::json& c : anim["channels"]) {
+    if (c["target"]["path"] != path) continue;
+    const nlohmann::json& out =
+        g.json["accessors"]
+              [anim["samplers"][c["sampler"].get<std::size_t>()]["output"].get<std::size_t>()];
+    ++types[out["componentType"].get<int>()];
+    EXPECT_EQ(out.value("normalized", false), out["componentType"] != 5126);
+  }
+  return types;
+}
+
+// --quantize writes LINEAR morph weights normalized too (the specification allows them as it
+// does rotations): int16 at the default tolerance, whose int8 steps (up to 1/254) would leave it;
+// int8 where a loose one still holds them as fitted; every weight within its tolerance as a
+// player plays them.
+TEST(GltfRefitTest, QuantizedMorphWeightsAreNormalizedWhereTheirToleranceHolds) {
+  const TempDir dir;
+  const TestGltf in = testing::ReadTestGltf(TestFile("morph.gltf"));
+  for (const double tolerance : {0.001, 0.1}) {
+    SCOPED_TRACE(tolerance);
+    const FitOutcome o = Refit(TestFile("morph.gltf"), dir.Path("q.glb"), [&](FitRequest* r) {
+      r->quantize = true;
+      r->linear = true;
+      r->tolerance.weight_tolerance = tolerance;
+    });
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+    const TestGltf out = testing::ReadTestGltf(dir.Path("q.glb"));
+    for (std::size_t a = 0; a < in.json["animations"].size(); ++a) {
+      const std::map<int, std::size_t> types = OutputTypes(out, a, "weights");
+      ASSERT_EQ(types.size(), 1u);
+      EXPECT_EQ(types.begin()->first, tolerance < 0.004 ? 5122 : 5120);
+      const Played p = Compare(in, out, static_cast<int>(a));
+      EXPECT_LE(p.worst_weight, tolerance * (1 + 1e-6));
+      EXPECT_GT(p.worst_weight, tolerance / 20);  // a fit, not the source
+    }
+  }
+  // RoundToFloat holds a normalized weight to -1 to 1, and to files written uncompressed.
+  GltfTrack w;
+  w.path = GltfPath::kWeights;
+  w.width = 2;
+  w.interpolation = GltfInterpolation::kLinear;
+  w.times = {0, 1};
+  w.values = {0, 0.5, 1, 0.25};
+  w.quantized = true;
+  EXPECT_TRUE(NormalizedHolds(w));
+  std::vector<GltfTrack> tracks{w};
+  RoundToFloat(&tracks, {});
+  EXPECT_EQ(tracks[0].values[3], std::round(0.25 * 32767) / 32767);
+  tracks = {w};
+  tracks[0].values[2] = 1.5;
+  EXPECT_FALSE(NormalizedHolds(tracks[0]));
+  EXPECT_THROW(RoundToFloat(&tracks, {}), InvalidArgument);
+  tracks = {w};
+  tracks[0].meshopt = true;
+  EXPECT_THROW(RoundToFloat(&tracks, {}), InvalidArgument);
 }
 
 // The source is a curve: a CUBICSPLINE source a second between keys, rewritten as LINEAR, needs
