@@ -317,6 +317,27 @@ for f in testdata/gltf/*.gltf; do
   check "gltf_refit_$(basename "$f" .gltf)" gltf_refit_clients "$f"
 done
 check gltf_refit_cubic_as_linear gltf_refit_clients testdata/gltf/cubic.gltf --interpolation linear
+# Morph weights normalized (--quantize): refitted as gltf_refit_clients does, and every weights
+# output of the .glb of componentType TYPE. TYPE FILE [OPTIONS...]
+gltf_refit_weights() {
+  local type=$1 stem
+  shift
+  stem=$(basename "$1")
+  gltf_refit_clients "$@" &&
+    python3 - "$WORK/${stem%.*}.refit.glb" "$type" <<'PY'
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+doc = json.loads(b[20:20 + struct.unpack("<I", b[12:16])[0]])
+types = [doc["accessors"][a["samplers"][c["sampler"]]["output"]]["componentType"]
+         for a in doc["animations"] for c in a["channels"] if c["target"]["path"] == "weights"]
+print(f"weights outputs: {types}")
+sys.exit(0 if types and all(t == int(sys.argv[2]) for t in types) else 1)
+PY
+}
+check gltf_refit_morph_int16 gltf_refit_weights 5122 testdata/gltf/morph.gltf \
+  --interpolation linear --quantize
+check gltf_refit_morph_int8 gltf_refit_weights 5120 testdata/gltf/morph.gltf \
+  --interpolation linear --quantize --weight-tolerance 0.1
 check gltf_refit_soldier_1mm gltf_refit_clients testdata/gltf/soldier_mixamo.gltf --world-tolerance 1mm
 check gltf_refit_soldier_meshopt gltf_refit_clients testdata/gltf/soldier_mixamo.gltf --compress meshopt
 check gltf_refit_morph_meshopt gltf_refit_clients testdata/gltf/morph.gltf --compress meshopt
