@@ -1309,7 +1309,7 @@ class AccessorWriter {
   }
 
   // Normalized int16, or int8 (values already in [-1, 1]).
-  int Shorts(const std::vector<double>& data, const char* type, std::size_t count, bool int8) {
+  int Normalized(const std::vector<double>& data, const char* type, std::size_t count, bool int8) {
     int view = -1;
     if (int8) {
       std::vector<std::int8_t> q(data.size());
@@ -1443,7 +1443,7 @@ std::size_t AddTracks(const GltfAnimation& a, const std::vector<GltfNode>& nodes
       if (t.quantized) accessor["normalized"] = true;
       output = w.Compressed(v.bytes, v.count, v.stride, v.filter, accessor);
     } else {
-      output = t.quantized ? w.Shorts(values, type, count, t.int8)
+      output = t.quantized ? w.Normalized(values, type, count, t.int8)
                            : w.Floats(values, type, count, false);
     }
     json sampler = {{"input", it->second}, {"output", output}};
