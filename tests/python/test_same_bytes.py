@@ -24,8 +24,10 @@ def same(cli, tmp_path, source, out_name, flags, **options):
         if isinstance(source, list):  # an ASF, then its AMC
             fit = keyfit.fit(source[1], skeleton=source[0], **options)
         elif out_name.endswith((".glb", ".gltf")) and (
-                str(source).endswith((".glb", ".gltf")) or "compress" in options):
-            # glTF options (a refit, --compress) are for a fit with its output, as the command's
+                str(source).endswith((".glb", ".gltf")) or "compress" in options
+                or "quantize" in options):
+            # glTF options (a refit, --compress, --quantize) are for a fit with its output, as the
+            # command's
             fit = keyfit.fit(source, output=mine, **options)
         else:
             fit = keyfit.fit(source, **options)
@@ -54,6 +56,11 @@ def test_every_bvh_clip_keys_and_gltf(cli, mocap, walk, tmp_path):
     same(cli, tmp_path, walk, "walk.meshopt.glb",
          ["--units", "cm", "--world-tolerance", "2mm", "--compress", "meshopt"],
          units="cm", world_tolerance="2mm", compress="meshopt")
+    # --quantize under a world bound: int8 rotations among the int16 ones.
+    same(cli, tmp_path, walk, "walk.int8.glb",
+         ["--units", "cm", "--world-tolerance", "5mm", "--quantize"],
+         units="cm", world_tolerance="5mm", quantize=True)
+    assert b'"componentType":5120' in (tmp_path / "package" / "walk.int8.glb").read_bytes()
 
 
 def test_asf_amc_c3d_and_gltf(cli, mocap, tmp_path):
