@@ -765,8 +765,8 @@ bool LowerFilterBits(std::vector<GltfTrack>* tracks, const GltfMotion& motion,
 }
 
 // Writes quantized tracks as int8 where the tracks still meet the bounds: morph weights, and
-// rotations under a world bound only (int8 quaternions are unit only to about 1e-3, and three.js,
-// which does not normalize them, then stretches what hangs below by up to about 0.2%, which
+// rotations under a world bound only (int8 quaternions are unit only to a few 1e-3, and three.js,
+// which does not normalize them, then stretches what hangs below by up to about 0.7%, which
 // Within measures as three.js poses it only there). All at once; else in an order (weights first,
 // then rotations by the chain that hangs below the track's node, shortest first: an int8 step
 // moves least there; then larger tracks first), the longest run of that order the tracks still

@@ -608,7 +608,7 @@ void RoundToFloat(std::vector<GltfTrack>* tracks, const std::vector<GltfNode>& n
       // Each quaternion's int16 (int8) components rounded up or down, whichever of the 16
       // choices is nearest unit length: clients that do not normalize after slerp (three.js) then
       // see the rotation the spec's evaluation sees, to about 1e-9 instead of 1e-4 (int8: to about
-      // 1e-3, which the fit measures as three.js poses it). A CUBICSPLINE key's tangents (its first
+      // 3e-3, which the fit measures as three.js poses it). A CUBICSPLINE key's tangents (its first
       // and third elements) are rounded to the nearest.
       const double steps = t.int8 ? 127 : 32767;
       for (std::size_t at = 0; at + 4 <= t.values.size(); at += 4) {
