@@ -83,18 +83,23 @@ std::string KeyFileName(const std::string& input) {
   return fs::path(input).stem().string() + ".keys.json";
 }
 
-// "15 CUBICSPLINE, 2 LINEAR": the tracks' interpolations.
+// "15 CUBICSPLINE, 2 LINEAR; 9 int16, 6 int8": the tracks' interpolations, and how many hold
+// their values as normalized int16 and int8 (--quantize, or meshopt's QUATERNION filter).
 std::string Describe(const std::vector<GltfTrack>& tracks) {
-  std::size_t cubic = 0, linear = 0, step = 0;
-  for (const GltfTrack& t : tracks)
+  std::size_t cubic = 0, linear = 0, step = 0, int16 = 0, int8 = 0;
+  for (const GltfTrack& t : tracks) {
     (t.interpolation == GltfInterpolation::kCubicSpline ? cubic
      : t.interpolation == GltfInterpolation::kStep      ? step
                                                         : linear) += 1;
+    if (t.quantized) (t.int8 ? int8 : int16) += 1;
+  }
   std::string s;
   if (cubic) s = fmt::format("{} CUBICSPLINE", cubic);
   if (linear) s += fmt::format("{}{} LINEAR", s.empty() ? "" : ", ", linear);
   if (step) s += fmt::format("{}{} STEP", s.empty() ? "" : ", ", step);
-  return s.empty() ? "none" : s;
+  if (s.empty()) return "none";
+  if (int16 || int8) s += fmt::format("; {} int16, {} int8", int16, int8);
+  return s;
 }
 
 void AddNote(std::string* to, const std::string& note) {

@@ -276,6 +276,11 @@ run(fit_glb 0 STDOUT "within tolerance.*glTF: 16 tracks \\([0-9]+ CUBICSPLINE.*a
 check(fit_glb_written EXISTS "${WORK}/walk.glb")
 file(READ "${WORK}/walk.glb.report.json" glb_report)
 check(fit_glb_report_bytes glb_report MATCHES "\"animation_bytes\": [0-9]+")
+# --quantize says how many tracks are int16 and int8: int8 under a world bound, none without.
+run(fit_glb_int8 0 STDOUT "glTF: 16 tracks \\([0-9A-Z, ]+; [0-9]+ int16, [1-9][0-9]* int8\\)"
+    ARGS fit walk.bvh -o ${WORK}/walk.q8.glb --world-tolerance 5mm --quantize)
+run(fit_glb_int16 0 STDOUT "glTF: 16 tracks \\([0-9A-Z, ]+; [1-9][0-9]* int16, 0 int8\\)"
+    ARGS fit walk.bvh -o ${WORK}/walk.q16.glb --rotation-error joint --rotation-tolerance 5 --quantize)
 run(fit_gltf_bin 0 STDOUT "glTF: 16 tracks \\([0-9]+ LINEAR\\)"
     ARGS fit walk.bvh -o ${WORK}/walk.gltf --interpolation linear --world-tolerance 2mm)
 check(fit_gltf_bin_written EXISTS "${WORK}/walk.bin")
