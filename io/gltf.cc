@@ -14,6 +14,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string_view>
+#include <unordered_map>
 
 #include "fit/kinematics.h"
 #include "io/atomic_file.h"
@@ -441,18 +443,27 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
                                 const std::vector<double>& sample_times,
                                 GltfInterpolation interpolation, double metres_per_unit,
                                 const std::vector<std::size_t>& node_of) {
-  std::map<std::pair<std::string, Dof>, std::size_t> index;
-  std::map<std::string, std::size_t> by_name;
+  // The channels of each joint by its name, and the morph weights (Dof::kOther) by theirs: a fit's
+  // rounds call this once a round, so no more than a hash of names (the clip's own strings).
+  std::unordered_map<std::string_view, std::vector<std::size_t>> of_joint;
+  std::unordered_map<std::string_view, std::size_t> by_name;
   for (std::size_t c = 0; c < clip.size(); ++c) {
-    index.emplace(std::make_pair(clip.infos[c].joint, clip.infos[c].dof), c);
-    by_name.emplace(clip.infos[c].name, c);
+    std::vector<std::size_t>& own = of_joint[clip.infos[c].joint];
+    // The first channel of a joint and DOF, as a map of (joint, DOF) would keep.
+    if (std::none_of(own.begin(), own.end(),
+                     [&](std::size_t o) { return clip.infos[o].dof == clip.infos[c].dof; }))
+      own.push_back(c);
+    if (clip.infos[c].dof == Dof::kOther) by_name.emplace(clip.infos[c].name, c);
   }
   std::vector<GltfTrack> tracks;
   for (std::size_t j = 0; j < skeleton.joints.size(); ++j) {
     const Joint& joint = skeleton.joints[j];
+    const auto found = of_joint.find(joint.name);
     auto channel = [&](Dof d) -> const Channel* {
-      const auto it = index.find({joint.name, d});
-      return it == index.end() ? nullptr : &clip.channels[it->second];
+      if (found == of_joint.end()) return nullptr;
+      for (std::size_t c : found->second)
+        if (clip.infos[c].dof == d) return &clip.channels[c];
+      return nullptr;
     };
     bool positions = false, quaternion = false, scale = false;
     for (Dof d : joint.channels) {
@@ -506,7 +517,7 @@ std::vector<GltfTrack> TracksOf(const Skeleton& skeleton, const Clip& clip,
     // Morph weights: channels "JOINT.weights[k]", k from 0 while they exist.
     std::vector<const Channel*> weights;
     std::vector<std::size_t> slots;
-    for (std::size_t k = 0;; ++k) {
+    for (std::size_t k = 0; !by_name.empty(); ++k) {
       const auto it = by_name.find(WeightName(joint.name, k));
       if (it == by_name.end()) break;
       weights.push_back(&clip.channels[it->second]);
