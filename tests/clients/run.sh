@@ -386,6 +386,11 @@ if [ -d "$M" ]; then
   done
   check gltf_refit_robot_quantized gltf_refit_clients "$M/gltf/robot_expressive.glb" \
     --interpolation linear --quantize
+  # Quantized (int16 and int8 rotations, int16 weights): the Blender exports.
+  for f in "$M"/gltf/*/*.gltf; do
+    check "gltf_refit_$(basename "${f%.*}")_quantized" gltf_refit_clients "$f" \
+      --interpolation linear --quantize
+  done
   check gltf_refit_robot_meshopt gltf_refit_clients "$M/gltf/robot_expressive.glb" --compress meshopt
   check gltf_refit_three_export_robot gltf_refit_three_export "$M/gltf/robot_expressive.glb" \
     robot.three.glb
