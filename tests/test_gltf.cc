@@ -65,6 +65,20 @@ Eigen::Matrix4d Trs(const double* t, const double* q, const double* s, TestPlaye
 
 }  // namespace
 
+std::map<std::pair<int, bool>, std::size_t> OutputTypes(const TestGltf& g, std::size_t a,
+                                                        const std::string& path) {
+  std::map<std::pair<int, bool>, std::size_t> types;
+  const nlohmann::json& anim = g.json["animations"][a];
+  for (const nlohmann::json& c : anim["channels"]) {
+    if (c["target"]["path"] != path) continue;
+    const std::size_t sampler = c["sampler"].get<std::size_t>();
+    const nlohmann::json& out =
+        g.json["accessors"][anim["samplers"][sampler]["output"].get<std::size_t>()];
+    ++types[{out["componentType"].get<int>(), out.value("normalized", false)}];
+  }
+  return types;
+}
+
 TestGltf ReadTestGltf(const std::string& path) {
   const std::string bytes = Slurp(path);
   TestGltf g;

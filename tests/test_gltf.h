@@ -4,8 +4,10 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace keyfit::testing {
@@ -15,6 +17,11 @@ struct TestGltf {
   std::vector<std::string> buffers;  // resolved: the .glb BIN chunk, data: URIs, files beside it
 };
 TestGltf ReadTestGltf(const std::string& path);
+
+// The outputs of animation a's channels of `path` ("rotation", "weights", ...), counted by their
+// accessor's componentType and normalized flag.
+std::map<std::pair<int, bool>, std::size_t> OutputTypes(const TestGltf& g, std::size_t a,
+                                                        const std::string& path);
 
 // An accessor's elements as doubles (float, or normalized integers as the specification maps
 // them; byteStride honoured; no sparse).

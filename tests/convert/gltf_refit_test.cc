@@ -180,21 +180,6 @@ TEST(GltfRefitTest, EverySharedGltfCompressedIsWithinItsBoundsAsThreeJsPlaysIt) 
           testing::TestPlayer::kThreeJs);
 }
 
-// The component types of the outputs of animation a's channels of `path`: count by type.
-std::map<int, std::size_t> OutputTypes(const TestGltf& g, std::size_t a, const std::string& path) {
-  std::map<int, std::size_t> types;
-  const nlohmann::json& anim = g.json["animations"][a];
-  for (const nlohmann::json& c : anim["channels"]) {
-    if (c["target"]["path"] != path) continue;
-    const nlohmann::json& out =
-        g.json["accessors"]
-              [anim["samplers"][c["sampler"].get<std::size_t>()]["output"].get<std::size_t>()];
-    ++types[out["componentType"].get<int>()];
-    EXPECT_EQ(out.value("normalized", false), out["componentType"] != 5126);
-  }
-  return types;
-}
-
 // --quantize writes LINEAR morph weights normalized too (the specification allows them as it
 // does rotations): int16 at the default tolerance, whose int8 steps (up to 1/254) would leave it;
 // int8 where a loose one still holds them as fitted; every weight within its tolerance as a
@@ -212,9 +197,10 @@ TEST(GltfRefitTest, QuantizedMorphWeightsAreNormalizedWhereTheirToleranceHolds) 
     ASSERT_EQ(o.status, Status::kOk) << o.message;
     const TestGltf out = testing::ReadTestGltf(dir.Path("q.glb"));
     for (std::size_t a = 0; a < in.json["animations"].size(); ++a) {
-      const std::map<int, std::size_t> types = OutputTypes(out, a, "weights");
+      const auto types = testing::OutputTypes(out, a, "weights");
       ASSERT_EQ(types.size(), 1u);
-      EXPECT_EQ(types.begin()->first, tolerance < 0.004 ? 5122 : 5120);
+      EXPECT_EQ(types.begin()->first.first, tolerance < 0.004 ? 5122 : 5120);
+      EXPECT_TRUE(types.begin()->first.second);  // normalized
       const Played p = Compare(in, out, static_cast<int>(a));
       EXPECT_LE(p.worst_weight, tolerance * (1 + 1e-6));
       EXPECT_GT(p.worst_weight, tolerance / 20);  // a fit, not the source

@@ -536,12 +536,9 @@ TEST(GltfFitTest, QuantizedRotationsAreInt8WhereAWorldBoundStillHoldsAsThreeJsPl
   const SampledFile bvh = ReadBvh(std::string(KEYFIT_TESTDATA) + "/walk.bvh");
   const GltfMotion motion = WalkMotion(bvh);
   auto component_types = [](const std::string& path) {
-    const testing::TestGltf g = testing::ReadTestGltf(path);
-    const nlohmann::json& anim = g.json["animations"][0];
     std::map<int, std::size_t> types;
-    for (const nlohmann::json& c : anim["channels"])
-      if (c["target"]["path"] == "rotation")
-        ++types[OutputOf(g.json, SamplerOf(anim, c))["componentType"].get<int>()];
+    for (const auto& [type, n] : testing::OutputTypes(testing::ReadTestGltf(path), 0, "rotation"))
+      types[type.first] += n;
     return types;
   };
   GltfFitOptions o;
