@@ -198,7 +198,7 @@ std::shared_ptr<const std::string> FbxBytes(const std::string& path) {
 PreparedFile BetweenFramesOf(const PreparedFile& prepared, const Resample& resample,
                              std::size_t* inside) {
   const Samples& s = prepared.samples;
-  *inside = prepared.rig && s.frames() > 1 ? PointsInsideFrames(s.frame_time_s) : 0;
+  *inside = prepared.rig && s.frames() > 1 ? PointsInsideFrames(s.frame_time_s, bool(resample)) : 0;
   if (*inside == 0) return prepared;
   PreparedFile between = prepared;
   std::optional<Samples> curves;

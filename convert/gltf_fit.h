@@ -45,7 +45,11 @@ struct GltfMotion {
 // How many points inside each frame span a skeleton's motion is measured at, for a fit to glTF:
 // enough for 120 a second (4 at 24 fps), and at least 3 (a quarter, a half and three quarters:
 // where the source turns fast in one frame, the middle alone leaves the quarters unbounded).
-std::size_t PointsInsideFrames(double frame_time_s);
+// With `curves` (the source's own curves between its frames, an FBX's), enough for 240 a second
+// (9 at 24 fps): a fit and its source, both cubic there, part further between points 1/120 s
+// apart than at them (a 1 mm fit of a Mixamo clip was 1.005 mm off as the FBX SDK played both at
+// 960 fps; with 1/240 s, within).
+std::size_t PointsInsideFrames(double frame_time_s, bool curves = false);
 
 // The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint, with
 // `inside` points inside each frame span (a gap where either frame is one): the frames

@@ -251,7 +251,7 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 
 // --- fitting, writing, reading ----------------------------------------------------------------
 
-TEST(GltfMotionTest, PointsInsideFramesReachAHundredAndTwentyASecondAndAtLeastThree) {
+TEST(GltfMotionTest, PointsInsideFramesReach120ASecondOr240OnCurvesAndAtLeastThree) {
   EXPECT_EQ(PointsInsideFrames(0.0083333), 3u);  // 120 fps: a quarter, a half, three quarters
   EXPECT_EQ(PointsInsideFrames(0.01), 3u);       // 100 fps
   EXPECT_EQ(PointsInsideFrames(0.0333333), 3u);  // 30 fps, as a BVH writes it
@@ -259,6 +259,12 @@ TEST(GltfMotionTest, PointsInsideFramesReachAHundredAndTwentyASecondAndAtLeastTh
   EXPECT_EQ(PointsInsideFrames(0.04166667), 4u);  // 24 fps
   EXPECT_EQ(PointsInsideFrames(0.1), 11u);        // 10 fps
   EXPECT_EQ(PointsInsideFrames(0), 3u);           // not uniform
+  // A source's own curves between frames (an FBX's): 240 a second.
+  EXPECT_EQ(PointsInsideFrames(0.04166667, true), 9u);  // 24 fps
+  EXPECT_EQ(PointsInsideFrames(1.0 / 30, true), 7u);
+  EXPECT_EQ(PointsInsideFrames(1.0 / 60, true), 3u);
+  EXPECT_EQ(PointsInsideFrames(0.0083333, true), 3u);
+  EXPECT_EQ(PointsInsideFrames(0, true), 3u);
 }
 
 // Between frames the motion is the frames as a player interpolates them: each rotation slerped
