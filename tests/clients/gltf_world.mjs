@@ -15,6 +15,9 @@
 // three.js's BVHLoader plays a BVH (each local rotation slerped between its frames, each
 // translation straight): held to the same bounds, and to keyfit's report (keyfit measures a BVH's
 // glTF at 3 points inside each frame span of a clip of 30 fps or more: BETWEEN=4).
+// AT_KEYS=1: only the times FILE has keys at (FBX2glTF's glTF of an FBX: the FBX SDK's samples,
+// joined linearly between), each at a frame against the frame, each inside a frame span against
+// the source as BETWEEN compares there.
 // WITHIN_KEYS=1: only the times up to the file's last key (FBX2glTF samples a take at 60 fps up
 // to its last whole 60th of a second, so the glTF of an FBX of 7.0667 s ends at 7.05 s).
 import fs from 'fs';
@@ -154,27 +157,45 @@ load(gltfPath).then((gltf) => {
   });
   let worst = 0, where = '', compared = 0, worstAngle = 0, whereAngle = '';
   const v = new THREE.Vector3();
-  // AT_KEYS=1: only the frames the file has keys at (FBX2glTF's glTF of an FBX: the FBX SDK's
-  // samples at 24, 30 or 60 fps, joined linearly between).
+  // AT_KEYS=1: only the times the file has keys at (FBX2glTF's glTF of an FBX: the FBX SDK's
+  // samples, joined linearly between): at a frame, against the frame; inside a frame span, against
+  // the frames as BETWEEN compares there.
   const keyTimes = process.env.AT_KEYS
-    ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))] : null;
+    ? [...new Set(gltf.animations[0].tracks.flatMap((t) => Array.from(t.times)))].sort((a, b) => a - b)
+    : null;
   const steps = Math.max(1, Math.floor(Number(process.env.BETWEEN || 1)));
   const lastKey = process.env.WITHIN_KEYS
     ? Math.max(...gltf.animations[0].tracks.map((t) => t.times[t.times.length - 1])) : Infinity;
-  let inside = 0, insideOver = 0, worstInside = 0, whereInside = '';
+  let inside = 0, insideOver = 0, worstInside = 0, whereInside = '', timesInside = 0;
   // Each time compared, with the source's pose then.
   function* sources() {
+    let k = 0;  // the first key time not yet passed (AT_KEYS)
     for (let f = 0; f < bvh.frames; f++) {
-      if (keyTimes && !keyTimes.some((t) => Math.abs(t - f * bvh.frameTime) < 5e-5)) continue;
-      if (f * bvh.frameTime > lastKey + 5e-5) continue;
-      compared++;
+      const t0 = f * bvh.frameTime, t1 = t0 + bvh.frameTime;
+      if (t0 > lastKey + 5e-5) continue;
+      let fractions = [];
+      let atFrame = true;
+      if (keyTimes) {
+        while (k < keyTimes.length && keyTimes[k] < t0 - 5e-5) k++;
+        atFrame = k < keyTimes.length && Math.abs(keyTimes[k] - t0) < 5e-5;
+        for (let j = k; j < keyTimes.length && keyTimes[j] < t1 - 5e-5; j++)
+          if (keyTimes[j] > t0 + 5e-5) fractions.push((keyTimes[j] - t0) / bvh.frameTime);
+      } else {
+        for (let s = 1; s < steps; s++) fractions.push(s / steps);
+      }
+      if (f + 1 >= bvh.frames) fractions = [];
+      if (!atFrame && fractions.length === 0) continue;
       const at = sourcePositions(bvh, f);
-      yield { time: f * bvh.frameTime, src: at, where: `at frame ${f}` };
-      if (keyTimes || f + 1 >= bvh.frames) continue;
+      if (atFrame) {
+        compared++;
+        yield { time: t0, src: at, where: `at frame ${f}` };
+      }
+      if (fractions.length === 0) continue;
       const next = sourcePositions(bvh, f + 1);
-      for (let s = 1; s < steps; s++) {
-        if ((f + s / steps) * bvh.frameTime > lastKey + 5e-5) continue;
-        yield { time: (f + s / steps) * bvh.frameTime, src: between(bvh, at, next, s / steps),
+      for (const u of fractions) {
+        if (t0 + u * bvh.frameTime > lastKey + 5e-5) continue;
+        timesInside++;
+        yield { time: t0 + u * bvh.frameTime, src: between(bvh, at, next, u),
                 where: `after frame ${f}`, from: at, to: next };
       }
     }
@@ -218,12 +239,14 @@ load(gltfPath).then((gltf) => {
     process.exit(0);
   }
   if (compared === 0) { console.error('three: no frame compared'); process.exit(1); }
-  console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames${steps > 1 && !keyTimes ? ` and ${steps - 1} times inside each` : ''}: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
+  const insideText = keyTimes ? (timesInside ? ` and ${timesInside} times inside them` : '')
+    : (steps > 1 ? ` and ${steps - 1} times inside each` : '');
+  console.log(`three: ${nodes.length} joints and End Sites, ${compared} of ${bvh.frames} frames${insideText}: worst ${(worst * 1000).toFixed(4)} mm (${where}), bound ${(bound * 1000).toFixed(4)} mm`);
   let ok = worst <= bound * (1 + 1e-4) + 1e-6;
   if (angleBound > 0) {
     console.log(`three: worst joint angle ${worstAngle.toFixed(5)} deg (${whereAngle}), bound ${angleBound} deg`);
-    if (steps > 1)
-      console.log(`three: between frames (${steps - 1} times a frame, the source slerped): worst ${worstInside.toFixed(3)} deg (${whereInside}); ${insideOver} of ${inside} joint-times over ${angleBound} deg`);
+    if (inside > 0)
+      console.log(`three: between frames (${keyTimes ? 'at the file\'s keys' : `${steps - 1} times a frame`}, the source slerped): worst ${worstInside.toFixed(3)} deg (${whereInside}); ${insideOver} of ${inside} joint-times over ${angleBound} deg`);
     // float32 noise: a component's rounding (6e-8) turns a rotation by about 1e-5 degrees.
     if (!(worstAngle <= angleBound + 1e-4)) { console.error('three: a joint angle exceeds its bound'); ok = false; }
   }

@@ -32,9 +32,11 @@ cp tests/clients/gltf_validate.cjs tests/clients/gltf_world.mjs tests/clients/gl
 passed=0
 failed=0
 
+# CHECKS=TEXT: only the checks whose name has TEXT in it (while working on them).
 check() {  # NAME COMMAND...
   local name=$1
   shift
+  [[ -z ${CHECKS:-} || $name == *"$CHECKS"* ]] || return 0
   if "$@" >"$WORK/$name.log" 2>&1; then
     passed=$((passed + 1))
     echo "ok   $name"
@@ -208,16 +210,23 @@ c3d_bake() {  # C3D
     python3 tests/clients/c3d_check.py "$WORK/$stem.baked.c3d" "$WORK/$stem.baked.csv"
 }
 
-# FBX out: a BVH fitted to a world bound and written as FBX; the FBX SDK (FBX2glTF, at 60 fps)
-# plays it, and every joint and End Site at each of its frames is within the bound of the
-# source's forward kinematics (gltf_world.mjs); the same fit with --interpolation linear,
-# imported by Blender's FBX importer, is within the bound at every frame.
+# The FBX SDK's evaluation of an FBX at RATE fps (60 times a power of two) as OUT.glb.
+sdk_at() {  # RATE IN.fbx OUT
+  tests/clients/fbx_sdk_at.sh "$FBX2GLTF" "$@"
+}
+# FBX out: a BVH fitted to a world bound and written as FBX; the FBX SDK (FBX2glTF, at 480 fps:
+# a 120 fps clip's frames and the 3 points inside each span that keyfit measures) plays it, and
+# every joint and End Site at each of its times is within the bound of the source's forward
+# kinematics (gltf_world.mjs; between frames, the frames slerped); the same fit with
+# --interpolation linear, imported by Blender's FBX importer, is within the bound at every frame.
+# (At 960 fps, near gimbal lock, the FBX's Euler curves depart from the slerp between keyfit's
+# points: docs/formats.md.)
 # CLIP UNITS WORLD(file units) METRES_PER_UNIT BOUND_M
 fbx_out_bvh() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
   "$KEYFIT" fit "$clip" -o "$WORK/$stem.fbx" --units "$units" --world-tolerance "$world" -q &&
-    "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.fbx" -o "$WORK/$stem.fbx.sdk" >/dev/null &&
+    sdk_at 480 "$WORK/$stem.fbx" "$WORK/$stem.fbx.sdk" &&
     AT_KEYS=1 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.fbx.sdk.glb" "$scale" "$bound" &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.fbx" --units "$units" --world-tolerance "$world" \
       --interpolation linear -q &&
@@ -227,18 +236,33 @@ fbx_out_bvh() {
 FBX2GLTF="$NODE/node_modules/fbx2gltf/bin/Linux/FBX2glTF"
 chmod +x "$FBX2GLTF" # npm leaves the binary without its execute bit
 check fbx_out_walk fbx_out_bvh testdata/walk.bvh cm 0.1 0.01 0.001
-# Between frames: a 30 fps clip's FBX at 1 mm, played by the FBX SDK at 60 fps (its frames and
-# the middle of every frame span) against the source as three.js's BVHLoader plays it there (each
-# rotation slerped between frames): within the bound. Fitted at the frames alone, keyfit's FBX
-# was 9.3 mm out there.
+# The stretch is the SDK's own evaluation: the SDK's bake at 60 fps of the file as it is, against
+# the 960 fps one at those times (each a time of both), every node within float32 noise, for
+# keyfit's cubic FBX of the walk (user tangents, whose slopes the stretch scales: left as they
+# are, it is 3.6 m off) and for a Mixamo clip (auto tangents the SDK works out).
+fbx_sdk_stretch() {  # FBX
+  local in=$1 stem
+  stem=$(basename "$in" .fbx)
+  "$FBX2GLTF" -b --anim-framerate bake60 -i "$in" -o "$WORK/$stem.stretch60" >/dev/null &&
+    sdk_at 960 "$in" "$WORK/$stem.stretch960" &&
+    node "$NODE/fbx_reference.mjs" "$WORK/$stem.stretch60.glb" "$WORK/$stem.stretch960.glb" 1e-6
+}
+fbx_sdk_stretch_walk() {
+  "$KEYFIT" fit testdata/walk.bvh -o "$WORK/walk.stretch.fbx" --units cm --world-tolerance 0.1 -q &&
+    fbx_sdk_stretch "$WORK/walk.stretch.fbx"
+}
+check fbx_sdk_stretch_walk fbx_sdk_stretch_walk
+# Between frames: a 30 fps clip's FBX at 1 mm, played by the FBX SDK at 120 fps (its frames and
+# the 3 points inside every frame span that keyfit measures) against the source as three.js's
+# BVHLoader plays it there (each rotation slerped between frames): within the bound. Fitted at the
+# frames alone, keyfit's FBX was 9.3 mm out there. (At 960 fps, 1.5 and 5.2 mm: docs/formats.md.)
 fbx_between_frames() {  # CLIP
   local clip=$1 stem
   stem=$(basename "$clip" .bvh)
   "$KEYFIT" fit "$clip" -o "$WORK/$stem.between.fbx" --units cm --world-tolerance 1mm -q &&
-    "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.between.fbx" \
-      -o "$WORK/$stem.between.fbx.sdk" >/dev/null &&
-    WITHIN_KEYS=1 BETWEEN=2 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.between.fbx.sdk.glb" \
-      0.01 0.001
+    sdk_at 120 "$WORK/$stem.between.fbx" "$WORK/$stem.between.fbx.sdk" &&
+    WITHIN_KEYS=1 AT_KEYS=1 node "$NODE/gltf_world.mjs" "$clip" \
+      "$WORK/$stem.between.fbx.sdk.glb" 0.01 0.001
 }
 # Rotation and scaling pivots and offsets (no shared file has them): keyfit's FBX of the walk
 # given them on every node (fbx_pivots.py), read by the FBX SDK and by keyfit, every node within
@@ -402,15 +426,16 @@ if [ -d "$M" ]; then
   check gltf_refit_three_export_keyfit_cubic gltf_refit_three_export "$WORK/cmu_05_20.cubic.glb" \
     cmu_05_20.cubic.three.gltf
   # FBX: the FBX SDK's own evaluation of every animated shared FBX (FBX2glTF, npm fbx2gltf: a key
-  # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.002 mm: every node
+  # on every frame, at its 24 fps) against keyfit's reading (a glTF fitted to 0.005 mm: every node
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
-  # glTFs pass the validator. (Held to the FBX's curves at 4 points inside each frame too, the
-  # 0.001 mm fits of the sitting clap and the Maya cube are refused; the cube's worst is 1.3 um.)
+  # glTFs pass the validator. (Held to the FBX's curves at 9 points inside each frame too, the
+  # 0.002 mm fit of the Maya cube is refused: a glTF cannot jump, and its repetition's jumps take
+  # keyfit one point's span, 1/240 s, after which the curve is 2.3 um off.)
   fbx_reference() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
     "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.sdk" >/dev/null &&
-      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.read.glb" --world-tolerance 0.002mm -q &&
+      "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.read.glb" --world-tolerance 0.005mm -q &&
       "$KEYFIT" fit "$in" --fps 24 -o "$WORK/$stem.1mm.glb" --world-tolerance 1mm -q &&
       node "$NODE/gltf_validate.cjs" "$WORK/$stem.read.glb" "$WORK/$stem.1mm.glb" &&
       node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk.glb" "$WORK/$stem.read.glb" 1e-4 &&
@@ -419,23 +444,25 @@ if [ -d "$M" ]; then
   for f in "$M"/fbx/mixamo_*.fbx "$M"/fbx/ufbx_maya_anim_*.fbx; do
     check "fbx_reference_$(basename "$f" .fbx)" fbx_reference "$f"
   done
-  # Between the keys: the SDK's evaluation at 60 fps (2.5 times a 24 fps frame) against keyfit's
-  # reading at 120 fps (a glTF fitted to 0.01 mm), every node within 1e-4 of the extent (Mixamo's
+  # Between the keys: the SDK's evaluation at 960 fps (40 times a 24 fps frame) against keyfit's
+  # reading at 960 fps (a glTF fitted to 0.01 mm), every node within 1e-4 of the extent (Mixamo's
   # keys are auto tangents stored as 0, which the SDK works out: keyfit read them flat and was 43
   # mm off between frames), and against a 1 mm world fit at the file's rate, within 1 mm there
-  # (fitted against the frames slerped, it was 11 to 37 mm off the SDK's curves).
+  # (fitted against the frames slerped, it was 11 to 37 mm off the SDK's curves; measured at 120
+  # times a second, 1.005 mm off between those times).
   fbx_reference_between() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
-    "$FBX2GLTF" -b --anim-framerate bake60 -i "$in" -o "$WORK/$stem.sdk60" >/dev/null &&
-      "$KEYFIT" fit "$in" --fps 120 -o "$WORK/$stem.read120.glb" --world-tolerance 0.01mm -q &&
+    sdk_at 960 "$in" "$WORK/$stem.sdk960" &&
+      "$KEYFIT" fit "$in" --fps 960 -o "$WORK/$stem.read960.glb" --world-tolerance 0.01mm -q &&
       "$KEYFIT" fit "$in" -o "$WORK/$stem.between.1mm.glb" --world-tolerance 1mm -q &&
-      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk60.glb" "$WORK/$stem.read120.glb" 1e-4 &&
-      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk60.glb" "$WORK/$stem.between.1mm.glb" 0 0.001
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk960.glb" "$WORK/$stem.read960.glb" 1e-4 &&
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.sdk960.glb" "$WORK/$stem.between.1mm.glb" 0 0.001
   }
   for f in "$M"/fbx/mixamo_*.fbx; do
     check "fbx_reference_between_$(basename "$f" .fbx)" fbx_reference_between "$f"
   done
+  check fbx_sdk_stretch_mixamo_jump fbx_sdk_stretch "$M/fbx/mixamo_jump.fbx"
   # FBX 6 takes: the shared Blender 2.79 6.1 file (nothing animated) given linear and constant
   # keys and a child limb (fbx6_keys.py), then as above.
   fbx6_reference() {
@@ -444,19 +471,19 @@ if [ -d "$M" ]; then
   }
   check fbx_reference_fbx6_keys fbx6_reference
   # FBX in and out: a Mixamo clip fitted to 1 mm and written as FBX, read by the FBX SDK, within
-  # 1 mm of the SDK's reading of the source at every frame, and at 60 fps (between the 24 fps
-  # frames; keyfit's FBX fitted at the frames alone was 13 to 230 mm out there).
+  # 1 mm of the SDK's reading of the source at every frame, and at 960 fps (between the 24 fps
+  # frames; keyfit's FBX fitted at the frames alone was 13 to 230 mm out there, and measured at
+  # 120 times a second, 1.004 mm).
   fbx_out_fbx() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
     "$FBX2GLTF" -b -i "$in" -o "$WORK/$stem.source.sdk" >/dev/null &&
-      "$FBX2GLTF" -b --anim-framerate bake60 -i "$in" -o "$WORK/$stem.source.sdk60" >/dev/null &&
+      sdk_at 960 "$in" "$WORK/$stem.source.sdk960" &&
       "$KEYFIT" fit "$in" -o "$WORK/$stem.1mm.fbx" --world-tolerance 1mm -q &&
       "$FBX2GLTF" -b -i "$WORK/$stem.1mm.fbx" -o "$WORK/$stem.1mm.fbx.sdk" >/dev/null &&
-      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/$stem.1mm.fbx" \
-        -o "$WORK/$stem.1mm.fbx.sdk60" >/dev/null &&
+      sdk_at 960 "$WORK/$stem.1mm.fbx" "$WORK/$stem.1mm.fbx.sdk960" &&
       node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk.glb" "$WORK/$stem.1mm.fbx.sdk.glb" 0 0.001 &&
-      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk60.glb" "$WORK/$stem.1mm.fbx.sdk60.glb" \
+      node "$NODE/fbx_reference.mjs" "$WORK/$stem.source.sdk960.glb" "$WORK/$stem.1mm.fbx.sdk960.glb" \
         0 0.001
   }
   for f in "$M"/fbx/mixamo_*.fbx; do
@@ -478,13 +505,13 @@ if [ -d "$M" ]; then
   done
   # glTF into FBX: each animation of the Blender export and of the 14-clip robot fitted to 1 mm
   # (its own FBX each), read by the FBX SDK, within 1 mm of three.js's play of the source glTF at
-  # every 1/60 s.
+  # every 1/480 s.
   gltf_to_fbx() {  # GLTF
     local in=$1 stem f
     stem=$(basename "${in%.*}")
     "$KEYFIT" fit "$in" -o "$WORK/$stem.g2f.fbx" --world-tolerance 1mm -q || return 1
     for f in "$WORK/$stem".g2f*.fbx; do
-      "$FBX2GLTF" -b --anim-framerate bake60 -i "$f" -o "${f%.fbx}.sdk" >/dev/null &&
+      sdk_at 480 "$f" "${f%.fbx}.sdk" &&
         node "$NODE/fbx_reference.mjs" "${f%.fbx}.sdk.glb" "$in" 0 0.001 || return 1
     done
   }
@@ -542,8 +569,9 @@ if [ -d "$M" ]; then
         1e9 "$WORK/amc.a.json"
   }
   check gltf_cmu_01_01_amc gltf_amc
-  # ASF/AMC to FBX: the FBX SDK (FBX2glTF, at 60 fps) plays a world-bound and a joint-bound fit
-  # against the same BVH: every joint within the bound at each of the SDK's frames. The FBX's
+  # ASF/AMC to FBX: the FBX SDK (FBX2glTF, at 480 fps) plays a world-bound and a joint-bound fit
+  # against the same BVH: every joint within the bound at each of the SDK's times (between the
+  # 120 fps frames, the frames slerped). The FBX's
   # lengths are the AMC's, said to be centimetres (its default for a unit keyfit cannot know).
   fbx_amc() {
     amc_source &&
@@ -551,8 +579,8 @@ if [ -d "$M" ]; then
         --world-tolerance 0.02 -q &&
       "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.a.fbx" \
         --rotation-error joint -q &&
-      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/amc.w.fbx" -o "$WORK/amc.w.fbx.sdk" >/dev/null &&
-      "$FBX2GLTF" -b --anim-framerate bake60 -i "$WORK/amc.a.fbx" -o "$WORK/amc.a.fbx.sdk" >/dev/null &&
+      sdk_at 480 "$WORK/amc.w.fbx" "$WORK/amc.w.fbx.sdk" &&
+      sdk_at 480 "$WORK/amc.a.fbx" "$WORK/amc.a.fbx.sdk" &&
       AT_KEYS=1 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" "$WORK/amc.w.fbx.sdk.glb" 0.01 0.0002 &&
       AT_KEYS=1 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" \
         "$WORK/amc.a.fbx.sdk.glb" 0.01 1e9
