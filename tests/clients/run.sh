@@ -430,7 +430,7 @@ if [ -d "$M" ]; then
   # within 1e-4 of the extent at every frame) and against a 1 mm world fit (within 1 mm); both
   # glTFs pass the validator. (Held to the FBX's curves at 9 points inside each frame too, the
   # 0.002 mm fit of the Maya cube is refused: a glTF cannot jump, and its repetition's jumps take
-  # keyfit one point's span, 1/240 s, after which the curve is 2.3 um off.)
+  # keyfit one point's span, 1/240 s, at whose end the curve is 2.3 um off.)
   fbx_reference() {  # FBX
     local in=$1 stem
     stem=$(basename "$in" .fbx)
