@@ -202,6 +202,34 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
   EXPECT_NEAR(worst, WorstOf(fr.report), 1e-6);  // what the tests see is what keyfit reported
 }
 
+// An FBX source has curves between its frames: a fit of it (here keyfit's FBX of the arm, 30 fps)
+// is measured against them at 240 points a second, 7 inside each frame span, where a BVH's frames
+// slerped are measured at 120 (3 inside), and verify measures the same times.
+TEST(FbxBetweenFramesTest, AnFbxSourceIsMeasuredOnItsOwnCurvesAt240ASecond) {
+  const TempDir dir;
+  const std::string bvh = dir.Path("arm.bvh");
+  std::ofstream(bvh) << FastArmBvh();
+  FileReport arm;
+  ASSERT_NO_FATAL_FAILURE(FitArm(ArmRequest(bvh, dir.Path("arm.fbx")), &arm));
+  for (const char* out : {"refit.glb", "refit.fbx"}) {
+    SCOPED_TRACE(out);
+    const FitRequest r = ArmRequest(dir.Path("arm.fbx"), dir.Path(out));
+    CheckFitRequest(r);
+    const FitOutcome o = Fit(r, 0);
+    ASSERT_EQ(o.status, Status::kOk) << o.message;
+    ASSERT_EQ(o.files.size(), 1u);
+    const FileReport& fr = o.files[0];
+    EXPECT_EQ(fr.report.frames, 60u);
+    EXPECT_NE(fr.measured_at.find("every frame and 7 points inside every frame span"),
+              std::string::npos)
+        << fr.measured_at;
+    EXPECT_NE(fr.measured_at.find("the source's own curves there"), std::string::npos)
+        << fr.measured_at;
+    EXPECT_LE(WorstOf(fr.report), 0.1 * (1 + 1e-5));
+    EXPECT_NEAR(VerifiedWorst(r, fr), WorstOf(fr.report), 1e-6);
+  }
+}
+
 TEST(FbxBetweenFramesTest, ABoundFloat32CannotHoldIsRefusedNamingTheJoint) {
   const TempDir dir;
   const std::string bvh = dir.Path("arm.bvh");
