@@ -351,7 +351,7 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
   options.key_stride = inside + 1;
   // Room for KeyValueFloat's float32 values: per channel, a float's step at its largest value
   // off each tolerance; with joint or world bounds, 0.1% off each bound and the same room off
-  // each channel's cap, and the channels' allocated tolerances read with that room back.
+  // each channel's cap.
   std::vector<double> room(s.channels(), 0);
   PreparedFile tight = between;
   for (std::size_t c = 0; c < s.channels(); ++c) {
@@ -396,9 +396,12 @@ void FitToFbx(const FitRequest& r, const SampledFile& file, const PreparedFile& 
       *b *= (1 - 2e-3) / over;
     fitted = std::make_shared<FittedKeys>(FitKeys(r, file, tight, options));
   }
+  // With joint or world bounds, the file is held to them and to the channels' caps, as verify
+  // measures it; the split of the bounds among the channels is the fit's own. (Read back, a
+  // joint whose axes are not the FBX's, an ASF's, has its angles worked out from the rotation:
+  // near gimbal lock they are far from the fit's for a rotation within its bound.)
   std::vector<double> tolerances = fitted->tolerances;
-  if (prepared.bounds.any())
-    for (std::size_t c = 0; c < tolerances.size(); ++c) tolerances[c] += room[c];
+  if (prepared.bounds.any()) tolerances = prepared.caps;
   FileReport fr = DescribeFile(input, output, prepared);
   fr.input_note = input_note;
   if (inside > 0) fr.measured_at = MeasuredBetween(between.samples, inside, bool(resample));
