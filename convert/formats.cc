@@ -198,7 +198,16 @@ std::shared_ptr<const std::string> FbxBytes(const std::string& path) {
 PreparedFile BetweenFramesOf(const PreparedFile& prepared, const Resample& resample,
                              std::size_t* inside) {
   const Samples& s = prepared.samples;
-  *inside = prepared.rig && s.frames() > 1 ? PointsInsideFrames(s.frame_time_s, bool(resample)) : 0;
+  // An FBX's own curves at 240 points a second; the frames slerped at 480 and at least 7 inside a
+  // span for Euler curves held to joint or world bounds, where 3 left cmu_05_20's 1 mm FBX 17 mm
+  // off as the FBX SDK played it at 960 fps (its right hand through gimbal lock) and bandai_ds2's
+  // 5.2 mm; at 120 a second for Euler channels each held to its own tolerance, which near gimbal
+  // lock the slerp's angles leave inside a frame (held at 15 points a span to 0.5 degrees a
+  // channel, the CMU ASF/AMC take read at 30 fps was refused: its root passes Y = -90 degrees).
+  *inside = !prepared.rig || s.frames() < 2 ? 0
+            : resample                      ? PointsInsideFrames(s.frame_time_s, kCurvesPerSecond)
+            : prepared.bounds.any()         ? PointsInsideFrames(s.frame_time_s, kEulerPerSecond, 7)
+                                            : PointsInsideFrames(s.frame_time_s);
   if (*inside == 0) return prepared;
   PreparedFile between = prepared;
   std::optional<Samples> curves;

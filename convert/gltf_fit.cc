@@ -495,11 +495,12 @@ std::string MeasuredAt(const GltfMotion& motion) {
 
 }  // namespace
 
-std::size_t PointsInsideFrames(double frame_time_s, bool curves) {
-  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s)) return 3;
+std::size_t PointsInsideFrames(double frame_time_s, double per_second, std::size_t at_least) {
+  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s)) return at_least;
   // A frame time as a file writes it (0.0416667 for 24 fps) is a little off 1 / fps.
-  const double per_span = std::ceil(frame_time_s * (curves ? 240.0 : 120.0) - 1e-4);
-  return per_span > 64 ? 63 : std::max<std::size_t>(3, static_cast<std::size_t>(per_span) - 1);
+  const double per_span = std::ceil(frame_time_s * per_second - 1e-4);
+  return per_span > 64 ? std::max<std::size_t>(63, at_least)
+                       : std::max(at_least, static_cast<std::size_t>(per_span) - 1);
 }
 
 GltfMotion ToGltfMotion(const Rig& rig, const Samples& samples, double metres_per_unit,
@@ -1093,7 +1094,10 @@ GltfPlan PlanGltf(const PreparedFile& file, const ToleranceArgs& args, double me
         "--rotation-tolerance (each joint's angle), --position-tolerance and --world-tolerance");
   GltfPlan g;
   const std::size_t inside =
-      file.samples.frames() > 1 ? PointsInsideFrames(file.samples.frame_time_s, bool(resample)) : 0;
+      file.samples.frames() > 1
+          ? PointsInsideFrames(file.samples.frame_time_s,
+                               resample ? kCurvesPerSecond : kSlerpedPerSecond)
+          : 0;
   std::optional<Samples> curves;
   if (resample && inside > 0)
     curves = resample(file.samples.frame_time_s / static_cast<double>(inside + 1));

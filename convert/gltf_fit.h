@@ -42,14 +42,23 @@ struct GltfMotion {
   bool from_gltf() const noexcept { return animation < scene.animations.size(); }
 };
 
-// How many points inside each frame span a skeleton's motion is measured at, for a fit to glTF:
-// enough for 120 a second (4 at 24 fps), and at least 3 (a quarter, a half and three quarters:
-// where the source turns fast in one frame, the middle alone leaves the quarters unbounded).
-// With `curves` (the source's own curves between its frames, an FBX's), enough for 240 a second
-// (9 at 24 fps): a fit and its source, both cubic there, part further between points 1/120 s
-// apart than at them (a 1 mm fit of a Mixamo clip was 1.005 mm off as the FBX SDK played both at
-// 960 fps; with 1/240 s, within).
-std::size_t PointsInsideFrames(double frame_time_s, bool curves = false);
+// How many points inside each frame span a skeleton's motion is measured at: enough for
+// `per_second` (120: 4 at 24 fps), and at least `at_least` (3: a quarter, a half and three
+// quarters: where the source turns fast in one frame, the middle alone leaves the quarters
+// unbounded). The rates the fits use:
+// - kSlerpedPerSecond, a glTF (quaternions) of frames a player slerps;
+// - kCurvesPerSecond, the source's own curves between its frames (an FBX's): a fit and its
+//   source, both cubic there, part further between points 1/120 s apart than at them (the 1 mm
+//   fits of mixamo_running were 1.005 mm off as the FBX SDK played them at 960 fps; within at
+//   1/240 s);
+// - kEulerPerSecond with at least 7, an FBX (Euler curves) of frames slerped, held to joint or
+//   world bounds (BetweenFramesOf, convert/formats.h): where the source turns far in one frame,
+//   or near gimbal lock, Euler curves and the slerp part between 3 points (cmu_05_20's FBX at
+//   1 mm was 17 mm off as the SDK played it at 960 fps, bandai_ds2's at 30 fps 5.2 mm; with
+//   these, within at 1920 fps).
+inline constexpr double kSlerpedPerSecond = 120, kCurvesPerSecond = 240, kEulerPerSecond = 480;
+std::size_t PointsInsideFrames(double frame_time_s, double per_second = kSlerpedPerSecond,
+                               std::size_t at_least = 3);
 
 // The motion of `rig` (bound to `samples`) in glTF's curve space, on nodes one per joint, with
 // `inside` points inside each frame span (a gap where either frame is one): the frames

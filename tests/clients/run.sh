@@ -214,19 +214,19 @@ c3d_bake() {  # C3D
 sdk_at() {  # RATE IN.fbx OUT
   tests/clients/fbx_sdk_at.sh "$FBX2GLTF" "$@"
 }
-# FBX out: a BVH fitted to a world bound and written as FBX; the FBX SDK (FBX2glTF, at 480 fps:
-# a 120 fps clip's frames and the 3 points inside each span that keyfit measures) plays it, and
-# every joint and End Site at each of its times is within the bound of the source's forward
+# FBX out: a BVH fitted to a world bound and written as FBX; the FBX SDK (FBX2glTF, at 1920 fps:
+# 15 times inside each frame span of a 120 fps clip, twice as often as keyfit measures) plays it,
+# and every joint and End Site at each of its times is within the bound of the source's forward
 # kinematics (gltf_world.mjs; between frames, the frames slerped); the same fit with
 # --interpolation linear, imported by Blender's FBX importer, is within the bound at every frame.
-# (At 960 fps, near gimbal lock, the FBX's Euler curves depart from the slerp between keyfit's
-# points: docs/formats.md.)
+# (Measured at 3 points inside each span, CMU 05_20's FBX was 17 mm off at 960 fps, its right
+# hand passing gimbal lock.)
 # CLIP UNITS WORLD(file units) METRES_PER_UNIT BOUND_M
 fbx_out_bvh() {
   local clip=$1 units=$2 world=$3 scale=$4 bound=$5 stem
   stem=$(basename "$clip" .bvh)
   "$KEYFIT" fit "$clip" -o "$WORK/$stem.fbx" --units "$units" --world-tolerance "$world" -q &&
-    sdk_at 480 "$WORK/$stem.fbx" "$WORK/$stem.fbx.sdk" &&
+    sdk_at 1920 "$WORK/$stem.fbx" "$WORK/$stem.fbx.sdk" &&
     AT_KEYS=1 node "$NODE/gltf_world.mjs" "$clip" "$WORK/$stem.fbx.sdk.glb" "$scale" "$bound" &&
     "$KEYFIT" fit "$clip" -o "$WORK/$stem.linear.fbx" --units "$units" --world-tolerance "$world" \
       --interpolation linear -q &&
@@ -252,15 +252,16 @@ fbx_sdk_stretch_walk() {
     fbx_sdk_stretch "$WORK/walk.stretch.fbx"
 }
 check fbx_sdk_stretch_walk fbx_sdk_stretch_walk
-# Between frames: a 30 fps clip's FBX at 1 mm, played by the FBX SDK at 120 fps (its frames and
-# the 3 points inside every frame span that keyfit measures) against the source as three.js's
-# BVHLoader plays it there (each rotation slerped between frames): within the bound. Fitted at the
-# frames alone, keyfit's FBX was 9.3 mm out there. (At 960 fps, 1.5 and 5.2 mm: docs/formats.md.)
+# Between frames: a 30 fps clip's FBX at 1 mm, played by the FBX SDK at 960 fps (its frames and
+# 31 times inside every frame span, twice as often as keyfit measures) against the source as
+# three.js's BVHLoader plays it there (each rotation slerped between frames): within the bound.
+# Fitted at the frames alone, keyfit's FBX was 9.3 mm out there; measured at 3 points inside each
+# span, 1.5 and 5.2 mm.
 fbx_between_frames() {  # CLIP
   local clip=$1 stem
   stem=$(basename "$clip" .bvh)
   "$KEYFIT" fit "$clip" -o "$WORK/$stem.between.fbx" --units cm --world-tolerance 1mm -q &&
-    sdk_at 120 "$WORK/$stem.between.fbx" "$WORK/$stem.between.fbx.sdk" &&
+    sdk_at 960 "$WORK/$stem.between.fbx" "$WORK/$stem.between.fbx.sdk" &&
     WITHIN_KEYS=1 AT_KEYS=1 node "$NODE/gltf_world.mjs" "$clip" \
       "$WORK/$stem.between.fbx.sdk.glb" 0.01 0.001
 }
@@ -569,9 +570,10 @@ if [ -d "$M" ]; then
         1e9 "$WORK/amc.a.json"
   }
   check gltf_cmu_01_01_amc gltf_amc
-  # ASF/AMC to FBX: the FBX SDK (FBX2glTF, at 480 fps) plays a world-bound and a joint-bound fit
-  # against the same BVH: every joint within the bound at each of the SDK's times (between the
-  # 120 fps frames, the frames slerped). The FBX's
+  # ASF/AMC to FBX: the FBX SDK (FBX2glTF, at 960 fps: the 120 fps frames and the 7 points inside
+  # each span that keyfit measures) plays a world-bound and a joint-bound fit against the same
+  # BVH: every joint within the bound at each of the SDK's times (between the frames, the frames
+  # slerped). (At 1920 fps the world-bound file is 0.62 mm off against its 0.2 mm: formats.md.) The FBX's
   # lengths are the AMC's, said to be centimetres (its default for a unit keyfit cannot know).
   fbx_amc() {
     amc_source &&
@@ -579,8 +581,8 @@ if [ -d "$M" ]; then
         --world-tolerance 0.02 -q &&
       "$KEYFIT" fit "$M/other/cmu_01.asf" "$M/other/cmu_01_01.amc" -o "$WORK/amc.a.fbx" \
         --rotation-error joint -q &&
-      sdk_at 480 "$WORK/amc.w.fbx" "$WORK/amc.w.fbx.sdk" &&
-      sdk_at 480 "$WORK/amc.a.fbx" "$WORK/amc.a.fbx.sdk" &&
+      sdk_at 960 "$WORK/amc.w.fbx" "$WORK/amc.w.fbx.sdk" &&
+      sdk_at 960 "$WORK/amc.a.fbx" "$WORK/amc.a.fbx.sdk" &&
       AT_KEYS=1 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" "$WORK/amc.w.fbx.sdk.glb" 0.01 0.0002 &&
       AT_KEYS=1 ANGLE_DEG=0.5 node "$NODE/gltf_world.mjs" "$WORK/amc_src.bvh" \
         "$WORK/amc.a.fbx.sdk.glb" 0.01 1e9

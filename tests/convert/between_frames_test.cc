@@ -87,16 +87,17 @@ FitRequest ArmRequest(const std::string& bvh, const std::string& output) {
   return r;
 }
 
-// Fits r: one file, its report's frames the source's though measured at 4 times as many, and
-// the report saying so.
-void FitArm(const FitRequest& r, FileReport* fr) {
+// Fits r: one file, its report's frames the source's though measured at `inside` points inside
+// each frame span too, and the report saying so.
+void FitArm(const FitRequest& r, std::size_t inside, FileReport* fr) {
   CheckFitRequest(r);
   const FitOutcome o = Fit(r, 0);
   ASSERT_EQ(o.status, Status::kOk) << o.message;
   ASSERT_EQ(o.files.size(), 1u);
   *fr = o.files[0];
   EXPECT_EQ(fr->report.frames, 60u);
-  EXPECT_NE(fr->measured_at.find("3 points inside every frame span"), std::string::npos)
+  EXPECT_NE(fr->measured_at.find(" " + std::to_string(inside) + " points inside every frame span"),
+            std::string::npos)
       << fr->measured_at;
 }
 
@@ -138,7 +139,7 @@ TEST(GltfBetweenFramesTest, AFastBvhIsWithinTheWorldBoundBetweenItsFramesAsAPlay
     FitRequest r = ArmRequest(bvh, dir.Path(linear ? "arm.linear.glb" : "arm.glb"));
     r.linear = linear;
     FileReport fr;
-    ASSERT_NO_FATAL_FAILURE(FitArm(r, &fr));
+    ASSERT_NO_FATAL_FAILURE(FitArm(r, 3, &fr));
     // Fewer keys than frames (LINEAR needs the elbow's every frame), and within the bound
     // between the frames as the test plays them.
     const TestGltf fitted = testing::ReadTestGltf(r.output);
@@ -162,18 +163,21 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
   std::ofstream(bvh) << FastArmBvh();
   const FitRequest r = ArmRequest(bvh, dir.Path("arm.fbx"));
   FileReport fr;
-  ASSERT_NO_FATAL_FAILURE(FitArm(r, &fr));
-  // The source's frames and, 3 times inside each span, the frames slerped; the FBX's curves read
-  // at those times (every quarter frame). Each joint and the End Site, posed by the tests' own
-  // kinematics.
+  // An FBX's Euler curves are held to the frames slerped at 480 points a second (15 inside a
+  // 30 fps span), where a glTF's quaternions are held at 3.
+  ASSERT_NO_FATAL_FAILURE(FitArm(r, 15, &fr));
+  // The source's frames and, 31 times inside each span, the frames slerped; the FBX's curves read
+  // at those times (every 32nd of a frame, twice as often as keyfit measures). Each joint and the
+  // End Site, posed by the tests' own kinematics.
+  constexpr std::size_t kPer = 32;
   const SampledFile src = ReadBvh(bvh);
-  const SampledFile fbx = ReadFbx(r.output, "", src.samples.frame_time_s / 4);
-  ASSERT_EQ(fbx.samples.frames(), 59u * 4 + 1);
+  const SampledFile fbx = ReadFbx(r.output, "", src.samples.frame_time_s / kPer);
+  ASSERT_EQ(fbx.samples.frames(), 59u * kPer + 1);
   ASSERT_EQ(fbx.skeleton.joints.size(), src.skeleton.joints.size());
   const std::size_t C = src.samples.channels(), D = fbx.samples.channels();
   double worst = 0, at_frames = 0;
   for (std::size_t i = 0; i < fbx.samples.frames(); ++i) {
-    const std::size_t f = i / 4, k = i % 4;
+    const std::size_t f = i / kPer, k = i % kPer;
     const testing::TestPose a =
         testing::TestSideFk(src.skeleton, src.samples.infos, src.samples.values.data() + f * C);
     const testing::TestPose want =
@@ -182,7 +186,7 @@ TEST(FbxBetweenFramesTest, AFastBvhsFbxIsWithinTheWorldBoundBetweenItsFrames) {
             : testing::TestSideBetween(src.skeleton, a,
                                        testing::TestSideFk(src.skeleton, src.samples.infos,
                                                            src.samples.values.data() + (f + 1) * C),
-                                       k / 4.0);
+                                       static_cast<double>(k) / kPer);
     const testing::TestPose got =
         testing::TestSideFk(fbx.skeleton, fbx.samples.infos, fbx.samples.values.data() + i * D);
     for (std::size_t j = 0; j < want.position.size(); ++j) {
@@ -210,7 +214,7 @@ TEST(FbxBetweenFramesTest, AnFbxSourceIsMeasuredOnItsOwnCurvesAt240ASecond) {
   const std::string bvh = dir.Path("arm.bvh");
   std::ofstream(bvh) << FastArmBvh();
   FileReport arm;
-  ASSERT_NO_FATAL_FAILURE(FitArm(ArmRequest(bvh, dir.Path("arm.fbx")), &arm));
+  ASSERT_NO_FATAL_FAILURE(FitArm(ArmRequest(bvh, dir.Path("arm.fbx")), 15, &arm));
   for (const char* out : {"refit.glb", "refit.fbx"}) {
     SCOPED_TRACE(out);
     const FitRequest r = ArmRequest(dir.Path("arm.fbx"), dir.Path(out));

@@ -251,7 +251,7 @@ TEST(ToGltfTest, TracksReproduceTheChannelsAtEverySampleIncludingAJumpBetweenFra
 
 // --- fitting, writing, reading ----------------------------------------------------------------
 
-TEST(GltfMotionTest, PointsInsideFramesReach120ASecondOr240OnCurvesAndAtLeastThree) {
+TEST(GltfMotionTest, PointsInsideFramesReachTheirRateAndAtLeastTheirFloor) {
   EXPECT_EQ(PointsInsideFrames(0.0083333), 3u);  // 120 fps: a quarter, a half, three quarters
   EXPECT_EQ(PointsInsideFrames(0.01), 3u);       // 100 fps
   EXPECT_EQ(PointsInsideFrames(0.0333333), 3u);  // 30 fps, as a BVH writes it
@@ -260,11 +260,17 @@ TEST(GltfMotionTest, PointsInsideFramesReach120ASecondOr240OnCurvesAndAtLeastThr
   EXPECT_EQ(PointsInsideFrames(0.1), 11u);        // 10 fps
   EXPECT_EQ(PointsInsideFrames(0), 3u);           // not uniform
   // A source's own curves between frames (an FBX's): 240 a second.
-  EXPECT_EQ(PointsInsideFrames(0.04166667, true), 9u);  // 24 fps
-  EXPECT_EQ(PointsInsideFrames(1.0 / 30, true), 7u);
-  EXPECT_EQ(PointsInsideFrames(1.0 / 60, true), 3u);
-  EXPECT_EQ(PointsInsideFrames(0.0083333, true), 3u);
-  EXPECT_EQ(PointsInsideFrames(0, true), 3u);
+  EXPECT_EQ(PointsInsideFrames(0.04166667, kCurvesPerSecond), 9u);  // 24 fps
+  EXPECT_EQ(PointsInsideFrames(1.0 / 30, kCurvesPerSecond), 7u);
+  EXPECT_EQ(PointsInsideFrames(1.0 / 60, kCurvesPerSecond), 3u);
+  EXPECT_EQ(PointsInsideFrames(0.0083333, kCurvesPerSecond), 3u);
+  EXPECT_EQ(PointsInsideFrames(0, kCurvesPerSecond), 3u);
+  // An FBX's Euler curves of frames slerped: 480 a second, at least 7.
+  EXPECT_EQ(PointsInsideFrames(0.0083333, kEulerPerSecond, 7), 7u);  // 120 fps
+  EXPECT_EQ(PointsInsideFrames(1.0 / 30, kEulerPerSecond, 7), 15u);
+  EXPECT_EQ(PointsInsideFrames(0.04166667, kEulerPerSecond, 7), 19u);
+  EXPECT_EQ(PointsInsideFrames(0, kEulerPerSecond, 7), 7u);
+  EXPECT_EQ(PointsInsideFrames(1.0, kEulerPerSecond, 7), 63u);  // 1 fps: 63 at most
 }
 
 // Between frames the motion is the frames as a player interpolates them: each rotation slerped
