@@ -234,6 +234,49 @@ TEST(FbxBetweenFramesTest, AnFbxSourceIsMeasuredOnItsOwnCurvesAt240ASecond) {
   }
 }
 
+// A bounded fit's FBX is held, read back, to its bounds: the CMU ASF/AMC take read at 30 fps
+// passes its root through Y = -90 degrees at 67.19 s, where the root's angles worked out from the
+// rotation read back (an ASF joint: its axes are not the FBX's) are degrees from the fit's though
+// the rotation is within. It was refused, held to the fit's own split among the channels.
+TEST(FbxBetweenFramesTest, AnAsfTakeThroughGimbalLockIsWrittenWithinItsWorldBound) {
+  KEYFIT_NEEDS_MOCAP();
+  const TempDir dir;
+  FitRequest r;
+  r.inputs = {testing::MocapDir() + "/other/cmu_01.asf",
+              testing::MocapDir() + "/other/cmu_01_01.amc"};
+  r.output = dir.Path("take.fbx");
+  r.threads = 2;
+  r.frame_time_s = 1.0 / 30;
+  r.tolerance.world = "0.5";
+  CheckFitRequest(r);
+  const FitOutcome o = Fit(r, 0);
+  ASSERT_EQ(o.status, Status::kOk) << o.message;
+  ASSERT_EQ(o.files.size(), 1u);
+  const FileReport& fr = o.files[0];
+  EXPECT_NE(fr.measured_at.find(" 15 points inside every frame span"), std::string::npos)
+      << fr.measured_at;
+  EXPECT_LE(WorstOf(fr.report), 0.5);
+  EXPECT_GT(WorstOf(fr.report), 0.25);  // a fit to the bound, not a key on every sample
+  // The root's angles read back at 67.19 s are far from the source's: what the fit no longer
+  // holds the file to (the bound holds the rotation).
+  double root_worst = 0;
+  for (const ChannelReport& c : fr.report.channels)
+    if (c.name.rfind("root.r", 0) == 0) root_worst = std::max(root_worst, c.max_error);
+  EXPECT_GT(root_worst, 1.0);
+  // verify measures the same times, to the same bound, and finds the file within.
+  VerifyRequest v;
+  v.source = r.inputs[1];
+  v.keys = r.output;
+  v.frame_time_s = r.frame_time_s;
+  v.tolerance = r.tolerance;
+  v.tolerance.skeleton = r.inputs[0];
+  const VerifyOutcome checked = Verify(v);
+  ASSERT_EQ(checked.status, Status::kOk) << checked.message;
+  ASSERT_EQ(checked.files.size(), 1u);
+  EXPECT_EQ(checked.files[0].measured_at, fr.measured_at);
+  EXPECT_NEAR(WorstOf(checked.files[0].report), WorstOf(fr.report), 1e-9);
+}
+
 TEST(FbxBetweenFramesTest, ABoundFloat32CannotHoldIsRefusedNamingTheJoint) {
   const TempDir dir;
   const std::string bvh = dir.Path("arm.bvh");
