@@ -6,12 +6,14 @@
 // keyfit bounds by angle. Each must agree within what keyfit's report (--report) promised for
 // that animation, plus float32 noise (1e-6 of the scene's size); three.js's worst distance must
 // also not exceed keyfit's reported worst (keyfit measures at every 1/120 s and more). Prints one
-// "three:" line per animation; exit 1 on any difference.
+// "three:" line per animation; exit 1 on any difference. RATE=N plays at N fps instead (by hand:
+// at 480, five of make test-clients' refits of testdata fail; docs/testing.md).
 import fs from 'fs';
 import * as THREE from 'three';
 import { load, loadable } from './gltf_load.mjs';
 
 const [inPath, outPath, reportPath] = process.argv.slice(2);
+const rate = Number(process.env.RATE || 120);
 const report = JSON.parse(fs.readFileSync(reportPath, 'utf8'));
 
 function nodesOf(gltf) {  // node index -> Object3D
@@ -94,7 +96,7 @@ for (let i = 0; i < a.animations.length; i++) {
   let worst = 0, where = '', worstWeight = 0, worstAngle = 0, angleWhere = '', angleBeyond = false, samples = 0;
   const start = Math.min(...clip.tracks.map((t) => t.times[0]));
   const times = [];
-  for (let f = Math.ceil(start * 120 - 1e-9); f / 120 <= clip.duration + 1e-9; f++) times.push(f / 120);
+  for (let f = Math.ceil(start * rate - 1e-9); f / rate <= clip.duration + 1e-9; f++) times.push(f / rate);
   if (times[times.length - 1] < clip.duration) times.push(clip.duration);
   const pa = new THREE.Vector3(), pb = new THREE.Vector3(), qa = new THREE.Quaternion(), qb = new THREE.Quaternion();
   for (const t of times) {
