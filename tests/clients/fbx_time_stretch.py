@@ -20,13 +20,6 @@ TCB = 0x00000200
 VELOCITY = 0x30000000  # eVelocityRight | eVelocityNextLeft
 
 
-def scale_last(record, n):
-    """A record whose last property is a KTime (int64): that time times n."""
-    values = props(record)
-    code, v = values[-1]
-    assert code == b"L", (record["name"], code)
-    values[-1] = (code, v * n)
-    set_props(record, values)
 
 
 def main():
@@ -57,9 +50,14 @@ def main():
                     d[4 * a + 1] /= n  # the next key's left slope
                     slopes += 1
             set_props(data, [(code, d)])
-        elif name == b"P" and len(props(r)) >= 2 and props(r)[1][1] == b"KTime":
-            scale_last(r, n)  # GlobalSettings' and an AnimationStack's spans
-            spans += 1
+        elif name == b"P":
+            values = props(r)  # a KTime property: GlobalSettings' and an AnimationStack's spans
+            if len(values) >= 2 and values[1][1] == b"KTime":
+                code, v = values[-1]
+                assert code == b"L", (name, code)
+                values[-1] = (code, v * n)
+                set_props(r, values)
+                spans += 1
         elif name in (b"LocalTime", b"ReferenceTime"):  # a Take's
             values = props(r)
             set_props(r, [(code, v * n) for code, v in values])
